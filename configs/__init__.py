@@ -1,0 +1,1 @@
+"""Configuration files (YAML) of relopush, shipped as package data; see relopush_env.config."""

@@ -1,0 +1,231 @@
+"""Strict loading of frozen dataclass configurations from YAML files or mappings.
+
+Every configuration of the project (``configs/<kind>/<name>.yaml``) maps one-to-one onto a frozen dataclass. The
+loader rejects unknown keys, missing keys without a default, and values of the wrong type, naming the key, the
+file and the expected type. Values are converted only where no information is lost (an int for a float field, a
+list for a tuple field).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
+
+import yaml
+
+from relopush_env.errors import ConfigError
+
+T = TypeVar("T")
+
+#: Configuration kinds, each a folder of ``configs/``.
+CONFIG_KINDS = ("robot", "planner", "env", "train")
+
+
+def config_dir(kind: str) -> Path:
+    """The folder of shipped configurations of one kind (``robot``, ``planner``, ``env``, ``train``)."""
+    if kind not in CONFIG_KINDS:
+        raise ConfigError(f"unknown configuration kind {kind!r}; expected one of {', '.join(CONFIG_KINDS)}")
+    return Path(str(resources.files("relopush_configs").joinpath(kind)))
+
+
+def available_configs(kind: str) -> tuple[str, ...]:
+    """Names of the shipped configurations of one kind, sorted."""
+    d = config_dir(kind)
+    return tuple(sorted(p.stem for p in d.glob("*.yaml"))) if d.is_dir() else ()
+
+
+def resolve_config(kind: str, name_or_path: str | Path) -> Path:
+    """Find a configuration file: a path to a YAML file, or the name of a shipped one (``mushr``).
+
+    Raises:
+        ConfigError: Neither a file nor a shipped name; the message lists the shipped names.
+    """
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.is_file():
+        return p
+    candidate = config_dir(kind) / f"{name_or_path}.yaml"
+    if candidate.is_file():
+        return candidate
+    names = ", ".join(available_configs(kind)) or "none"
+    raise ConfigError(f"no {kind} configuration {str(name_or_path)!r} (a YAML file, or one of: {names})")
+
+
+def read_yaml_mapping(path: Path) -> dict[str, Any]:
+    """Read a YAML file whose top level is a mapping.
+
+    Raises:
+        ConfigError: Unreadable file, YAML syntax error, or a top level that is not a mapping.
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path}:{where}: invalid YAML: {problem}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of keys to values at the top level, got {type(data).__name__}")
+    return data
+
+
+def load_config(cls: type[T], kind: str, name_or_path: str | Path, **overrides: Any) -> T:
+    """Load a configuration dataclass from a shipped name or a YAML file.
+
+    Args:
+        cls: The frozen dataclass to build.
+        kind: The configuration kind (folder of ``configs/``).
+        name_or_path: A shipped configuration name or a path to a YAML file.
+        **overrides: Keys that replace values of the file (checked like the file's).
+
+    Returns:
+        The dataclass instance.
+
+    Raises:
+        ConfigError: The file is missing or malformed, or a key is unknown or of the wrong type.
+    """
+    path = resolve_config(kind, name_or_path)
+    data = read_yaml_mapping(path)
+    data.update(overrides)
+    return from_mapping(cls, data, where=str(path))
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "<mapping>") -> T:
+    """Build a dataclass from a mapping, rejecting unknown keys and mistyped values.
+
+    Args:
+        cls: A dataclass type. Nested dataclass fields are built from nested mappings.
+        data: Keys and values, e.g. parsed YAML.
+        where: Where the mapping comes from (a file name), for error messages.
+
+    Returns:
+        The dataclass instance; ``__post_init__`` validation of the class runs as usual.
+
+    Raises:
+        ConfigError: Naming the key, ``where`` and the expected type.
+    """
+    if not dataclasses.is_dataclass(cls):
+        raise TypeError(f"{cls!r} is not a dataclass")
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where}: expected a mapping for {cls.__name__}, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = [k for k in data if k not in fields]
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key {unknown[0]!r} for {cls.__name__} (known keys: {', '.join(sorted(fields))})"
+        )
+    hints = get_type_hints(cls)
+    kwargs: dict[str, Any] = {}
+    for name, f in fields.items():
+        if name not in data:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise ConfigError(f"{where}: missing key {name!r} for {cls.__name__}")
+            continue
+        kwargs[name] = _convert(data[name], hints[name], f"{where}: key {name!r}")
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def to_mapping(obj: Any) -> dict[str, Any]:
+    """A dataclass as a plain mapping of YAML/JSON-able values (tuples become lists)."""
+
+    def plain(v: Any) -> Any:
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            return {f.name: plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
+        if isinstance(v, tuple | list):
+            return [plain(x) for x in v]
+        return v
+
+    out = plain(obj)
+    assert isinstance(out, dict)
+    return out
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is Literal:
+        return " or ".join(repr(a) for a in get_args(tp))
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in get_args(tp))
+    if origin is tuple:
+        args = get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"list of {_type_name(args[0])}"
+        return f"list of {len(args)} values ({', '.join(_type_name(a) for a in args)})"
+    if tp is type(None):
+        return "null"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
+
+
+def _convert(value: Any, tp: Any, where: str) -> Any:
+    origin = get_origin(tp)
+    expected = f"{where}: expected {_type_name(tp)}, got {_describe(value)}"
+    if tp is Any:
+        return value
+    if origin in (typing.Union, types.UnionType):
+        for arg in get_args(tp):
+            try:
+                return _convert(value, arg, where)
+            except ConfigError:
+                continue
+        raise ConfigError(expected)
+    if tp is type(None):
+        if value is None:
+            return None
+        raise ConfigError(expected)
+    if origin is Literal:
+        if value in get_args(tp) and not isinstance(value, bool):
+            return value
+        raise ConfigError(expected)
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(expected)
+    if tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        raise ConfigError(expected)
+    if tp is float:
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+            return float(value)
+        raise ConfigError(expected)
+    if tp is str:
+        if isinstance(value, str):
+            return value
+        raise ConfigError(expected)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(expected)
+        args = get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(expected)
+        return tuple(_convert(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, Mapping):
+            raise ConfigError(expected)
+        return from_mapping(tp, value, where=where)  # type: ignore[arg-type]
+    raise TypeError(f"{where}: unsupported field type {tp!r}")

@@ -1,0 +1,1 @@
+"""Thin command-line shells: ``relopush <command>`` parses flags and calls library functions."""

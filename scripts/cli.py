@@ -1,0 +1,49 @@
+"""The ``relopush`` command: one sub-command per job, each a thin shell over library functions.
+
+Errors caused by input (bad files, unknown names, bad flags) print one line, ``relopush: error: ...``, and exit
+with status 2; ``scenario check`` exits 1 when it finds problems. No traceback reaches the user for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from relopush_env.errors import RelopushError
+from scripts import microbench_cmd, scenario_cmd
+
+#: Modules that contribute sub-commands, in the order ``--help`` lists them.
+COMMANDS = (scenario_cmd, microbench_cmd)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``relopush`` with every sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="relopush",
+        description="Multi-object rearrangement with a car-like robot pusher: scenarios, planning, physics.",
+        epilog="Run 'relopush COMMAND --help' for the flags of a command.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in COMMANDS:
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``relopush`` with ``argv`` (default: the process arguments) and return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        status: int = args.handler(args)
+    except RelopushError as exc:
+        print(f"relopush: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("relopush: interrupted", file=sys.stderr)
+        return 130
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
