@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from relopush_env.files import atomic_write_bytes
-from relopush_env.geometry import FloatArray
+from relopush_env.geometry import FloatArray, compose, relative
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -138,4 +140,166 @@ def save_scenario_picture(scenario: Scenario, path: str | Path, title: str | Non
     fig, ax = new_figure(scenario)
     draw_scenario(ax, scenario)
     ax.set_title(title if title is not None else f"{scenario.name}: {len(scenario.objects)} boxes", fontsize=9)
+    return save_figure(fig, path)
+
+
+# --------------------------------------------------------------------------------------------------- plans
+# Plans are drawn from duck-typed steps (the Plan contract of DESIGN section 3), so this module needs no planner
+# import: anything with ``kind`` and ``path`` (and, for pushes, ``object``, ``role``, ``object_start``,
+# ``object_end``) can be drawn.
+
+
+class TransitLike(Protocol):
+    """A transit step: ``kind == "transit"``, ``path`` rows ``[x, y, yaw, dir]``."""
+
+    @property
+    def kind(self) -> str:
+        """``"transit"``."""
+
+    @property
+    def path(self) -> ArrayLike:
+        """Rows ``[x, y, yaw, dir]``, metres and radians; ``dir`` is the gear (+1 / -1) reaching the row."""
+
+
+class PushLike(Protocol):
+    """A push step: ``kind == "push"``, ``path`` rows ``[x, y, yaw]``, the pushed object and its role."""
+
+    @property
+    def kind(self) -> str:
+        """``"push"``."""
+
+    @property
+    def path(self) -> ArrayLike:
+        """Rear-axle poses ``[x, y, yaw]`` from first contact to the end of the push."""
+
+    @property
+    def object(self) -> str:
+        """Id of the pushed box."""
+
+    @property
+    def role(self) -> str:
+        """``delivery``, ``prerelocation`` or ``relocation``."""
+
+    @property
+    def object_start(self) -> Sequence[float]:
+        """Box pose at first contact."""
+
+    @property
+    def object_end(self) -> Sequence[float]:
+        """Box pose at the end of the push."""
+
+
+class PlanLike(Protocol):
+    """Anything with a sequence of steps (a :class:`planner.plan.Plan`)."""
+
+    @property
+    def steps(self) -> Sequence[TransitLike | PushLike]:
+        """Transits and pushes in execution order."""
+
+
+#: Line colour of each push role.
+ROLE_COLOURS = {"delivery": "#1a9850", "prerelocation": "#f46d43", "relocation": "#762a83"}
+TRANSIT_FORWARD_COLOUR = "#555555"
+TRANSIT_REVERSE_COLOUR = "#2171b5"
+
+
+def plan_end_poses(scenario: Scenario, plan_like: PlanLike) -> FloatArray:
+    """Box poses ``(n, 3)`` after a plan: each box at the ``object_end`` of its last push, else where it starts."""
+    poses = scenario.box_poses()
+    index = {oid: i for i, oid in enumerate(scenario.ids)}
+    for step in plan_like.steps:
+        if step.kind == "push":
+            push = cast(PushLike, step)
+            if push.object in index:
+                poses[index[push.object]] = np.asarray(push.object_end, dtype=float)
+    return poses
+
+
+def _draw_transit(ax: Axes, path: FloatArray) -> None:
+    """A transit as dashed runs (forward) and dotted runs (reverse), drawn over pushes that share its line.
+
+    The gear of the move from row ``p`` to ``p + 1`` is that of row ``p + 1`` (the Plan contract).
+    """
+    if len(path) < 2:
+        return
+    gear = path[1:, 3]
+    cuts = np.flatnonzero(np.diff(gear)) + 1
+    for a, b in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [len(gear)]]), strict=True):
+        forward = gear[a] > 0
+        ax.plot(path[a : b + 1, 0], path[a : b + 1, 1], ls="--" if forward else ":", lw=1.3 if forward else 1.8,
+                color=TRANSIT_FORWARD_COLOUR if forward else TRANSIT_REVERSE_COLOUR, zorder=8)  # fmt: skip
+
+
+def _draw_push(ax: Axes, scenario: Scenario, push: PushLike, number: int) -> None:
+    """A push: the rear-axle path (solid) and the box-centre trace (thin) in the role colour, the step number."""
+    path = np.asarray(push.path, dtype=float)
+    colour = ROLE_COLOURS.get(push.role, "black")
+    ax.plot(path[:, 0], path[:, 1], "-", color=colour, lw=2.0, zorder=7)
+    ride = compose(path, relative(path[0], np.asarray(push.object_start, dtype=float)))
+    ax.plot(ride[:, 0], ride[:, 1], "-", color=colour, lw=0.8, alpha=0.8, zorder=7)
+    if len(path) >= 2:
+        ax.annotate("", xy=(path[-1, 0], path[-1, 1]), xytext=(path[-2, 0], path[-2, 1]),
+                    arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.5}, zorder=8)  # fmt: skip
+    ax.text(path[0, 0], path[0, 1], str(number), fontsize=6, color=colour, ha="right", va="bottom", zorder=9,
+            bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": colour, "lw": 0.5, "alpha": 0.8})  # fmt: skip
+    if push.role == "prerelocation" and push.object in scenario.ids:
+        box = scenario.box(push.object)
+        end = np.asarray(push.object_end, dtype=float)
+        _polygon(ax, box.corners(end), fill=False, ec=colour, lw=1.2, hatch="////", zorder=3)
+        ax.plot([end[0]], [end[1]], "x", color=colour, ms=6, mew=1.5, zorder=8)
+
+
+def draw_plan(ax: Axes, scenario: Scenario, plan_like: PlanLike) -> None:
+    """Draw a plan over its scenario.
+
+    Workspace and goals; boxes at their start poses (faded) and end poses; pushes as solid lines coloured by role
+    (rear-axle path thick, box-centre trace thin, step number at the start); transits dashed (forward) and dotted
+    in another colour (reverse); prerelocation end poses hatched and crossed; the robot footprint at its start
+    (filled) and at the end of the plan (outline); a legend.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    draw_workspace(ax, scenario)
+    for i in range(len(scenario.objects)):
+        draw_goal(ax, scenario, i)
+        draw_box(ax, scenario, i, sides=False, alpha=0.2, label=False)
+    end_poses = plan_end_poses(scenario, plan_like)
+    for i in range(len(scenario.objects)):
+        draw_box(ax, scenario, i, pose=end_poses[i], sides=False)
+    last: FloatArray | None = None
+    for number, step in enumerate(plan_like.steps):
+        path = np.asarray(step.path, dtype=float)
+        if step.kind == "push":
+            _draw_push(ax, scenario, cast(PushLike, step), number)
+        else:
+            _draw_transit(ax, path)
+        if len(path):
+            last = path[-1, :3]
+    spec = scenario.robot_spec
+    if last is not None:
+        _polygon(ax, spec.footprint.corners(last), fill=False, ec=ROBOT_COLOUR, ls="-.", lw=1.0, zorder=9)
+    draw_robot(ax, np.asarray(scenario.robot.pose, dtype=float), spec)
+    handles: list[Any] = [Line2D([], [], color=ROLE_COLOURS[r], lw=2.0, label=f"push: {r}") for r in ROLE_COLOURS]
+    handles += [
+        Line2D([], [], color=TRANSIT_FORWARD_COLOUR, ls="--", lw=1.3, label="transit forward"),
+        Line2D([], [], color=TRANSIT_REVERSE_COLOUR, ls=":", lw=1.8, label="transit reverse"),
+        Line2D([], [], color=ROLE_COLOURS["prerelocation"], marker="x", ls="", label="prerelocation end"),
+        Patch(fc=ROBOT_COLOUR, ec="black", alpha=0.6, label="robot start"),
+        Patch(fill=False, ec=ROBOT_COLOUR, ls="-.", label="robot end"),
+        Patch(fc="#999999", alpha=0.2, label="box start"),
+        Patch(fill=False, ec="#999999", ls="--", label="goal"),
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+
+
+def save_plan_picture(scenario: Scenario, plan_like: PlanLike, path: str | Path, title: str | None = None) -> Path:
+    """Draw a plan over its scenario (:func:`draw_plan`) and write the picture to ``path``, atomically."""
+    fig, ax = new_figure(scenario)
+    draw_plan(ax, scenario, plan_like)
+    if title is None:
+        planner = getattr(plan_like, "planner", "plan")
+        ok = getattr(plan_like, "success", True)
+        title = f"{scenario.name}: {planner}, {len(plan_like.steps)} steps" + ("" if ok else " (failed)")
+    ax.set_title(title, fontsize=9)
     return save_figure(fig, path)
