@@ -1,0 +1,117 @@
+"""Blocking boxes: pushing a box out of the way of a chosen rearrangement (DESIGN section 5.6).
+
+As in ReloPush, a blocker is pushed straight, from one of its sides, to the nearest spot that is clear of the
+chosen pushes' swept footprints (with a clearance for the robot) and reachable by a collision-free straight push.
+The same straight pushes give the clearing-cost estimate that the PT-graph adds to edges that need a box moved
+(DESIGN 5.4), before the chosen pushes are known.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planner.push_pose import SIDES, push_heading
+from planner.pushing import Push, PushBatch, PushChecker, make_pushes
+from planner.world import Problem, WorldState
+from relopush_env.errors import ConfigError
+from relopush_env.geometry import BoolArray, rect_corners, rects_overlap
+
+
+@dataclass(frozen=True)
+class BlockerConfig:
+    """Straight relocation pushes of blocking boxes (metres).
+
+    Attributes:
+        step: Spacing of the tried push distances.
+        max_distance: Longest relocation push.
+        min_clear_distance: Push distance assumed for the clearing-cost estimate (a box must leave a corridor
+            about as wide as the robot).
+        keep_out_clearance: Gap between a relocated box and the swept footprints it must clear.
+    """
+
+    step: float = 0.05
+    max_distance: float = 1.5
+    min_clear_distance: float = 0.35
+    keep_out_clearance: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.step <= self.max_distance:
+            raise ConfigError(f"blocker.step must be in (0, max_distance], got {self.step!r}")
+        if not 0.0 <= self.min_clear_distance <= self.max_distance:
+            raise ConfigError(
+                f"blocker.min_clear_distance must be in [0, max_distance], got {self.min_clear_distance!r}"
+            )
+        if self.keep_out_clearance < 0.0:
+            raise ConfigError(f"blocker.keep_out_clearance must be >= 0, got {self.keep_out_clearance!r}")
+
+
+def straight_pushes(problem: Problem, state: WorldState, box: int, distances: ArrayLike) -> PushBatch:
+    """Straight pushes of one box from each of its sides over the given distances (sides vary slowest)."""
+    d = np.asarray(distances, dtype=float).reshape(-1)
+    sides = np.repeat(np.asarray(SIDES), len(d))
+    dist = np.tile(d, len(SIDES))
+    pose = state.poses[box]
+    psi = push_heading(pose[2], sides)
+    target = np.column_stack([pose[0] + dist * np.cos(psi), pose[1] + dist * np.sin(psi)])
+    n = len(sides)
+    return make_pushes(problem, np.full(n, box), sides, np.broadcast_to(pose, (n, 3)), target, psi)
+
+
+def _free(checker: PushChecker, batch: PushBatch, state: WorldState) -> BoolArray:
+    ignore = np.zeros((len(batch), len(state.poses)), dtype=bool)
+    ignore[np.arange(len(batch)), batch.box] = True
+    return checker.check(batch, state.poses, ignore).free()
+
+
+def clear_estimate(problem: Problem, state: WorldState, box: int, checker: PushChecker, config: BlockerConfig) -> float:
+    """Estimate the pushing length that clears a box out of the way.
+
+    Returns:
+        ``min_clear_distance`` if a straight push of that length is free from some side, else the shortest longer
+        free straight push, else ``inf`` (the box cannot be cleared by a straight push).
+    """
+    distances = np.arange(config.min_clear_distance, config.max_distance + 1e-9, 4 * config.step)
+    batch = straight_pushes(problem, state, box, distances)
+    free = _free(checker, batch, state)
+    return float(batch.lengths[free].min()) if free.any() else float("inf")
+
+
+def find_relocation(
+    problem: Problem,
+    state: WorldState,
+    box: int,
+    keep_out: ArrayLike,
+    checker: PushChecker,
+    config: BlockerConfig,
+) -> Push | None:
+    """The shortest straight push that moves ``box`` clear of the ``keep_out`` footprints.
+
+    Args:
+        problem: The planning problem.
+        state: The current world.
+        box: The blocking box.
+        keep_out: ``(K, 4, 2)`` corners the relocated box must stay ``keep_out_clearance`` away from (the
+            chosen pushes' swept robot and box footprints).
+        checker: Swept checks (walls, other boxes).
+        config: Distances and clearances.
+
+    Returns:
+        The relocation push (ties go to the lower side index), or ``None`` if no tried distance works.
+    """
+    distances = np.arange(config.step, config.max_distance + 1e-9, config.step)
+    batch = straight_pushes(problem, state, box, distances)
+    free = _free(checker, batch, state)
+    size = problem.sizes[box]
+    ends = rect_corners(batch.box_end, size[0], size[1])
+    zone = np.asarray(keep_out, dtype=float).reshape(-1, 4, 2)
+    if len(zone):
+        blocked = rects_overlap(ends[:, None], zone[None], config.keep_out_clearance).any(axis=1)
+        free &= ~blocked
+    if not free.any():
+        return None
+    order = np.lexsort((batch.side, batch.lengths))
+    first = order[free[order]][0]
+    return batch.push(int(first))

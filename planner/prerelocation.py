@@ -1,0 +1,450 @@
+"""Prerelocation: push a box to an intermediate pose first, so that the push to its goal becomes easy (DESIGN 5.5).
+
+Decision variables ``z = (x, y, phi)``: the box's intermediate centre and the robot heading at the end of the
+first push. The box turns with the robot, so its push headings at ``z`` are ``phi + m pi/2``: the final push
+starts from one of them (``m = 0`` continues the first push without letting go; otherwise the robot re-approaches
+another face). The cost is ``J(z) = L(first push) + L(final push)``, both Dubins pushing lengths at ``r_push``.
+
+Modes (DESIGN 5.5, 5.8):
+
+* ``straight`` (ReloPush): slide the box along its side directions in fixed steps; take the cheapest step after
+  which the final push is a long-path (CSC) case and everything passes the checks.
+* ``optimized`` (ReloPush-BO): local optimisation of ``J`` plus smooth penalties from the uninformed start, the
+  box where it is.
+* ``seeded`` (ReloPush-BOSS): the same optimisation started from seeds in the low-cost regions that the Dubins
+  classification names: the goal-line seeds (the box lands on the line through the goal along a goal push
+  heading, so the final push is straight) and the best points of a coarse vectorised grid over ``(x, y, phi)``
+  whose two legs are both long-path CSC and collision-free.
+
+Every accepted prerelocation passes the exact swept checks of both pushes and, when the robot must let go, a
+transit re-approach from the end of the first push to the pre-push pose of the final push.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.optimize import minimize
+
+from planner.collision import Obstacles, footprints_free
+from planner.dubins import is_long_path, shortest_length
+from planner.push_pose import HALF_PI, robot_behind
+from planner.pushing import Push, PushBatch, PushChecker, concat_pushes, make_pushes
+from planner.transit_cache import TransitCache
+from planner.world import Problem, WorldState
+from relopush_env.errors import ConfigError
+from relopush_env.geometry import BoolArray, FloatArray, Rect, outside_depth, overlap_depth, rect_corners, wrap_angle
+
+PrerelocationMode = Literal["none", "straight", "optimized", "seeded"]
+PRERELOCATION_MODES: tuple[PrerelocationMode, ...] = ("none", "straight", "optimized", "seeded")
+
+
+@dataclass(frozen=True)
+class PrerelocationConfig:
+    """Search settings of prerelocations (metres, radians).
+
+    Attributes:
+        grid_step: Spacing of the coarse (x, y) grid of the seeded mode.
+        grid_headings: Headings ``phi`` per grid point.
+        margin: Least distance of grid box centres from the walls.
+        goal_line_step: Spacing of goal-line seeds along each goal push line.
+        goal_line_max: Farthest goal-line seed from the goal.
+        straight_step: Step of the straight mode's slides.
+        straight_max: Longest slide of the straight mode.
+        n_check: Best candidates (by cost) checked exactly per round.
+        n_refine: Best checked candidates refined by local optimisation (optimized and seeded modes).
+        max_iter: Optimiser iterations per refinement.
+        n_keep: Prerelocations returned per box (cheapest first).
+        penalty: Weight of the smooth penalties (per metre of overlap or overshoot).
+        loop_penalty: Added cost of a leg that is not long-path during optimisation, metres.
+        reuse: Reuse a box's prerelocations in later states while their pushes stay free (see
+            ``PTGraphBuilder.prerelocations_of``).
+    """
+
+    grid_step: float = 0.2
+    grid_headings: int = 16
+    margin: float = 0.2
+    goal_line_step: float = 0.05
+    goal_line_max: float = 3.0
+    straight_step: float = 0.1
+    straight_max: float = 2.5
+    n_check: int = 64
+    n_refine: int = 3
+    max_iter: int = 150
+    n_keep: int = 2
+    penalty: float = 50.0
+    loop_penalty: float = 5.0
+    reuse: bool = True
+
+    def __post_init__(self) -> None:
+        positive = ("grid_step", "goal_line_step", "goal_line_max", "straight_step", "straight_max", "penalty")
+        for key in positive:
+            if not getattr(self, key) > 0.0:
+                raise ConfigError(f"prerelocation.{key} must be > 0, got {getattr(self, key)!r}")
+        for key in ("grid_headings", "n_check", "n_keep", "max_iter"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"prerelocation.{key} must be >= 1, got {getattr(self, key)!r}")
+        if self.n_refine < 0 or self.margin < 0.0 or self.loop_penalty < 0.0:
+            raise ConfigError("prerelocation: n_refine, margin and loop_penalty must be >= 0")
+
+
+@dataclass(frozen=True, eq=False)
+class Prerelocation:
+    """A box pushed to an intermediate pose and from there to its goal.
+
+    Attributes:
+        first: The push to the intermediate pose (role ``prerelocation``).
+        final: The push from the intermediate pose to the goal (role ``delivery``).
+        cost: Pushing length of both, metres.
+        regrasp: Whether the robot lets go and re-approaches another face between the pushes.
+    """
+
+    first: Push
+    final: Push
+    cost: float
+    regrasp: bool
+
+
+@dataclass(frozen=True, eq=False)
+class _Options:
+    """Intermediate poses with their discrete choices, as arrays of ``Z`` rows."""
+
+    z: FloatArray  # (Z, 3) box centre x, y and robot heading phi at the end of the first push
+    k: FloatArray  # (Z,) first push side
+    m: FloatArray  # (Z,) final push heading phi + m pi/2
+    q: FloatArray  # (Z,) goal arrival heading goal_yaw + q pi/2
+    cost: FloatArray  # (Z,) J
+
+
+class PrerelocationPlanner:
+    """Finds prerelocations of boxes in world states (one planning call; caches through the checker)."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        checker: PushChecker,
+        transits: TransitCache,
+        mode: PrerelocationMode,
+        config: PrerelocationConfig,
+    ) -> None:
+        """Bind the problem, the shared checks and transit cache, the mode and its settings."""
+        if mode not in PRERELOCATION_MODES:
+            raise ConfigError(f"prerelocation mode {mode!r}: expected one of {', '.join(PRERELOCATION_MODES)}")
+        self.problem = problem
+        self.checker = checker
+        self.transits = transits
+        self.mode = mode
+        self.config = config
+        self.n_calls = 0
+
+    # ----------------------------------------------------------------------------------------------- public
+
+    def find(self, state: WorldState, box: int) -> tuple[Prerelocation, ...]:
+        """The cheapest verified prerelocations of ``box`` in ``state`` (up to ``n_keep``, cheapest first)."""
+        if self.mode == "none":
+            return ()
+        self.n_calls += 1
+        if self.mode == "straight":
+            options = self._straight_options(state, box)
+        elif self.mode == "optimized":
+            options = self._optimized_options(state, box)
+        else:
+            options = self._seeded_options(state, box)
+        return self._accept(state, box, options)
+
+    # ----------------------------------------------------------------------------------------------- costs
+
+    def _offsets(self, box: int) -> tuple[float, float]:
+        """Contact offsets of the box's even and odd faces."""
+        off = self.problem.contact_offset(np.array([box, box]), np.array([0, 1]))
+        return float(off[0]), float(off[1])
+
+    def _leg_robot_poses(
+        self, state: WorldState, box: int, z: FloatArray, k: FloatArray, m: FloatArray, q: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Start and end robot poses of both legs for option rows (all ``(Z, 3)``)."""
+        p = self.problem
+        start = state.poses[box]
+        goal = p.goals[box]
+        off = np.array(self._offsets(box))
+        k = k.astype(np.int64)
+        f = (k + m.astype(np.int64)) % 4  # face of the final push, relative to the box heading
+        psi0 = wrap_angle(start[2] + k * HALF_PI)
+        r0 = robot_behind(np.broadcast_to(start, z.shape), psi0, off[k % 2])
+        r1 = robot_behind(z, z[:, 2], off[k % 2])
+        h2 = wrap_angle(z[:, 2] + m * HALF_PI)
+        r2 = robot_behind(z, h2, off[f % 2])
+        h3 = wrap_angle(goal[2] + q * HALF_PI)
+        r3 = robot_behind(np.broadcast_to(goal, z.shape), h3, off[f % 2])
+        return r0, r1, r2, r3
+
+    def _evaluate(
+        self, state: WorldState, box: int, z: FloatArray, k: FloatArray, m: FloatArray, q: FloatArray
+    ) -> tuple[FloatArray, BoolArray]:
+        """Cost ``J`` of option rows and whether both legs are long-path (CSC) cases."""
+        r = self.problem.spec.r_push
+        r0, r1, r2, r3 = self._leg_robot_poses(state, box, z, k, m, q)
+        l1 = shortest_length(r0, r1, r)
+        l2 = shortest_length(r2, r3, r)
+        long = is_long_path(r0, r1, r) & is_long_path(r2, r3, r)
+        return l1 + l2, long
+
+    def _grid_options(self, state: WorldState, box: int, z: FloatArray, allowed_k: BoolArray | None = None) -> _Options:
+        """The cheapest valid choice (k, m, q) at each intermediate pose, sorted by cost.
+
+        Vectorised in factored form: the first leg depends on (z, k), the final leg on (z, m, q) and the parity of
+        the final face; placements on z and the same indices. Rows without a long-path (CSC) pair of legs, or
+        with a footprint outside the workspace or on another box at ``z``, are dropped.
+
+        Args:
+            state: The world.
+            box: The box to prerelocate.
+            z: ``(Z, 3)`` intermediate poses (box centre, robot heading at the end of the first push).
+            allowed_k: ``(Z, 4)`` first-push sides allowed per row (default: all).
+        """
+        p = self.problem
+        r = p.spec.r_push
+        empty = _Options(np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
+        start, goal = state.poses[box], p.goals[box]
+        off = np.array(self._offsets(box))
+        square = math.isclose(float(p.symmetry[box]), HALF_PI)
+        parities = (0,) if square and off[0] == off[1] else (0, 1)
+        others = np.array([j for j in range(p.n) if j != box], dtype=np.int64)
+        obstacles = Obstacles.from_poses(state.poses[others], p.sizes[others])
+        cfg = self.checker.config
+        body = p.spec.footprint
+        size = p.sizes[box]
+        kk = np.arange(4)
+        allowed = np.ones((len(z), 4), dtype=bool) if allowed_k is None else np.asarray(allowed_k, dtype=bool)
+        # Cheapest filters first: the box at z (its heading phi - k pi/2 matters only modulo its symmetry).
+        box_ok = np.zeros((len(z), 4), dtype=bool)
+        for par in parities:
+            yaw = z[:, 2] - par * HALF_PI
+            free = footprints_free(np.column_stack([z[:, :2], yaw]), Rect(size[0], size[1]), obstacles, p.bounds,
+                                   cfg.box_clearance)  # fmt: skip
+            box_ok[:, kk % len(parities) == par] = free[:, None]
+        allowed &= box_ok
+        keep = allowed.any(axis=1)
+        z, allowed = z[keep], allowed[keep]
+        if not len(z):
+            return empty
+        # Robot at the final push's start, heading phi + m pi/2, per face parity; m = 0 is the first push's end.
+        h2 = z[:, None, 2] + kk[None, :] * HALF_PI
+        r2 = {pf: robot_behind(z[:, None, :], h2, off[pf]) for pf in parities}
+        free2 = {
+            pf: footprints_free(r2[pf].reshape(-1, 3), body, obstacles, p.bounds, cfg.robot_clearance).reshape(-1, 4)
+            for pf in parities
+        }
+        # First leg: (Z, 4 k).
+        r0 = robot_behind(np.broadcast_to(start, (4, 3)), start[2] + kk * HALF_PI, off[kk % 2])
+        r1 = np.stack([r2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
+        ok1 = allowed & np.stack([free2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
+        r0b = np.broadcast_to(r0[None], r1.shape)
+        ok1 &= is_long_path(r0b, r1, r)
+        j1 = np.where(ok1, shortest_length(r0b, r1, r), np.inf)
+        keep = np.isfinite(j1).any(axis=1)
+        z, j1 = z[keep], j1[keep]
+        Z = len(z)
+        if not Z:
+            return empty
+        # Final leg: (Z, 4 m, 4 q) per face parity.
+        j2 = {}
+        for pf in parities:
+            a = np.broadcast_to(r2[pf][keep][:, :, None, :], (Z, 4, 4, 3))
+            r3 = robot_behind(np.broadcast_to(goal, (4, 3)), goal[2] + kk * HALF_PI, off[pf])  # (4 q, 3)
+            b = np.broadcast_to(r3[None, None], (Z, 4, 4, 3))
+            ok2 = is_long_path(a, b, r) & free2[pf][keep][:, :, None]
+            j2[pf] = np.where(ok2, shortest_length(a, b, r), np.inf)
+        # Total over (k, m, q): (Z, 4, 4, 4).
+        total = np.full((Z, 4, 4, 4), np.inf)
+        for k in range(4):
+            for m in range(4):
+                pf = (k + m) % 2 if len(parities) == 2 else 0
+                leg2 = j2[pf][:, m, :]
+                if not square:
+                    leg2 = np.where(((np.arange(4) - (k + m)) % 2 == 0)[None, :], leg2, np.inf)
+                total[:, k, m, :] = j1[:, k, None] + leg2
+        flat = total.reshape(Z, -1)
+        best = np.argmin(flat, axis=1)
+        cost = flat[np.arange(Z), best]
+        keep = np.isfinite(cost)
+        k_best, m_best, q_best = np.unravel_index(best, (4, 4, 4))
+        order = np.argsort(np.where(keep, cost, np.inf), kind="stable")[: int(keep.sum())]
+        return _Options(
+            z[order], k_best[order].astype(float), m_best[order].astype(float), q_best[order].astype(float), cost[order]
+        )
+
+    # ----------------------------------------------------------------------------------------------- modes
+
+    def _straight_options(self, state: WorldState, box: int) -> _Options:
+        cfg = self.config
+        pose = state.poses[box]
+        d = np.arange(cfg.straight_step, cfg.straight_max + 1e-9, cfg.straight_step)
+        k = np.repeat(np.arange(4), len(d))
+        dist = np.tile(d, 4)
+        psi = wrap_angle(pose[2] + k * HALF_PI)
+        z = np.column_stack([pose[0] + dist * np.cos(psi), pose[1] + dist * np.sin(psi), psi])
+        allowed = np.arange(4)[None, :] == k[:, None]
+        return self._grid_options(state, box, z, allowed)
+
+    def _grid_points(self) -> FloatArray:
+        cfg = self.config
+        b = self.problem.bounds
+        xs = np.arange(b.x_min + cfg.margin, b.x_max - cfg.margin + 1e-9, cfg.grid_step)
+        ys = np.arange(b.y_min + cfg.margin, b.y_max - cfg.margin + 1e-9, cfg.grid_step)
+        phis = wrap_angle(np.arange(cfg.grid_headings) * (2.0 * math.pi / cfg.grid_headings))
+        X, Y, PHI = np.meshgrid(xs, ys, phis, indexing="ij")
+        return np.column_stack([X.ravel(), Y.ravel(), PHI.ravel()])
+
+    def _goal_line_seeds(self, box: int) -> FloatArray:
+        """Goal-line seeds: intermediate poses on the lines through the goal along its push headings ``h_q``.
+
+        The final push from such a pose is straight when it starts heading ``h_q``, i.e. for
+        ``phi = h_q - m pi/2``.
+        """
+        cfg = self.config
+        goal = self.problem.goals[box]
+        t = np.arange(cfg.goal_line_step, cfg.goal_line_max + 1e-9, cfg.goal_line_step)
+        q, m, tt = np.meshgrid(np.arange(4.0), np.arange(4.0), t, indexing="ij")
+        q, m, tt = q.ravel(), m.ravel(), tt.ravel()
+        h = goal[2] + q * HALF_PI
+        return np.column_stack([goal[0] - tt * np.cos(h), goal[1] - tt * np.sin(h), wrap_angle(h - m * HALF_PI)])
+
+    def _seeded_options(self, state: WorldState, box: int) -> _Options:
+        z = np.concatenate([self._goal_line_seeds(box), self._grid_points()])
+        return self._grid_options(state, box, z)
+
+    def _optimized_options(self, state: WorldState, box: int) -> _Options:
+        """Uninformed start (ReloPush-BO): from the box where it is, for each first side, optimise ``J``."""
+        pose = state.poses[box]
+        zs = []
+        for k in range(4):
+            z0 = np.array([pose[0], pose[1], float(wrap_angle(pose[2] + k * HALF_PI))])
+            # The final-push choice is the one that is cheapest where the box stands.
+            m, q = min(
+                ((float(m), float(q)) for m in range(4) for q in range(4)),
+                key=lambda mq: self._penalised_cost(state, box, z0, float(k), mq[0], mq[1]),
+            )
+            zs.append(self._refine(state, box, z0, float(k), m, q)[0])
+        allowed = np.eye(4, dtype=bool)
+        return self._grid_options(state, box, np.array(zs), allowed)
+
+    # ----------------------------------------------------------------------------------------------- refinement
+
+    def _penalised_cost(self, state: WorldState, box: int, z: FloatArray, k: float, m: float, q: float) -> float:
+        """Cost ``J`` with smooth penalties.
+
+        Penalised: footprints leaving the workspace or overlapping other boxes at ``z``, and legs that are not
+        long-path.
+        """
+        cfg = self.config
+        p = self.problem
+        zz = z[None, :]
+        kk, mm, qq = np.array([k]), np.array([m]), np.array([q])
+        cost, long = self._evaluate(state, box, zz, kk, mm, qq)
+        total = float(cost[0]) + (0.0 if bool(long[0]) else cfg.loop_penalty)
+        _, r1, r2, _ = self._leg_robot_poses(state, box, zz, kk, mm, qq)
+        size = p.sizes[box]
+        box_c = rect_corners(np.array([z[0], z[1], z[2] - k * HALF_PI]), size[0], size[1])
+        body = p.spec.footprint
+        shapes = np.stack([box_c, body.corners(r1[0]), body.corners(r2[0])])
+        out = np.maximum(outside_depth(shapes, p.bounds), 0.0).sum()
+        others = [j for j in range(p.n) if j != box]
+        if others:
+            obs = rect_corners(state.poses[others], p.sizes[others, 0], p.sizes[others, 1])
+            depth = overlap_depth(shapes[:, None], obs[None])
+            out += np.maximum(depth + self.checker.config.box_clearance, 0.0).sum()
+        return total + cfg.penalty * float(out)
+
+    def _refine(
+        self, state: WorldState, box: int, z0: FloatArray, k: float, m: float, q: float
+    ) -> tuple[FloatArray, float]:
+        """Nelder-Mead from ``z0`` with the discrete choices fixed; returns the best point and its penalised cost."""
+        scale = np.array([0.2, 0.2, 0.3])
+        simplex = np.vstack([z0, z0 + np.diag(scale)])
+        res = minimize(
+            lambda v: self._penalised_cost(state, box, v, k, m, q),
+            z0,
+            method="Nelder-Mead",
+            options={"maxiter": self.config.max_iter, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-4},
+        )
+        z = np.array(res.x, dtype=float)
+        z[2] = float(wrap_angle(z[2]))
+        return z, float(res.fun)
+
+    # ----------------------------------------------------------------------------------------------- acceptance
+
+    def _pushes(self, state: WorldState, box: int, opts: _Options) -> tuple[PushBatch, PushBatch]:
+        p = self.problem
+        n = len(opts.z)
+        k = opts.k.astype(np.int64)
+        f = (k + opts.m.astype(np.int64)) % 4
+        start = np.broadcast_to(state.poses[box], (n, 3))
+        first = make_pushes(p, np.full(n, box), k, start, opts.z, opts.z[:, 2])
+        inter = first.box_end
+        h3 = wrap_angle(p.goals[box, 2] + opts.q * HALF_PI)
+        # The final push starts on face f of the box at its intermediate heading (box yaw = phi - k pi/2).
+        final = make_pushes(p, np.full(n, box), f, inter, np.broadcast_to(p.goals[box], (n, 3)), h3)
+        return first, final
+
+    def _verified(self, state: WorldState, box: int, opts: _Options) -> BoolArray:
+        first, final = self._pushes(state, box, opts)
+        both = concat_pushes([first, final])
+        ignore = np.zeros((len(both), self.problem.n), dtype=bool)
+        ignore[:, box] = True
+        free = self.checker.check(both, state.poses, ignore).free()
+        n = len(opts.z)
+        return np.asarray(free[:n] & free[n:])
+
+    def _accept(self, state: WorldState, box: int, options: _Options) -> tuple[Prerelocation, ...]:
+        cfg = self.config
+        verified = _Options(*(np.zeros((0, 3)) if i == 0 else np.zeros(0) for i in range(5)))
+        for lo in range(0, len(options.z), cfg.n_check):
+            sl = slice(lo, lo + cfg.n_check)
+            part = _Options(options.z[sl], options.k[sl], options.m[sl], options.q[sl], options.cost[sl])
+            ok = self._verified(state, box, part)
+            if ok.any():
+                verified = _Options(part.z[ok], part.k[ok], part.m[ok], part.q[ok], part.cost[ok])
+                break
+        if not len(verified.z):
+            return ()
+        if self.mode == "seeded" and cfg.n_refine > 0:
+            verified = self._refined(state, box, verified)
+        return self._with_reapproach(state, box, verified)
+
+    def _refined(self, state: WorldState, box: int, opts: _Options) -> _Options:
+        """Refine the best verified candidates locally; keep a refined point only if it verifies and is cheaper."""
+        rows = [(opts.z[i], opts.k[i], opts.m[i], opts.q[i], opts.cost[i]) for i in range(len(opts.z))]
+        for i in range(min(self.config.n_refine, len(rows))):
+            z, k, m, q, cost = rows[i]
+            zr, _ = self._refine(state, box, z, float(k), float(m), float(q))
+            cand = _Options(zr[None], np.array([k]), np.array([m]), np.array([q]), np.zeros(1))
+            c, long = self._evaluate(state, box, cand.z, cand.k, cand.m, cand.q)
+            if bool(long[0]) and float(c[0]) < cost - 1e-9 and bool(self._verified(state, box, cand)[0]):
+                rows.append((zr, k, m, q, float(c[0])))
+        rows.sort(key=lambda r: float(r[4]))
+        return _Options(
+            np.array([r[0] for r in rows]),
+            np.array([r[1] for r in rows]),
+            np.array([r[2] for r in rows]),
+            np.array([r[3] for r in rows]),
+            np.array([r[4] for r in rows]),
+        )
+
+    def _with_reapproach(self, state: WorldState, box: int, opts: _Options) -> tuple[Prerelocation, ...]:
+        first, final = self._pushes(state, box, opts)
+        out: list[Prerelocation] = []
+        for i in range(len(opts.z)):
+            a, b = first.push(i), final.push(i)
+            regrasp = int(opts.m[i]) % 4 != 0
+            if regrasp:
+                after = state.moved(box, a.box_end, a.robot_end)
+                if isinstance(self.transits.approach(after, a.robot_end, b), str):
+                    continue
+            out.append(Prerelocation(a, b, a.length + b.length, regrasp))
+            if len(out) >= self.config.n_keep:
+                break
+        return tuple(out)

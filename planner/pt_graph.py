@@ -1,0 +1,334 @@
+"""The push-traversability (PT) graph of one world state, and the rearrangement candidates it yields (DESIGN 5.4).
+
+Vertices (per undelivered box ``i``): ``("s", j, k)`` is a box at box ``j``'s current pose pushed in direction
+``theta_j + k pi/2``; ``("g", i, q)`` is box ``i`` at its goal, arriving with the robot heading
+``goal_yaw_i + q pi/2``; ``("z", i, r)`` is the ``r``-th prerelocation pose found for box ``i``. Arriving at a
+vertex and leaving it keep the robot heading, so a path through ``("s", j, k)`` is one continuous push of box
+``i`` through ``j``'s place (which must be cleared first).
+
+Edges (weight = pushing length, metres):
+
+* ``("s", i, k) -> ("g", i, q)``: box ``i`` pushed to its goal, swept check with the other boxes in place;
+* ``("s", i, k) -> ("s", j, q)`` and ``("s", j, k) -> ("g", i, q)``: box ``i`` pushed into ``j``'s place and on
+  to its goal, checked without ``j``; the estimated cost of clearing ``j`` (DESIGN 5.6) is added;
+* ``("s", i, k) -> ("z", i, r) -> ("g", i, q)``: a prerelocation (DESIGN 5.5), when the direct push fails or is
+  not a long-path case.
+
+An edge whose swept check hits at most ``max_blockers`` undelivered boxes (and no wall) is kept with those boxes as
+blockers and their clearing estimates added; its candidate clears them first. Each box is one networkx
+``DiGraph``; a multi-source Dijkstra from its start vertices (so a path never passes its own other start vertices)
+to its goal vertices gives its rearrangement candidate and cost.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import networkx as nx
+import numpy as np
+
+from planner.blocking import BlockerConfig, clear_estimate
+from planner.prerelocation import Prerelocation, PrerelocationPlanner
+from planner.push_pose import HALF_PI, arrival_headings
+from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
+from planner.world import Problem, WorldState
+from relopush_env.errors import ConfigError
+
+Vertex = tuple[str, int, int]
+CandidateKind = Literal["direct", "via", "prerelocation"]
+LegRole = Literal["delivery", "prerelocation"]
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    """PT-graph settings.
+
+    Attributes:
+        via_boxes: Add the edges through other boxes' places (box-to-box edges).
+        max_blockers: Boxes an edge's swept check may hit and still be kept (they are cleared first).
+        prerelocate_loops: Also look for prerelocations when the best direct push is free but not a long-path
+            case (a loop); otherwise only when no direct push is free.
+    """
+
+    via_boxes: bool = True
+    max_blockers: int = 1
+    prerelocate_loops: bool = True
+
+    def __post_init__(self) -> None:
+        if self.max_blockers < 0:
+            raise ConfigError(f"graph.max_blockers must be >= 0, got {self.max_blockers!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class Leg:
+    """Pushes of the box being rearranged without letting go, one plan step.
+
+    Attributes:
+        pushes: Consecutive pushes (each starts where the previous ends).
+        role: ``delivery`` if the leg ends at the box's goal, else ``prerelocation``.
+        approach: Whether the robot must transit to the first push's pre-push pose before this leg.
+    """
+
+    pushes: tuple[Push, ...]
+    role: LegRole
+    approach: bool
+
+    @property
+    def length(self) -> float:
+        """Pushing length, metres."""
+        return float(sum(p.length for p in self.pushes))
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """One way to rearrange one box next.
+
+    Attributes:
+        box: The box.
+        cost: Pushing length plus clearing estimates, metres.
+        legs: The legs in order.
+        blockers: Boxes to clear out of the way first, in order.
+        kind: ``direct``, ``via`` (through other boxes' places) or ``prerelocation``.
+    """
+
+    box: int
+    cost: float
+    legs: tuple[Leg, ...]
+    blockers: tuple[int, ...]
+    kind: CandidateKind
+
+
+@dataclass(frozen=True, eq=False)
+class PTGraph:
+    """The PT-graph of one state: one DiGraph per undelivered box and the candidates, cheapest first.
+
+    Attributes:
+        state: The world state the graph was built for.
+        graphs: Per undelivered box, its graph.
+        candidates: Every box's best candidate, sorted by (cost, box index).
+        unreachable: Boxes with no candidate.
+    """
+
+    state: WorldState
+    graphs: dict[int, nx.DiGraph]
+    candidates: tuple[Candidate, ...]
+    unreachable: tuple[int, ...] = field(default=())
+
+
+@dataclass(frozen=True, eq=False)
+class _Rows:
+    """Edge rows: the pushes and their vertices."""
+
+    pushes: PushBatch
+    source: list[Vertex]
+    target: list[Vertex]
+    via: list[int]  # the box whose place the edge enters or leaves, or -1
+
+
+class PTGraphBuilder:
+    """Builds PT-graphs for the states of one planning call (sharing the push checks and prerelocations)."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        checker: PushChecker,
+        prerelocations: PrerelocationPlanner,
+        graph: GraphConfig,
+        blockers: BlockerConfig,
+    ) -> None:
+        """Bind the shared caches and settings."""
+        self.problem = problem
+        self.checker = checker
+        self.prerelocations = prerelocations
+        self.graph = graph
+        self.blockers = blockers
+        self._clear: dict[tuple[bytes, int], float] = {}
+        self._prereloc: dict[tuple[bytes, int], tuple[Prerelocation, ...]] = {}
+        self._prereloc_by_pose: dict[tuple[bytes, int], tuple[Prerelocation, ...]] = {}
+
+    # ----------------------------------------------------------------------------------------------- rows
+
+    def _quarter(self, heading: np.ndarray, yaw: float) -> np.ndarray:
+        """Index ``q`` of headings ``yaw + q pi/2``."""
+        return np.asarray(np.round((heading - yaw) / HALF_PI).astype(np.int64) % 4)
+
+    def _rows(self, state: WorldState) -> _Rows:
+        p = self.problem
+        und = state.undelivered
+        box: list[int] = []
+        side: list[int] = []
+        start: list[np.ndarray] = []
+        target: list[np.ndarray] = []
+        arrival: list[float] = []
+        src: list[Vertex] = []
+        dst: list[Vertex] = []
+        via: list[int] = []
+
+        def add(i: int, k: int, u: int, pose: np.ndarray, target_box: int, tgt: np.ndarray) -> None:
+            # Rows pushing box i from side k at place u to tgt (its goal if target_box is -1, else the place of
+            # target_box), one per arrival heading.
+            for h in arrival_headings(tgt[2], k, float(p.symmetry[i])):
+                box.append(i)
+                side.append(k)
+                start.append(pose)
+                target.append(tgt)
+                arrival.append(float(h))
+                src.append(("s", u, k))
+                q = int(self._quarter(np.array(h), float(tgt[2])))
+                dst.append(("g", i, q) if target_box < 0 else ("s", target_box, q))
+                via.append(target_box if target_box >= 0 else (u if u != i else -1))
+
+        for i in und:
+            for k in range(4):
+                add(i, k, i, state.poses[i], -1, p.goals[i])
+            if not self.graph.via_boxes:
+                continue
+            for j in und:
+                if j == i or not np.allclose(p.sizes[i], p.sizes[j]):
+                    continue
+                for k in range(4):
+                    add(i, k, i, state.poses[i], j, state.poses[j])
+                    add(i, k, j, state.poses[j], -1, p.goals[i])
+        batch = make_pushes(p, box, side, np.array(start), np.array(target), arrival)
+        return _Rows(batch, src, dst, via)
+
+    # ----------------------------------------------------------------------------------------------- costs
+
+    def clearing_cost(self, state: WorldState, box: int) -> float:
+        """Estimated pushing length to clear ``box`` out of the way in ``state`` (cached)."""
+        key = (state.poses.tobytes(), box)
+        c = self._clear.get(key)
+        if c is None:
+            c = clear_estimate(self.problem, state, box, self.checker, self.blockers)
+            self._clear[key] = c
+        return c
+
+    def prerelocations_of(self, state: WorldState, box: int) -> tuple[Prerelocation, ...]:
+        """Verified prerelocations of ``box`` in ``state``.
+
+        Found once per box pose: in a later state (other boxes moved) the earlier ones whose pushes still pass
+        the swept checks are reused, and the search runs again only when none does (a box that moved away can
+        make a cheaper one possible; the reuse trades that for speed, DESIGN 5.7 "lazy feasibility checks").
+        """
+        key = (state.poses.tobytes(), box)
+        found = self._prereloc.get(key)
+        if found is not None:
+            return found
+        pose_key = (state.poses[box].tobytes(), box)
+        earlier = self._prereloc_by_pose.get(pose_key, ())
+        if earlier and self.prerelocations.config.reuse:
+            pushes = batch_of([p for pre in earlier for p in (pre.first, pre.final)])
+            ignore = np.zeros((len(pushes), self.problem.n), dtype=bool)
+            ignore[:, box] = True
+            free = self.checker.check(pushes, state.poses, ignore).free().reshape(-1, 2).all(axis=1)
+            found = tuple(pre for pre, ok in zip(earlier, free.tolist(), strict=True) if ok)
+        if not found:
+            found = self.prerelocations.find(state, box)
+            self._prereloc_by_pose[pose_key] = found
+        self._prereloc[key] = found
+        return found
+
+    # ----------------------------------------------------------------------------------------------- build
+
+    def build(self, state: WorldState, deadline: Callable[[], None] | None = None) -> PTGraph:
+        """The PT-graph of ``state`` and its candidates.
+
+        Args:
+            state: The world state.
+            deadline: Called between boxes; raises to stop (the search's time budget).
+        """
+        p = self.problem
+        und = state.undelivered
+        rows = self._rows(state)
+        P = len(rows.pushes)
+        ignore = np.zeros((P, p.n), dtype=bool)
+        ignore[np.arange(P), rows.pushes.box] = True
+        has_via = np.array(rows.via) >= 0
+        ignore[np.flatnonzero(has_via), np.array(rows.via)[has_via]] = True
+        res = self.checker.check(rows.pushes, state.poses, ignore)
+        long = rows.pushes.long_path()
+        delivered = np.array(state.delivered)
+        n_hits = res.hits.sum(axis=1)
+        usable = ~res.wall & (n_hits <= self.graph.max_blockers) & ~(res.hits & delivered[None, :]).any(axis=1)
+
+        graphs: dict[int, nx.DiGraph] = {}
+        for i in und:
+            g = nx.DiGraph()
+            g.add_nodes_from([("s", i, k) for k in range(4)])
+            graphs[i] = g
+        # Best free direct push per box (weight, long-path), which decides whether to look for prerelocations.
+        best_direct: dict[int, tuple[float, bool]] = {}
+        for r in np.flatnonzero(usable):
+            i = int(rows.pushes.box[r])
+            blockers = tuple(int(b) for b in np.flatnonzero(res.hits[r]))
+            extra = [rows.via[r]] if rows.target[r][0] == "s" else []
+            clear = [self.clearing_cost(state, b) for b in (*blockers, *extra)]
+            if any(math.isinf(c) for c in clear):
+                continue
+            weight = float(rows.pushes.lengths[r]) + sum(clear)
+            if rows.via[r] < 0 and not blockers and (i not in best_direct or weight < best_direct[i][0]):
+                best_direct[i] = (weight, bool(long[r]))
+            u, v = rows.source[r], rows.target[r]
+            old = graphs[i].get_edge_data(u, v)
+            if old is None or weight < old["weight"]:
+                graphs[i].add_edge(u, v, weight=weight, push=rows.pushes.push(int(r)), blockers=blockers)
+
+        for i in und:
+            if deadline is not None:
+                deadline()
+            direct = best_direct.get(i)
+            if direct is not None and (direct[1] or not self.graph.prerelocate_loops):
+                continue
+            g = graphs[i]
+            for idx, pre in enumerate(self.prerelocations_of(state, i)):
+                z: Vertex = ("z", i, idx)
+                g.add_edge(("s", i, pre.first.side), z, weight=pre.first.length, push=pre.first, blockers=())
+                q = int(self._quarter(np.array(pre.final.robot_end[2]), float(p.goals[i, 2])))
+                g.add_edge(z, ("g", i, q), weight=pre.final.length, push=pre.final, blockers=(), regrasp=pre.regrasp)
+
+        candidates: list[Candidate] = []
+        unreachable: list[int] = []
+        for i in und:
+            cand = self._best(graphs[i], i)
+            if cand is None:
+                unreachable.append(i)
+            else:
+                candidates.append(cand)
+        candidates.sort(key=lambda c: (c.cost, c.box))
+        return PTGraph(state, graphs, tuple(candidates), tuple(unreachable))
+
+    def _best(self, g: nx.DiGraph, box: int) -> Candidate | None:
+        targets = [v for v in g.nodes if v[0] == "g"]
+        if not targets:
+            return None
+        sources = [("s", box, k) for k in range(4)]
+        dist, paths = nx.multi_source_dijkstra(g, sources, weight="weight")
+        reached = [(dist[t], t) for t in targets if t in dist]
+        if not reached:
+            return None
+        cost, t = min(reached)
+        path = paths[t]
+        edges = [g.edges[u, v] for u, v in itertools.pairwise(path)]
+        blockers: list[int] = []
+        for v, e in zip(path[1:], edges, strict=True):
+            for b in e["blockers"]:
+                if b not in blockers:
+                    blockers.append(b)
+            if v[0] == "s" and v[1] not in blockers:
+                blockers.append(v[1])
+        legs: tuple[Leg, ...]
+        if any(v[0] == "z" for v in path):
+            first, final = edges[0]["push"], edges[1]["push"]
+            legs = (
+                Leg((first,), "prerelocation", True),
+                Leg((final,), "delivery", bool(edges[1].get("regrasp", True))),
+            )
+            kind: CandidateKind = "prerelocation"
+        else:
+            legs = (Leg(tuple(e["push"] for e in edges), "delivery", True),)
+            kind = "via" if len(edges) > 1 else "direct"
+        return Candidate(box, float(cost), legs, tuple(blockers), kind)

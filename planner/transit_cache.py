@@ -1,0 +1,91 @@
+"""Transit queries of one planning call, cached per world state and query (DESIGN 5.3, 5.7).
+
+The search asks for the same robot motions many times (a candidate tried again after backtracking, the
+re-approach of a prerelocation verified when the prerelocation is found and used again when it is executed), and
+builds one configuration-space lookup per world state. This cache keeps both for the duration of one plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planner.push_pose import robot_behind
+from planner.pushing import Push
+from planner.transit import TransitConfig, TransitResult, TransitWorld, plan_transit
+from planner.world import Problem, WorldState
+from relopush_env.geometry import FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class Approach:
+    """A transit that ends in contact with a box, ready to push.
+
+    Attributes:
+        path: ``(M, 4)`` rows ``[x, y, yaw, dir]`` from the robot's pose to the contact pose; the last samples
+            are the straight approach from the pre-push pose.
+        length: Driven length, metres.
+        n_expanded: Transit search expansions spent.
+    """
+
+    path: FloatArray
+    length: float
+    n_expanded: int
+
+
+class TransitCache:
+    """Transit worlds per world state and transit results per query, for one planning call."""
+
+    def __init__(self, problem: Problem, config: TransitConfig) -> None:
+        """Create empty caches for ``problem``."""
+        self.problem = problem
+        self.config = config
+        self._worlds: dict[bytes, TransitWorld] = {}
+        self._results: dict[bytes, TransitResult] = {}
+        self.n_queries = 0
+        self.n_expanded = 0
+
+    def world(self, state: WorldState) -> TransitWorld:
+        """The transit world of a state: every box an obstacle at its current pose."""
+        key = state.poses.tobytes()
+        w = self._worlds.get(key)
+        if w is None:
+            obstacles = state.obstacles(self.problem).corners
+            w = TransitWorld(self.problem.bounds, obstacles, self.problem.spec, self.config)
+            self._worlds[key] = w
+        return w
+
+    def plan(self, state: WorldState, start: ArrayLike, goal: ArrayLike) -> TransitResult:
+        """A transit from ``start`` to ``goal`` among the boxes of ``state`` (cached)."""
+        s = np.asarray(start, dtype=float)
+        g = np.asarray(goal, dtype=float)
+        key = state.poses.tobytes() + s.tobytes() + g.tobytes()
+        hit = self._results.get(key)
+        if hit is not None:
+            return hit
+        res = plan_transit(self.world(state), s, g)
+        self.n_queries += 1
+        self.n_expanded += res.n_expanded
+        self._results[key] = res
+        return res
+
+    def approach(self, state: WorldState, start: ArrayLike, push: Push) -> Approach | str:
+        """Transit from ``start`` to the pre-push pose of ``push``, then straight to its contact pose.
+
+        Returns:
+            The approach, or the reason it failed.
+        """
+        contact = push.robot_start
+        prepush = robot_behind(push.box_start, contact[2], push.offset + self.problem.spec.prepush_gap)
+        world = self.world(state)
+        if not bool(world.is_free(contact[None])[0]):
+            return "the contact pose is in collision"
+        res = self.plan(state, start, prepush)
+        if res.path is None:
+            return f"transit to the pre-push pose failed: {res.reason}"
+        tail = np.array([[*contact, 1.0]])
+        path = np.concatenate([res.path, tail], axis=0)
+        gap = float(np.hypot(*(contact[:2] - prepush[:2])))
+        return Approach(path, res.length_m + gap, res.n_expanded)
