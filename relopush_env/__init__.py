@@ -7,3 +7,18 @@ heavy is imported until an environment is made) and imports no torch.
 from __future__ import annotations
 
 __version__ = "0.1.0"
+
+
+def _register() -> None:
+    from gymnasium.envs.registration import register, registry
+
+    envs = (
+        ("relopush/Push-v0", "relopush_env.envs.push:PushEnv", 3000),
+        ("relopush/PushOne-v0", "relopush_env.envs.push_one:PushOneEnv", 50),
+    )
+    for env_id, entry_point, max_steps in envs:
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+
+
+_register()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Sequence
+from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, cast
 
@@ -302,4 +303,192 @@ def save_plan_picture(scenario: Scenario, plan_like: PlanLike, path: str | Path,
         ok = getattr(plan_like, "success", True)
         title = f"{scenario.name}: {planner}, {len(plan_like.steps)} steps" + ("" if ok else " (failed)")
     ax.set_title(title, fontsize=9)
+    return save_figure(fig, path)
+
+
+# --------------------------------------------------------------------------------------------------- frames
+# Environment frames are rasterised with PIL (a few milliseconds per frame, no figure per frame); they follow the
+# look of the matplotlib scenario picture: same box colours, dashed goals, push-side ticks, grey robot with a thick
+# bumper and a white heading arrow.
+
+
+def _blend(colour: str, alpha: float) -> tuple[int, int, int]:
+    """An RGB colour ``#rrggbb`` blended with alpha over a white background."""
+    rgb = (int(colour[1:3], 16), int(colour[3:5], 16), int(colour[5:7], 16))
+    r, g, b = (round(alpha * c + (1.0 - alpha) * 255.0) for c in rgb)
+    return r, g, b
+
+
+@cache
+def _frame_font(size: int) -> Any:
+    from PIL import ImageFont
+
+    return ImageFont.load_default(size=size)
+
+
+def render_frame(
+    scenario: Scenario,
+    robot_pose: ArrayLike | None = None,
+    box_poses: ArrayLike | None = None,
+    scale: float = 100.0,
+    labels: bool = True,
+) -> np.ndarray:
+    """Rasterise a world state: workspace, goals (dashed), boxes with push-side ticks, the robot.
+
+    Args:
+        scenario: The scenario (workspace, box sizes and ids, goals, robot specification).
+        robot_pose: Rear-axle pose ``(3,)`` (default: the scenario's start).
+        box_poses: Box poses ``(n, 3)`` (default: the scenario's).
+        scale: Pixels per metre.
+        labels: Whether to write the box ids.
+
+    Returns:
+        An RGB image ``(H, W, 3)`` of ``uint8``, north up; the workspace plus a 5 % margin.
+    """
+    from PIL import Image, ImageDraw
+
+    ws = scenario.workspace
+    pad = 0.05 * max(ws.width, ws.height)
+    width = round((ws.width + 2 * pad) * scale)
+    height = round((ws.height + 2 * pad) * scale)
+    ox, oy = ws.x_min - pad, ws.y_max + pad
+
+    def px(points: ArrayLike) -> list[tuple[float, float]]:
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        return [((x - ox) * scale, (oy - y) * scale) for x, y in p]
+
+    image = Image.new("RGB", (width, height), (255, 255, 255))
+    draw = ImageDraw.Draw(image)
+    lw = max(1, round(0.018 * scale))
+    draw.polygon(px([[ws.x_min, ws.y_min], [ws.x_max, ws.y_min], [ws.x_max, ws.y_max], [ws.x_min, ws.y_max]]),
+                 outline=(0, 0, 0), width=max(2, round(0.025 * scale)))  # fmt: skip
+    poses = scenario.box_poses() if box_poses is None else np.asarray(box_poses, dtype=float)
+    font = _frame_font(max(6, round(0.07 * scale))) if labels else None
+    dash = 0.03
+    for i, (box, goal) in enumerate(zip(scenario.objects, scenario.goals, strict=True)):
+        colour = _blend(box_colour(i), 1.0)
+        g = np.asarray(goal.pose, dtype=float)
+        corners = box.corners(g)
+        for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+            n = max(1, int(np.linalg.norm(b - a) / dash))
+            for k in range(0, n, 2):
+                draw.line(px([a + (b - a) * k / n, a + (b - a) * min(k + 1, n) / n]), fill=colour, width=lw)
+        h = box.half_extent(0)
+        draw.line(px([g[:2], g[:2] + h * np.array([math.cos(g[2]), math.sin(g[2])])]), fill=colour, width=lw)
+        if font is not None:
+            draw.text(px([g[0], g[1] - box.size[1]])[0], goal.object, fill=colour, font=font, anchor="mt")
+    for i, box in enumerate(scenario.objects):
+        p = poses[i]
+        draw.polygon(px(box.corners(p)), fill=_blend(box_colour(i), 0.85), outline=(0, 0, 0), width=1)
+        for k in range(4):
+            psi = p[2] + k * 0.5 * math.pi
+            h = box.half_extent(k)
+            c, s = math.cos(psi), math.sin(psi)
+            face = p[:2] - h * np.array([c, s])
+            draw.line(px([face, face + 0.4 * h * np.array([c, s])]), fill=(255, 255, 255), width=lw)
+        if font is not None:
+            draw.text(px(p[:2])[0], box.id, fill=(255, 255, 255), font=font, anchor="mm")
+    spec = scenario.robot_spec
+    r = np.asarray(scenario.robot.pose if robot_pose is None else robot_pose, dtype=float)
+    body = spec.footprint.corners(r)
+    draw.polygon(px(body), fill=_blend(ROBOT_COLOUR, 0.6), outline=(0, 0, 0), width=1)
+    draw.line(px(body[1:3]), fill=(0, 0, 0), width=max(2, round(0.03 * scale)))
+    c, s = math.cos(r[2]), math.sin(r[2])
+    tip = r[:2] + 0.3 * np.array([c, s])
+    head = [tip, tip - 0.06 * np.array([c - 0.5 * s, s + 0.5 * c]), tip - 0.06 * np.array([c + 0.5 * s, s - 0.5 * c])]
+    draw.line(px([r[:2], tip]), fill=(255, 255, 255), width=lw)
+    draw.polygon(px(head), fill=(255, 255, 255))
+    dot = px(r[:2])[0]
+    rad = max(1.5, 0.015 * scale)
+    draw.ellipse([dot[0] - rad, dot[1] - rad, dot[0] + rad, dot[1] + rad], fill=(255, 255, 255))
+    return np.asarray(image, dtype=np.uint8)
+
+
+class FrameWindow:
+    """A window that shows frames (``render_mode="human"``), through matplotlib's interactive backend.
+
+    Raises:
+        RelopushError: When opened without a display (matplotlib's backend is non-interactive).
+    """
+
+    def __init__(self, title: str = "relopush", fps: float = 10.0) -> None:
+        import matplotlib.pyplot as plt
+
+        from relopush_env.errors import RelopushError
+
+        backend = plt.get_backend().lower()
+        if backend in ("agg", "pdf", "ps", "svg", "cairo", "pgf", "template"):
+            raise RelopushError(
+                f"render_mode='human' needs a display, but matplotlib's backend is {backend!r}; use "
+                "render_mode='rgb_array' (or set MPLBACKEND=TkAgg with a display)"
+            )
+        self._plt = plt
+        self._fig = plt.figure(title)
+        self._ax = self._fig.add_axes((0.0, 0.0, 1.0, 1.0))
+        self._ax.set_axis_off()
+        self._image: Any = None
+        self._pause = 1.0 / fps
+
+    def show(self, frame: np.ndarray) -> None:
+        """Display a frame and let the window process its events for one frame period."""
+        if self._image is None or self._image.get_array().shape != frame.shape:
+            self._ax.clear()
+            self._ax.set_axis_off()
+            self._image = self._ax.imshow(frame, interpolation="nearest")
+        else:
+            self._image.set_data(frame)
+        self._plt.pause(self._pause)
+
+    def close(self) -> None:
+        """Close the window."""
+        self._plt.close(self._fig)
+
+
+def save_curve_picture(
+    x: ArrayLike, y: ArrayLike, path: str | Path, xlabel: str, ylabel: str, title: str | None = None
+) -> Path:
+    """Draw one curve (e.g. a success rate over training steps) and write it to ``path``, atomically."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.0, 3.2), dpi=110)
+    ax = fig.add_subplot(1, 1, 1)
+    ax.plot(np.asarray(x, dtype=float), np.asarray(y, dtype=float), "o-", color=BOX_COLOURS[0], ms=3)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return save_figure(fig, path)
+
+
+# --------------------------------------------------------------------------------------------------- benchmarks
+
+#: A benchmark aggregate to draw: (family, planner, success rate in [0, 1], median planning time s, mean push m).
+BenchBar = tuple[str, str, float, float, float]
+
+
+def save_bench_picture(bars: list[BenchBar], path: str | Path) -> Path:
+    """Grouped bars per family and planner: success rate, median planning time (log scale), mean push length."""
+    from matplotlib.figure import Figure
+
+    families = list(dict.fromkeys(b[0] for b in bars))
+    planners = list(dict.fromkeys(b[1] for b in bars))
+    values = {(b[0], b[1]): b[2:] for b in bars}
+    fig = Figure(figsize=(max(6.0, 1.3 * len(families) + 3.0), 8.0), dpi=110)
+    axes = fig.subplots(3, 1, sharex=True)
+    width = 0.8 / max(1, len(planners))
+    x = np.arange(len(families), dtype=float)
+    titles = ("success rate", "median planning time of successes [s]", "mean pushing length of successes [m]")
+    for row, (ax, title) in enumerate(zip(axes, titles, strict=True)):
+        for j, planner in enumerate(planners):
+            ys = [values.get((f, planner), (math.nan,) * 3)[row] for f in families]
+            ax.bar(x + (j - (len(planners) - 1) / 2) * width, ys, width, label=planner, color=box_colour(j))
+        ax.set_title(title, fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].set_ylim(0.0, 1.05)
+    if any(b[3] > 0 for b in bars):
+        axes[1].set_yscale("log")
+    axes[0].legend(fontsize=7, ncol=min(5, len(planners)), loc="lower left")
+    axes[-1].set_xticks(x, families)
+    fig.tight_layout()
     return save_figure(fig, path)

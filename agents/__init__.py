@@ -1,0 +1,1 @@
+"""Agents of relopush: the planner as an expert, learned models and reinforcement learning helpers."""

@@ -1,0 +1,303 @@
+"""Reinforcement learning on the push environments with stable-baselines3: SAC with hindsight experience replay.
+
+The goal-conditioned environments (``relopush/PushOne-v0``, ``relopush/Push-v0``) expose ``compute_reward``, so
+SB3's :class:`~stable_baselines3.HerReplayBuffer` relabels goals from the stored transitions. The helpers here
+build the agent from a :class:`SacHerConfig`, evaluate the success rate of a policy on fixed seeds, and train with
+a success-rate curve written as CSV and PNG. Torch and SB3 are imported lazily (the ``rl`` extra).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from relopush_env.errors import ConfigError, RelopushError
+from relopush_env.files import atomic_write_bytes, atomic_write_text
+
+GoalStrategy = Literal["future", "final", "episode"]
+
+
+@dataclass(frozen=True)
+class SacHerConfig:
+    """Settings of SAC + HER training (defaults: ``relopush/PushOne-v0`` on one CPU core in about 20 minutes).
+
+    Attributes:
+        env_id: Registered environment id.
+        env_kwargs: Keyword arguments of ``gymnasium.make`` (JSON-able).
+        total_steps: Environment steps of training.
+        learning_starts: Random-action steps before the first gradient step.
+        batch_size: Transitions per gradient step.
+        buffer_size: Replay buffer capacity, transitions.
+        learning_rate: Adam step size of actor, critics and entropy coefficient.
+        gamma: Discount factor.
+        tau: Target network soft-update rate.
+        net_arch: Hidden layer widths of the actor and the critics.
+        n_sampled_goal: Relabelled goals per real transition.
+        goal_selection_strategy: HER strategy.
+        train_freq: Environment steps between updates.
+        gradient_steps: Gradient steps per update.
+        eval_every: Training steps between success-rate evaluations.
+        eval_episodes: Episodes per evaluation (seeds ``eval_seed .. eval_seed + eval_episodes - 1``).
+        eval_seed: First evaluation seed.
+        seed: Seed of the agent and of the training environment.
+        threads: Torch CPU threads.
+    """
+
+    env_id: str = "relopush/PushOne-v0"
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    total_steps: int = 60_000
+    learning_starts: int = 1_000
+    batch_size: int = 256
+    buffer_size: int = 200_000
+    learning_rate: float = 1e-3
+    gamma: float = 0.95
+    tau: float = 0.05
+    net_arch: tuple[int, ...] = (256, 256)
+    n_sampled_goal: int = 4
+    goal_selection_strategy: GoalStrategy = "future"
+    train_freq: int = 1
+    gradient_steps: int = 1
+    eval_every: int = 5_000
+    eval_episodes: int = 50
+    eval_seed: int = 1_000_000
+    seed: int = 0
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        positive = ("total_steps", "batch_size", "buffer_size", "train_freq", "gradient_steps", "eval_every",
+                    "eval_episodes", "threads")  # fmt: skip
+        for key in positive:
+            if getattr(self, key) < 1:
+                raise ConfigError(f"sac_her: {key} must be >= 1, got {getattr(self, key)!r}")
+        if self.learning_starts < 0:
+            raise ConfigError(f"sac_her: learning_starts must be >= 0, got {self.learning_starts!r}")
+        if not 0.0 < self.gamma <= 1.0:
+            raise ConfigError(f"sac_her: gamma must be in (0, 1], got {self.gamma!r}")
+        if not 0.0 < self.tau <= 1.0:
+            raise ConfigError(f"sac_her: tau must be in (0, 1], got {self.tau!r}")
+        if not self.learning_rate > 0.0:
+            raise ConfigError(f"sac_her: learning_rate must be > 0, got {self.learning_rate!r}")
+        if not self.net_arch or min(self.net_arch) < 1:
+            raise ConfigError(f"sac_her: net_arch must list positive widths, got {list(self.net_arch)}")
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Result of evaluating a policy on fixed seeds.
+
+    Attributes:
+        success_rate: Fraction of episodes that ended with ``info["is_success"]``.
+        mean_return: Mean undiscounted return.
+        mean_length: Mean episode length, steps.
+        episodes: Episodes run.
+    """
+
+    success_rate: float
+    mean_return: float
+    mean_length: float
+    episodes: int
+
+
+@dataclass(frozen=True)
+class CurvePoint:
+    """One point of a training curve: the evaluation after ``steps`` training steps, at ``wall_s`` seconds."""
+
+    steps: int
+    wall_s: float
+    evaluation: Evaluation
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What :func:`train_sac_her` produced: the curve, and the files written (``None`` without an output folder)."""
+
+    curve: tuple[CurvePoint, ...]
+    model_path: Path | None
+    curve_csv: Path | None
+    curve_png: Path | None
+
+
+def _require_sb3() -> Any:
+    try:
+        import stable_baselines3
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        raise RelopushError(
+            f"reinforcement learning needs the 'rl' extra (pip install 'relopush[rl]'): {exc}"
+        ) from None
+    return stable_baselines3
+
+
+def make_sac_her(env: Any, config: SacHerConfig) -> Any:
+    """A SAC agent with a HER replay buffer on a goal-conditioned environment (``MultiInputPolicy``).
+
+    Args:
+        env: A Gymnasium environment or an SB3 vectorised environment.
+        config: Training settings.
+    """
+    sb3 = _require_sb3()
+    import torch
+
+    torch.set_num_threads(config.threads)
+    return sb3.SAC(
+        "MultiInputPolicy",
+        env,
+        replay_buffer_class=sb3.HerReplayBuffer,
+        replay_buffer_kwargs={
+            "n_sampled_goal": config.n_sampled_goal,
+            "goal_selection_strategy": config.goal_selection_strategy,
+        },
+        learning_starts=config.learning_starts,
+        batch_size=config.batch_size,
+        buffer_size=config.buffer_size,
+        learning_rate=config.learning_rate,
+        gamma=config.gamma,
+        tau=config.tau,
+        train_freq=config.train_freq,
+        gradient_steps=config.gradient_steps,
+        policy_kwargs={"net_arch": list(config.net_arch)},
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
+def load_sac_her(
+    path: str | Path, env_id: str = "relopush/PushOne-v0", env_kwargs: Mapping[str, Any] | None = None
+) -> Any:
+    """Load a SAC + HER model saved by :func:`train_sac_her` (HER needs the environment to relabel goals)."""
+    sb3 = _require_sb3()
+    import gymnasium as gym
+
+    import relopush_env  # noqa: F401  (registers the environments)
+
+    return sb3.SAC.load(str(path), env=gym.make(env_id, **dict(env_kwargs or {})), device="cpu")
+
+
+def evaluate_success(
+    policy: Callable[[dict[str, np.ndarray]], np.ndarray],
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    episodes: int = 50,
+    seed: int = 1_000_000,
+) -> Evaluation:
+    """Run a policy for ``episodes`` episodes on seeds ``seed, seed + 1, ...`` and measure its success rate.
+
+    Args:
+        policy: Maps an observation to an action (e.g. ``lambda o: model.predict(o, deterministic=True)[0]``).
+        env_id: Registered environment id.
+        env_kwargs: Keyword arguments of ``gymnasium.make``.
+        episodes: Number of episodes.
+        seed: Seed of the first episode.
+    """
+    import gymnasium as gym
+
+    import relopush_env  # noqa: F401  (registers the environments)
+
+    env = gym.make(env_id, **dict(env_kwargs or {}))
+    successes = 0
+    returns: list[float] = []
+    lengths: list[int] = []
+    try:
+        for i in range(episodes):
+            obs, info = env.reset(seed=seed + i)
+            total, length, done = 0.0, 0, False
+            while not done:
+                obs, reward, terminated, truncated, info = env.step(policy(obs))
+                total += float(reward)
+                length += 1
+                done = terminated or truncated
+            successes += bool(info.get("is_success", False))
+            returns.append(total)
+            lengths.append(length)
+    finally:
+        env.close()
+    return Evaluation(successes / episodes, float(np.mean(returns)), float(np.mean(lengths)), episodes)
+
+
+def train_sac_her(
+    config: SacHerConfig, out_dir: str | Path | None = None, progress: Callable[[CurvePoint], None] | None = None
+) -> TrainResult:
+    """Train SAC + HER, evaluating the deterministic policy every ``eval_every`` steps (and at step 0).
+
+    Args:
+        config: Training settings.
+        out_dir: Folder for ``config.json``, ``curve.csv``, ``curve.png`` and ``model.zip`` (atomic writes);
+            ``None`` writes nothing.
+        progress: Called with every new curve point.
+
+    Returns:
+        The success-rate curve and the files written.
+    """
+    import gymnasium as gym
+
+    import relopush_env  # noqa: F401  (registers the environments)
+
+    _require_sb3()
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    env = gym.make(config.env_id, **dict(config.env_kwargs))
+    env.reset(seed=config.seed)
+    env.action_space.seed(config.seed)
+    model = make_sac_her(env, config)
+    start = time.perf_counter()
+    curve: list[CurvePoint] = []
+
+    def evaluate(steps: int) -> None:
+        ev = evaluate_success(
+            lambda o: model.predict(o, deterministic=True)[0],
+            config.env_id,
+            config.env_kwargs,
+            config.eval_episodes,
+            config.eval_seed,
+        )
+        point = CurvePoint(steps, time.perf_counter() - start, ev)
+        curve.append(point)
+        if progress is not None:
+            progress(point)
+
+    class _Curve(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps % config.eval_every == 0:
+                evaluate(self.num_timesteps)
+            return True
+
+    evaluate(0)
+    model.learn(total_timesteps=config.total_steps, callback=_Curve())
+    if not curve or curve[-1].steps != config.total_steps:
+        evaluate(config.total_steps)
+    env.close()
+    if out_dir is None:
+        return TrainResult(tuple(curve), None, None, None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    settings = {**asdict(config), "env_kwargs": dict(config.env_kwargs), "net_arch": list(config.net_arch)}
+    atomic_write_text(out / "config.json", json.dumps(settings, indent=2) + "\n")
+    csv_path = atomic_write_text(out / "curve.csv", curve_csv(curve))
+    from relopush_env.render import save_curve_picture
+
+    png = save_curve_picture([p.steps for p in curve], [p.evaluation.success_rate for p in curve], out / "curve.png",
+                             "training steps", "success rate", f"SAC + HER on {config.env_id}")  # fmt: skip
+    buf = io.BytesIO()
+    model.save(buf)
+    model_path = atomic_write_bytes(out / "model.zip", buf.getvalue())
+    return TrainResult(tuple(curve), model_path, csv_path, png)
+
+
+def curve_csv(curve: list[CurvePoint] | tuple[CurvePoint, ...]) -> str:
+    """CSV text of a training curve: ``steps, wall_s, success_rate, mean_return, mean_length, episodes``."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["steps", "wall_s", "success_rate", "mean_return", "mean_length", "episodes"])
+    for p in curve:
+        e = p.evaluation
+        w.writerow([p.steps, f"{p.wall_s:.1f}", f"{e.success_rate:.3f}", f"{e.mean_return:.3f}",
+                    f"{e.mean_length:.2f}", e.episodes])  # fmt: skip
+    return buf.getvalue()

@@ -1,0 +1,1 @@
+"""Gymnasium environments of the push world (registered by ``import relopush_env``)."""

@@ -1,0 +1,461 @@
+"""``relopush/Push-v0``: goal-conditioned multi-box pushing with a car-like robot in the Pymunk push world.
+
+The environment class is :class:`PushEnv`; its settings are a :class:`PushEnvConfig` loaded from
+``configs/env/push.yaml`` and overridden by the keyword arguments of ``gymnasium.make``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal, SupportsFloat, TypeVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from relopush_env.config import from_mapping, read_yaml_mapping, resolve_config
+from relopush_env.envs.goals import SLOT, encode_goals, failure_flags, goal_errors, slots_at_goal
+from relopush_env.errors import ConfigError, ScenarioError
+from relopush_env.geometry import relative
+from relopush_env.scenario import (
+    GOAL_TOL_XY,
+    GOAL_TOL_YAW,
+    GeneratorConfig,
+    Scenario,
+    generate_scenario,
+    load_scenarios,
+)
+from relopush_env.sim import DriveReport, PushWorld, SimConfig
+
+RewardType = Literal["sparse", "dense"]
+C = TypeVar("C", bound="EnvConfig")
+
+#: Observation values before the box slots: robot x, y, cos, sin, speed, yaw rate; workspace bounds.
+ROBOT_OBS = 10
+#: Observation values per box slot.
+BOX_OBS = 10
+#: Bounds of the observation: coordinates (m; a workspace must lie within), speeds (m/s), angular rates (rad/s).
+POSITION_LIMIT = 100.0
+SPEED_LIMIT = 5.0
+RATE_LIMIT = 20.0
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Settings shared by the push environments.
+
+    Attributes:
+        control_hz: Actions per simulated second; must divide ``sim.physics_hz``.
+        max_boxes: Box slots of the observation and goals (scenarios with fewer boxes are zero-padded).
+        reward_type: ``sparse`` (minus the fraction of boxes not at their goal) or ``dense`` (minus the mean
+            distance to the goals, plus ``dense_yaw_weight`` times the mean orientation error).
+        goal_tol_xy: Centre tolerance of a box at its goal, m.
+        goal_tol_yaw: Orientation tolerance modulo the box symmetry, rad; ``None`` ignores orientation.
+        dense_yaw_weight: Metres of dense reward per radian of orientation error.
+        terminate_on_failure: Whether a failure (the car stopped by a wall or by a jammed box) ends the episode.
+        failure_penalty: Subtracted from the reward of every step with a failure.
+        render_scale: Pixels per metre of rendered frames.
+        sim: Physical parameters of the world.
+    """
+
+    control_hz: float = 10.0
+    max_boxes: int = 16
+    reward_type: RewardType = "sparse"
+    goal_tol_xy: float = GOAL_TOL_XY
+    goal_tol_yaw: float | None = GOAL_TOL_YAW
+    dense_yaw_weight: float = 0.1
+    terminate_on_failure: bool = True
+    failure_penalty: float = 0.0
+    render_scale: float = 100.0
+    sim: SimConfig = field(default_factory=SimConfig)
+
+    def __post_init__(self) -> None:
+        if not self.control_hz > 0.0:
+            raise ConfigError(f"env: control_hz must be > 0, got {self.control_hz!r}")
+        ratio = self.sim.physics_hz / self.control_hz
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ConfigError(f"env: control_hz {self.control_hz!r} must divide sim.physics_hz {self.sim.physics_hz!r}")
+        if self.max_boxes < 1:
+            raise ConfigError(f"env: max_boxes must be >= 1, got {self.max_boxes!r}")
+        if not self.goal_tol_xy > 0.0:
+            raise ConfigError(f"env: goal_tol_xy must be > 0, got {self.goal_tol_xy!r}")
+        if self.goal_tol_yaw is not None and not self.goal_tol_yaw > 0.0:
+            raise ConfigError(f"env: goal_tol_yaw must be > 0 or null, got {self.goal_tol_yaw!r}")
+        for key in ("dense_yaw_weight", "failure_penalty", "render_scale"):
+            if not getattr(self, key) >= 0.0:
+                raise ConfigError(f"env: {key} must be >= 0, got {getattr(self, key)!r}")
+        if not self.render_scale > 0.0:
+            raise ConfigError(f"env: render_scale must be > 0, got {self.render_scale!r}")
+
+
+@dataclass(frozen=True)
+class PushEnvConfig(EnvConfig):
+    """Settings of ``relopush/Push-v0`` (``configs/env/push.yaml``); see :class:`EnvConfig` for the shared ones.
+
+    Attributes:
+        scenario: Where episodes come from: a family (``boss-8``: every reset draws one of its instances), a slice
+            (``boss-8#0:20``), one instance (``boss-8#3``), a scenario or legacy file; ``None`` draws a fresh
+            instance from ``generator`` at every reset.
+        generator: Random instance settings used when ``scenario`` is ``None``.
+    """
+
+    scenario: str | None = "boss-8"
+    generator: GeneratorConfig = field(default_factory=GeneratorConfig)
+
+
+def load_env_config(cls: type[C], name_or_path: str, overrides: Mapping[str, Any]) -> C:
+    """Load an environment configuration from ``configs/env/<name>.yaml`` (or a file) with keyword overrides.
+
+    A mapping given for a key that is a mapping in the file (``sim``, ``generator``) updates it key by key.
+
+    Raises:
+        ConfigError: Unknown key or bad value, naming the key and the value.
+    """
+    path = resolve_config("env", name_or_path)
+    data = read_yaml_mapping(path)
+    for key, value in overrides.items():
+        if isinstance(value, Mapping) and isinstance(data.get(key), Mapping):
+            data[key] = {**data[key], **value}
+        else:
+            data[key] = value
+    where = f"{path}" + (f" with keyword arguments {sorted(overrides)}" if overrides else "")
+    return from_mapping(cls, data, where=where)
+
+
+_P, _V, _W = POSITION_LIMIT, SPEED_LIMIT, RATE_LIMIT
+_ROBOT_HIGH = np.array([_P, _P, 1.0, 1.0, _V, _W, _P, _P, _P, _P])
+_BOX_HIGH = np.array([_P, _P, 1.0, 1.0, 2 * _P, 2 * _P, _V, _V, _W, 1.0])
+_GOAL_HIGH = np.array([_P, _P, 1.0, 1.0, 4.0])
+
+
+class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
+    """Push boxes to their goals with a car-like robot (``relopush/Push-v0``).
+
+    ## Description
+
+    A MuSHR-like car (rear-axle simple-car kinematics, flat front bumper; DESIGN section 2) drives in a walled
+    rectangular workspace of the Pymunk push world (:mod:`relopush_env.sim`) among rectangular boxes that slide on
+    the floor with friction. Every box has a goal pose; the task is to push every box to its goal. Instances come
+    from the published ReloPush-BOSS benchmark families, from files, or from the random generator.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``: ``(a_speed, a_steer)``, clipped to ``[-1, 1]``. The speed is
+    ``a_speed * speed_forward`` for ``a_speed >= 0`` and ``a_speed * speed_reverse`` below (0.35 and 0.30 m/s for
+    the MuSHR specification); the steering angle is ``a_steer * steer_limit_free`` (0.28 rad, turning radius
+    1.01 m), positive to the left. Each action is held for ``1 / control_hz`` seconds (0.1 s). The map and its
+    inverse are :meth:`action_to_command` and :meth:`command_to_action`.
+
+    ## Observation Space
+
+    A ``Dict`` of ``float32`` vectors (metres, radians, seconds; world frame unless said):
+
+    * ``observation`` ``(10 + 10 * max_boxes,)``: robot ``x, y, cos(yaw), sin(yaw)``, speed (m/s) and yaw rate
+      (rad/s) of the last action; workspace ``x_min, y_min, x_max, y_max``; then per box slot ``x, y,
+      cos(k theta), sin(k theta)``, the box centre in the robot frame (``x`` forward, ``y`` left),
+      ``vx, vy, omega``, and a mask (1 for a real box, 0 for padding). ``k`` is the box symmetry order (4 for a
+      square, 2 for a rectangle), so the encoding is the same for poses the box cannot tell apart.
+    * ``achieved_goal`` ``(5 * max_boxes,)``: per slot ``x, y, cos(k theta), sin(k theta), k`` of the box.
+    * ``desired_goal`` ``(5 * max_boxes,)``: the same of its goal.
+
+    Slots beyond the scenario's boxes are zeros (``max_boxes`` = 16 by default).
+
+    ## Rewards
+
+    :meth:`compute_reward` is the only source of reward (``step`` calls it); it is vectorised and works from
+    ``achieved_goal`` and ``desired_goal`` alone (``info={}``), as hindsight relabelling needs. ``sparse``
+    (default): minus the fraction of boxes not at their goal (0 when all are). ``dense``: minus the mean centre
+    distance, minus ``dense_yaw_weight`` times the mean orientation error. A step with a failure (below) has
+    ``failure_penalty`` subtracted (default 0), read from ``info["failure"]``.
+
+    ## Starting State
+
+    The scenario's robot pose and box poses, at rest. With a family or a slice, ``reset`` draws the instance from
+    ``self.np_random``; with ``scenario=None`` it generates one from ``self.np_random``;
+    ``reset(options={"scenario": ...})`` (a target string, a :class:`~relopush_env.scenario.Scenario` or its
+    DESIGN section 3 mapping) sets the instance of that episode.
+
+    ## Episode End
+
+    Termination when every box is at its goal (centre within ``goal_tol_xy`` = 0.03 m, orientation within
+    ``goal_tol_yaw`` = 0.10 rad modulo the box symmetry; ``info["is_success"]``), or, with
+    ``terminate_on_failure`` (default), on a failure: the car was stopped because its footprint would leave the
+    workspace (``robot_wall``), or because it squeezed a box against a wall or other boxes (``jam``); the kind is
+    ``info["stop"]``. With the sparse reward, ending early by a failure forgoes the remaining negative rewards:
+    for RL, pass ``terminate_on_failure=False`` or a ``failure_penalty``. Truncation only by the time limit
+    (``max_episode_steps`` = 3000, 300 s).
+
+    ## Arguments
+
+    ``gymnasium.make("relopush/Push-v0", render_mode=None, config="push", **overrides)``: ``render_mode`` is
+    ``None``, ``"rgb_array"`` (``render()`` returns an ``(H, W, 3)`` uint8 frame) or ``"human"`` (a window);
+    ``config`` names a file of ``configs/env`` or a YAML path; every other keyword overrides a key of
+    :class:`PushEnvConfig` (JSON-able values, e.g. ``scenario="boss-13#7"``, ``scenario=None,
+    generator={"n_boxes": 3}``, ``sim={"floor_friction": 0.5}``). A bad key or value raises
+    :class:`~relopush_env.errors.ConfigError` naming it.
+
+    ``info`` holds ``is_success``, ``failure``, ``stop`` (``""``, ``"robot_wall"`` or ``"jam"``), ``n_at_goal``,
+    ``n_boxes``, contact counts ``bumper_box``, ``body_box``, ``box_wall``, ``box_box`` and the flag
+    ``robot_wall`` of the last action, ``scenario`` (its name) and ``time`` (s). The world itself is
+    ``env.unwrapped.world``; the last drive report, with the contacts by box, ``env.unwrapped.last_report``.
+
+    ## Version History
+
+    * v0: Initial version.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}  # noqa: RUF012
+    config_class: ClassVar[type[EnvConfig]] = PushEnvConfig
+    config_name: ClassVar[str] = "push"
+
+    def __init__(self, render_mode: str | None = None, config: str | EnvConfig | None = None, **overrides: Any):
+        if isinstance(config, EnvConfig):
+            if overrides:
+                raise ConfigError(
+                    f"env: keyword overrides {sorted(overrides)} need a configuration name, not an object"
+                )
+            cfg = config
+        else:
+            cfg = load_env_config(self.config_class, config or self.config_name, overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(
+                f"env: render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
+        self.config = cfg
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": cfg.control_hz}
+        n = cfg.max_boxes
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        obs_high = np.concatenate([_ROBOT_HIGH, np.tile(_BOX_HIGH, n)]).astype(np.float32)
+        goal_high = np.tile(_GOAL_HIGH, n).astype(np.float32)
+        goal_low = -goal_high
+        goal_low[SLOT - 1 :: SLOT] = 0.0
+        self.observation_space = spaces.Dict(  # type: ignore[assignment]
+            {
+                "observation": spaces.Box(-obs_high, obs_high, dtype=np.float32),
+                "achieved_goal": spaces.Box(goal_low, goal_high, dtype=np.float32),
+                "desired_goal": spaces.Box(goal_low, goal_high, dtype=np.float32),
+            }
+        )
+        self._obs_high = obs_high
+        self._dt = 1.0 / cfg.control_hz
+        self._pool = self._load_pool()
+        self._world: PushWorld | None = None
+        self._scenario: Scenario | None = None
+        self._goal_vector = np.zeros(SLOT * n, dtype=np.float32)
+        self._symmetry = np.zeros(0)
+        self.last_report: DriveReport | None = None
+        self._window: Any = None
+
+    # ------------------------------------------------------------------ scenarios
+
+    def _load_pool(self) -> tuple[Scenario, ...]:
+        """The scenarios the configuration names (empty when every reset generates one)."""
+        target = getattr(self.config, "scenario", None)
+        if target is None:
+            return ()
+        pool = tuple(load_scenarios(target))
+        for sc in pool:
+            self._check_scenario(sc)
+        return pool
+
+    def _check_scenario(self, scenario: Scenario) -> Scenario:
+        if len(scenario.objects) > self.config.max_boxes:
+            raise ScenarioError(
+                f"{scenario.name}: {len(scenario.objects)} boxes do not fit in max_boxes={self.config.max_boxes}"
+            )
+        if max(abs(v) for v in scenario.workspace.bounds) > POSITION_LIMIT:
+            raise ScenarioError(
+                f"{scenario.name}: workspace {list(scenario.workspace.bounds)} reaches beyond the observation bound"
+                f" of {POSITION_LIMIT} m"
+            )
+        return scenario.require_valid()
+
+    def _draw_scenario(self) -> Scenario:
+        """The instance of a new episode, drawn from ``self.np_random`` when there is a choice."""
+        if not self._pool:
+            cfg = self.config
+            assert isinstance(cfg, PushEnvConfig)
+            return generate_scenario(self.np_random, cfg.generator, name="generated")
+        if len(self._pool) == 1:
+            return self._pool[0]
+        return self._pool[int(self.np_random.integers(len(self._pool)))]
+
+    def _scenario_option(self, value: Any) -> Scenario:
+        if isinstance(value, Scenario):
+            return value
+        if isinstance(value, Mapping):
+            return Scenario.from_dict(value, where="reset option 'scenario'")
+        if isinstance(value, str):
+            found = load_scenarios(value)
+            return found[0] if len(found) == 1 else found[int(self.np_random.integers(len(found)))]
+        raise ConfigError(
+            f"reset option 'scenario': expected a target string, a Scenario or a mapping, got {type(value).__name__}"
+        )
+
+    # ------------------------------------------------------------------ access
+
+    @property
+    def world(self) -> PushWorld:
+        """The push world of the current episode.
+
+        Raises:
+            gymnasium.error.ResetNeeded: Before the first ``reset``.
+        """
+        if self._world is None:
+            raise gym.error.ResetNeeded("call reset() before using the world")
+        return self._world
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario of the current episode (its start state)."""
+        return self.world.scenario
+
+    def action_to_command(self, action: np.ndarray) -> tuple[float, float]:
+        """Speed (m/s) and steering angle (rad) of a normalised action (clipped to ``[-1, 1]``)."""
+        spec = self.world.spec
+        a = np.clip(np.asarray(action, dtype=float).reshape(2), -1.0, 1.0)
+        speed = float(a[0]) * (spec.speed_forward if a[0] >= 0.0 else spec.speed_reverse)
+        return speed, float(a[1]) * spec.steer_limit_free
+
+    def command_to_action(self, speed: float, steer: float) -> np.ndarray:
+        """The normalised action of a speed (m/s) and steering angle (rad), clipped to the action space."""
+        spec = self.world.spec
+        a_speed = speed / (spec.speed_forward if speed >= 0.0 else spec.speed_reverse)
+        a = np.array([a_speed, steer / spec.steer_limit_free], dtype=np.float32)
+        return np.clip(a, -1.0, 1.0)
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Start an episode (see the class docstring: Starting State)."""
+        super().reset(seed=seed)
+        opts = dict(options or {})
+        unknown = [k for k in opts if k != "scenario"]
+        if unknown:
+            raise ConfigError(f"reset: unknown option {unknown[0]!r} (known options: scenario)")
+        scenario = self._scenario_option(opts["scenario"]) if "scenario" in opts else self._draw_scenario()
+        self._check_scenario(scenario)
+        self._world = PushWorld(scenario, self.config.sim)
+        self._symmetry = np.array([b.symmetry for b in scenario.objects])
+        self._goal_vector = encode_goals(scenario.goal_poses(), self._symmetry, self.config.max_boxes).astype(
+            np.float32
+        )
+        self.last_report = None
+        obs = self._observation()
+        info = self._info(obs, None)
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], SupportsFloat, bool, bool, dict[str, Any]]:
+        """Hold one action for ``1 / control_hz`` seconds (see the class docstring)."""
+        world = self.world
+        speed, steer = self.action_to_command(action)
+        report = world.drive(speed, steer, self._dt)
+        self.last_report = report
+        obs = self._observation()
+        info = self._info(obs, report)
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        terminated = bool(info["is_success"]) or (bool(info["failure"]) and self.config.terminate_on_failure)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, False, info
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Reward of goal pairs ``(..., 5 * max_boxes)``, vectorised (see the class docstring: Rewards).
+
+        Args:
+            achieved_goal: Achieved goal vectors.
+            desired_goal: Desired goal vectors (same leading shape).
+            info: The step's info, ``{}``, or a batch of infos (only ``failure`` is read).
+
+        Returns:
+            Rewards of the leading shape (a 0-d array for one pair).
+        """
+        cfg = self.config
+        dxy, dyaw, real = goal_errors(achieved_goal, desired_goal)
+        n_real = np.maximum(real.sum(axis=-1), 1.0)
+        if cfg.reward_type == "sparse":
+            ok = slots_at_goal(achieved_goal, desired_goal, cfg.goal_tol_xy, cfg.goal_tol_yaw)
+            reward = -((1.0 - ok) * real).sum(axis=-1) / n_real
+        else:
+            cost = dxy if cfg.goal_tol_yaw is None else dxy + cfg.dense_yaw_weight * dyaw
+            reward = -(cost * real).sum(axis=-1) / n_real
+        if cfg.failure_penalty:
+            reward = reward - cfg.failure_penalty * failure_flags(info, reward.shape)
+        return np.asarray(reward, dtype=float)
+
+    def render(self) -> np.ndarray | None:
+        """The current frame (``rgb_array``), or draw it in the window (``human``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        from relopush_env.render import FrameWindow, render_frame
+
+        world = self.world
+        frame = render_frame(world.scenario, world.robot_pose, world.box_poses(), scale=self.config.render_scale)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            self._window = FrameWindow("relopush", fps=self.config.control_hz)
+        self._window.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Close the window of ``human`` rendering, if open."""
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+
+    # ------------------------------------------------------------------ observation
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        world = self.world
+        n = world.n_boxes
+        pose = world.robot_pose
+        speed, yaw_rate = world.robot_twist
+        boxes = world.box_poses()
+        vel = world.box_velocities()
+        ws = world.scenario.workspace
+        obs = np.zeros(ROBOT_OBS + BOX_OBS * self.config.max_boxes)
+        obs[:ROBOT_OBS] = (pose[0], pose[1], math.cos(pose[2]), math.sin(pose[2]), speed, yaw_rate,
+                           ws.x_min, ws.y_min, ws.x_max, ws.y_max)  # fmt: skip
+        achieved = encode_goals(boxes, self._symmetry, self.config.max_boxes)
+        slots = obs[ROBOT_OBS:].reshape(self.config.max_boxes, BOX_OBS)
+        enc = achieved.reshape(self.config.max_boxes, SLOT)
+        slots[:n, 0:4] = enc[:n, 0:4]
+        slots[:n, 4:6] = relative(pose, boxes)[:, :2]
+        slots[:n, 6:9] = vel
+        slots[:n, 9] = 1.0
+        # Clipping only guards the declared bounds (a box knocked faster than SPEED_LIMIT); positions always fit.
+        return {
+            "observation": np.clip(obs.astype(np.float32), -self._obs_high, self._obs_high),
+            "achieved_goal": achieved.astype(np.float32),
+            "desired_goal": self._goal_vector.copy(),
+        }
+
+    def _info(self, obs: dict[str, np.ndarray], report: DriveReport | None) -> dict[str, Any]:
+        cfg = self.config
+        at = slots_at_goal(obs["achieved_goal"], obs["desired_goal"], cfg.goal_tol_xy, cfg.goal_tol_yaw)
+        n = self.world.n_boxes
+        contacts = report.contacts if report is not None else None
+        stop = report.stop if report is not None and report.stop is not None else ""
+        return {
+            "is_success": bool(at.all()),
+            "failure": bool(stop),
+            "stop": stop,
+            "n_at_goal": int(at[:n].sum()),
+            "n_boxes": n,
+            "bumper_box": len(contacts.bumper_box) if contacts else 0,
+            "body_box": len(contacts.body_box) if contacts else 0,
+            "box_wall": len(contacts.box_wall) if contacts else 0,
+            "box_box": len(contacts.box_box) if contacts else 0,
+            "robot_wall": bool(contacts.robot_wall) if contacts else False,
+            "scenario": self.world.scenario.name,
+            "time": self.world.time,
+        }

@@ -1,0 +1,435 @@
+import hashlib
+import json
+import math
+import subprocess
+import sys
+import warnings
+from typing import ClassVar
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import relopush_env
+import relopush_env.render as render
+from relopush_env.envs.goals import SLOT
+from relopush_env.envs.push import BOX_OBS, ROBOT_OBS, PushEnv, PushEnvConfig
+from relopush_env.envs.push_one import PushOneConfig
+from relopush_env.errors import ConfigError, ScenarioError
+from relopush_env.geometry import Pose, relative
+from relopush_env.robot import load_robot_spec
+from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace, load_scenario
+
+ENV_IDS = ("relopush/Push-v0", "relopush/PushOne-v0")
+SPEC = load_robot_spec("mushr")
+TWO_BOXES = "tests/data/two_boxes.yaml"
+
+
+class StubWindow:
+    """Stands in for the matplotlib window of human rendering (no display in tests)."""
+
+    instances: ClassVar[list["StubWindow"]] = []
+
+    def __init__(self, title="relopush", fps=10.0):
+        self.frames = []
+        self.closed = False
+        StubWindow.instances.append(self)
+
+    def show(self, frame):
+        self.frames.append(frame)
+
+    def close(self):
+        self.closed = True
+
+
+@pytest.fixture
+def stub_window(monkeypatch):
+    StubWindow.instances = []
+    monkeypatch.setattr(render, "FrameWindow", StubWindow)
+    return StubWindow
+
+
+def push_scenario(gap_to_goal=0.4, ws=(0.0, 0.0, 4.0, 5.2)):
+    """The robot touching a box with its bumper, the goal straight ahead."""
+    robot = (1.0, 1.5, 0.0)
+    box = (1.0 + SPEC.contact_offset(0.075), 1.5, 0.0)
+    goal = (box[0] + gap_to_goal, 1.5, 0.0)
+    return Scenario("ahead", Workspace(*ws), RobotStart(Pose(*robot)), (Box("b1", Pose(*box)),),
+                    (Goal("b1", Pose(*goal)),))  # fmt: skip
+
+
+def wall_scenario():
+    """The robot 0.3 m from the east wall, heading at it; the box out of the way."""
+    return Scenario("wall", Workspace(0.0, 0.0, 4.0, 5.2), RobotStart(Pose(3.3, 1.5, 0.0)),
+                    (Box("b1", Pose(1.0, 4.0, 0.0)),), (Goal("b1", Pose(2.0, 4.0, 0.0)),))  # fmt: skip
+
+
+# ------------------------------------------------------------------------------------------------ registration
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_registered_with_string_entry_points_and_json_kwargs(env_id):
+    spec = gym.spec(env_id)
+    assert isinstance(spec.entry_point, str)
+    assert spec.entry_point.startswith("relopush_env.envs.")
+    json.dumps(spec.kwargs)
+    assert spec.max_episode_steps > 0
+    assert relopush_env.__version__
+
+
+def test_shipped_env_configs_equal_the_dataclass_defaults():
+    assert PushEnv(config="push").config == PushEnvConfig()
+    assert gym.make("relopush/PushOne-v0").unwrapped.config == PushOneConfig()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_env_checkers_pass_without_warnings(env_id, stub_window):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make(env_id, render_mode="rgb_array")
+        # Made through the registry, so every declared render mode (human too, with the stub window) is checked.
+        check_env(env.unwrapped, skip_render_check=False)
+        sb3_check_env(env.unwrapped, warn=True, skip_render_check=False)
+        env.close()
+    assert stub_window.instances
+    assert stub_window.instances[0].frames
+
+
+# ------------------------------------------------------------------------------------------------ spaces
+
+
+def test_action_map_and_its_inverse():
+    env = gym.make("relopush/Push-v0").unwrapped
+    env.reset(seed=0)
+    assert env.action_to_command(np.array([1.0, 1.0])) == (SPEC.speed_forward, SPEC.steer_limit_free)
+    assert env.action_to_command(np.array([-1.0, -1.0])) == (-SPEC.speed_reverse, -SPEC.steer_limit_free)
+    assert env.action_to_command(np.array([3.0, -7.0])) == (SPEC.speed_forward, -SPEC.steer_limit_free)
+    for speed, steer in [(0.28, 0.2), (-0.15, -0.1), (0.0, 0.0)]:
+        assert env.action_to_command(env.command_to_action(speed, steer)) == pytest.approx((speed, steer))
+
+
+def test_observation_layout_and_padding():
+    env = gym.make("relopush/Push-v0", scenario=TWO_BOXES, max_boxes=4).unwrapped
+    obs, info = env.reset(seed=0)
+    sc = load_scenario(TWO_BOXES)
+    assert obs["observation"].shape == (ROBOT_OBS + 4 * BOX_OBS,)
+    assert obs["achieved_goal"].shape == obs["desired_goal"].shape == (4 * SLOT,)
+    assert all(v.dtype == np.float32 for v in obs.values())
+    o = obs["observation"].astype(float)
+    x, y, yaw = sc.robot.pose
+    assert np.allclose(o[:6], [x, y, math.cos(yaw), math.sin(yaw), 0.0, 0.0], atol=1e-6)
+    assert np.allclose(o[6:10], [0.0, 0.0, 4.0, 5.2])
+    slots = o[ROBOT_OBS:].reshape(4, BOX_OBS)
+    rel = relative(np.asarray(sc.robot.pose), sc.box_poses())
+    for i, box in enumerate(sc.objects):
+        k = 4 if box.is_square else 2
+        bx, by, th = box.pose
+        assert np.allclose(slots[i, :4], [bx, by, math.cos(k * th), math.sin(k * th)], atol=1e-6)
+        assert np.allclose(slots[i, 4:6], rel[i, :2], atol=1e-6)
+        assert np.allclose(slots[i, 6:], [0.0, 0.0, 0.0, 1.0])
+    assert not slots[2:].any()
+    goals = obs["desired_goal"].reshape(4, SLOT)
+    assert np.allclose(goals[0, :2], sc.goals[0].pose[:2])
+    assert goals[1, 4] == 2.0
+    assert not goals[2:].any()
+    assert not obs["achieved_goal"].reshape(4, SLOT)[2:].any()
+    assert info["n_boxes"] == 2
+    assert info["n_at_goal"] == 0
+    assert not info["is_success"]
+
+
+# ------------------------------------------------------------------------------------------------ reward
+
+
+def test_compute_reward_is_vectorised_and_works_with_empty_info():
+    env = gym.make("relopush/Push-v0", scenario=TWO_BOXES, max_boxes=4).unwrapped
+    obs, _ = env.reset(seed=0)
+    ag, dg = obs["achieved_goal"], obs["desired_goal"]
+    assert env.compute_reward(ag, dg, {}) == -1.0
+    assert env.compute_reward(ag, ag, {}) == 0.0  # a relabelled goal equal to what was achieved
+    batch_a = np.stack([ag, ag, dg])
+    batch_d = np.stack([dg, ag, dg])
+    assert env.compute_reward(batch_a, batch_d, {}).tolist() == [-1.0, 0.0, 0.0]
+    grid = env.compute_reward(np.stack([batch_a, batch_a]), np.stack([batch_d, batch_d]), {})
+    assert grid.shape == (2, 3)
+    # One of two boxes at its goal: half the sparse penalty.
+    half = ag.copy()
+    half[:SLOT] = dg[:SLOT]
+    assert env.compute_reward(half, dg, {}) == -0.5
+
+
+def test_symmetric_goal_orientation_counts_as_reached():
+    env = gym.make("relopush/Push-v0", scenario=TWO_BOXES, max_boxes=2).unwrapped
+    env.reset(seed=0)
+    sc = load_scenario(TWO_BOXES)
+    goals = sc.goal_poses()
+    # Box a is a square (symmetric under pi/2), box b a 0.2 x 0.15 rectangle (under pi only).
+    turned = goals + np.array([[0.0, 0.0, 0.5 * math.pi], [0.0, 0.0, math.pi]])
+    rect_off = goals + np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.5 * math.pi]])
+    opts = {"scenario": sc.with_state(box_poses=turned)}
+    _, info = env.reset(options=opts)
+    assert info["is_success"]
+    _, info = env.reset(options={"scenario": sc.with_state(box_poses=rect_off)})
+    assert not info["is_success"]
+    assert info["n_at_goal"] == 1
+
+
+def test_dense_reward_is_minus_the_mean_error_and_failure_penalty_comes_from_info():
+    env = gym.make("relopush/Push-v0", scenario=TWO_BOXES, max_boxes=3, reward_type="dense", failure_penalty=2.0)
+    env = env.unwrapped
+    obs, _ = env.reset(seed=0)
+    sc = load_scenario(TWO_BOXES)
+    d = np.hypot(*(sc.box_poses()[:, :2] - sc.goal_poses()[:, :2]).T)
+    from relopush_env.geometry import angle_diff_mod
+
+    sym = np.array([b.symmetry for b in sc.objects])
+    yaw = angle_diff_mod(sc.box_poses()[:, 2], sc.goal_poses()[:, 2], sym)
+    expected = -(d + 0.1 * yaw).mean()
+    ag, dg = obs["achieved_goal"], obs["desired_goal"]
+    assert env.compute_reward(ag, dg, {}) == pytest.approx(expected, abs=1e-5)
+    assert env.compute_reward(ag, dg, {"failure": True}) == pytest.approx(expected - 2.0, abs=1e-5)
+    infos = np.array([{"failure": True}, {"failure": False}], dtype=object)
+    assert env.compute_reward(np.stack([ag, ag]), np.stack([dg, dg]), infos) == pytest.approx(
+        [expected - 2.0, expected], abs=1e-5
+    )
+
+
+# ------------------------------------------------------------------------------------------------ episodes
+
+
+def test_pushing_the_box_to_its_goal_terminates_with_success():
+    env = gym.make("relopush/Push-v0")
+    _, info = env.reset(seed=0, options={"scenario": push_scenario()})
+    assert info["scenario"] == "ahead"
+    action = env.unwrapped.command_to_action(SPEC.speed_push, 0.0)
+    for step in range(40):
+        _, reward, terminated, truncated, info = env.step(action)
+        assert info["bumper_box"] == 1 or step == 0
+        if terminated:
+            break
+    assert terminated
+    assert not truncated
+    assert info["is_success"]
+    assert reward == 0.0
+    assert info["n_at_goal"] == 1
+    box = env.unwrapped.world.box_poses()[0]
+    assert abs(box[0] - (1.0 + SPEC.contact_offset(0.075) + 0.4)) <= 0.03
+
+
+def test_wall_stop_is_a_failure_that_terminates_by_default():
+    env = gym.make("relopush/Push-v0")
+    env.reset(seed=0, options={"scenario": wall_scenario()})
+    for _ in range(30):
+        _, reward, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+        if terminated:
+            break
+    assert terminated
+    assert info["failure"]
+    assert info["stop"] == "robot_wall"
+    assert info["robot_wall"]
+    assert reward == -1.0
+    assert not info["is_success"]
+
+
+def test_wall_stop_without_termination_keeps_the_episode_and_charges_the_penalty():
+    env = gym.make("relopush/Push-v0", terminate_on_failure=False, failure_penalty=0.5)
+    env.reset(seed=0, options={"scenario": wall_scenario()})
+    rewards, stops = [], []
+    for _ in range(20):
+        _, reward, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+        assert not terminated
+        rewards.append(reward)
+        stops.append(info["stop"])
+    assert "robot_wall" in stops
+    assert {r for r, s in zip(rewards, stops, strict=True) if s} == {-1.5}
+    assert {r for r, s in zip(rewards, stops, strict=True) if not s} == {-1.0}
+
+
+def test_truncation_only_by_the_time_limit():
+    env = gym.make("relopush/PushOne-v0", max_episode_steps=5)
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(2, dtype=np.float32))[2:4] for _ in range(5)]
+    assert flags[:4] == [(False, False)] * 4
+    assert flags[4] == (False, True)
+
+
+# ------------------------------------------------------------------------------------------------ scenarios
+
+
+def test_family_draws_from_np_random_and_a_fixed_instance_is_fixed():
+    env = gym.make("relopush/Push-v0")
+    names = [env.reset(seed=s)[1]["scenario"] for s in range(6)]
+    assert len(set(names)) > 1
+    assert all(n.startswith("boss-8#") for n in names)
+    assert [env.reset(seed=s)[1]["scenario"] for s in range(6)] == names
+    fixed = gym.make("relopush/Push-v0", scenario="boss-13#7")
+    assert {fixed.reset(seed=s)[1]["scenario"] for s in range(3)} == {"boss-13#7"}
+    assert fixed.reset(seed=0)[1]["n_boxes"] == 13
+
+
+def test_reset_option_sets_the_scenario_of_one_episode():
+    env = gym.make("relopush/Push-v0", scenario="boss-8#3")
+    assert env.reset(seed=0, options={"scenario": "boss-13#2"})[1]["scenario"] == "boss-13#2"
+    assert env.reset()[1]["scenario"] == "boss-8#3"
+    as_dict = load_scenario(TWO_BOXES).to_dict()
+    assert env.reset(options={"scenario": as_dict})[1]["n_boxes"] == 2
+    with pytest.raises(ConfigError, match="unknown option 'scenari'"):
+        env.reset(options={"scenari": "boss-8#0"})
+
+
+def test_generated_instances_follow_the_generator_settings_and_the_seed():
+    env = gym.make("relopush/Push-v0", scenario=None, generator={"n_boxes": 3, "clearance": 0.4}, max_boxes=5)
+    obs, info = env.reset(seed=11)
+    assert info["n_boxes"] == 3
+    mask = obs["observation"][ROBOT_OBS:].reshape(5, BOX_OBS)[:, -1]
+    assert mask.tolist() == [1, 1, 1, 0, 0]
+    first = env.unwrapped.scenario
+    assert env.reset(seed=11)[0]["desired_goal"].tolist() == obs["desired_goal"].tolist()
+    assert env.reset(seed=12)[0]["desired_goal"].tolist() != obs["desired_goal"].tolist()
+    assert first.problems() == ()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"contol_hz": 5.0}, ConfigError, "contol_hz"),
+        ({"control_hz": "fast"}, ConfigError, "control_hz.*fast"),
+        ({"control_hz": 7.0}, ConfigError, "control_hz 7.0"),
+        ({"reward_type": "shaped"}, ConfigError, "reward_type.*shaped"),
+        ({"generator": {"n_boxs": 2}}, ConfigError, "n_boxs"),
+        ({"sim": {"floor_friction": -1.0}}, ConfigError, "floor_friction.*-1.0"),
+        ({"scenario": "boss-13", "max_boxes": 8}, ScenarioError, "max_boxes=8"),
+        ({"scenario": "no-such-family"}, ScenarioError, "no-such-family"),
+    ],
+)
+def test_bad_kwargs_raise_naming_the_key_and_value(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        gym.make("relopush/Push-v0", **kwargs)
+
+
+def test_push_one_placements_are_as_configured():
+    env = gym.make("relopush/PushOne-v0")
+    cfg = env.unwrapped.config
+    for seed in range(20):
+        env.reset(seed=seed)
+        sc = env.unwrapped.scenario
+        assert sc.problems() == ()
+        box, goal, robot = sc.box_poses()[0], sc.goal_poses()[0], np.asarray(sc.robot.pose)
+        dist = math.hypot(*(goal[:2] - box[:2]))
+        assert cfg.goal_distance[0] <= dist <= cfg.goal_distance[1]
+        # The robot faces the box: the box lies ahead of it, roughly on its heading.
+        rel = relative(robot, box)
+        assert rel[0] > SPEC.front_overhang
+        assert abs(math.atan2(rel[1], rel[0])) < cfg.robot_heading_noise + 0.2
+    assert len({tuple(env.reset(seed=s)[0]["desired_goal"]) for s in range(5)}) == 5
+
+
+# ------------------------------------------------------------------------------------------------ determinism
+
+
+EPISODE_SCRIPT = """
+import hashlib, sys
+import gymnasium as gym
+import numpy as np
+import relopush_env
+
+def run(env_id, seed, steps):
+    env = gym.make(env_id)
+    h = hashlib.sha256()
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        for key in sorted(obs):
+            h.update(obs[key].tobytes())
+        h.update(np.float64(reward).tobytes())
+        if terminated or truncated:
+            obs, _ = env.reset()
+            h.update(b"reset")
+    return h.hexdigest()
+
+if __name__ == "__main__":
+    print(run(sys.argv[1], int(sys.argv[2]), int(sys.argv[3])))
+"""
+
+
+def run_episode_hash(env_id, seed, steps):
+    namespace: dict = {}
+    exec(compile(EPISODE_SCRIPT, "<episode>", "exec"), namespace)
+    return namespace["run"](env_id, seed, steps)
+
+
+@pytest.mark.parametrize(("env_id", "steps"), [("relopush/Push-v0", 150), ("relopush/PushOne-v0", 120)])
+def test_same_seed_and_actions_give_the_same_trajectory_in_a_fresh_process(env_id, steps):
+    here = run_episode_hash(env_id, 5, steps)
+    assert run_episode_hash(env_id, 5, steps) == here
+    assert run_episode_hash(env_id, 6, steps) != here
+    out = subprocess.run([sys.executable, "-c", EPISODE_SCRIPT, env_id, "5", str(steps)],
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    assert out.stdout.strip() == here
+
+
+def test_sync_and_async_vector_envs_agree():
+    def make():
+        return gym.make("relopush/PushOne-v0")
+
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, size=(60, 2, 2)).astype(np.float32)
+    results = []
+    for cls in (gym.vector.SyncVectorEnv, gym.vector.AsyncVectorEnv):
+        envs = cls([make, make])
+        obs, _ = envs.reset(seed=[3, 4])
+        h = hashlib.sha256(obs["observation"].tobytes())
+        for a in actions:
+            obs, rewards, _, trunc, _ = envs.step(a)
+            assert obs["observation"].shape == (2, ROBOT_OBS + BOX_OBS)
+            h.update(obs["observation"].tobytes())
+            h.update(rewards.tobytes())
+            h.update(trunc.tobytes())
+        envs.close()
+        results.append(h.hexdigest())
+    assert results[0] == results[1]
+
+
+# ------------------------------------------------------------------------------------------------ rendering
+
+
+def test_rgb_array_frames():
+    env = gym.make("relopush/Push-v0", render_mode="rgb_array", scenario="boss-8#0", render_scale=50.0)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8
+    assert frame.shape == (round(5.72 * 50), round(4.52 * 50), 3)
+    # The robot body (grey) is drawn at its pose: rear axle (0.5, 0.4) -> body centre 0.1275 m ahead.
+    x, y = 0.5 + 0.1275, 0.4
+    u, v = round((x + 0.26) * 50), round((5.2 + 0.26 - y) * 50)
+    assert tuple(frame[v, u]) == render._blend(render.ROBOT_COLOUR, 0.6)
+    env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert not np.array_equal(env.render(), frame)
+
+
+def test_human_mode_shows_every_step_and_closes(stub_window):
+    env = gym.make("relopush/PushOne-v0", render_mode="human")
+    env.reset(seed=0)
+    env.step(np.zeros(2, dtype=np.float32))
+    env.step(np.zeros(2, dtype=np.float32))
+    (window,) = stub_window.instances
+    assert len(window.frames) == 3
+    assert window.frames[0].ndim == 3
+    env.close()
+    assert window.closed
+
+
+def test_render_without_a_mode_warns():
+    env = gym.make("relopush/PushOne-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+
+
+def test_human_window_needs_a_display():
+    with pytest.raises(relopush_env.errors.RelopushError, match="display"):
+        render.FrameWindow()
