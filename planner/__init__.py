@@ -1,0 +1,1 @@
+"""ReloPush-BOSS planner: Dubins and Reeds-Shepp cores, collision, transit, PT-graph, search."""
