@@ -17,7 +17,10 @@ from numpy.typing import ArrayLike
 from planner.collision import Obstacles
 from relopush_env.geometry import Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
-from relopush_env.scenario import Scenario
+from relopush_env.scenario import Scenario, at_goal
+
+#: A box within this distance (metres) and angle (radians) of its goal at the start is already delivered.
+AT_GOAL_EPS = 1e-6
 
 
 def _frozen(a: ArrayLike) -> FloatArray:
@@ -78,9 +81,15 @@ class Problem:
         return self.contact_offset(box, side) + self.spec.prepush_gap
 
     def initial_state(self) -> WorldState:
-        """The scenario's start: every box at its start pose, none delivered, the robot at its start."""
+        """The scenario's start: every box at its start pose, the robot at its start.
+
+        A box that starts exactly at its goal (to ``AT_GOAL_EPS``, modulo its symmetry) is delivered already: a
+        static obstacle that needs no push (scenarios use such boxes as fixed furniture).
+        """
         sc = self.scenario
-        return WorldState(_frozen(sc.box_poses()), (False,) * self.n, _frozen(sc.robot.pose))
+        poses = sc.box_poses()
+        placed = at_goal(poses, self.goals, self.symmetry, AT_GOAL_EPS, AT_GOAL_EPS)
+        return WorldState(_frozen(poses), tuple(bool(v) for v in placed), _frozen(sc.robot.pose))
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,9 +1,123 @@
-"""Sub-commands of ``relopush`` (work in progress)."""
+"""``relopush plan`` and ``relopush bench``: plan one instance, or benchmark planners over families."""
 
 from __future__ import annotations
 
+import argparse
+from collections import Counter
 from typing import Any
+
+from scripts.args import name_list, picture, positive_float, positive_int
+from scripts.scenario_cmd import TARGET_HELP
+
+PLANNER_HELP = (
+    "planner name: boss (ReloPush-BOSS, default), relopush, relopush-b, relopush-bo, mp-only; or a planner YAML file"
+)
 
 
 def register(sub: Any) -> None:
-    """Add this module's sub-commands to the sub-parsers of ``relopush``."""
+    """Add ``plan`` and ``bench`` to the sub-parsers of ``relopush``."""
+    p = sub.add_parser(
+        "plan",
+        help="plan one instance and write the plan",
+        description="Plan one instance with a named planner, print a summary (planning time, lengths, counts, the "
+        "order of the boxes and the validator's verdict), and write the plan JSON (DESIGN section 3) and a picture.",
+    )
+    p.add_argument("target", metavar="TARGET", help="one scenario: " + TARGET_HELP)
+    p.add_argument("--planner", default="boss", metavar="NAME", help=PLANNER_HELP)
+    p.add_argument(
+        "--time-limit", type=positive_float, metavar="S", help="planning budget in seconds (default: the planner's)"
+    )
+    p.add_argument("--out", required=True, metavar="PLAN.json", help="where to write the plan (JSON, atomically)")
+    p.add_argument("--png", type=picture, metavar="FILE", help="also draw the plan (.png, .pdf or .svg)")
+    p.set_defaults(handler=run_plan)
+
+    b = sub.add_parser(
+        "bench",
+        help="benchmark planners on instance suites",
+        description="Run planners on every instance of the suites, in parallel worker processes (one instance per "
+        "process), and write DIR/results.csv (one row per instance and planner, written as they finish: a rerun "
+        "skips rows already there), DIR/summary.md (per family: success rate, planning times, lengths, beside the "
+        "authors' reference figures), DIR/summary.png and DIR/plans/*.json. Failures are rows with their reason.",
+    )
+    b.add_argument("--suite", nargs="+", required=True, metavar="TARGET", help="instance suites: " + TARGET_HELP)
+    b.add_argument(
+        "--planners", type=name_list, default=["boss"], metavar="A,B", help="comma-separated planner names or files"
+    )
+    b.add_argument("--limit", type=positive_int, metavar="N", help="only the first N instances of each suite")
+    b.add_argument(
+        "--time-limit", type=positive_float, metavar="S", help="planning budget per instance, seconds (default: 120)"
+    )
+    b.add_argument("--jobs", type=positive_int, default=1, metavar="J", help="worker processes (default 1)")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder (created; reused to resume)")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.set_defaults(handler=run_bench_cmd)
+
+
+def _order(plan: Any) -> str:
+    parts = []
+    for step in plan.steps:
+        if step.kind == "push" and step.role == "delivery":
+            parts.append(step.object)
+    return ", ".join(parts)
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    """Plan, validate, summarise, write; 0 when a plan was found, 1 otherwise."""
+    from planner.baselines import plan
+    from planner.plan import save_plan
+    from planner.validate import validate_plan
+    from relopush_env.scenario import load_scenario
+
+    scenario = load_scenario(args.target)
+    result = plan(scenario, args.planner, args.time_limit)
+    m = result.metrics
+    verdict = "succeeded" if result.success else f"failed: {result.reason}"
+    print(f"{result.scenario} with {result.planner}: {verdict} ({result.planning_time_s:.2f} s)")
+    if result.success:
+        kinds = Counter(s.kind for s in result.steps)
+        roles = Counter(s.role for s in result.steps if s.kind == "push")
+        role_text = ", ".join(f"{n} {r}" for r, n in sorted(roles.items()))
+        print(
+            f"  pushing {m.push_length_m:.2f} m, transit {m.transit_length_m:.2f} m, total {m.total_length_m:.2f} m"
+        )
+        print(
+            f"  {m.n_prerelocations} prerelocations, {m.n_relocations} relocations, {m.n_backtracks} backtracks,"
+            f" {m.n_expanded} search nodes"
+        )
+        print(f"  {len(result.steps)} steps: {kinds['transit']} transits, {kinds['push']} pushes ({role_text})")
+        print(f"  delivery order: {_order(result)}")
+        report = validate_plan(scenario, result)
+        print(f"  validator: {report.summary()}")
+    else:
+        print(f"  {m.n_expanded} search nodes, {m.n_backtracks} backtracks")
+    path = save_plan(result, args.out)
+    print(f"wrote {path}")
+    if args.png:
+        from relopush_env.render import save_plan_picture
+
+        print(f"wrote {save_plan_picture(scenario, result, args.png)}")
+    return 0 if result.success else 1
+
+
+def run_bench_cmd(args: argparse.Namespace) -> int:
+    """Run the benchmark with a progress bar and print where the results are."""
+    from tqdm import tqdm
+
+    from planner.bench import expand_suites, run_bench
+    from planner.config import load_planner_config
+
+    for name in args.planners:
+        load_planner_config(name)
+    expand_suites(args.suite, args.limit)
+    with tqdm(desc="bench", unit="run", disable=args.no_progress) as bar:
+
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        outcome = run_bench(args.suite, args.planners, args.out, args.limit, args.time_limit, args.jobs, progress)
+    solved = sum(1 for r in outcome.rows if r["success"] == "1")
+    print(f"{outcome.ran} run, {outcome.skipped} already done; {solved}/{len(outcome.rows)} solved")
+    out = outcome.out_dir
+    print(f"wrote {out / 'results.csv'}, {out / 'summary.md'}, {out / 'summary.png'}, {out / 'plans'}/")
+    return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from scripts.args import non_negative_int, picture
 from scripts.scenario_cmd import TARGET_HELP
 
 
@@ -24,27 +25,11 @@ def register(sub: Any) -> None:
         metavar="YAML",
         help="validator tolerances (keys of planner.validate.ValidationTolerances; missing keys keep defaults)",
     )
-    p.add_argument("--max-lines", type=_non_negative, default=50, metavar="N", help="list at most N violations")
+    p.add_argument("--max-lines", type=non_negative_int, default=50, metavar="N", help="list at most N violations")
     p.add_argument(
-        "--png", type=_picture, metavar="OUT", help="also draw the plan to this picture (.png, .pdf or .svg)"
+        "--png", type=picture, metavar="OUT", help="also draw the plan to this picture (.png, .pdf or .svg)"
     )
     p.set_defaults(handler=run_validate)
-
-
-def _non_negative(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {n}")
-    return n
-
-
-def _picture(text: str) -> str:
-    if not text.lower().endswith((".png", ".pdf", ".svg")):
-        raise argparse.ArgumentTypeError(f"expected a .png, .pdf or .svg file name, got {text!r}")
-    return text
 
 
 def run_validate(args: argparse.Namespace) -> int:

@@ -1,0 +1,65 @@
+"""Planners by name (DESIGN 5.8): ReloPush-BOSS, its ablations and the MP-only baseline, sharing one code base.
+
+| name | search | prerelocation | notes |
+|---|---|---|---|
+| ``relopush`` | greedy, first feasible candidate, no backtracking | straight | ReloPush (ICRA 2025) |
+| ``relopush-b`` | DFS with backtracking | straight | ablation |
+| ``relopush-bo`` | DFS | optimized, uninformed start | ablation |
+| ``boss`` | DFS | seeded | ReloPush-BOSS (RA-L 2026), the default |
+| ``mp-only`` | greedy | none | every push planned by hybrid A* at ``r_push``, forward only; no graph |
+
+Each is a configuration file ``configs/planner/<name>.yaml`` (:mod:`planner.config`); :func:`plan` runs one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from planner.config import PlannerConfig, load_planner_config
+from planner.plan import Plan
+from planner.search import CandidateOrdering, Search
+from relopush_env.errors import ConfigError
+from relopush_env.scenario import Scenario
+
+
+def resolve_planner(planner: str | Path | PlannerConfig, time_limit_s: float | None = None) -> PlannerConfig:
+    """A planner configuration from a name (``boss``), a YAML file, or a configuration, with an optional budget.
+
+    Raises:
+        ConfigError: Unknown name or bad file; a non-positive time limit.
+    """
+    config = planner if isinstance(planner, PlannerConfig) else load_planner_config(planner)
+    if time_limit_s is not None:
+        if not time_limit_s > 0.0:
+            raise ConfigError(f"time limit must be > 0 s, got {time_limit_s!r}")
+        config = replace(config, time_limit_s=float(time_limit_s))
+    return config
+
+
+def plan(
+    scenario: Scenario,
+    planner: str | Path | PlannerConfig = "boss",
+    time_limit_s: float | None = None,
+    ordering: CandidateOrdering | None = None,
+) -> Plan:
+    """Plan a scenario with a named planner.
+
+    Args:
+        scenario: The instance.
+        planner: A planner name of DESIGN 5.8, a YAML file, or a :class:`PlannerConfig`.
+        time_limit_s: Overrides the configuration's budget, seconds.
+        ordering: Reorders the candidates at each search node (learned scorers); PT-graph planners only.
+
+    Returns:
+        The plan; a failed plan carries the reason (infeasible, time limit, invalid scenario). Never raises for
+        an instance that cannot be solved.
+    """
+    config = resolve_planner(planner, time_limit_s)
+    if config.motion == "hybrid_astar":
+        if ordering is not None:
+            raise ConfigError(f"planner {config.name!r} has no candidate list to reorder (motion: hybrid_astar)")
+        from planner.mp_only import plan_mp_only
+
+        return plan_mp_only(scenario, config)
+    return Search(scenario, config, ordering).run()

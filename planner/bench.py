@@ -1,0 +1,371 @@
+"""Planner benchmarks over instance families (``relopush bench``), with the results contract of DESIGN section 3.
+
+``DIR/results.csv`` holds one row per (instance, planner): the columns of DESIGN section 3 plus ``valid`` (the
+independent validator's verdict on the returned plan: 1 valid, 0 invalid, empty for failures). Rows are written
+as instances finish (each write atomic), so an interrupted run loses nothing and a rerun skips the rows already
+there (resume). Instances run in parallel worker processes, one instance per process; a failure or an exception
+in one instance becomes a row with its reason, never the end of the run. Every plan is kept as
+``DIR/plans/<instance>__<planner>.json``. ``DIR/summary.md`` tabulates each family (success rate, median and
+mean planning time, mean lengths over successes) beside the authors' reference figures where they exist
+(``relopush_env/data/benchmarks/reference``), and ``DIR/summary.png`` draws the same.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import statistics
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+from planner.baselines import plan, resolve_planner
+from planner.plan import Plan, save_plan
+from planner.validate import validate_plan
+from relopush_env.errors import RelopushError
+from relopush_env.files import atomic_write_text
+from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
+
+#: Columns of results.csv: DESIGN section 3, then the validator's verdict.
+RESULT_COLUMNS = (
+    "instance",
+    "planner",
+    "success",
+    "reason",
+    "planning_time_s",
+    "push_length_m",
+    "transit_length_m",
+    "total_length_m",
+    "n_prerelocations",
+    "n_relocations",
+    "n_backtracks",
+    "n_expanded",
+    "valid",
+)
+
+Row = dict[str, str]
+
+
+@dataclass(frozen=True)
+class BenchJob:
+    """One (instance, planner) run.
+
+    Attributes:
+        scenario: The instance.
+        planner: Planner name or YAML file.
+        time_limit_s: Planning budget, seconds (``None``: the planner's own).
+        plans_dir: Where the plan JSON goes (``None``: not kept).
+    """
+
+    scenario: Scenario
+    planner: str
+    time_limit_s: float | None
+    plans_dir: Path | None
+
+
+def family_of(instance: str) -> str:
+    """The family part of an instance name (``boss-8#3`` -> ``boss-8``)."""
+    return instance.split("#", 1)[0]
+
+
+def plan_file_name(instance: str, planner: str) -> str:
+    """File name of a kept plan (``#`` and path separators replaced)."""
+    safe = instance.replace("#", "_").replace("/", "_")
+    return f"{safe}__{Path(planner).stem}.json"
+
+
+def row_of(plan_: Plan, valid: bool | None) -> Row:
+    """A results.csv row of a plan (every value as text)."""
+    m = plan_.metrics
+    return {
+        "instance": plan_.scenario,
+        "planner": plan_.planner,
+        "success": "1" if plan_.success else "0",
+        "reason": plan_.reason or "",
+        "planning_time_s": f"{plan_.planning_time_s:.3f}",
+        "push_length_m": f"{m.push_length_m:.4f}",
+        "transit_length_m": f"{m.transit_length_m:.4f}",
+        "total_length_m": f"{m.total_length_m:.4f}",
+        "n_prerelocations": str(m.n_prerelocations),
+        "n_relocations": str(m.n_relocations),
+        "n_backtracks": str(m.n_backtracks),
+        "n_expanded": str(m.n_expanded),
+        "valid": "" if valid is None else ("1" if valid else "0"),
+    }
+
+
+def run_job(job: BenchJob) -> Row:
+    """Plan, validate and keep one instance; any exception becomes a failure row with the reason."""
+    name = resolve_planner(job.planner).name
+    try:
+        result = plan(job.scenario, job.planner, job.time_limit_s)
+        valid = validate_plan(job.scenario, result).ok if result.success else None
+        if job.plans_dir is not None:
+            save_plan(result, job.plans_dir / plan_file_name(job.scenario.name, name))
+        return row_of(result, valid)
+    except Exception as exc:
+        row = dict.fromkeys(RESULT_COLUMNS, "")
+        row.update(instance=job.scenario.name, planner=name, success="0", reason=f"error: {type(exc).__name__}: {exc}")
+        return row
+
+
+def read_results(path: Path) -> list[Row]:
+    """Rows of an existing results.csv (empty if there is none).
+
+    Raises:
+        RelopushError: The file exists but its header is not the results header.
+    """
+    if not path.is_file():
+        return []
+    with path.open(newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        if tuple(reader.fieldnames or ()) != RESULT_COLUMNS:
+            raise RelopushError(
+                f"{path}: not a results file of this version (header {reader.fieldnames}); use another --out"
+            )
+        return list(reader)
+
+
+def write_results(path: Path, rows: Iterable[Row]) -> None:
+    """Write results.csv atomically, rows sorted by (family, instance index, planner)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=RESULT_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in sorted(rows, key=_row_order):
+        w.writerow({k: r.get(k, "") for k in RESULT_COLUMNS})
+    atomic_write_text(path, buf.getvalue())
+
+
+def _row_order(r: Row) -> tuple[str, int, str]:
+    name = r["instance"]
+    fam, _, idx = name.partition("#")
+    return fam, int(idx) if idx.isdigit() else -1, r["planner"]
+
+
+def expand_suites(suites: Sequence[str], limit: int | None) -> list[Scenario]:
+    """The instances of each suite target (first ``limit`` of each), in order, without duplicates."""
+    out: list[Scenario] = []
+    seen: set[str] = set()
+    for target in suites:
+        found = load_scenarios(target)
+        for sc in found[:limit] if limit is not None else found:
+            if sc.name not in seen:
+                seen.add(sc.name)
+                out.append(sc)
+    return out
+
+
+@dataclass(frozen=True)
+class BenchOutcome:
+    """What a benchmark run did.
+
+    Attributes:
+        rows: Every row of results.csv after the run.
+        ran: Rows run in this call.
+        skipped: (instance, planner) pairs already in results.csv.
+        out_dir: The output folder.
+    """
+
+    rows: tuple[Row, ...]
+    ran: int
+    skipped: int
+    out_dir: Path
+
+
+def run_bench(
+    suites: Sequence[str],
+    planners: Sequence[str],
+    out_dir: str | Path,
+    limit: int | None = None,
+    time_limit_s: float | None = None,
+    jobs: int = 1,
+    progress: Callable[[int, int], object] | None = None,
+) -> BenchOutcome:
+    """Run planners on instance suites and write results.csv, summary.md and summary.png.
+
+    Args:
+        suites: Scenario targets (families, slices, files).
+        planners: Planner names or YAML files.
+        out_dir: Output folder (created).
+        limit: First instances of each suite.
+        time_limit_s: Planning budget per instance, seconds (default: each planner's own).
+        jobs: Worker processes (one instance each at a time).
+        progress: Called after each row with (rows done in this call, rows to run in this call).
+
+    Raises:
+        RelopushError: Bad suite, planner or output folder (before anything runs).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results = out / "results.csv"
+    names = [resolve_planner(p, time_limit_s).name for p in planners]
+    scenarios = expand_suites(suites, limit)
+    rows = {(r["instance"], r["planner"]): r for r in read_results(results)}
+    todo = [
+        BenchJob(sc, p, time_limit_s, out / "plans")
+        for sc in scenarios
+        for p, name in zip(planners, names, strict=True)
+        if (sc.name, name) not in rows
+    ]
+    skipped = len(scenarios) * len(planners) - len(todo)
+
+    finished = 0
+
+    def done(row: Row) -> None:
+        nonlocal finished
+        rows[(row["instance"], row["planner"])] = row
+        write_results(results, rows.values())
+        finished += 1
+        if progress is not None:
+            progress(finished, len(todo))
+
+    if jobs <= 1 or len(todo) <= 1:
+        for job in todo:
+            done(run_job(job))
+    else:
+        # One BLAS thread per worker: one instance per core (DESIGN 5, the reference ran the same way).
+        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ.setdefault(var, "1")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+            futures: list[Future[Row]] = [pool.submit(run_job, job) for job in todo]
+            for fut in as_completed(futures):
+                done(fut.result())
+    all_rows = tuple(sorted(rows.values(), key=_row_order))
+    write_summary(out, all_rows)
+    return BenchOutcome(all_rows, len(todo), skipped, out)
+
+
+# --------------------------------------------------------------------------------------------------- summary
+
+
+@dataclass(frozen=True)
+class FamilyStats:
+    """Aggregates of one (family, planner) over its instances.
+
+    Attributes:
+        family: Family name.
+        planner: Planner name.
+        n: Instances.
+        successes: Instances solved.
+        valid: Solved instances whose plan passed the validator.
+        median_time_s: Median planning time over successes (NaN if none).
+        mean_time_s: Mean planning time over successes.
+        mean_push_m: Mean pushing length over successes.
+        mean_transit_m: Mean transit length over successes.
+        mean_total_m: Mean total length over successes.
+        mean_prerelocations: Mean prerelocations over successes.
+        mean_relocations: Mean relocations over successes.
+    """
+
+    family: str
+    planner: str
+    n: int
+    successes: int
+    valid: int
+    median_time_s: float
+    mean_time_s: float
+    mean_push_m: float
+    mean_transit_m: float
+    mean_total_m: float
+    mean_prerelocations: float
+    mean_relocations: float
+
+
+def _mean(values: list[float]) -> float:
+    return statistics.fmean(values) if values else math.nan
+
+
+def family_stats(rows: Iterable[Row]) -> list[FamilyStats]:
+    """Per (family, planner) aggregates, in order of first appearance."""
+    groups: dict[tuple[str, str], list[Row]] = {}
+    for r in rows:
+        groups.setdefault((family_of(r["instance"]), r["planner"]), []).append(r)
+    out = []
+    for (fam, planner), rs in groups.items():
+        ok = [r for r in rs if r["success"] == "1"]
+
+        def col(key: str, ok: list[Row] = ok) -> list[float]:
+            return [float(r[key]) for r in ok if r.get(key, "") != ""]
+
+        times = col("planning_time_s")
+        out.append(
+            FamilyStats(
+                fam,
+                planner,
+                len(rs),
+                len(ok),
+                sum(1 for r in ok if r.get("valid") == "1"),
+                statistics.median(times) if times else math.nan,
+                _mean(times),
+                _mean(col("push_length_m")),
+                _mean(col("transit_length_m")),
+                _mean(col("total_length_m")),
+                _mean(col("n_prerelocations")),
+                _mean(col("n_relocations")),
+            )
+        )
+    return out
+
+
+def reference_rows() -> list[Row]:
+    """The authors' C++ results on the published instances (shipped; see its README)."""
+    path = benchmarks_dir() / "reference" / "results.csv"
+    with path.open(newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def _fmt(v: float, digits: int = 1) -> str:
+    return "-" if math.isnan(v) else f"{v:.{digits}f}"
+
+
+def summary_markdown(rows: Sequence[Row]) -> str:
+    """summary.md: one table per family, our planners and the reference on the same instances."""
+    ours = family_stats(rows)
+    instances = {r["instance"] for r in rows}
+    ref_rows = [dict(r, valid="") for r in reference_rows() if r["instance"] in instances]
+    ref = {(s.family, s.planner): s for s in family_stats(ref_rows)}
+    lines = ["# Benchmark summary", ""]
+    header = (
+        "| planner | solved | valid | median time [s] | mean time [s] | push [m] | transit [m] | total [m] |"
+        " prereloc. | reloc. |"
+    )
+    sep = "|---|---|---|---|---|---|---|---|---|---|"
+    for fam in dict.fromkeys(s.family for s in ours):
+        lines += [f"## {fam}", "", header, sep]
+        for s in (x for x in ours if x.family == fam):
+            lines.append(
+                f"| {s.planner} | {s.successes}/{s.n} | {s.valid}/{s.successes} | {_fmt(s.median_time_s, 2)} |"
+                f" {_fmt(s.mean_time_s, 2)} | {_fmt(s.mean_push_m)} | {_fmt(s.mean_transit_m)} |"
+                f" {_fmt(s.mean_total_m)} | {_fmt(s.mean_prerelocations)} | {_fmt(s.mean_relocations)} |"
+            )
+        for (rfam, rplanner), s in ref.items():
+            if rfam == fam:
+                lines.append(
+                    f"| reference C++ {rplanner} | {s.successes}/{s.n} | - | {_fmt(s.median_time_s, 2)} |"
+                    f" {_fmt(s.mean_time_s, 2)} | {_fmt(s.mean_push_m)} | - | {_fmt(s.mean_total_m)} |"
+                    f" {_fmt(s.mean_prerelocations)} | {_fmt(s.mean_relocations)} |"
+                )
+        lines.append("")
+    lines += [
+        "Times are planning times of successful instances; lengths are means over successes. The reference rows",
+        "are the authors' C++ planner on the same instances (its total length omits transits inside multi-edge",
+        "chains; see relopush_env/data/benchmarks/reference/README.md).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_summary(out_dir: Path, rows: Sequence[Row]) -> None:
+    """Write summary.md and summary.png of the rows."""
+    from relopush_env.render import save_bench_picture
+
+    atomic_write_text(out_dir / "summary.md", summary_markdown(rows))
+    stats = family_stats(rows)
+    save_bench_picture(
+        [(s.family, s.planner, s.successes / s.n if s.n else 0.0, s.median_time_s, s.mean_push_m) for s in stats],
+        out_dir / "summary.png",
+    )

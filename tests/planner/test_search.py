@@ -1,0 +1,147 @@
+"""End-to-end planning on tiny hand-made scenarios with known answers; every plan is validated."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from helpers import assert_valid, data_scenario
+
+from planner.baselines import plan, resolve_planner
+from planner.config import PLANNER_NAMES
+from planner.pt_graph import PTGraphBuilder
+from planner.search import Search
+from relopush_env.geometry import arc_length
+
+PT_GRAPH_PLANNERS = ("boss", "relopush", "relopush-b", "relopush-bo")
+
+
+def _graph(scenario, planner="boss") -> tuple[Search, PTGraphBuilder]:
+    search = Search(scenario, resolve_planner(planner))
+    return search, search.builder
+
+
+@pytest.mark.parametrize("planner", PT_GRAPH_PLANNERS)
+def test_straight_one_box_push(planner):
+    sc = data_scenario("straight_push")
+    result = plan(sc, planner, time_limit_s=30)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    assert result.metrics.push_length_m == pytest.approx(1.5, abs=1e-6)
+    assert result.metrics.n_prerelocations == 0
+    assert result.metrics.n_relocations == 0
+    pushes = [s for s in result.steps if s.kind == "push"]
+    assert len(pushes) == 1
+    assert np.allclose(pushes[0].path[:, 1], 2.6) and np.allclose(pushes[0].path[:, 2], 0.0)
+    # The only transit drives straight ahead to the contact pose: 1.5 - 0.45 - 0.5 = 0.55 m.
+    assert result.metrics.transit_length_m == pytest.approx(0.55, abs=0.02)
+
+
+def test_box_whose_direct_push_fails_is_prerelocated():
+    sc = data_scenario("prerelocation")
+    search, builder = _graph(sc)
+    state = search.problem.initial_state()
+    graph = builder.build(state)
+    # No free long-path direct push exists, so the only candidate is a prerelocation.
+    assert [c.kind for c in graph.candidates] == ["prerelocation"]
+    result = search.run()
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    roles = [s.role for s in result.steps if s.kind == "push"]
+    assert roles == ["prerelocation", "delivery"]
+    assert result.metrics.n_prerelocations == 1
+    assert result.metrics.push_length_m == pytest.approx(graph.candidates[0].cost, rel=1e-6)
+
+
+def test_seeded_prerelocation_pushes_less_than_straight_slides():
+    sc = data_scenario("prerelocation")
+    lengths = {}
+    for planner in ("boss", "relopush", "relopush-b"):
+        result = plan(sc, planner, time_limit_s=30)
+        assert result.success, result.reason
+        assert_valid(sc, result)
+        assert result.metrics.n_prerelocations == 1
+        lengths[planner] = result.metrics.push_length_m
+    assert lengths["relopush"] == pytest.approx(lengths["relopush-b"])
+    assert lengths["boss"] < lengths["relopush"] - 0.5
+
+
+def test_blocked_box_needs_blocker_removal():
+    sc = data_scenario("blocker")
+    result = plan(sc, "boss", time_limit_s=30)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    pushes = [(s.object, s.role) for s in result.steps if s.kind == "push"]
+    # b sits on a's straight path and is cheaper to clear than to deliver first.
+    assert pushes[0] == ("b", "relocation")
+    assert ("a", "delivery") in pushes and ("b", "delivery") in pushes
+    assert result.metrics.n_relocations == 1
+
+
+def test_nonmonotone_pair_needs_backtracking():
+    sc = data_scenario("nonmonotone")
+    result = plan(sc, "boss", time_limit_s=60)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    assert result.metrics.n_backtracks >= 1
+    # b is cheaper, so it is tried first; delivered at the pocket's mouth it shuts a out: a must go first.
+    deliveries = [s.object for s in result.steps if s.kind == "push" and s.role == "delivery"]
+    assert deliveries == ["a", "b"]
+    # Without backtracking the same search commits to b and fails.
+    greedy = replace(resolve_planner("boss"), search="greedy", name="boss-greedy")
+    failed = plan(sc, greedy, time_limit_s=60)
+    assert not failed.success
+    assert "no pushing path for a" in (failed.reason or "")
+
+
+def test_infeasible_instance_fails_with_reason_within_budget():
+    sc = data_scenario("infeasible")
+    result = plan(sc, "boss", time_limit_s=5)
+    assert not result.success
+    assert "no pushing path for a" in (result.reason or "")
+    assert result.planning_time_s <= 5.0 + 1.0
+    assert_valid(sc, result)
+
+
+def test_time_budget_is_respected():
+    sc = data_scenario("nonmonotone")
+    result = plan(sc, "boss", time_limit_s=1e-3)
+    assert not result.success
+    assert "time limit" in (result.reason or "")
+    assert_valid(sc, result)
+
+
+def test_invalid_scenario_is_refused_with_reasons():
+    from relopush_env.scenario import load_scenario
+
+    sc = load_scenario("icra-2#0")
+    result = plan(sc, "boss", time_limit_s=5)
+    assert not result.success
+    assert (result.reason or "").startswith("invalid scenario: goal of 'b1' is partly outside")
+
+
+def test_static_boxes_at_goal_are_not_pushed():
+    sc = data_scenario("nonmonotone")
+    result = plan(sc, "boss", time_limit_s=60)
+    assert {s.object for s in result.steps if s.kind == "push"} == {"a", "b"}
+
+
+def test_planning_is_deterministic():
+    sc = data_scenario("blocker")
+    a = plan(sc, "boss", time_limit_s=30)
+    b = plan(sc, "boss", time_limit_s=30)
+    assert a.to_dict()["steps"] == b.to_dict()["steps"]
+    assert a.metrics.push_length_m == b.metrics.push_length_m
+
+
+def test_plan_lengths_are_path_lengths():
+    sc = data_scenario("blocker")
+    result = plan(sc, "boss", time_limit_s=30)
+    pushes = sum(arc_length(s.path) for s in result.steps if s.kind == "push")
+    assert result.metrics.push_length_m == pytest.approx(pushes, rel=1e-3)
+    assert not math.isnan(result.metrics.total_length_m)
+
+
+def test_every_planner_name_resolves():
+    for name in PLANNER_NAMES:
+        assert resolve_planner(name).name == name
