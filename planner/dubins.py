@@ -21,7 +21,7 @@ Tolerances: start and goal within ``1e-9 r`` and ``1e-9`` rad are the same pose 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -718,3 +718,58 @@ class DubinsPath:
     def sample(self, step: float = 0.05) -> FloatArray:
         """Poses ``(M, 3)`` at spacing at most ``step`` metres, first the start, last the end (or the goal)."""
         return sample_path(self.start, self.word, self.params, self.radius, step, self.goal)
+
+
+# --------------------------------------------------------------------------------------------------- scalars
+
+
+def _scalar_normal_form(q0: Sequence[float], q1: Sequence[float], radius: float) -> tuple[float, float, float]:
+    dx, dy = q1[0] - q0[0], q1[1] - q0[1]
+    line = math.atan2(dy, dx)
+    return math.hypot(dx, dy) / radius, (q0[2] - line) % _TWO_PI, (q1[2] - line) % _TWO_PI
+
+
+def csc_length(q0: Sequence[float], q1: Sequence[float], radius: float) -> float:
+    """Length of the shortest CSC word (LSL, RSR, LSR, RSL) between two poses, in plain Python.
+
+    For objective functions that optimisers call one point at a time, where numpy's per-call overhead would
+    dominate. On long-path pairs (:func:`long_path`) it is the Dubins distance; elsewhere a CCC word may be
+    shorter. Same closed forms as the vectorised words.
+
+    Args:
+        q0: Start pose ``(x, y, yaw)``.
+        q1: Goal pose.
+        radius: Turning radius, metres.
+
+    Returns:
+        Metres (``inf`` never: LSL and RSR always exist).
+    """
+    d, a, b = _scalar_normal_form(q0, q1, radius)
+    sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+    cab = math.cos(a - b)
+    best = math.inf
+    # LSL and RSR.
+    for sign in (1.0, -1.0):
+        p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * sign * (sa - sb)
+        if p2 >= 0.0:
+            tmp = math.atan2(sign * (cb - ca), d + sign * (sa - sb))
+            t = (sign * (tmp - a)) % _TWO_PI
+            q = (sign * (b - tmp)) % _TWO_PI
+            best = min(best, t + math.sqrt(p2) + q)
+    # LSR and RSL.
+    for sign in (1.0, -1.0):
+        p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * sign * (sa + sb)
+        if p2 >= 0.0:
+            p = math.sqrt(p2)
+            tmp = math.atan2(-sign * (ca + cb), d + sign * (sa + sb)) - math.atan2(-sign * 2.0, p)
+            t = (sign * (tmp - a)) % _TWO_PI
+            q = (sign * (tmp - b)) % _TWO_PI
+            best = min(best, t + p + q)
+    return best * radius
+
+
+def long_path(q0: Sequence[float], q1: Sequence[float], radius: float) -> bool:
+    """The long-path test of DESIGN 5.1 for one pair, in plain Python (see :func:`is_long_path`)."""
+    d, a, b = _scalar_normal_form(q0, q1, radius)
+    ca, cb = math.cos(a), math.cos(b)
+    return d > abs(math.sin(a)) + abs(math.sin(b)) + math.sqrt(max(0.0, 4.0 - (ca + cb) ** 2))

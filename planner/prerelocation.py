@@ -30,13 +30,13 @@ import numpy as np
 from scipy.optimize import minimize
 
 from planner.collision import Obstacles, footprints_free
-from planner.dubins import is_long_path, shortest_length
+from planner.dubins import csc_length, is_long_path, long_path, shortest_length
 from planner.push_pose import HALF_PI, robot_behind
 from planner.pushing import Push, PushBatch, PushChecker, concat_pushes, make_pushes
 from planner.transit_cache import TransitCache
 from planner.world import Problem, WorldState
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import BoolArray, FloatArray, Rect, outside_depth, overlap_depth, rect_corners, wrap_angle
+from relopush_env.geometry import BoolArray, FloatArray, Rect, wrap_angle
 
 PrerelocationMode = Literal["none", "straight", "optimized", "seeded"]
 PRERELOCATION_MODES: tuple[PrerelocationMode, ...] = ("none", "straight", "optimized", "seeded")
@@ -335,29 +335,8 @@ class PrerelocationPlanner:
     # ----------------------------------------------------------------------------------------------- refinement
 
     def _penalised_cost(self, state: WorldState, box: int, z: FloatArray, k: float, m: float, q: float) -> float:
-        """Cost ``J`` with smooth penalties.
-
-        Penalised: footprints leaving the workspace or overlapping other boxes at ``z``, and legs that are not
-        long-path.
-        """
-        cfg = self.config
-        p = self.problem
-        zz = z[None, :]
-        kk, mm, qq = np.array([k]), np.array([m]), np.array([q])
-        cost, long = self._evaluate(state, box, zz, kk, mm, qq)
-        total = float(cost[0]) + (0.0 if bool(long[0]) else cfg.loop_penalty)
-        _, r1, r2, _ = self._leg_robot_poses(state, box, zz, kk, mm, qq)
-        size = p.sizes[box]
-        box_c = rect_corners(np.array([z[0], z[1], z[2] - k * HALF_PI]), size[0], size[1])
-        body = p.spec.footprint
-        shapes = np.stack([box_c, body.corners(r1[0]), body.corners(r2[0])])
-        out = np.maximum(outside_depth(shapes, p.bounds), 0.0).sum()
-        others = [j for j in range(p.n) if j != box]
-        if others:
-            obs = rect_corners(state.poses[others], p.sizes[others, 0], p.sizes[others, 1])
-            depth = overlap_depth(shapes[:, None], obs[None])
-            out += np.maximum(depth + self.checker.config.box_clearance, 0.0).sum()
-        return total + cfg.penalty * float(out)
+        """Cost ``J`` with smooth penalties at one point (see :class:`_Objective`)."""
+        return _Objective.build(self, state, box, int(k), int(m), int(q))(z)
 
     def _refine(
         self, state: WorldState, box: int, z0: FloatArray, k: float, m: float, q: float
@@ -365,8 +344,9 @@ class PrerelocationPlanner:
         """Nelder-Mead from ``z0`` with the discrete choices fixed; returns the best point and its penalised cost."""
         scale = np.array([0.2, 0.2, 0.3])
         simplex = np.vstack([z0, z0 + np.diag(scale)])
+        objective = _Objective.build(self, state, box, int(k), int(m), int(q))
         res = minimize(
-            lambda v: self._penalised_cost(state, box, v, k, m, q),
+            objective,
             z0,
             method="Nelder-Mead",
             options={"maxiter": self.config.max_iter, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-4},
@@ -448,3 +428,91 @@ class PrerelocationPlanner:
             if len(out) >= self.config.n_keep:
                 break
         return tuple(out)
+
+
+@dataclass(frozen=True)
+class _Objective:
+    """The prerelocation cost ``J(z)`` with smooth penalties, in plain Python for the local optimiser.
+
+    ``J = L1 + L2`` (best CSC words of both legs, :func:`planner.dubins.csc_length`) plus ``loop_penalty`` per leg
+    that is not long-path, plus ``penalty`` times the overlaps of circles covering the box at ``z`` and the robot
+    at both ends of ``z`` (body: three circles of its half width along its axis) with the walls and with the
+    other boxes' circumcircles. The circles only steer the optimiser; the exact swept checks decide afterwards.
+    """
+
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+    off1: float
+    off2: float
+    turn2: float
+    radius: float
+    box_radius: float
+    body_offsets: tuple[float, ...]
+    body_radius: float
+    bounds: tuple[float, float, float, float]
+    obstacles: tuple[tuple[float, float, float], ...]
+    clearance: float
+    loop_penalty: float
+    penalty: float
+
+    @classmethod
+    def build(cls, planner: PrerelocationPlanner, state: WorldState, box: int, k: int, m: int, q: int) -> _Objective:
+        """The objective of one box in one state, with the discrete choices (first side, final side, arrival)."""
+        p = planner.problem
+        off = planner._offsets(box)
+        f = (k + m) % 4
+        s = state.poses[box]
+        g = p.goals[box]
+        h0 = float(s[2] + k * HALF_PI)
+        h3 = float(g[2] + q * HALF_PI)
+        o1, o2 = off[k % 2], off[f % 2]
+        start = (float(s[0]) - o1 * math.cos(h0), float(s[1]) - o1 * math.sin(h0), h0)
+        goal = (float(g[0]) - o2 * math.cos(h3), float(g[1]) - o2 * math.sin(h3), h3)
+        spec = p.spec
+        hw = 0.5 * spec.width
+        lo, hi = -spec.rear_overhang + hw, spec.front_overhang - hw
+        others = [j for j in range(p.n) if j != box]
+        obstacles = tuple(
+            (float(state.poses[j, 0]), float(state.poses[j, 1]), 0.5 * float(np.hypot(*p.sizes[j]))) for j in others
+        )
+        return cls(
+            start,
+            goal,
+            o1,
+            o2,
+            m * HALF_PI,
+            spec.r_push,
+            0.5 * float(np.hypot(*p.sizes[box])),
+            (lo, 0.5 * (lo + hi), hi),
+            hw,
+            (p.bounds.x_min, p.bounds.y_min, p.bounds.x_max, p.bounds.y_max),
+            obstacles,
+            planner.checker.config.box_clearance,
+            planner.config.loop_penalty,
+            planner.config.penalty,
+        )
+
+    def __call__(self, z: FloatArray) -> float:
+        """``J(z)`` with penalties, metres."""
+        x, y, phi = float(z[0]), float(z[1]), float(z[2])
+        c1, s1 = math.cos(phi), math.sin(phi)
+        r1 = (x - self.off1 * c1, y - self.off1 * s1, phi)
+        h2 = phi + self.turn2
+        c2, s2 = math.cos(h2), math.sin(h2)
+        r2 = (x - self.off2 * c2, y - self.off2 * s2, h2)
+        cost = csc_length(self.start, r1, self.radius) + csc_length(r2, self.goal, self.radius)
+        if not long_path(self.start, r1, self.radius):
+            cost += self.loop_penalty
+        if not long_path(r2, self.goal, self.radius):
+            cost += self.loop_penalty
+        circles = [(x, y, self.box_radius)]
+        for rx, ry, c, s_ in ((r1[0], r1[1], c1, s1), (r2[0], r2[1], c2, s2)):
+            circles.extend((rx + o * c, ry + o * s_, self.body_radius) for o in self.body_offsets)
+        x_min, y_min, x_max, y_max = self.bounds
+        over = 0.0
+        for cx, cy, r in circles:
+            over += max(0.0, x_min + r - cx) + max(0.0, cx + r - x_max) + max(0.0, y_min + r - cy)
+            over += max(0.0, cy + r - y_max)
+            for ox, oy, orad in self.obstacles:
+                over += max(0.0, r + orad + self.clearance - math.hypot(cx - ox, cy - oy))
+        return cost + self.penalty * over

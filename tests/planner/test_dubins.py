@@ -510,3 +510,20 @@ def test_bench_dubins_names_the_extra_without_ompl(monkeypatch):
     monkeypatch.setitem(sys.modules, "ompl.base", None)
     with pytest.raises(RelopushError, match=r"pip install 'relopush\[test\]'"):
         bench_dubins(pairs=10, repeat=1)
+
+
+def test_scalar_csc_length_and_long_path_match_the_vectorised_core():
+    from planner.dubins import csc_length, long_path
+
+    rng = np.random.default_rng(11)
+    n = 3000
+    a = np.column_stack([rng.uniform(0, 4, n), rng.uniform(0, 5.2, n), rng.uniform(-4, 4, n)])
+    b = np.column_stack([rng.uniform(0, 4, n), rng.uniform(0, 5.2, n), rng.uniform(-4, 4, n)])
+    ref = word_lengths(a, b, 1.43).lengths[:, :4].min(axis=1)
+    mine = np.array([csc_length(x, y, 1.43) for x, y in zip(a.tolist(), b.tolist(), strict=True)])
+    assert np.allclose(mine, ref, rtol=1e-12, atol=1e-12)
+    flags = np.array([long_path(x, y, 1.43) for x, y in zip(a.tolist(), b.tolist(), strict=True)])
+    assert np.array_equal(flags, is_long_path(a, b, 1.43))
+    assert flags.any() and (~flags).any()
+    # On long-path pairs the best CSC word is the Dubins distance.
+    assert np.allclose(mine[flags], shortest_length(a[flags], b[flags], 1.43), rtol=1e-12)
