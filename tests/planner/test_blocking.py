@@ -1,0 +1,55 @@
+import numpy as np
+import pytest
+from helpers import data_scenario
+
+from planner.blocking import BlockerConfig, clear_estimate, find_relocation, straight_pushes
+from planner.collision import CollisionConfig
+from planner.pushing import PushChecker
+from planner.world import Problem
+from relopush_env.config import ConfigError
+from relopush_env.geometry import rect_corners, rects_overlap
+
+
+@pytest.fixture
+def world():
+    problem = Problem.from_scenario(data_scenario("blocker"))
+    return problem, problem.initial_state(), PushChecker(problem, CollisionConfig())
+
+
+def test_straight_pushes_are_straight(world):
+    problem, state, _ = world
+    batch = straight_pushes(problem, state, 1, [0.2, 0.5])
+    assert len(batch) == 8
+    assert np.allclose(batch.params[:, [0, 2]], 0.0)
+    assert np.allclose(batch.lengths, np.tile([0.2, 0.5], 4))
+    moved = np.hypot(*(batch.box_end[:, :2] - state.poses[1, :2]).T)
+    assert np.allclose(moved, batch.lengths)
+
+
+def test_relocation_clears_the_keep_out_zone(world):
+    problem, state, checker = world
+    cfg = BlockerConfig()
+    # Keep out: a's straight corridor to its goal (box-sized rectangles every 5 cm).
+    xs = np.arange(1.0, 3.0, 0.05)
+    zone = rect_corners(np.column_stack([xs, np.full_like(xs, 2.6), np.zeros_like(xs)]), 0.6, 0.3)
+    push = find_relocation(problem, state, 1, zone, checker, cfg)
+    assert push is not None
+    end = rect_corners(push.box_end, 0.15, 0.15)
+    assert not rects_overlap(end[None], zone, cfg.keep_out_clearance).any()
+    # Nothing shorter on the tried distances works: one step less along the same side is still in the zone.
+    shorter = straight_pushes(problem, state, 1, [push.length - cfg.step])
+    ends = rect_corners(shorter.box_end, 0.15, 0.15)
+    assert rects_overlap(ends[:, None], zone[None], cfg.keep_out_clearance).any(axis=1)[push.side]
+
+
+def test_no_relocation_when_the_zone_covers_everything(world):
+    problem, state, checker = world
+    everywhere = rect_corners(np.array([2.0, 2.6, 0.0]), 8.0, 10.4)
+    assert find_relocation(problem, state, 1, everywhere[None], checker, BlockerConfig()) is None
+
+
+def test_clear_estimate(world):
+    problem, state, checker = world
+    assert clear_estimate(problem, state, 1, checker, BlockerConfig()) == pytest.approx(0.35)
+    with pytest.raises(ConfigError, match="step"):
+        BlockerConfig(step=0.0)
