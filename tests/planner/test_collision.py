@@ -36,7 +36,7 @@ def test_sample_flat_matches_single_path_sampling():
     for i in range(20):
         mine = poses[pid == i]
         ref = sample_path(a[i], int(paths.words[i]), paths.params[i], paths.radius, 0.05)
-        assert np.allclose(mine[0], a[i][:2].tolist() + [mine[0, 2]])
+        assert np.allclose(mine[0, :2], a[i][:2])
         assert np.allclose(mine[-1, :2], b[i, :2], atol=1e-6)
         steps = np.linalg.norm(np.diff(mine[:, :2], axis=0), axis=1)
         assert steps.max() <= 0.05 + 1e-9
@@ -74,7 +74,8 @@ def test_sweep_equals_brute_force(clearance):
     wall, hits = _brute_force(poses, pid, 12, rects, [clearance, clearance], obstacles.corners, BOUNDS)
     assert np.array_equal(res.wall, wall)
     assert np.array_equal(res.hits, hits)
-    assert hits.any() and (~hits).any()
+    assert hits.any()
+    assert (~hits).any()
     chunked = sweep_paths(
         paths,
         (body, box),

@@ -524,6 +524,7 @@ def test_scalar_csc_length_and_long_path_match_the_vectorised_core():
     assert np.allclose(mine, ref, rtol=1e-12, atol=1e-12)
     flags = np.array([long_path(x, y, 1.43) for x, y in zip(a.tolist(), b.tolist(), strict=True)])
     assert np.array_equal(flags, is_long_path(a, b, 1.43))
-    assert flags.any() and (~flags).any()
+    assert flags.any()
+    assert (~flags).any()
     # On long-path pairs the best CSC word is the Dubins distance.
     assert np.allclose(mine[flags], shortest_length(a[flags], b[flags], 1.43), rtol=1e-12)

@@ -61,7 +61,8 @@ def test_straight_mode_slides_along_a_side():
     problem, planner = _planner(sc, "straight")
     pre = planner.find(problem.initial_state(), 0)[0]
     t, p, q = pre.first.params
-    assert t == pytest.approx(0.0, abs=1e-9) and q == pytest.approx(0.0, abs=1e-9)
+    assert t == pytest.approx(0.0, abs=1e-9)
+    assert q == pytest.approx(0.0, abs=1e-9)
     assert p == pytest.approx(round(p / 0.1) * 0.1, abs=1e-9)
 
 

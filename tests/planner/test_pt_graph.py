@@ -18,7 +18,8 @@ def test_straight_push_is_a_direct_candidate():
     assert cand.cost == pytest.approx(1.5)
     assert cand.blockers == ()
     (leg,) = cand.legs
-    assert leg.role == "delivery" and leg.approach
+    assert leg.role == "delivery"
+    assert leg.approach
 
 
 def test_box_in_the_way_is_a_blocker_or_a_via_vertex():
