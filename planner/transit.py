@@ -1,0 +1,726 @@
+"""Transit planning: the robot driving without a box, forward and reverse (DESIGN sections 3 and 5.3).
+
+Hybrid A* over ``(x, y, yaw)``: from each expanded pose, arcs of one primitive length at a few curvatures in
+``[-1/r_free, 1/r_free]`` forward and in reverse; the continuous pose of the best node per ``(x, y, yaw)`` cell is
+kept. Costs favour driving forward: reverse length is multiplied by ``reverse_penalty`` and every direction switch
+adds ``switch_penalty`` metres. A Reeds-Shepp analytic expansion toward the goal (and toward a few approach poses
+straight behind it) is tried regularly; the first collision-free one ends the search.
+
+The heuristic is the larger of two lower bounds of the remaining path length:
+
+* the obstacle-free Reeds-Shepp length at ``r_free`` (:mod:`planner.reeds_shepp`), and
+* a 2-D grid distance to the goal of a reference point ``a`` metres ahead of the rear axle, computed for this goal
+  by a breadth-first wavefront (scipy) and cached per world and goal cell. The point is the one nearest the rear
+  axle about which a disc of the robot's half width fits inside the footprint (``a = 0.0225`` m for the mushr car),
+  so a collision-free pose keeps it at least the half width from every box and wall; the grid blocks only cells
+  entirely within that distance of a box or wall (gaps narrower than the car are closed). Sampling any feasible
+  path of the point every ``h`` metres (the cell size) visits free cells that are king-move neighbours, so a path of
+  length ``L_a`` gives ``D <= L_a / h + 1`` moves. The point moves at most ``sqrt(1 + (a / r_free)^2)`` times as far
+  as the rear axle (it is ``a`` ahead and the heading turns at most ``1 / r_free`` per metre), so
+  ``h * (D - 1) / sqrt(1 + (a / r_free)^2)`` never exceeds the remaining rear-axle length.
+
+Collision checks go through the world's configuration-space lookup (:mod:`planner.cspace`); poses it cannot decide
+are checked exactly with separating axes, and every returned path is re-checked exactly at every sample.
+
+Clearance: away from the start and the goal the footprint must keep ``clearance`` from boxes and walls; within
+``contact_zone`` metres (rear-axle distance) of the start or the goal only penetration counts, because the start is
+often a contact pose (bumper touching a box) and the goal a pre-push pose 1 cm from a box face.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from planner.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects, shrink_bounds
+from planner.reeds_shepp import ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths
+from relopush_env.errors import ConfigError
+from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
+from relopush_env.robot import RobotSpec
+
+#: Largest spacing of path samples allowed by the Plan contract (DESIGN section 3), metres.
+MAX_SAMPLE_STEP = 0.05
+
+
+@dataclass(frozen=True)
+class TransitConfig:
+    """Settings of the transit planner. Lengths in metres, times in seconds.
+
+    Attributes:
+        resolution: Cell size of the search's duplicate detection in x and y, m.
+        heading_bins: Number of heading cells of the search over the full turn.
+        primitive_length: Arc length of the motion primitives, m (more than a cell diagonal, so that children leave
+            their parent's cell).
+        short_primitive_length: Arc length of a second, shorter set of primitives for tight manoeuvres, m (0: none).
+        steering_samples: Number of curvatures per direction, evenly spaced in ``[-1/r_free, 1/r_free]``
+            (odd, so that straight motion is one of them).
+        sample_step: Largest arc length between collision-checked (and returned) path samples, m (<= 0.05).
+        reverse_penalty: Cost per metre of reverse driving, relative to forward (>= 1).
+        switch_penalty: Cost of each change between forward and reverse, m (>= 0).
+        heuristic_weight: Factor on the heuristic in the search order (1: A*; larger: greedier and faster, paths
+            at most that factor costlier than the best on the search lattice).
+        analytic_period: A Reeds-Shepp expansion toward the goal is tried every this many expansions.
+        analytic_near: ... and at every expansion whose Reeds-Shepp distance to the goal is below this, m.
+        approach_lengths: Distances behind the goal (along its heading) of approach poses that analytic
+            expansions also aim at, finishing with a straight forward run into the goal, m.
+        max_expansions: Expansion budget of one query.
+        time_limit_s: Wall-time budget of one query, s.
+        clearance: Gap kept from boxes and walls away from the start and the goal, m.
+        contact_zone: Rear-axle distance from the start or the goal within which only penetration counts, m.
+        penetration_tol: Overlap depth below which footprints touch rather than collide, m.
+        cspace_resolution: Cell size of the configuration-space lookup, m.
+        cspace_heading_bins: Heading bins of the configuration-space lookup.
+        heuristic_resolution: Cell size of the 2-D grid distance of the heuristic, m.
+    """
+
+    resolution: float = 0.1
+    heading_bins: int = 72
+    primitive_length: float = 0.3
+    short_primitive_length: float = 0.12
+    steering_samples: int = 3
+    sample_step: float = 0.05
+    reverse_penalty: float = 1.5
+    switch_penalty: float = 0.5
+    heuristic_weight: float = 3.0
+    analytic_period: int = 5
+    analytic_near: float = 0.5
+    approach_lengths: tuple[float, ...] = (0.1, 0.25)
+    max_expansions: int = 3000
+    time_limit_s: float = 2.0
+    clearance: float = 0.01
+    contact_zone: float = 0.2
+    penetration_tol: float = 1e-6
+    cspace_resolution: float = 0.02
+    cspace_heading_bins: int = 72
+    heuristic_resolution: float = 0.05
+
+    def __post_init__(self) -> None:
+        positive = ("resolution", "primitive_length", "sample_step", "time_limit_s", "cspace_resolution",
+                    "heuristic_resolution")  # fmt: skip
+        for key in positive:
+            value = getattr(self, key)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"transit config: {key} must be a finite number > 0, got {value!r}")
+        nonneg = ("short_primitive_length", "switch_penalty", "analytic_near", "clearance", "contact_zone",
+                  "penetration_tol")  # fmt: skip
+        for key in nonneg:
+            value = getattr(self, key)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"transit config: {key} must be a finite number >= 0, got {value!r}")
+        for key in ("reverse_penalty", "heuristic_weight"):
+            value = getattr(self, key)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 1.0):
+                raise ConfigError(f"transit config: {key} must be a finite number >= 1, got {value!r}")
+        for key in ("heading_bins", "analytic_period", "max_expansions", "cspace_heading_bins"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"transit config: {key} must be an integer >= 1, got {value!r}")
+        if isinstance(self.steering_samples, bool) or not isinstance(self.steering_samples, int):
+            raise ConfigError(f"transit config: steering_samples must be an integer, got {self.steering_samples!r}")
+        if self.steering_samples < 1 or self.steering_samples % 2 == 0:
+            raise ConfigError(f"transit config: steering_samples must be odd and >= 1, got {self.steering_samples}")
+        if self.sample_step > MAX_SAMPLE_STEP:
+            raise ConfigError(f"transit config: sample_step must be <= {MAX_SAMPLE_STEP} m, got {self.sample_step!r}")
+        if self.primitive_length <= math.sqrt(2.0) * self.resolution:
+            raise ConfigError(
+                f"transit config: primitive_length ({self.primitive_length!r} m) must exceed the cell diagonal "
+                f"sqrt(2) * resolution = {math.sqrt(2.0) * self.resolution:.4f} m"
+            )
+        if self.short_primitive_length >= self.primitive_length:
+            raise ConfigError(
+                f"transit config: short_primitive_length ({self.short_primitive_length!r} m) must be shorter than "
+                f"primitive_length ({self.primitive_length!r} m), or 0"
+            )
+        lengths = tuple(self.approach_lengths)
+        if any(not (isinstance(a, int | float) and math.isfinite(a) and a > 0.0) for a in lengths):
+            raise ConfigError(f"transit config: approach_lengths must be finite numbers > 0, got {lengths!r}")
+        object.__setattr__(self, "approach_lengths", tuple(float(a) for a in lengths))
+
+
+@dataclass(frozen=True)
+class TransitResult:
+    """The answer to one transit query.
+
+    Attributes:
+        path: ``(M, 4)`` rows ``[x, y, yaw, dir]`` (``dir`` +1 forward, -1 reverse: the direction of travel from
+            the previous row to this one; row 0 repeats the first motion's), at most ``sample_step`` apart, row 0
+            exactly the start and the last row exactly the goal; ``None`` on failure.
+        length_m: Arc length of the path, metres (0 on failure).
+        n_expanded: Search nodes expanded.
+        reason: Why the query failed (``None`` on success).
+        time_s: Wall time of the query, seconds.
+    """
+
+    path: FloatArray | None
+    length_m: float
+    n_expanded: int
+    reason: str | None
+    time_s: float
+
+    @property
+    def success(self) -> bool:
+        """Whether a path was found."""
+        return self.path is not None
+
+
+@dataclass(frozen=True)
+class _Primitives:
+    """The motion primitives in the local frame of the pose they start from."""
+
+    direction: FloatArray  # (P,) +1 / -1
+    length: FloatArray  # (P,) arc length of each, m
+    offsets: FloatArray  # (P, S, 3) sample poses along each primitive, padded with its end pose
+    n_samples: tuple[int, ...]  # (P,) real samples of each (the last is the end pose)
+
+
+def _make_primitives(r: float, config: TransitConfig) -> _Primitives:
+    kappa = np.linspace(-1.0 / r, 1.0 / r, config.steering_samples)
+    lengths = [config.primitive_length]
+    if config.short_primitive_length > 0.0:
+        lengths.append(config.short_primitive_length)
+    n_max = max(1, math.ceil(config.primitive_length / config.sample_step - 1e-9))
+    dirs, lens, offs, counts = [], [], [], []
+    for length in lengths:
+        n_s = max(1, math.ceil(length / config.sample_step - 1e-9))
+        s = length * np.arange(1, n_s + 1) / n_s
+        s = np.concatenate([s, np.full(n_max - n_s, length)])
+        for d in (1.0, -1.0):
+            for k in kappa:
+                ss = d * s
+                if abs(k) < 1e-12:
+                    o = np.stack([ss, np.zeros_like(ss), np.zeros_like(ss)], axis=-1)
+                else:
+                    o = np.stack([np.sin(k * ss) / k, (1.0 - np.cos(k * ss)) / k, wrap_angle(k * ss)], axis=-1)
+                dirs.append(d)
+                lens.append(length)
+                offs.append(o)
+                counts.append(n_s)
+    offsets = np.array(offs)
+    offsets.setflags(write=False)
+    return _Primitives(np.array(dirs), np.array(lens), offsets, tuple(counts))
+
+
+def _compose(pose: tuple[float, float, float], offsets: FloatArray) -> FloatArray:
+    """Local poses ``(..., 3)`` placed at ``pose`` (the same arithmetic in search and in path assembly)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    x = pose[0] + c * offsets[..., 0] - s * offsets[..., 1]
+    y = pose[1] + s * offsets[..., 0] + c * offsets[..., 1]
+    return np.stack([x, y, wrap_angle(pose[2] + offsets[..., 2])], axis=-1)
+
+
+@dataclass(frozen=True)
+class _Grid2D:
+    """The grid of the 2-D heuristic's reference point (blocked cells lie entirely in forbidden space)."""
+
+    origin: tuple[float, float]
+    cell: float
+    shape: tuple[int, int]  # (ny, nx)
+    free: BoolArray  # (ny, nx)
+    node: NDArray[np.int64] = field(repr=False)  # (ny * nx,) graph node of each flat cell, -1 where blocked
+    cells: NDArray[np.int64] = field(repr=False)  # flat cell of each graph node
+    graph: object = field(repr=False)  # scipy CSR adjacency of king moves between free cells
+    ahead: float  # the reference point is this far ahead of the rear axle, m
+    scale: float  # metres of rear-axle path per king move, at least (cell / sqrt(1 + (ahead / r)^2))
+
+
+class TransitWorld:
+    """One world state for transit queries: workspace, boxes as obstacles, robot, settings. Immutable.
+
+    Construction tabulates the configuration-space lookup and the heuristic's blocked grid (``build_time_s``);
+    grid distances to goals are computed on demand and cached per goal cell.
+
+    Args:
+        bounds: The workspace.
+        obstacles: Box corners ``(n, 4, 2)`` (``n`` may be 0).
+        spec: The robot (``r_free`` and ``footprint`` are used).
+        config: Planner settings.
+    """
+
+    def __init__(
+        self, bounds: Bounds, obstacles: ArrayLike, spec: RobotSpec, config: TransitConfig | None = None
+    ) -> None:
+        t0 = time.perf_counter()
+        self.config = TransitConfig() if config is None else config
+        self.bounds = Bounds(*(float(v) for v in bounds))
+        if not (self.bounds.x_max > self.bounds.x_min and self.bounds.y_max > self.bounds.y_min):
+            raise ConfigError(f"transit world: empty workspace bounds {tuple(self.bounds)!r}")
+        obs = np.array(obstacles, dtype=float)
+        if obs.size == 0:
+            obs = np.zeros((0, 4, 2))
+        if obs.ndim != 3 or obs.shape[1:] != (4, 2) or not np.isfinite(obs).all():
+            raise ConfigError(f"transit world: obstacles must be finite box corners (n, 4, 2), got shape {obs.shape}")
+        obs.setflags(write=False)
+        self.obstacles: FloatArray = obs
+        self.spec = spec
+        self.radius = float(spec.r_free)
+        self.footprint = spec.footprint
+        cfg = self.config
+        self.cspace = ConfigurationSpace(
+            self.bounds,
+            obs,
+            self.footprint,
+            resolution=cfg.cspace_resolution,
+            heading_bins=cfg.cspace_heading_bins,
+            clearance=cfg.clearance,
+            penetration_tol=cfg.penetration_tol,
+        )
+        self._primitives = _make_primitives(self.radius, cfg)
+        self._grid = self._make_grid()
+        self._distances: dict[int, FloatArray] = {}
+        self._nx = max(1, math.ceil((self.bounds.x_max - self.bounds.x_min) / cfg.resolution))
+        self._ny = max(1, math.ceil((self.bounds.y_max - self.bounds.y_min) / cfg.resolution))
+        self.build_time_s = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ collision queries
+
+    def is_free(self, poses: ArrayLike, clearance: float = 0.0) -> BoolArray:
+        """Exact separating-axis check of rear-axle poses ``(M, 3)``.
+
+        A pose is free when the footprint lies inside the workspace shrunk by ``clearance`` (metres) and overlaps
+        no box grown by ``clearance``; touching is allowed (penetration up to the penetration tolerance).
+        """
+        p = np.asarray(poses, dtype=float).reshape(-1, 3)
+        obs = grow_rects(self.obstacles, clearance)
+        depth = collision_depth(p, self.footprint, obs, shrink_bounds(self.bounds, clearance))
+        return np.asarray(depth <= self.config.penetration_tol)
+
+    def lookup_free(self, poses: ArrayLike) -> BoolArray:
+        """Configuration-space lookup of poses ``(M, 3)``: one array lookup each.
+
+        True only where the pose is certainly free with the configured clearance. Conservative: near contacts it
+        answers False even for free poses; :meth:`is_free` decides those.
+        """
+        return self.cspace.lookup_free(poses)
+
+    # ------------------------------------------------------------------ heuristic grid
+
+    def _heuristic_disc(self) -> tuple[float, float]:
+        """The heuristic's reference point and disc: ``(a, radius)`` in metres.
+
+        The centre-line point ``a`` ahead of the rear axle nearest to it about which the largest disc inside the
+        footprint fits (radius: half the width, or half the length if that is shorter).
+        """
+        f = self.footprint
+        back, front = f.offset - 0.5 * f.length, f.offset + 0.5 * f.length
+        radius = 0.5 * min(f.width, f.length)
+        return float(np.clip(0.0, back + radius, front - radius)), radius
+
+    def _make_grid(self) -> _Grid2D:
+        h = self.config.heuristic_resolution
+        b = self.bounds
+        nx = max(1, math.ceil((b.x_max - b.x_min) / h - 1e-9))
+        ny = max(1, math.ceil((b.y_max - b.y_min) / h - 1e-9))
+        ahead, radius = self._heuristic_disc()
+        r_in = radius - 1e-6  # a little less blocking keeps the bound safe from rounding
+        x0 = b.x_min + np.arange(nx) * h
+        y0 = b.y_min + np.arange(ny) * h
+        # Forbidden for the reference point: closer than r_in to a box or a wall. A cell is blocked only when all of
+        # it is forbidden: when it lies within r_in of one wall, or its four corners within r_in of one box (a box
+        # grown by a disc is convex), or -- for cells covered by several grown boxes and walls together -- when in
+        # each quarter of the cell the distance phi to the nearest box or wall at the quarter's centre is below
+        # r_in by the quarter's half diagonal (phi is 1-Lipschitz).
+        bx = (x0 + h < b.x_min + r_in) | (x0 > b.x_max - r_in)
+        by = (y0 + h < b.y_min + r_in) | (y0 > b.y_max - r_in)
+        blocked = by[:, None] | bx[None, :]
+        # phi at the centres of the four quarters of each cell: (2 ny, 2 nx).
+        q = 0.5 * h
+        mx, my = np.meshgrid(b.x_min + (np.arange(2 * nx) + 0.5) * q, b.y_min + (np.arange(2 * ny) + 0.5) * q)
+        phi = np.minimum(np.minimum(mx - b.x_min, b.x_max - mx), np.minimum(my - b.y_min, b.y_max - my))
+        if len(self.obstacles) and r_in > 0.0:
+            px, py = np.meshgrid(np.append(x0, x0[-1] + h), np.append(y0, y0[-1] + h))  # (ny + 1, nx + 1) corners
+            for box in self.obstacles:
+                centre = box.mean(axis=0)
+                e1, e2 = box[1] - box[0], box[3] - box[0]
+                h1, h2 = 0.5 * np.linalg.norm(e1), 0.5 * np.linalg.norm(e2)
+                e1, e2 = e1 / (2.0 * h1), e2 / (2.0 * h2)
+                a = np.maximum(np.abs((px - centre[0]) * e1[0] + (py - centre[1]) * e1[1]) - h1, 0.0)
+                c = np.maximum(np.abs((px - centre[0]) * e2[0] + (py - centre[1]) * e2[1]) - h2, 0.0)
+                inside = a * a + c * c < r_in * r_in
+                blocked |= inside[:-1, :-1] & inside[1:, :-1] & inside[:-1, 1:] & inside[1:, 1:]
+                a = np.maximum(np.abs((mx - centre[0]) * e1[0] + (my - centre[1]) * e1[1]) - h1, 0.0)
+                c = np.maximum(np.abs((mx - centre[0]) * e2[0] + (my - centre[1]) * e2[1]) - h2, 0.0)
+                phi = np.minimum(phi, np.hypot(a, c))
+        quarter = (phi + q * math.sqrt(0.5) < r_in).reshape(ny, 2, nx, 2)  # each quarter entirely forbidden
+        blocked |= quarter.all(axis=(1, 3))
+        free = ~blocked
+        flat = np.flatnonzero(free.reshape(-1))
+        node = np.full(ny * nx, -1, dtype=np.int64)
+        node[flat] = np.arange(len(flat))
+        node2 = node.reshape(ny, nx)
+        rows, cols = [], []
+        for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):  # king moves, each pair once (undirected)
+            a = node2[0 : ny - dy, max(0, -dx) : nx - max(0, dx)]
+            c = node2[dy:ny, max(0, dx) : nx - max(0, -dx)]
+            ok = (a >= 0) & (c >= 0)
+            rows.append(a[ok])
+            cols.append(c[ok])
+        r = np.concatenate(rows)
+        c = np.concatenate(cols)
+        graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(flat), len(flat))).tocsr()
+        scale = h / math.sqrt(1.0 + (ahead / self.radius) ** 2)
+        return _Grid2D((b.x_min, b.y_min), h, (ny, nx), free, node, flat, graph, ahead, scale)
+
+    def _grid_cell(self, xy: FloatArray) -> tuple[FloatArray, BoolArray]:
+        g = self._grid
+        fx = np.floor((xy[..., 0] - g.origin[0]) / g.cell)
+        fy = np.floor((xy[..., 1] - g.origin[1]) / g.cell)
+        ok = (fx >= 0) & (fx < g.shape[1]) & (fy >= 0) & (fy < g.shape[0])
+        flat = np.where(ok, fy * g.shape[1] + fx, 0.0)
+        return flat, ok
+
+    def _reference_points(self, poses: FloatArray) -> FloatArray:
+        """The heuristic's reference points ``(M, 2)`` of poses ``(M, 3)``."""
+        a = self._grid.ahead
+        if a == 0.0:
+            return poses[:, :2]
+        return poses[:, :2] + a * np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
+
+    def grid_distances(self, goal: ArrayLike) -> FloatArray:
+        """King-move counts ``(ny, nx)`` from every heuristic-grid cell to the goal's cell (inf: unreachable).
+
+        Cached per goal cell (of the goal's reference point, which lies in a free cell for every collision-free goal).
+        """
+        g = self._grid
+        ref = self._reference_points(np.asarray(goal, dtype=float).reshape(1, 3))
+        flat, ok = self._grid_cell(ref[0])
+        key = int(flat) if bool(ok) else -1
+        cached = self._distances.get(key)
+        if cached is not None:
+            return cached
+        out = np.full(g.shape[0] * g.shape[1], np.inf)
+        src = int(g.node[key]) if key >= 0 else -1
+        if src >= 0:
+            out[g.cells] = shortest_path(g.graph, directed=False, unweighted=True, indices=src)
+        out = out.reshape(g.shape)
+        out.setflags(write=False)
+        self._distances[key] = out
+        return out
+
+    def grid_heuristic(self, poses: ArrayLike, goal: ArrayLike) -> FloatArray:
+        """The 2-D grid lower bound of the remaining rear-axle path length from poses ``(M, 3)`` to ``goal``, metres.
+
+        Infinite where the goal cannot be reached from the pose's cell.
+        """
+        return self._grid_bound(np.asarray(poses, dtype=float).reshape(-1, 3), self.grid_distances(goal))
+
+    def _grid_bound(self, poses: FloatArray, dist: FloatArray) -> FloatArray:
+        """``scale * max(D - 1, 0)`` for the poses' cells (inf off the grid), given the goal's move counts ``dist``."""
+        flat, ok = self._grid_cell(self._reference_points(poses))
+        moves = np.where(ok, dist.reshape(-1)[flat.astype(np.intp)], np.inf)
+        return np.asarray(self._grid.scale * np.maximum(moves - 1.0, 0.0))
+
+    # ------------------------------------------------------------------ search support
+
+    def _cell_keys(self, poses: FloatArray) -> list[int]:
+        """Search-lattice cells of poses ``(M, 3)`` (inside the workspace) as flat integers."""
+        cfg = self.config
+        inv = 1.0 / cfg.resolution
+        ix = np.clip((poses[:, 0] - self.bounds.x_min) * inv, 0.0, self._nx - 1.0).astype(np.int64)
+        iy = np.clip((poses[:, 1] - self.bounds.y_min) * inv, 0.0, self._ny - 1.0).astype(np.int64)
+        ib = ((poses[:, 2] + math.pi) * (cfg.heading_bins / (2.0 * math.pi))).astype(np.int64) % cfg.heading_bins
+        keys: list[int] = ((ib * self._ny + iy) * self._nx + ix).tolist()
+        return keys
+
+
+# --------------------------------------------------------------------------------------------------- the search
+
+
+def _pose3(p: ArrayLike, what: str) -> tuple[float, float, float]:
+    a = np.asarray(p, dtype=float).reshape(-1)
+    if a.shape != (3,) or not np.isfinite(a).all():
+        raise ValueError(f"{what}: expected a finite pose (x, y, yaw), got {np.asarray(p).tolist()!r}")
+    yaw = float(a[2])
+    if not -math.pi < yaw <= math.pi:  # wrap only when needed: wrapping is not exact for angles already in range
+        yaw = float(wrap_angle(yaw))
+    return (float(a[0]), float(a[1]), yaw)
+
+
+class _Query:
+    """The state of one transit query (kept out of TransitWorld so that worlds stay immutable)."""
+
+    def __init__(self, world: TransitWorld, start: tuple[float, float, float], goal: tuple[float, float, float]):
+        self.world = world
+        self.cfg = world.config
+        self.start = start
+        self.goal = goal
+        self.zone2 = self.cfg.contact_zone**2
+
+    def relaxed(self, poses: FloatArray) -> BoolArray:
+        """Poses within the contact zone of the start or the goal (only penetration counts there)."""
+        sx, sy = self.start[0], self.start[1]
+        gx, gy = self.goal[0], self.goal[1]
+        x, y = poses[:, 0], poses[:, 1]
+        ds = (x - sx) ** 2 + (y - sy) ** 2
+        dg = (x - gx) ** 2 + (y - gy) ** 2
+        return np.asarray((ds <= self.zone2) | (dg <= self.zone2))
+
+    def free(self, poses: FloatArray) -> BoolArray:
+        """Collision status of poses ``(M, 3)``: lookup first, exact checks where the lookup cannot tell."""
+        cs = self.world.cspace
+        cls = cs.classify(poses)
+        ok = cls == FREE
+        unknown = np.flatnonzero(cls == UNKNOWN)
+        if len(unknown):
+            sub = poses[unknown]
+            ok[unknown] = cs.exact_free(sub, self.relaxed(sub))
+        return np.asarray(ok)
+
+    def path_free(self, samples: FloatArray) -> bool:
+        """Whether every sample of a candidate path is free (cheap rejection on a certain hit first)."""
+        cls = self.world.cspace.classify(samples)
+        if (cls == HIT).any():
+            return False
+        unknown = np.flatnonzero(cls == UNKNOWN)
+        if len(unknown) == 0:
+            return True
+        sub = samples[unknown]
+        return bool(self.world.cspace.exact_free(sub, self.relaxed(sub)).all())
+
+
+def _fail(reason: str, n_expanded: int, t0: float) -> TransitResult:
+    return TransitResult(None, 0.0, n_expanded, reason, time.perf_counter() - t0)
+
+
+def plan_transit(world: TransitWorld, start: ArrayLike, goal: ArrayLike) -> TransitResult:
+    """Plan a collision-free forward/reverse path of the robot from ``start`` to ``goal`` (rear-axle poses).
+
+    Deterministic: the same world and query give the same path, bit for bit, unless the time limit ends the
+    search (then the result depends on the machine's speed).
+
+    Args:
+        world: The world state and settings.
+        start: Start pose ``(x, y, yaw)``; it may touch a box (contact pose).
+        goal: Goal pose ``(x, y, yaw)``; it may be close to a box (pre-push pose).
+
+    Returns:
+        The path, or ``path=None`` with a reason: ``"start outside the workspace"``, ``"goal outside the
+        workspace"``, ``"start in collision"``, ``"goal in collision"`` (all found at once, zero clearance),
+        ``"no path"`` (the goal is unreachable: found by the 2-D grid at once, or when the search runs out of
+        nodes), ``"expansion budget exhausted (N)"``, ``"time limit (T s) reached after N expansions"``.
+
+    Raises:
+        ValueError: ``start`` or ``goal`` is not a finite pose.
+    """
+    t0 = time.perf_counter()
+    s = _pose3(start, "start")
+    g = _pose3(goal, "goal")
+    tol = world.config.penetration_tol
+    ends = np.array([s, g])
+    outside = collision_depth(ends, world.footprint, np.zeros((0, 4, 2)), world.bounds) > tol
+    if outside[0]:
+        return _fail("start outside the workspace", 0, t0)
+    if outside[1]:
+        return _fail("goal outside the workspace", 0, t0)
+    hit = ~world.is_free(ends)
+    if hit[0]:
+        return _fail("start in collision", 0, t0)
+    if hit[1]:
+        return _fail("goal in collision", 0, t0)
+    if s == g:
+        return TransitResult(np.array([[*s, 1.0]]), 0.0, 0, None, time.perf_counter() - t0)
+    if not math.isfinite(float(world.grid_heuristic(ends[:1], g)[0])):
+        return _fail("no path", 0, t0)
+    return _search(_Query(world, s, g), t0)
+
+
+@dataclass(frozen=True)
+class _Target:
+    """Where an analytic expansion may end: the goal, or an approach pose with the straight run to the goal."""
+
+    pose: tuple[float, float, float]
+    suffix: FloatArray | None  # (K, 4) samples from the approach pose to the goal
+    length: float  # of the suffix, m
+
+
+def _targets(q: _Query) -> list[_Target]:
+    """The goal and the approach poses behind it whose straight forward run into the goal is free."""
+    out = [_Target(q.goal, None, 0.0)]
+    gx, gy, gyaw = q.goal
+    c, s = math.cos(gyaw), math.sin(gyaw)
+    step = q.cfg.sample_step
+    for a in q.cfg.approach_lengths:
+        pose = (gx - a * c, gy - a * s, gyaw)
+        n = max(1, math.ceil(a / step - 1e-9))
+        t = a * np.arange(0, n + 1) / n
+        samples = np.column_stack([pose[0] + t * c, pose[1] + t * s, np.full(n + 1, gyaw), np.ones(n + 1)])
+        samples[-1, :3] = q.goal
+        if q.path_free(samples[:, :3]):
+            out.append(_Target(pose, samples, a))
+    return out
+
+
+@dataclass
+class _Tree:
+    """The search tree: parallel per-node lists (append-only; a node's index is its id)."""
+
+    poses: list[tuple[float, float, float]]
+    g: list[float]
+    parent: list[int]
+    prim: list[int]
+    direction: list[float]
+    h_rs: list[float]
+    key: list[int]
+
+
+def _search(q: _Query, t0: float) -> TransitResult:
+    """Hybrid A* from the start to the goal (see the module docstring)."""
+    world, cfg = q.world, q.cfg
+    prims = world._primitives
+    n_prims, n_s = prims.offsets.shape[:2]
+    r = world.radius
+    goal = np.array(q.goal)
+    w = cfg.heuristic_weight
+    step_cost = [
+        float(n) * (1.0 if d > 0 else cfg.reverse_penalty) for n, d in zip(prims.length, prims.direction, strict=True)
+    ]
+    directions = [float(d) for d in prims.direction]
+    targets = _targets(q)
+    target_poses = np.array([t.pose for t in targets])
+    target_extra = np.array([t.length for t in targets])
+    dist = world.grid_distances(q.goal)
+
+    start = np.array([q.start])
+    h_rs0 = float(reeds_shepp_lengths(start, goal, r)[0])
+    tree = _Tree([q.start], [0.0], [-1], [-1], [0.0], [h_rs0], world._cell_keys(start))
+    best: dict[int, int] = {tree.key[0]: 0}  # cell -> node with the lowest cost reaching it
+    closed: set[int] = set()
+    h0 = max(h_rs0, float(world._grid_bound(start, dist)[0]))
+    heap: list[tuple[float, float, int]] = [(w * h0, h0, 0)]  # (f, h, id): ties to the lower h, then older
+    n_expanded = 0
+
+    while heap:
+        if n_expanded >= cfg.max_expansions:
+            return _fail(f"expansion budget exhausted ({cfg.max_expansions})", n_expanded, t0)
+        if n_expanded % 16 == 0 and time.perf_counter() - t0 > cfg.time_limit_s:
+            return _fail(f"time limit ({cfg.time_limit_s:g} s) reached after {n_expanded} expansions", n_expanded, t0)
+        _, _, nid = heapq.heappop(heap)
+        key = tree.key[nid]
+        if key in closed or best.get(key) != nid:
+            continue  # a stale entry: the cell was expanded, or reached more cheaply since
+        closed.add(key)
+        n_expanded += 1
+        pose = tree.poses[nid]
+
+        # Children: every primitive whose samples are all free and whose end can still reach the goal.
+        children = _compose(pose, prims.offsets)  # (P, S, 3)
+        ok = q.free(children.reshape(-1, 3)).reshape(n_prims, n_s).all(axis=1)
+        idx = np.flatnonzero(ok)
+        ends = children[idx, -1]
+        hg = world._grid_bound(ends, dist)
+        reach = np.isfinite(hg)
+        idx, ends, hg = idx[reach], ends[reach], hg[reach]
+
+        # One Reeds-Shepp call per expansion: the children's heuristic and, when due, the analytic shots.
+        shoot = (n_expanded - 1) % cfg.analytic_period == 0 or tree.h_rs[nid] <= cfg.analytic_near
+        if shoot:
+            batch = reeds_shepp_batch(
+                np.concatenate([ends, np.broadcast_to(np.array(pose), target_poses.shape)]),
+                np.concatenate([np.broadcast_to(goal, ends.shape), target_poses]),
+                r,
+            )
+            hr = batch.lengths[: len(idx)]
+            shot = _analytic(q, batch, len(idx), targets, target_extra)
+            if shot is not None:
+                return _assemble(q, tree, nid, shot, n_expanded, t0)
+        elif len(idx):
+            hr = reeds_shepp_lengths(ends, goal, r)
+        if len(idx) == 0:
+            continue
+
+        keys = world._cell_keys(ends)
+        d_parent = tree.direction[nid]
+        g_here = tree.g[nid]
+        for j in range(len(idx)):
+            k = keys[j]
+            if k in closed:
+                continue
+            p = int(idx[j])
+            d = directions[p]
+            cost = g_here + step_cost[p]
+            if d_parent != 0.0 and d != d_parent:
+                cost += cfg.switch_penalty
+            other = best.get(k)
+            if other is not None and tree.g[other] <= cost:
+                continue
+            cid = len(tree.poses)
+            e = ends[j]
+            hrj = float(hr[j])
+            tree.poses.append((float(e[0]), float(e[1]), float(e[2])))
+            tree.g.append(cost)
+            tree.parent.append(nid)
+            tree.prim.append(p)
+            tree.direction.append(d)
+            tree.h_rs.append(hrj)
+            tree.key.append(k)
+            best[k] = cid
+            h = max(hrj, float(hg[j]))
+            heapq.heappush(heap, (cost + w * h, h, cid))
+    return _fail("no path", n_expanded, t0)
+
+
+def _analytic(
+    q: _Query, batch: ReedsSheppBatch, first: int, targets: list[_Target], extra: FloatArray
+) -> tuple[FloatArray, float] | None:
+    """The first collision-free Reeds-Shepp shot (pairs ``first:`` of ``batch``), shortest total first.
+
+    Returns:
+        The shot's samples ``(K, 4)`` (from the node's pose to the goal) and its length, or None.
+    """
+    totals = batch.lengths[first:] + extra
+    for i in np.argsort(totals, kind="stable"):
+        samples = batch.path(first + int(i)).sample(q.cfg.sample_step)
+        suffix = targets[int(i)].suffix
+        if suffix is not None:
+            samples = np.concatenate([samples, suffix[1:]])
+        if q.path_free(samples[:, :3]):
+            return samples, float(totals[i])
+    return None
+
+
+def _assemble(
+    q: _Query, tree: _Tree, nid: int, shot: tuple[FloatArray, float], n_expanded: int, t0: float
+) -> TransitResult:
+    """Join the primitives from the start to node ``nid`` and the analytic shot; verify exactly; return."""
+    world = q.world
+    prims = world._primitives
+    chain = []
+    k = nid
+    while k > 0:
+        chain.append(k)
+        k = tree.parent[k]
+    chain.reverse()
+    rows = [np.array([[*q.start, 0.0]])]
+    length = 0.0
+    for c in chain:
+        p = tree.prim[c]
+        # The very samples the search checked (without the padding).
+        seg = _compose(tree.poses[tree.parent[c]], prims.offsets[p, : prims.n_samples[p]])
+        rows.append(np.column_stack([seg, np.full(len(seg), prims.direction[p])]))
+        length += float(prims.length[p])
+    samples, shot_length = shot
+    rows.append(samples[1:])
+    length += shot_length
+    path = np.concatenate(rows)
+    path[0, 3] = path[1, 3] if len(path) > 1 else 1.0
+    path[-1, :3] = q.goal
+    # Independent re-check with the shared separating-axis code (relopush_env.geometry), zone by zone.
+    relaxed = q.relaxed(path[:, :3])
+    cfg = world.config
+    depth = np.empty(len(path))
+    depth[relaxed] = collision_depth(path[relaxed, :3], world.footprint, world.obstacles, world.bounds)
+    loose = ~relaxed
+    depth[loose] = collision_depth(
+        path[loose, :3], world.footprint, world.cspace.grown_obstacles, shrink_bounds(world.bounds, cfg.clearance)
+    )
+    bad = np.flatnonzero(depth > cfg.penetration_tol)
+    if len(bad):
+        # The lookup is conservative by construction and tested to be; this is the last line of defence.
+        return _fail(f"internal error: path sample {int(bad[0])} failed the exact collision check", n_expanded, t0)
+    return TransitResult(path, length, n_expanded, None, time.perf_counter() - t0)
