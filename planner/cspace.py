@@ -166,8 +166,12 @@ class ConfigurationSpace:
         padded[:, 1:-1, 1:-1] = status
         padded.setflags(write=False)
         self._padded: Int8Array = padded.reshape(-1)
-        self._inv_res = 1.0 / self.resolution
-        self._inv_bin = 1.0 / self._bin_width
+        # Cell coordinates of a pose: poses * scale + shift, then (x, y) clipped into the border and the bin wrapped.
+        inv, inv_b = 1.0 / self.resolution, 1.0 / self._bin_width
+        self._scale = np.array([inv, inv, inv_b])
+        self._shift = np.array([1.0 - self.bounds.x_min * inv, 1.0 - self.bounds.y_min * inv, math.pi * inv_b])
+        self._upper = np.array([self._nx + 1.0, self._ny + 1.0, self.heading_bins - 1e-9])
+        self._strides = np.array([1, self._nx + 2, (self._nx + 2) * (self._ny + 2)], dtype=np.intp)
         self.build_time_s = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ queries
@@ -185,11 +189,11 @@ class ConfigurationSpace:
     def classify(self, poses: ArrayLike) -> Int8Array:
         """Classes (``FREE``, ``UNKNOWN``, ``HIT``) of poses ``(M, 3)``: one lookup each."""
         p = np.asarray(poses, dtype=float).reshape(-1, 3)
+        f = p * self._scale + self._shift
+        f[:, 2] %= self.heading_bins  # any yaw
         # Off-grid positions clip into the UNKNOWN border (truncation equals floor for the non-negative values).
-        ix = np.clip((p[:, 0] - self.bounds.x_min) * self._inv_res + 1.0, 0.0, self._nx + 1.0).astype(np.intp)
-        iy = np.clip((p[:, 1] - self.bounds.y_min) * self._inv_res + 1.0, 0.0, self._ny + 1.0).astype(np.intp)
-        b = np.floor((p[:, 2] + math.pi) * self._inv_bin).astype(np.intp) % self.heading_bins  # any yaw
-        out: Int8Array = self._padded[(b * (self._ny + 2) + iy) * (self._nx + 2) + ix]
+        np.clip(f, 0.0, self._upper, out=f)
+        out: Int8Array = self._padded[f.astype(np.intp) @ self._strides]
         return out
 
     def lookup_free(self, poses: ArrayLike) -> BoolArray:

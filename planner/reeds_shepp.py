@@ -437,41 +437,82 @@ def sample_segments(
     Returns:
         ``(M, 4)`` rows ``[x, y, yaw, dir]`` (see :meth:`ReedsSheppPath.sample`).
     """
+    kinds = "".join(seg.kind for seg in segments)
+    lengths = np.array([[seg.length for seg in segments]]).reshape(1, len(segments))
+    rows, _ = _sample_many(np.asarray(start, dtype=float)[None, :3], np.asarray(goal, dtype=float)[None, :3],
+                           [kinds], lengths, radius, step)  # fmt: skip
+    return rows
+
+
+def sample_batch(batch: ReedsSheppBatch, indices: ArrayLike, step: float) -> tuple[FloatArray, IntArray]:
+    """Sample several paths of a batch at once (see :meth:`ReedsSheppPath.sample`).
+
+    Args:
+        batch: The paths.
+        indices: Which pairs of the batch, ``(n,)``.
+        step: Largest arc length between samples, metres.
+
+    Returns:
+        The rows of all the paths one after the other ``(M, 4)`` and where each path starts, ``(n + 1,)``
+        (path ``i`` is ``rows[starts[i]:starts[i + 1]]``).
+    """
+    idx = np.asarray(indices, dtype=np.intp).reshape(-1)
+    words = [CANDIDATE_WORDS[int(c)] for c in batch.candidates[idx]]
+    return _sample_many(batch.starts[idx], batch.goals[idx], words, batch.segment_lengths[idx], batch.radius, step)
+
+
+def _sample_many(
+    starts: FloatArray, goals: FloatArray, words: list[str], lengths: FloatArray, radius: float, step: float
+) -> tuple[FloatArray, IntArray]:
+    """Samples of ``n`` paths given as words and signed segment lengths ``(n, k)`` (zero-padded), vectorised."""
     if not step > 0.0:
         raise ValueError(f"step must be > 0, got {step!r}")
-    p0 = np.asarray(start, dtype=float)
-    g = np.asarray(goal, dtype=float)
-    pose = (float(p0[0]), float(p0[1]), float(p0[2]))
-    # Per segment: its start pose, curvature, sample count and spacing; then all samples in one pass.
-    heads, kappas, counts, spacing, dirs = [], [], [], [], []
-    for seg in segments:
-        if abs(seg.length) <= _MIN_SEGMENT:
-            continue
-        n = max(1, math.ceil(abs(seg.length) / step - 1e-9))
-        heads.append(pose)
-        kappas.append(0.0 if seg.kind == "S" else (1.0 if seg.kind == "L" else -1.0) / radius)
-        counts.append(n)
-        spacing.append(seg.length / n)
-        dirs.append(float(seg.direction))
-        pose = segment_end(pose, seg.kind, seg.length, radius)
-    out = np.empty((1 + sum(counts), 4))
-    out[0, :3] = p0[:3]
-    if counts:
-        cnt = np.array(counts)
-        first = np.repeat(np.cumsum(cnt) - cnt, cnt)
-        k = np.arange(1, len(first) + 1) - first  # 1..n within each segment
-        h = np.repeat(np.array(heads), cnt, axis=0)
-        kap = np.repeat(np.array(kappas), cnt)
-        sv = k * np.repeat(np.array(spacing), cnt)
-        yaw = h[:, 2] + kap * sv
-        straight = kap == 0.0
-        inv = 1.0 / np.where(straight, 1.0, kap)
-        out[1:, 0] = h[:, 0] + np.where(straight, sv * np.cos(h[:, 2]), (np.sin(yaw) - np.sin(h[:, 2])) * inv)
-        out[1:, 1] = h[:, 1] + np.where(straight, sv * np.sin(h[:, 2]), (np.cos(h[:, 2]) - np.cos(yaw)) * inv)
-        out[1:, 2] = wrap_angle(yaw)
-        out[1:, 3] = np.repeat(np.array(dirs), cnt)
-        out[0, 3] = dirs[0]
-    else:
-        out[0, 3] = 1.0
-    out[-1, :3] = g[:3]
+    if lengths.shape[1] == 0:  # no segments at all: one zero-length straight keeps the shapes regular
+        lengths, words = np.zeros((len(lengths), 1)), ["S"] * len(lengths)
+    n, k = lengths.shape
+    seg = np.where(np.abs(lengths) > _MIN_SEGMENT, lengths, 0.0)
+    sign = {"L": 1.0, "R": -1.0, "S": 0.0}
+    kappa = np.array([[sign[w[j]] if j < len(w) else 0.0 for j in range(k)] for w in words]).reshape(n, k) / radius
+    # Start pose of every segment, in closed form, segment by segment for all paths at once.
+    heads = np.empty((n, k, 3))
+    pose = starts.copy()
+    for j in range(k):
+        heads[:, j] = pose
+        pose = _advance(pose, kappa[:, j], seg[:, j])
+    counts = np.where(seg != 0.0, np.maximum(1, np.ceil(np.abs(seg) / step - 1e-9)), 0).astype(np.intp)
+    per_path = counts.sum(axis=1)
+    offsets = np.concatenate([[0], np.cumsum(per_path + 1)]).astype(np.intp)
+    rows = np.empty((int(offsets[-1]), 4))
+    first = offsets[:-1]
+    rows[first, :3] = starts
+    flat_counts = counts.reshape(-1)
+    m = int(flat_counts.sum())
+    if m:
+        owner = np.repeat(np.arange(n * k), flat_counts)  # the segment of every sample
+        within = np.arange(m) - np.repeat(np.cumsum(flat_counts) - flat_counts, flat_counts) + 1  # 1..count
+        sv = within * (seg.reshape(-1) / np.maximum(flat_counts, 1))[owner]
+        at = _advance(heads.reshape(-1, 3)[owner], kappa.reshape(-1)[owner], sv)
+        # Sample rows: every row that is not a path's first row, in order.
+        slots = np.ones(len(rows), dtype=bool)
+        slots[first] = False
+        rows[slots, :3] = at
+        rows[slots, 3] = np.sign(seg.reshape(-1))[owner]
+    # Row 0 of each path: the direction of its first motion (forward for an empty path).
+    lead = np.where(seg != 0.0, np.sign(seg), 0.0)
+    first_dir = lead[np.arange(n), np.argmax(lead != 0.0, axis=1)]
+    rows[first, 3] = np.where(first_dir != 0.0, first_dir, 1.0)
+    rows[offsets[1:] - 1, :3] = goals
+    return rows, offsets
+
+
+def _advance(pose: FloatArray, kappa: FloatArray, s: FloatArray) -> FloatArray:
+    """Poses ``(m, 3)`` after driving signed arc lengths ``s`` at curvatures ``kappa`` (0: straight), closed form."""
+    yaw0 = pose[:, 2]
+    yaw = yaw0 + kappa * s
+    straight = kappa == 0.0
+    inv = 1.0 / np.where(straight, 1.0, kappa)
+    out = np.empty_like(pose)
+    out[:, 0] = pose[:, 0] + np.where(straight, s * np.cos(yaw0), (np.sin(yaw) - np.sin(yaw0)) * inv)
+    out[:, 1] = pose[:, 1] + np.where(straight, s * np.sin(yaw0), (np.cos(yaw0) - np.cos(yaw)) * inv)
+    out[:, 2] = wrap_angle(yaw)
     return out

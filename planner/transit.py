@@ -1,10 +1,13 @@
 """Transit planning: the robot driving without a box, forward and reverse (DESIGN sections 3 and 5.3).
 
-Hybrid A* over ``(x, y, yaw)``: from each expanded pose, arcs of one primitive length at a few curvatures in
-``[-1/r_free, 1/r_free]`` forward and in reverse; the continuous pose of the best node per ``(x, y, yaw)`` cell is
-kept. Costs favour driving forward: reverse length is multiplied by ``reverse_penalty`` and every direction switch
-adds ``switch_penalty`` metres. A Reeds-Shepp analytic expansion toward the goal (and toward a few approach poses
-straight behind it) is tried regularly; the first collision-free one ends the search.
+Hybrid A* over ``(x, y, yaw)``: from each expanded pose, arcs at a few curvatures in ``[-1/r_free, 1/r_free]``,
+forward and in reverse, of two lengths (a long one makes progress, a short one fits tight manoeuvres); the continuous
+pose of the cheapest node per ``(x, y, yaw)`` cell is kept. Costs favour driving forward: reverse length is
+multiplied by ``reverse_penalty`` and every direction switch adds ``switch_penalty`` metres. A Reeds-Shepp analytic
+expansion toward the goal, and toward approach poses from which a short forward run (straight or an arc at
+``r_free``) ends at the goal, is tried regularly; the first collision-free one ends the search. The search order
+weights the heuristic (``heuristic_weight``), which trades path length for far fewer expansions; paths are
+feasible, not optimal.
 
 The heuristic is the larger of two lower bounds of the remaining path length:
 
@@ -40,7 +43,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from planner.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects, shrink_bounds
-from planner.reeds_shepp import ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths
+from planner.reeds_shepp import ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths, sample_batch
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
@@ -64,12 +67,13 @@ class TransitConfig:
         sample_step: Largest arc length between collision-checked (and returned) path samples, m (<= 0.05).
         reverse_penalty: Cost per metre of reverse driving, relative to forward (>= 1).
         switch_penalty: Cost of each change between forward and reverse, m (>= 0).
-        heuristic_weight: Factor on the heuristic in the search order (1: A*; larger: greedier and faster, paths
-            at most that factor costlier than the best on the search lattice).
+        heuristic_weight: Factor on the heuristic in the search order (1: plain A*; larger: greedier, far fewer
+            expansions, somewhat longer paths).
         analytic_period: A Reeds-Shepp expansion toward the goal is tried every this many expansions.
         analytic_near: ... and at every expansion whose Reeds-Shepp distance to the goal is below this, m.
-        approach_lengths: Distances behind the goal (along its heading) of approach poses that analytic
-            expansions also aim at, finishing with a straight forward run into the goal, m.
+        approach_lengths: Arc lengths before the goal of approach poses that analytic expansions also aim at,
+            finishing with a forward run into the goal, m.
+        approach_turns: Whether that run may also be a left or right arc at ``r_free`` (else straight only).
         max_expansions: Expansion budget of one query.
         time_limit_s: Wall-time budget of one query, s.
         clearance: Gap kept from boxes and walls away from the start and the goal, m.
@@ -91,9 +95,10 @@ class TransitConfig:
     heuristic_weight: float = 3.0
     analytic_period: int = 5
     analytic_near: float = 0.5
-    approach_lengths: tuple[float, ...] = (0.1, 0.25)
-    max_expansions: int = 3000
-    time_limit_s: float = 2.0
+    approach_lengths: tuple[float, ...] = (0.1, 0.3, 0.6)
+    approach_turns: bool = True
+    max_expansions: int = 1500
+    time_limit_s: float = 5.0
     clearance: float = 0.01
     contact_zone: float = 0.2
     penetration_tol: float = 1e-6
@@ -122,6 +127,8 @@ class TransitConfig:
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"transit config: {key} must be an integer >= 1, got {value!r}")
+        if not isinstance(self.approach_turns, bool):
+            raise ConfigError(f"transit config: approach_turns must be true or false, got {self.approach_turns!r}")
         if isinstance(self.steering_samples, bool) or not isinstance(self.steering_samples, int):
             raise ConfigError(f"transit config: steering_samples must be an integer, got {self.steering_samples!r}")
         if self.steering_samples < 1 or self.steering_samples % 2 == 0:
@@ -210,9 +217,11 @@ def _make_primitives(r: float, config: TransitConfig) -> _Primitives:
 def _compose(pose: tuple[float, float, float], offsets: FloatArray) -> FloatArray:
     """Local poses ``(..., 3)`` placed at ``pose`` (the same arithmetic in search and in path assembly)."""
     c, s = math.cos(pose[2]), math.sin(pose[2])
-    x = pose[0] + c * offsets[..., 0] - s * offsets[..., 1]
-    y = pose[1] + s * offsets[..., 0] + c * offsets[..., 1]
-    return np.stack([x, y, wrap_angle(pose[2] + offsets[..., 2])], axis=-1)
+    rot = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    out: FloatArray = offsets @ rot
+    out += pose
+    out[..., 2] = wrap_angle(out[..., 2])
+    return out
 
 
 @dataclass(frozen=True)
@@ -273,9 +282,20 @@ class TransitWorld:
         )
         self._primitives = _make_primitives(self.radius, cfg)
         self._grid = self._make_grid()
-        self._distances: dict[int, FloatArray] = {}
+        # Per goal cell: the move counts (ny, nx) and the same with a border of inf cells, flat.
+        self._distances: dict[int, tuple[FloatArray, FloatArray]] = {}
+        gny, gnx = self._grid.shape
+        inv = 1.0 / self._grid.cell
+        self._grid_shift = np.array([1.0 - self.bounds.x_min * inv, 1.0 - self.bounds.y_min * inv])
+        self._grid_upper = np.array([gnx + 1.0, gny + 1.0])
+        self._grid_strides = np.array([1, gnx + 2], dtype=np.intp)
         self._nx = max(1, math.ceil((self.bounds.x_max - self.bounds.x_min) / cfg.resolution))
         self._ny = max(1, math.ceil((self.bounds.y_max - self.bounds.y_min) / cfg.resolution))
+        inv, inv_b = 1.0 / cfg.resolution, cfg.heading_bins / (2.0 * math.pi)
+        self._key_scale = np.array([inv, inv, inv_b])
+        self._key_shift = np.array([-self.bounds.x_min * inv, -self.bounds.y_min * inv, math.pi * inv_b])
+        self._key_upper = np.array([self._nx - 1e-9, self._ny - 1e-9, cfg.heading_bins - 1e-9])
+        self._key_strides = np.array([1, self._nx, self._nx * self._ny], dtype=np.int64)
         self.build_time_s = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ collision queries
@@ -387,6 +407,9 @@ class TransitWorld:
 
         Cached per goal cell (of the goal's reference point, which lies in a free cell for every collision-free goal).
         """
+        return self._goal_distances(goal)[0]
+
+    def _goal_distances(self, goal: ArrayLike) -> tuple[FloatArray, FloatArray]:
         g = self._grid
         ref = self._reference_points(np.asarray(goal, dtype=float).reshape(1, 3))
         flat, ok = self._grid_cell(ref[0])
@@ -400,32 +423,34 @@ class TransitWorld:
             out[g.cells] = shortest_path(g.graph, directed=False, unweighted=True, indices=src)
         out = out.reshape(g.shape)
         out.setflags(write=False)
-        self._distances[key] = out
-        return out
+        padded = np.full((g.shape[0] + 2, g.shape[1] + 2), np.inf)
+        padded[1:-1, 1:-1] = out
+        padded.setflags(write=False)
+        self._distances[key] = (out, padded.reshape(-1))
+        return self._distances[key]
 
     def grid_heuristic(self, poses: ArrayLike, goal: ArrayLike) -> FloatArray:
         """The 2-D grid lower bound of the remaining rear-axle path length from poses ``(M, 3)`` to ``goal``, metres.
 
         Infinite where the goal cannot be reached from the pose's cell.
         """
-        return self._grid_bound(np.asarray(poses, dtype=float).reshape(-1, 3), self.grid_distances(goal))
+        return self._grid_bound(np.asarray(poses, dtype=float).reshape(-1, 3), self._goal_distances(goal)[1])
 
-    def _grid_bound(self, poses: FloatArray, dist: FloatArray) -> FloatArray:
-        """``scale * max(D - 1, 0)`` for the poses' cells (inf off the grid), given the goal's move counts ``dist``."""
-        flat, ok = self._grid_cell(self._reference_points(poses))
-        moves = np.where(ok, dist.reshape(-1)[flat.astype(np.intp)], np.inf)
-        return np.asarray(self._grid.scale * np.maximum(moves - 1.0, 0.0))
-
-    # ------------------------------------------------------------------ search support
+    def _grid_bound(self, poses: FloatArray, padded: FloatArray) -> FloatArray:
+        """``scale * max(D - 1, 0)`` for the poses' cells (inf off the grid), given the goal's padded move counts."""
+        g = self._grid
+        ref = poses[:, :2] + g.ahead * np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
+        ref *= 1.0 / g.cell
+        ref += self._grid_shift
+        np.clip(ref, 0.0, self._grid_upper, out=ref)  # off-grid points land in the border, at inf
+        moves = padded[ref.astype(np.intp) @ self._grid_strides]
+        return np.asarray(g.scale * np.maximum(moves - 1.0, 0.0))
 
     def _cell_keys(self, poses: FloatArray) -> list[int]:
-        """Search-lattice cells of poses ``(M, 3)`` (inside the workspace) as flat integers."""
-        cfg = self.config
-        inv = 1.0 / cfg.resolution
-        ix = np.clip((poses[:, 0] - self.bounds.x_min) * inv, 0.0, self._nx - 1.0).astype(np.int64)
-        iy = np.clip((poses[:, 1] - self.bounds.y_min) * inv, 0.0, self._ny - 1.0).astype(np.int64)
-        ib = ((poses[:, 2] + math.pi) * (cfg.heading_bins / (2.0 * math.pi))).astype(np.int64) % cfg.heading_bins
-        keys: list[int] = ((ib * self._ny + iy) * self._nx + ix).tolist()
+        """Search-lattice cells of poses ``(M, 3)`` (inside the workspace, yaw in (-pi, pi]) as flat integers."""
+        f = poses * self._key_scale + self._key_shift
+        np.clip(f, 0.0, self._key_upper, out=f)
+        keys: list[int] = (f.astype(np.int64) @ self._key_strides).tolist()
         return keys
 
 
@@ -540,19 +565,23 @@ class _Target:
 
 
 def _targets(q: _Query) -> list[_Target]:
-    """The goal and the approach poses behind it whose straight forward run into the goal is free."""
+    """The goal and the approach poses from which a free forward run (straight or an arc) ends at the goal."""
     out = [_Target(q.goal, None, 0.0)]
-    gx, gy, gyaw = q.goal
-    c, s = math.cos(gyaw), math.sin(gyaw)
     step = q.cfg.sample_step
+    curvatures = (0.0, 1.0 / q.world.radius, -1.0 / q.world.radius) if q.cfg.approach_turns else (0.0,)
     for a in q.cfg.approach_lengths:
-        pose = (gx - a * c, gy - a * s, gyaw)
         n = max(1, math.ceil(a / step - 1e-9))
-        t = a * np.arange(0, n + 1) / n
-        samples = np.column_stack([pose[0] + t * c, pose[1] + t * s, np.full(n + 1, gyaw), np.ones(n + 1)])
-        samples[-1, :3] = q.goal
-        if q.path_free(samples[:, :3]):
-            out.append(_Target(pose, samples, a))
+        t = a * np.arange(0, n + 1) / n - a  # arc length relative to the goal: -a .. 0
+        for k in curvatures:
+            if k == 0.0:
+                local = np.column_stack([t, np.zeros_like(t), np.zeros_like(t)])
+            else:
+                local = np.column_stack([np.sin(k * t) / k, (1.0 - np.cos(k * t)) / k, k * t])
+            samples = np.column_stack([_compose(q.goal, local), np.ones(n + 1)])
+            samples[-1, :3] = q.goal
+            if q.path_free(samples[:, :3]):
+                p = samples[0]
+                out.append(_Target((float(p[0]), float(p[1]), float(p[2])), samples, a))
     return out
 
 
@@ -584,7 +613,7 @@ def _search(q: _Query, t0: float) -> TransitResult:
     targets = _targets(q)
     target_poses = np.array([t.pose for t in targets])
     target_extra = np.array([t.length for t in targets])
-    dist = world.grid_distances(q.goal)
+    dist = world._goal_distances(q.goal)[1]
 
     start = np.array([q.start])
     h_rs0 = float(reeds_shepp_lengths(start, goal, r)[0])
@@ -670,17 +699,30 @@ def _analytic(
 ) -> tuple[FloatArray, float] | None:
     """The first collision-free Reeds-Shepp shot (pairs ``first:`` of ``batch``), shortest total first.
 
+    All the shots are sampled and looked up at once; the exact check runs shot by shot in order, only on the
+    samples the lookup cannot decide, and stops at the first free one.
+
     Returns:
         The shot's samples ``(K, 4)`` (from the node's pose to the goal) and its length, or None.
     """
+    rows, starts = sample_batch(batch, np.arange(first, len(batch)), q.cfg.sample_step)
+    cls = q.world.cspace.classify(rows[:, :3])
+    hit = np.add.reduceat((cls == HIT).astype(np.intp), starts[:-1]) > 0
     totals = batch.lengths[first:] + extra
     for i in np.argsort(totals, kind="stable"):
-        samples = batch.path(first + int(i)).sample(q.cfg.sample_step)
-        suffix = targets[int(i)].suffix
+        if hit[i]:
+            continue
+        a, b = int(starts[i]), int(starts[i + 1])
+        unknown = a + np.flatnonzero(cls[a:b] == UNKNOWN)
+        if len(unknown):
+            sub = rows[unknown, :3]
+            if not q.world.cspace.exact_free(sub, q.relaxed(sub)).all():
+                continue
+        samples = rows[a:b]
+        suffix = targets[int(i)].suffix  # checked free when the targets were made
         if suffix is not None:
             samples = np.concatenate([samples, suffix[1:]])
-        if q.path_free(samples[:, :3]):
-            return samples, float(totals[i])
+        return samples, float(totals[i])
     return None
 
 

@@ -58,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     """Draw the queries, plan them, print the figures."""
     import collections
     import cProfile
+    import os
     import platform
     import time
 
@@ -84,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
     build_times: list[float] = []
     ok_times: list[float] = []
     fail_times: list[float] = []
+    cpu_times: list[float] = []
     expansions: list[int] = []
     lengths: list[float] = []
     reasons: collections.Counter[str] = collections.Counter()
@@ -121,9 +123,10 @@ def run(args: argparse.Namespace) -> int:
                 continue
             if profiler is not None:
                 profiler.enable()
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = plan_transit(world, start, goal)
             dt = time.perf_counter() - t0
+            cpu_times.append(time.process_time() - c0)
             if profiler is not None:
                 profiler.disable()
             expansions.append(res.n_expanded)
@@ -135,13 +138,18 @@ def run(args: argparse.Namespace) -> int:
                 reasons[(res.reason or "?").split(" (")[0]] += 1
 
     planned = len(ok_times) + len(fail_times)
-    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cpus, python {platform.python_version()}, "
+        f"load average {load:.2f} (wall times include waiting for the cpu; cpu times do not)"
+    )
     print(f"instances: boss-13#0:{args.instances}, {args.queries_per_instance} queries each, seed {args.seed}")
     print(f"queries: {n_queries} drawn, {sum(skipped.values())} skipped ({dict(skipped)}), {planned} planned")
     print(f"world build ({len(build_times)} worlds): {_percentiles(build_times)}")
     print(f"success: {len(ok_times)}/{planned} = {len(ok_times) / max(planned, 1):.1%}")
     print(f"query time, successes: {_percentiles(ok_times)}")
     print(f"query time, failures:  {_percentiles(fail_times)}")
+    print(f"query cpu time, all:   {_percentiles(cpu_times)}")
     if reasons:
         print("failure reasons: " + ", ".join(f"{k}: {v}" for k, v in reasons.most_common()))
     if expansions:

@@ -12,6 +12,7 @@ from planner.reeds_shepp import (
     N_CANDIDATES,
     reeds_shepp_batch,
     reeds_shepp_lengths,
+    sample_batch,
     segment_end,
     shortest_path,
 )
@@ -171,6 +172,20 @@ def test_sampled_paths_are_continuous_kinematic_and_exact_at_the_ends() -> None:
         # The total sampled arc matches the path length (sum of segment lengths).
         assert arc.sum() == pytest.approx(path.length, rel=1e-6, abs=1e-9)
         assert path.n_cusps == int((np.diff(samples[:, 3]) != 0).sum())
+
+
+def test_batch_sampling_equals_path_sampling() -> None:
+    rng = np.random.default_rng(7)
+    s, g = random_pairs(rng, 60)
+    s[0] = g[0]  # an empty path is one row
+    batch = reeds_shepp_batch(s, g, R)
+    idx = np.array([5, 0, 17, 3, 3, 59])
+    rows, starts = sample_batch(batch, idx, 0.04)
+    assert starts[0] == 0
+    assert starts[-1] == len(rows)
+    for j, i in enumerate(idx):
+        np.testing.assert_allclose(rows[starts[j] : starts[j + 1]], batch.path(int(i)).sample(0.04), atol=1e-12)
+    assert starts[2] - starts[1] == 1
 
 
 def test_word_and_segments() -> None:
