@@ -38,6 +38,8 @@ _KIND: dict[str, SegmentKind] = {"L": "L", "S": "S", "R": "R"}
 _HALF_PI = 0.5 * math.pi
 #: Tolerance (normalised units) of the sign conditions of the formulas: a segment of -1e-10 counts as zero.
 _ZERO = 1e-10
+#: Largest distance (metres plus radians) between where a path's segments end and its goal.
+_END_TOL = 1e-6
 #: Segments shorter than this (metres) are dropped from results and samples.
 _MIN_SEGMENT = 1e-12
 
@@ -479,6 +481,11 @@ def _sample_many(
     for j in range(k):
         heads[:, j] = pose
         pose = _advance(pose, kappa[:, j], seg[:, j])
+    # The segments must end at the goal (then the last row can be set to it exactly): a guard against bad input.
+    miss = np.hypot(pose[:, 0] - goals[:, 0], pose[:, 1] - goals[:, 1]) + np.abs(wrap_angle(pose[:, 2] - goals[:, 2]))
+    if n and float(miss.max()) > _END_TOL:
+        i = int(np.argmax(miss))
+        raise ValueError(f"the segments of path {i} end {float(miss[i]):.3g} (m + rad) away from its goal")
     counts = np.where(seg != 0.0, np.maximum(1, np.ceil(np.abs(seg) / step - 1e-9)), 0).astype(np.intp)
     per_path = counts.sum(axis=1)
     offsets = np.concatenate([[0], np.cumsum(per_path + 1)]).astype(np.intp)

@@ -85,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
     build_times: list[float] = []
     ok_times: list[float] = []
     fail_times: list[float] = []
-    cpu_times: list[float] = []
+    ok_cpu: list[float] = []
+    fail_cpu: list[float] = []
     expansions: list[int] = []
     lengths: list[float] = []
     reasons: collections.Counter[str] = collections.Counter()
@@ -126,15 +127,17 @@ def run(args: argparse.Namespace) -> int:
             t0, c0 = time.perf_counter(), time.process_time()
             res = plan_transit(world, start, goal)
             dt = time.perf_counter() - t0
-            cpu_times.append(time.process_time() - c0)
+            cpu = time.process_time() - c0
             if profiler is not None:
                 profiler.disable()
             expansions.append(res.n_expanded)
             if res.success:
                 ok_times.append(dt)
+                ok_cpu.append(cpu)
                 lengths.append(res.length_m)
             else:
                 fail_times.append(dt)
+                fail_cpu.append(cpu)
                 reasons[(res.reason or "?").split(" (")[0]] += 1
 
     planned = len(ok_times) + len(fail_times)
@@ -147,9 +150,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"queries: {n_queries} drawn, {sum(skipped.values())} skipped ({dict(skipped)}), {planned} planned")
     print(f"world build ({len(build_times)} worlds): {_percentiles(build_times)}")
     print(f"success: {len(ok_times)}/{planned} = {len(ok_times) / max(planned, 1):.1%}")
-    print(f"query time, successes: {_percentiles(ok_times)}")
-    print(f"query time, failures:  {_percentiles(fail_times)}")
-    print(f"query cpu time, all:   {_percentiles(cpu_times)}")
+    print(f"query time, successes:     {_percentiles(ok_times)}")
+    print(f"query time, failures:      {_percentiles(fail_times)}")
+    print(f"query cpu time, successes: {_percentiles(ok_cpu)}")
+    print(f"query cpu time, failures:  {_percentiles(fail_cpu)}")
     if reasons:
         print("failure reasons: " + ", ".join(f"{k}: {v}" for k, v in reasons.most_common()))
     if expansions:

@@ -13,6 +13,7 @@ from planner.reeds_shepp import (
     reeds_shepp_batch,
     reeds_shepp_lengths,
     sample_batch,
+    sample_segments,
     segment_end,
     shortest_path,
 )
@@ -193,6 +194,12 @@ def test_word_and_segments() -> None:
     assert path.n_cusps >= 1
     assert path.word.replace("+", "").replace("-", "") == "".join(seg.kind for seg in path.segments)
     assert path.length == pytest.approx(sum(abs(seg.length) for seg in path.segments), abs=1e-12)
+
+
+def test_sampling_refuses_segments_that_miss_the_goal() -> None:
+    path = shortest_path((0.0, 0.0, 0.0), (1.0, 0.5, 0.3), R)
+    with pytest.raises(ValueError, match="away from its goal"):
+        sample_segments(path.start, (1.0, 0.6, 0.3), path.segments, R, 0.05)
 
 
 def test_bad_radius_is_rejected() -> None:
