@@ -1,0 +1,323 @@
+"""Executed success of kept plans (``relopush execute-bench DIR``): every plan of a planner benchmark, in physics.
+
+A planner benchmark folder (``relopush bench --out DIR``, :mod:`planner.bench`) holds ``DIR/results.csv`` and every
+plan as ``DIR/plans/<instance>__<planner>.json``. :func:`run_execution_bench` executes each successful plan with
+the expert (:func:`agents.expert.execute_plan`) and writes one row per (instance, planner) to
+``DIR/execution.csv`` as it finishes (atomically; a rerun skips the rows already there), then
+``DIR/execution.md``: per family, how many plans reached every goal in physics, the final box errors, how often
+replanning was needed, contact losses and nudged boxes. With replanning disabled the files are
+``execution-open-loop.csv`` and ``execution-open-loop.md``, so both modes can sit side by side.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import statistics
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from agents.expert import ExecutionReport, ExpertConfig, execute_plan, load_expert_config
+from planner.bench import expand_suites, family_of, plan_file_name, read_results
+from planner.plan import load_plan
+from relopush_env.errors import RelopushError
+from relopush_env.files import atomic_write_text
+from relopush_env.scenario import load_scenario
+
+#: Columns of execution.csv.
+EXECUTION_COLUMNS = (
+    "instance",
+    "planner",
+    "success",
+    "reason",
+    "end",
+    "n_boxes",
+    "n_at_goal",
+    "mean_error_xy_m",
+    "max_error_xy_m",
+    "mean_error_yaw_rad",
+    "max_error_yaw_rad",
+    "max_step_error_xy_m",
+    "n_replans",
+    "contact_losses",
+    "n_nudges",
+    "n_actions",
+    "sim_time_s",
+    "wall_time_s",
+)
+
+Row = dict[str, str]
+
+
+def execution_files(out_dir: str | Path, replan: bool) -> tuple[Path, Path]:
+    """The CSV and Markdown files of an execution benchmark in ``out_dir`` (closed or open loop)."""
+    out = Path(out_dir)
+    stem = "execution" if replan else "execution-open-loop"
+    return out / f"{stem}.csv", out / f"{stem}.md"
+
+
+def row_of(instance: str, planner: str, report: ExecutionReport) -> Row:
+    """An execution.csv row of a report (every value as text)."""
+    return {
+        "instance": instance,
+        "planner": planner,
+        "success": "1" if report.success else "0",
+        "reason": report.reason,
+        "end": report.end,
+        "n_boxes": str(len(report.boxes)),
+        "n_at_goal": str(sum(b.at_goal for b in report.boxes)),
+        "mean_error_xy_m": f"{report.mean_error_xy:.5f}",
+        "max_error_xy_m": f"{report.max_error_xy:.5f}",
+        "mean_error_yaw_rad": f"{report.mean_error_yaw:.5f}",
+        "max_error_yaw_rad": f"{report.max_error_yaw:.5f}",
+        "max_step_error_xy_m": f"{report.max_step_error_xy:.5f}",
+        "n_replans": str(report.n_replans),
+        "contact_losses": str(report.contact_losses),
+        "n_nudges": str(report.n_nudges),
+        "n_actions": str(report.n_actions),
+        "sim_time_s": f"{report.sim_time_s:.1f}",
+        "wall_time_s": f"{report.wall_time_s:.2f}",
+    }
+
+
+def _failure_row(instance: str, planner: str, reason: str) -> Row:
+    row = dict.fromkeys(EXECUTION_COLUMNS, "")
+    row.update(instance=instance, planner=planner, success="0", reason=reason, end="error")
+    return row
+
+
+def read_execution(path: Path) -> list[Row]:
+    """Rows of an existing execution CSV (empty if there is none).
+
+    Raises:
+        RelopushError: The file exists with another header.
+    """
+    if not path.is_file():
+        return []
+    with path.open(newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        if tuple(reader.fieldnames or ()) != EXECUTION_COLUMNS:
+            raise RelopushError(f"{path}: not an execution file of this version (header {reader.fieldnames})")
+        return list(reader)
+
+
+def _order(r: Row) -> tuple[str, int, str]:
+    fam, _, idx = r["instance"].partition("#")
+    return fam, int(idx) if idx.isdigit() else -1, r["planner"]
+
+
+def write_execution(path: Path, rows: Iterable[Row]) -> None:
+    """Write an execution CSV atomically, rows sorted by (family, instance index, planner)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=EXECUTION_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in sorted(rows, key=_order):
+        w.writerow({k: r.get(k, "") for k in EXECUTION_COLUMNS})
+    atomic_write_text(path, buf.getvalue())
+
+
+@dataclass(frozen=True)
+class ExecutionBenchOutcome:
+    """What an execution benchmark run did.
+
+    Attributes:
+        rows: Every row of the execution CSV after the run.
+        ran: Plans executed in this call.
+        skipped: Plans already in the CSV.
+        not_planned: Instances of results.csv without a successful plan (not executed).
+        csv_path: The execution CSV.
+        summary_path: The Markdown summary.
+    """
+
+    rows: tuple[Row, ...]
+    ran: int
+    skipped: int
+    not_planned: int
+    csv_path: Path
+    summary_path: Path
+
+
+def run_execution_bench(
+    out_dir: str | Path,
+    config: ExpertConfig | None = None,
+    seed: int = 0,
+    limit: int | None = None,
+    progress: Callable[[int, int, str], object] | None = None,
+    suites: Sequence[str] | None = None,
+) -> ExecutionBenchOutcome:
+    """Execute every successful plan of a planner benchmark folder and write the execution CSV and summary.
+
+    Args:
+        out_dir: A ``relopush bench --out`` folder (``results.csv`` and ``plans/``).
+        config: Expert settings (default: ``configs/agents/expert.yaml``); ``replan: false`` writes the
+            open-loop files.
+        seed: Seed of every episode's reset.
+        limit: Only the first ``limit`` instances of each family (in results order).
+        progress: Called after each plan with (plans done in this call, plans to run in this call, instance).
+        suites: The scenario targets the benchmark ran on, to find instances by name; default: each instance
+            name as a target (``boss-8#3``: the published families).
+
+    Raises:
+        RelopushError: No results.csv in the folder, an execution CSV of another version, or a bad suite.
+    """
+    out = Path(out_dir)
+    known = {sc.name: sc for sc in expand_suites(suites, None)} if suites else {}
+    results = out / "results.csv"
+    if not results.is_file():
+        raise RelopushError(f"{out}: no results.csv (run 'relopush bench --out {out}' first)")
+    cfg = config if config is not None else load_expert_config()
+    csv_path, md_path = execution_files(out, cfg.replan)
+    planned = read_results(results)
+    if limit is not None:
+        kept: list[Row] = []
+        per_family: dict[str, int] = {}
+        for r in sorted(planned, key=_order):
+            fam = family_of(r["instance"])
+            if per_family.get(fam, 0) < limit:
+                kept.append(r)
+                per_family[fam] = per_family.get(fam, 0) + 1
+        planned = kept
+    rows = {(r["instance"], r["planner"]): r for r in read_execution(csv_path)}
+    todo = [r for r in sorted(planned, key=_order) if r["success"] == "1" and (r["instance"], r["planner"]) not in rows]
+    n_ok = sum(1 for r in planned if r["success"] == "1")
+    for i, r in enumerate(todo):
+        instance, planner = r["instance"], r["planner"]
+        try:
+            plan_ = load_plan(out / "plans" / plan_file_name(instance, planner))
+            scenario = known[instance] if instance in known else load_scenario(instance)
+            report = execute_plan(scenario, plan_, cfg, seed=seed)
+            row = row_of(instance, planner, report)
+        except Exception as exc:
+            row = _failure_row(instance, planner, f"error: {type(exc).__name__}: {exc}")
+        rows[(instance, planner)] = row
+        write_execution(csv_path, rows.values())
+        if progress is not None:
+            progress(i + 1, len(todo), instance)
+    all_rows = tuple(sorted(rows.values(), key=_order))
+    atomic_write_text(md_path, execution_markdown(all_rows, planned, cfg))
+    return ExecutionBenchOutcome(all_rows, len(todo), n_ok - len(todo), len(planned) - n_ok, csv_path, md_path)
+
+
+@dataclass(frozen=True)
+class ExecutionStats:
+    """Aggregates of one (family, planner) over its executed plans.
+
+    Attributes:
+        family: Family name.
+        planner: Planner name.
+        n_instances: Instances of the family in results.csv.
+        n_planned: Instances with a successful plan.
+        n_executed: Plans executed.
+        n_success: Executions that ended with every box at its goal.
+        mean_error_xy_m: Mean over executions of the mean final box centre error, metres.
+        max_error_xy_m: Largest final box centre error, metres.
+        mean_error_yaw_rad: Mean over executions of the mean final orientation error, radians.
+        max_step_error_xy_m: Largest distance of the robot from the final pose of a completed step, metres.
+        n_replanned: Executions that replanned at least once.
+        mean_replans: Mean replans per execution.
+        contact_losses: Contact losses over all executions.
+        nudges: Boxes nudged over all executions.
+        mean_sim_time_s: Mean simulated time per execution, seconds.
+        mean_wall_time_s: Mean wall-clock time per execution (replanning included), seconds.
+    """
+
+    family: str
+    planner: str
+    n_instances: int
+    n_planned: int
+    n_executed: int
+    n_success: int
+    mean_error_xy_m: float
+    max_error_xy_m: float
+    mean_error_yaw_rad: float
+    max_step_error_xy_m: float
+    n_replanned: int
+    mean_replans: float
+    contact_losses: int
+    nudges: int
+    mean_sim_time_s: float
+    mean_wall_time_s: float
+
+
+def _floats(rows: Sequence[Row], key: str) -> list[float]:
+    return [float(r[key]) for r in rows if r.get(key, "") != ""]
+
+
+def _ints(rows: Sequence[Row], key: str) -> list[int]:
+    return [int(r[key]) for r in rows if r.get(key, "") != ""]
+
+
+def _mean(values: Sequence[float]) -> float:
+    return statistics.fmean(values) if values else math.nan
+
+
+def execution_stats(rows: Sequence[Row], planned: Sequence[Row], family: str | None = None) -> ExecutionStats:
+    """Aggregates of the rows of one family (all rows when ``family`` is None) and planner."""
+    rs = [r for r in rows if family is None or family_of(r["instance"]) == family]
+    ps = [r for r in planned if family is None or family_of(r["instance"]) == family]
+    planner = ",".join(sorted({r["planner"] for r in ps})) or "-"
+    return ExecutionStats(
+        family=family or "all",
+        planner=planner,
+        n_instances=len(ps),
+        n_planned=sum(1 for r in ps if r["success"] == "1"),
+        n_executed=len(rs),
+        n_success=sum(1 for r in rs if r["success"] == "1"),
+        mean_error_xy_m=_mean(_floats(rs, "mean_error_xy_m")),
+        max_error_xy_m=max(_floats(rs, "max_error_xy_m"), default=math.nan),
+        mean_error_yaw_rad=_mean(_floats(rs, "mean_error_yaw_rad")),
+        max_step_error_xy_m=max(_floats(rs, "max_step_error_xy_m"), default=math.nan),
+        n_replanned=sum(1 for n in _ints(rs, "n_replans") if n > 0),
+        mean_replans=_mean([float(n) for n in _ints(rs, "n_replans")]),
+        contact_losses=sum(_ints(rs, "contact_losses")),
+        nudges=sum(_ints(rs, "n_nudges")),
+        mean_sim_time_s=_mean(_floats(rs, "sim_time_s")),
+        mean_wall_time_s=_mean(_floats(rs, "wall_time_s")),
+    )
+
+
+def _fmt(v: float, scale: float = 1.0, digits: int = 1) -> str:
+    return "-" if math.isnan(v) else f"{v * scale:.{digits}f}"
+
+
+def execution_markdown(rows: Sequence[Row], planned: Sequence[Row], config: ExpertConfig) -> str:
+    """execution.md: one line per family and an overall line, then the failed executions with their reasons."""
+    mode = f"closed loop (at most {config.max_replans} replans)" if config.replan else "open loop (no replanning)"
+    lines = [
+        "# Plans executed in physics",
+        "",
+        f"Expert: {mode}. Success: every box within 0.03 m and 0.10 rad of its goal, at rest, at the end.",
+        "",
+        "| family | planner | planned | executed ok | rate | mean err [mm] | max err [mm] | mean err [deg] |"
+        " max stop err [mm] | replanned | mean replans | contact losses | nudged boxes | mean sim time [s] |"
+        " mean wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    families = list(dict.fromkeys(family_of(r["instance"]) for r in sorted(planned, key=_order)))
+    for fam in [*families, None]:
+        s = execution_stats(rows, planned, fam)
+        rate = s.n_success / s.n_executed if s.n_executed else math.nan
+        name = f"**{s.family}**" if fam is None else s.family
+        lines.append(
+            f"| {name} | {s.planner} | {s.n_planned}/{s.n_instances} | {s.n_success}/{s.n_executed} |"
+            f" {_fmt(rate, 100.0, 0)}% | {_fmt(s.mean_error_xy_m, 1000.0)} | {_fmt(s.max_error_xy_m, 1000.0)} |"
+            f" {_fmt(s.mean_error_yaw_rad, 180.0 / math.pi, 2)} | {_fmt(s.max_step_error_xy_m, 1000.0)} |"
+            f" {s.n_replanned}/{s.n_executed} |"
+            f" {_fmt(s.mean_replans, 1.0, 2)} | {s.contact_losses} | {s.nudges} | {_fmt(s.mean_sim_time_s)} |"
+            f" {_fmt(s.mean_wall_time_s)} |"
+        )
+    failed = [r for r in rows if r["success"] != "1"]
+    lines += [
+        "",
+        "Errors are final box errors (mean over the boxes of an execution, then over executions); *max stop err* is",
+        "the largest distance of the robot from the final pose of a step (tracking); *nudged boxes* counts boxes",
+        "moved more than 1 mm in a step that did not push them.",
+        "",
+        f"Failed executions: {len(failed)}",
+        "",
+    ]
+    lines += [f"* {r['instance']} ({r['planner']}): {r['reason']}" for r in failed]
+    lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,75 @@
+import imageio.v3 as iio
+import numpy as np
+from helpers import DATA
+
+from agents.recording import _mp4_plugin
+from planner.plan import Plan, TransitStep, load_plan, path_metrics, save_plan
+from scripts.cli import main
+
+STRAIGHT = str(DATA / "straight_push.json")
+
+
+def plan_file(tmp_path):
+    path = tmp_path / "plan.json"
+    assert main(["plan", STRAIGHT, "--out", str(path)]) == 0
+    return path
+
+
+def test_execute_prints_the_report_and_writes_a_gif(tmp_path, capsys):
+    plan = plan_file(tmp_path)
+    capsys.readouterr()
+    gif = tmp_path / "ep.gif"
+    assert main(["execute", STRAIGHT, str(plan), "--gif", str(gif), "--seed", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "straight-push: executed boss plan in physics: succeeded" in out
+    assert "1/1 boxes at their goals" in out
+    assert "0 replans" in out
+    assert f"wrote {gif}" in out
+    frames = iio.imread(gif, index=None)
+    assert frames.ndim == 4
+    assert len(frames) > 10
+    assert frames.shape[-1] in (3, 4)
+
+
+def test_execute_exit_codes(tmp_path, capsys):
+    plan = load_plan(plan_file(tmp_path))
+    xs = np.linspace(0.5, -0.5, 21)
+    into_wall = TransitStep(np.c_[xs, np.full_like(xs, 2.6), np.zeros_like(xs), -np.ones_like(xs)])
+    bad = Plan(plan.scenario, plan.planner, True, None, 0.0, path_metrics([into_wall]), (into_wall,))
+    bad_path = save_plan(bad, tmp_path / "wall.json")
+    assert main(["execute", STRAIGHT, str(bad_path), "--no-replan"]) == 1
+    assert "failed: the environment stopped the car (robot_wall)" in capsys.readouterr().out
+    assert main(["execute", STRAIGHT, str(tmp_path / "missing.json")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert main(["execute", STRAIGHT, str(bad_path), "--gif", str(tmp_path / "x.png")]) == 2
+    assert "--gif: expected a .gif file name" in capsys.readouterr().err
+    if _mp4_plugin() is None:
+        assert main(["execute", STRAIGHT, str(bad_path), "--mp4", str(tmp_path / "x.mp4")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1
+        assert "ffmpeg backend" in err
+    assert main(["execute", STRAIGHT, str(bad_path), "--config", "nothere"]) == 2
+
+
+def test_demo_writes_plan_picture_and_animation(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--scenario", STRAIGHT, "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "planned in" in text
+    assert "validator: valid" in text
+    assert "succeeded" in text
+    for name in ("plan.json", "plan.png", "episode.gif"):
+        assert (out / name).stat().st_size > 0
+    assert load_plan(out / "plan.json").success
+    assert len(iio.imread(out / "episode.gif", index=None)) > 10
+
+
+def test_execute_bench_command(tmp_path, capsys):
+    bench = tmp_path / "bench"
+    assert main(["bench", "--suite", STRAIGHT, "--out", str(bench), "--no-progress"]) == 0
+    assert main(["execute-bench", str(bench), "--suite", STRAIGHT, "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "1 executed, 0 already done, 0 without a plan; 1/1 reached every goal" in out
+    assert (bench / "execution.csv").is_file()
+    assert (bench / "execution.md").is_file()
+    assert main(["execute-bench", str(tmp_path / "nothing"), "--no-progress"]) == 2
