@@ -231,7 +231,6 @@ class _Grid2D:
     origin: tuple[float, float]
     cell: float
     shape: tuple[int, int]  # (ny, nx)
-    free: BoolArray  # (ny, nx)
     node: NDArray[np.int64] = field(repr=False)  # (ny * nx,) graph node of each flat cell, -1 where blocked
     cells: NDArray[np.int64] = field(repr=False)  # flat cell of each graph node
     graph: object = field(repr=False)  # scipy CSR adjacency of king moves between free cells
@@ -369,8 +368,7 @@ class TransitWorld:
                 phi = np.minimum(phi, np.hypot(a, c))
         quarter = (phi + q * math.sqrt(0.5) < r_in).reshape(ny, 2, nx, 2)  # each quarter entirely forbidden
         blocked |= quarter.all(axis=(1, 3))
-        free = ~blocked
-        flat = np.flatnonzero(free.reshape(-1))
+        flat = np.flatnonzero(~blocked.reshape(-1))
         node = np.full(ny * nx, -1, dtype=np.int64)
         node[flat] = np.arange(len(flat))
         node2 = node.reshape(ny, nx)
@@ -385,7 +383,7 @@ class TransitWorld:
         c = np.concatenate(cols)
         graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(flat), len(flat))).tocsr()
         scale = h / math.sqrt(1.0 + (ahead / self.radius) ** 2)
-        return _Grid2D((b.x_min, b.y_min), h, (ny, nx), free, node, flat, graph, ahead, scale)
+        return _Grid2D((b.x_min, b.y_min), h, (ny, nx), node, flat, graph, ahead, scale)
 
     def _grid_cell(self, xy: FloatArray) -> tuple[FloatArray, BoolArray]:
         g = self._grid
