@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
@@ -19,8 +20,10 @@ from typing import Any, Literal
 
 import numpy as np
 
+from relopush_env.envs.goals import SLOT
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.files import atomic_write_bytes, atomic_write_text
+from relopush_env.robot import load_robot_spec
 
 GoalStrategy = Literal["future", "final", "episode"]
 
@@ -49,6 +52,8 @@ class SacHerConfig:
         eval_seed: First evaluation seed.
         seed: Seed of the agent and of the training environment.
         threads: Torch CPU threads.
+        egocentric: Whether the networks also see goals and goal offsets in the robot frame
+            (:class:`EgocentricExtractor`); otherwise the three observation vectors are concatenated.
     """
 
     env_id: str = "relopush/PushOne-v0"
@@ -70,6 +75,7 @@ class SacHerConfig:
     eval_seed: int = 1_000_000
     seed: int = 0
     threads: int = 1
+    egocentric: bool = True
 
     def __post_init__(self) -> None:
         positive = ("total_steps", "batch_size", "buffer_size", "train_freq", "gradient_steps", "eval_every",
@@ -125,6 +131,56 @@ class TrainResult:
     curve_png: Path | None
 
 
+def _egocentric_extractor() -> Any:
+    """The :class:`EgocentricExtractor` class (built on first use, so that importing this module needs no torch)."""
+    global _EXTRACTOR
+    if _EXTRACTOR is not None:
+        return _EXTRACTOR
+    _require_sb3()
+    import torch
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    class EgocentricExtractor(BaseFeaturesExtractor):
+        """Features of a push-environment observation, with the goals in the robot frame.
+
+        The three vectors, and per box slot the goal and the goal-minus-box offset in the robot frame (``x``
+        forward, ``y`` left), computed inside the network so that hindsight relabelling of ``desired_goal`` stays
+        valid. Relies on the observation layout of :class:`~relopush_env.envs.push.PushEnv` (robot ``x, y, cos,
+        sin`` first).
+        """
+
+        def __init__(self, observation_space: Any) -> None:
+            n_obs = int(observation_space["observation"].shape[0])
+            n_goal = int(observation_space["desired_goal"].shape[0])
+            self.slots = n_goal // SLOT
+            super().__init__(observation_space, features_dim=n_obs + 2 * n_goal + 4 * self.slots)
+
+        def forward(self, obs: dict[str, Any]) -> Any:
+            o, ag, dg = obs["observation"], obs["achieved_goal"], obs["desired_goal"]
+            x, y, c, s = o[:, 0:1], o[:, 1:2], o[:, 2:3], o[:, 3:4]
+            g = dg.reshape(-1, self.slots, SLOT)
+            b = ag.reshape(-1, self.slots, SLOT)
+            real = (g[..., 4] > 0).to(o.dtype)
+            gx, gy = g[..., 0] - x, g[..., 1] - y
+            dx, dy = g[..., 0] - b[..., 0], g[..., 1] - b[..., 1]
+            ego = torch.stack([c * gx + s * gy, c * gy - s * gx, c * dx + s * dy, c * dy - s * dx], dim=-1)
+            return torch.cat([o, ag, dg, (ego * real[..., None]).flatten(1)], dim=1)
+
+    EgocentricExtractor.__module__ = __name__
+    _EXTRACTOR = EgocentricExtractor
+    return _EXTRACTOR
+
+
+_EXTRACTOR: Any = None
+
+
+def __getattr__(name: str) -> Any:
+    # Saved models name the extractor class by reference (agents.rl.EgocentricExtractor); build it on demand.
+    if name == "EgocentricExtractor":
+        return _egocentric_extractor()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def _require_sb3() -> Any:
     try:
         import stable_baselines3
@@ -146,6 +202,9 @@ def make_sac_her(env: Any, config: SacHerConfig) -> Any:
     import torch
 
     torch.set_num_threads(config.threads)
+    policy_kwargs: dict[str, Any] = {"net_arch": list(config.net_arch)}
+    if config.egocentric:
+        policy_kwargs["features_extractor_class"] = _egocentric_extractor()
     return sb3.SAC(
         "MultiInputPolicy",
         env,
@@ -162,7 +221,7 @@ def make_sac_her(env: Any, config: SacHerConfig) -> Any:
         tau=config.tau,
         train_freq=config.train_freq,
         gradient_steps=config.gradient_steps,
-        policy_kwargs={"net_arch": list(config.net_arch)},
+        policy_kwargs=policy_kwargs,
         seed=config.seed,
         device="cpu",
         verbose=0,
@@ -220,6 +279,37 @@ def evaluate_success(
     finally:
         env.close()
     return Evaluation(successes / episodes, float(np.mean(returns)), float(np.mean(lengths)), episodes)
+
+
+def reference_policies(
+    seed: int = 0, robot_spec: str = "mushr"
+) -> dict[str, Callable[[dict[str, np.ndarray]], np.ndarray]]:
+    """Scripted one-box policies that place a learning curve, by name.
+
+    * ``random``: uniform random actions (seeded);
+    * ``straight``: drive straight ahead at the pushing speed (0.8 of full speed);
+    * ``steer-to-goal``: drive at the pushing speed, steering in proportion to the angle between the robot
+      heading and the direction from the first box to its goal (3 rad of steering per rad, clipped), a
+      hand-written controller that needs the observation layout of :class:`~relopush_env.envs.push.PushEnv`.
+    """
+    rng = np.random.default_rng(seed)
+    steer_limit = load_robot_spec(robot_spec).steer_limit_free
+
+    def random(obs: dict[str, np.ndarray]) -> np.ndarray:
+        return rng.uniform(-1.0, 1.0, 2).astype(np.float32)
+
+    def straight(obs: dict[str, np.ndarray]) -> np.ndarray:
+        return np.array([0.8, 0.0], dtype=np.float32)
+
+    def steer_to_goal(obs: dict[str, np.ndarray]) -> np.ndarray:
+        o, box, goal = obs["observation"], obs["achieved_goal"], obs["desired_goal"]
+        yaw = math.atan2(float(o[3]), float(o[2]))
+        want = math.atan2(float(goal[1] - box[1]), float(goal[0] - box[0]))
+        error = math.atan2(math.sin(want - yaw), math.cos(want - yaw))
+        steer = max(-1.0, min(1.0, 3.0 * error / steer_limit))
+        return np.array([0.8, steer], dtype=np.float32)
+
+    return {"random": random, "straight": straight, "steer-to-goal": steer_to_goal}
 
 
 def train_sac_her(

@@ -13,7 +13,7 @@ def _register() -> None:
     from gymnasium.envs.registration import register, registry
 
     envs = (
-        ("relopush/Push-v0", "relopush_env.envs.push:PushEnv", 3000),
+        ("relopush/Push-v0", "relopush_env.envs.push:PushEnv", 12000),
         ("relopush/PushOne-v0", "relopush_env.envs.push_one:PushOneEnv", 50),
     )
     for env_id, entry_point, max_steps in envs:

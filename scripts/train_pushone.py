@@ -13,7 +13,7 @@ from dataclasses import replace
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the flags, train, print the curve; return the exit status."""
-    from agents.rl import CurvePoint, SacHerConfig, train_sac_her
+    from agents.rl import CurvePoint, SacHerConfig, evaluate_success, reference_policies, train_sac_her
     from relopush_env.errors import RelopushError
 
     defaults = SacHerConfig()
@@ -23,7 +23,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--eval-every", type=int, default=defaults.eval_every, help="steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=defaults.eval_episodes, help="episodes per evaluation")
     p.add_argument("--out", default="out/pushone", help="output folder (default %(default)s)")
+    p.add_argument(
+        "--plain", action="store_true", help="feed the networks the bare observation vectors (no egocentric features)"
+    )
+    p.add_argument(
+        "--baselines", action="store_true", help="only evaluate the scripted reference policies (no training)"
+    )
+    p.add_argument("--evaluate", metavar="MODEL", help="only evaluate a saved model.zip (no training)")
+    p.add_argument(
+        "--eval-seed", type=int, default=defaults.eval_seed, help="first evaluation seed (default %(default)s)"
+    )
     args = p.parse_args(argv)
+
+    if args.evaluate:
+        from agents.rl import load_sac_her
+
+        model = load_sac_her(args.evaluate, defaults.env_id, defaults.env_kwargs)
+        policies = {"model": lambda o: model.predict(o, deterministic=True)[0]}
+    elif args.baselines:
+        policies = reference_policies(args.seed)
+    if args.evaluate or args.baselines:
+        for name, policy in policies.items():
+            e = evaluate_success(policy, defaults.env_id, defaults.env_kwargs, args.eval_episodes, args.eval_seed)
+            print(f"{name:<14} success {e.success_rate:.3f}  return {e.mean_return:7.2f}  length {e.mean_length:5.1f}")
+        return 0
 
     def show(point: CurvePoint) -> None:
         e = point.evaluation
@@ -32,7 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         config = replace(defaults, total_steps=args.steps, seed=args.seed, eval_every=args.eval_every,
-                         eval_episodes=args.eval_episodes)  # fmt: skip
+                         eval_episodes=args.eval_episodes, eval_seed=args.eval_seed,
+                         egocentric=not args.plain)  # fmt: skip
         result = train_sac_her(config, args.out, progress=show)
     except RelopushError as exc:
         print(f"train_pushone: error: {exc}", file=sys.stderr)

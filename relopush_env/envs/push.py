@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any, ClassVar, Literal, SupportsFloat, TypeVar
 
 import gymnasium as gym
@@ -83,7 +84,7 @@ class EnvConfig:
             raise ConfigError(f"env: goal_tol_xy must be > 0, got {self.goal_tol_xy!r}")
         if self.goal_tol_yaw is not None and not self.goal_tol_yaw > 0.0:
             raise ConfigError(f"env: goal_tol_yaw must be > 0 or null, got {self.goal_tol_yaw!r}")
-        for key in ("dense_yaw_weight", "failure_penalty", "render_scale"):
+        for key in ("dense_yaw_weight", "failure_penalty"):
             if not getattr(self, key) >= 0.0:
                 raise ConfigError(f"env: {key} must be >= 0, got {getattr(self, key)!r}")
         if not self.render_scale > 0.0:
@@ -128,6 +129,13 @@ _P, _V, _W = POSITION_LIMIT, SPEED_LIMIT, RATE_LIMIT
 _ROBOT_HIGH = np.array([_P, _P, 1.0, 1.0, _V, _W, _P, _P, _P, _P])
 _BOX_HIGH = np.array([_P, _P, 1.0, 1.0, 2 * _P, 2 * _P, _V, _V, _W, 1.0])
 _GOAL_HIGH = np.array([_P, _P, 1.0, 1.0, 4.0])
+
+
+@lru_cache(maxsize=32)
+def _load_targets(target: str) -> tuple[Scenario, ...]:
+    # Scenarios are immutable: environments of one process (vector copies, repeated makes) share the parsed and
+    # checked instances.
+    return tuple(sc.require_valid() for sc in load_scenarios(target))
 
 
 class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
@@ -185,7 +193,8 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     workspace (``robot_wall``), or because it squeezed a box against a wall or other boxes (``jam``); the kind is
     ``info["stop"]``. With the sparse reward, ending early by a failure forgoes the remaining negative rewards:
     for RL, pass ``terminate_on_failure=False`` or a ``failure_penalty``. Truncation only by the time limit
-    (``max_episode_steps`` = 3000, 300 s).
+    (``max_episode_steps`` = 12000, 1200 s: about twice the driving time of the longest published boss-13 plan,
+    167 m).
 
     ## Arguments
 
@@ -243,7 +252,6 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._dt = 1.0 / cfg.control_hz
         self._pool = self._load_pool()
         self._world: PushWorld | None = None
-        self._scenario: Scenario | None = None
         self._goal_vector = np.zeros(SLOT * n, dtype=np.float32)
         self._symmetry = np.zeros(0)
         self.last_report: DriveReport | None = None
@@ -256,12 +264,13 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         target = getattr(self.config, "scenario", None)
         if target is None:
             return ()
-        pool = tuple(load_scenarios(target))
+        pool = _load_targets(target)
         for sc in pool:
-            self._check_scenario(sc)
+            self._check_fit(sc)
         return pool
 
-    def _check_scenario(self, scenario: Scenario) -> Scenario:
+    def _check_fit(self, scenario: Scenario) -> Scenario:
+        """The scenario, if its boxes fit in ``max_boxes`` and its workspace in the observation bounds."""
         if len(scenario.objects) > self.config.max_boxes:
             raise ScenarioError(
                 f"{scenario.name}: {len(scenario.objects)} boxes do not fit in max_boxes={self.config.max_boxes}"
@@ -271,7 +280,7 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"{scenario.name}: workspace {list(scenario.workspace.bounds)} reaches beyond the observation bound"
                 f" of {POSITION_LIMIT} m"
             )
-        return scenario.require_valid()
+        return scenario
 
     def _draw_scenario(self) -> Scenario:
         """The instance of a new episode, drawn from ``self.np_random`` when there is a choice."""
@@ -338,8 +347,10 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         unknown = [k for k in opts if k != "scenario"]
         if unknown:
             raise ConfigError(f"reset: unknown option {unknown[0]!r} (known options: scenario)")
-        scenario = self._scenario_option(opts["scenario"]) if "scenario" in opts else self._draw_scenario()
-        self._check_scenario(scenario)
+        if "scenario" in opts:
+            scenario = self._check_fit(self._scenario_option(opts["scenario"]).require_valid())
+        else:
+            scenario = self._check_fit(self._draw_scenario())
         self._world = PushWorld(scenario, self.config.sim)
         self._symmetry = np.array([b.symmetry for b in scenario.objects])
         self._goal_vector = encode_goals(scenario.goal_poses(), self._symmetry, self.config.max_boxes).astype(

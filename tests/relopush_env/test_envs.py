@@ -433,3 +433,28 @@ def test_render_without_a_mode_warns():
 def test_human_window_needs_a_display():
     with pytest.raises(relopush_env.errors.RelopushError, match="display"):
         render.FrameWindow()
+
+
+def test_import_registers_without_heavy_imports():
+    code = (
+        "import sys, relopush_env, gymnasium as gym; "
+        "print('relopush/Push-v0' in gym.registry, 'torch' in sys.modules, 'pymunk' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "False", "False"]
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_env_draws_only_from_its_own_generator(env_id):
+    import random
+
+    np.random.seed(123)  # noqa: NPY002  (the legacy global state must stay untouched)
+    random.seed(123)
+    legacy, stdlib = np.random.get_state()[1].copy(), random.getstate()  # noqa: NPY002
+    env = gym.make(env_id, **({"scenario": None} if env_id.endswith("Push-v0") else {}))
+    for seed in range(3):
+        env.reset(seed=seed)
+        for _ in range(10):
+            env.step(np.array([0.5, 0.3], dtype=np.float32))
+    assert np.array_equal(np.random.get_state()[1], legacy)  # noqa: NPY002
+    assert random.getstate() == stdlib
