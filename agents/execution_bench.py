@@ -211,9 +211,9 @@ class ExecutionStats:
         n_planned: Instances with a successful plan.
         n_executed: Plans executed.
         n_success: Executions that ended with every box at its goal.
-        mean_error_xy_m: Mean over executions of the mean final box centre error, metres.
-        max_error_xy_m: Largest final box centre error, metres.
-        mean_error_yaw_rad: Mean over executions of the mean final orientation error, radians.
+        mean_error_xy_m: Mean over successful executions of their mean final box centre error, metres.
+        max_error_xy_m: Largest final box centre error of a successful execution, metres.
+        mean_error_yaw_rad: Mean over successful executions of their mean final orientation error, radians.
         max_step_error_xy_m: Largest distance of the robot from the final pose of a completed step, metres.
         n_replanned: Executions that replanned at least once.
         mean_replans: Mean replans per execution.
@@ -258,6 +258,7 @@ def execution_stats(rows: Sequence[Row], planned: Sequence[Row], family: str | N
     rs = [r for r in rows if family is None or family_of(r["instance"]) == family]
     ps = [r for r in planned if family is None or family_of(r["instance"]) == family]
     planner = ",".join(sorted({r["planner"] for r in ps})) or "-"
+    ok = [r for r in rs if r["success"] == "1"]
     return ExecutionStats(
         family=family or "all",
         planner=planner,
@@ -265,9 +266,9 @@ def execution_stats(rows: Sequence[Row], planned: Sequence[Row], family: str | N
         n_planned=sum(1 for r in ps if r["success"] == "1"),
         n_executed=len(rs),
         n_success=sum(1 for r in rs if r["success"] == "1"),
-        mean_error_xy_m=_mean(_floats(rs, "mean_error_xy_m")),
-        max_error_xy_m=max(_floats(rs, "max_error_xy_m"), default=math.nan),
-        mean_error_yaw_rad=_mean(_floats(rs, "mean_error_yaw_rad")),
+        mean_error_xy_m=_mean(_floats(ok, "mean_error_xy_m")),
+        max_error_xy_m=max(_floats(ok, "max_error_xy_m"), default=math.nan),
+        mean_error_yaw_rad=_mean(_floats(ok, "mean_error_yaw_rad")),
         max_step_error_xy_m=max(_floats(rs, "max_step_error_xy_m"), default=math.nan),
         n_replanned=sum(1 for n in _ints(rs, "n_replans") if n > 0),
         mean_replans=_mean([float(n) for n in _ints(rs, "n_replans")]),
@@ -311,7 +312,8 @@ def execution_markdown(rows: Sequence[Row], planned: Sequence[Row], config: Expe
     failed = [r for r in rows if r["success"] != "1"]
     lines += [
         "",
-        "Errors are final box errors (mean over the boxes of an execution, then over executions); *max stop err* is",
+        "Errors are final box errors of the successful executions (mean over the boxes of an execution, then over",
+        "executions; failed ones leave boxes metres from their goals and are listed below); *max stop err* is",
         "the largest distance of the robot from the final pose of a step (tracking); *nudged boxes* counts boxes",
         "moved more than 1 mm in a step that did not push them.",
         "",

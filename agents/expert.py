@@ -95,7 +95,7 @@ class ExpertConfig:
     replan: bool = True
     max_replans: int = 3
     planner: str = "boss"
-    replan_time_limit_s: float = 60.0
+    replan_time_limit_s: float = 120.0
 
     def __post_init__(self) -> None:
         positive = ("drift_tol_xy", "drift_tol_yaw", "slip_abort_xy", "slip_abort_yaw", "contact_gap_m", "retreat_m",
@@ -128,8 +128,8 @@ class StepOutcome:
     Attributes:
         plan: Which plan the step belongs to (0: the given plan, k: the plan of the k-th replan).
         index: Index of the step in its plan.
-        kind: ``transit``, ``push`` or ``retreat`` (backing off before a replan; ``index`` is the step it backs
-            off from).
+        kind: ``transit``, ``push``, ``retreat`` (backing off before a replan; ``index`` is the step it backs
+            off from) or ``return`` (driving back after a replan that found no plan, to carry on with the old one).
         object: Pushed box id (pushes), else ``""``.
         role: Push role, else ``""``.
         completed: Whether the robot reached the end of the step (a push ended early by slip is not).
@@ -147,7 +147,7 @@ class StepOutcome:
 
     plan: int
     index: int
-    kind: Literal["transit", "push", "retreat"]
+    kind: Literal["transit", "push", "retreat", "return"]
     object: str
     role: str
     completed: bool
@@ -389,6 +389,18 @@ class _BoxTally:
 
 
 @dataclass
+class _PlanStop:
+    """Why :meth:`_Execution.run_plan` stopped: ``done``, ``drift``, ``slip``, ``ended`` (env), ``stalled``."""
+
+    kind: Literal["done", "drift", "slip", "ended", "stalled"]
+    why: str
+    after: int
+    last: Segment | None
+    s_reached: float
+    expected: FloatArray
+
+
+@dataclass
 class _Drive:
     """How driving one segment ended: ``done``, ``slip`` (push aborted), ``ended`` (env), ``stalled``."""
 
@@ -587,7 +599,8 @@ class _Execution:
             if bool(at_goal(expected[i], self.goals[i], self.symmetry[i], self.tol_xy, self._tol_yaw)):
                 if not bool(at_goal(poses[i], self.goals[i], self.symmetry[i], self.tol_xy, self._tol_yaw)):
                     dxy = float(np.hypot(*(poses[i, :2] - self.goals[i, :2])))
-                    out.append(f"{box.id} off its goal by {dxy * 1000:.0f} mm")
+                    dyaw = float(angle_diff_mod(poses[i, 2], self.goals[i, 2], self.symmetry[i]))
+                    out.append(f"{box.id} off its goal by {dxy * 1000:.0f} mm / {math.degrees(dyaw):.1f} deg")
                 continue
             dxy = float(np.hypot(*(poses[i, :2] - expected[i, :2])))
             dyaw = float(angle_diff_mod(poses[i, 2], expected[i, 2], self.symmetry[i]))
@@ -612,25 +625,33 @@ class _Execution:
                 return True
         return False
 
-    def back_off(self, plan_no: int, index: int, last: Segment | None, s_reached: float) -> bool:
-        """Back off along the last driven segment until clear of the boxes; False when the episode ended."""
-        if last is None or not self.touching():
-            return True
-        tail = last.tail(s_reached, self.cfg.retreat_m)
-        if tail is None:
-            return True
-        seg = tail.reversed()
+    def drive_extra(self, kind: Literal["retreat", "return"], plan_no: int, index: int, seg: Segment) -> bool:
+        """Drive a segment that is not a plan step (backing off, coming back); False when the episode ended."""
         t0, n0 = self.world.time, self.n_actions
         before = self.world.box_poses()
         speed = self.spec.speed_forward if seg.gear > 0 else self.spec.speed_reverse
         result = self.drive(seg, speed, self.spec.steer_limit_free, None)
         robot = self.world.robot_pose
         self.steps.append(
-            StepOutcome(plan_no, index, "retreat", "", "", result.status == "done",
+            StepOutcome(plan_no, index, kind, "", "", result.status == "done",
                         float(np.hypot(*(robot[:2] - seg.end[:2]))), abs(float(wrap_angle(robot[2] - seg.end[2]))),
                         0.0, 0.0, 0, 0.0, self.nudged(before, -1), self.world.time - t0, self.n_actions - n0)
         )  # fmt: skip
         return result.status != "ended"
+
+    def back_off(self, plan_no: int, index: int, stop: _PlanStop) -> tuple[bool, Segment | None]:
+        """Back off along the last driven segment when touching a box.
+
+        Returns:
+            False when the episode ended, and the segment driven back (``None`` if the robot did not move).
+        """
+        if stop.last is None or not self.touching():
+            return True, None
+        tail = stop.last.tail(stop.s_reached, self.cfg.retreat_m)
+        if tail is None:
+            return True, None
+        seg = tail.reversed()
+        return self.drive_extra("retreat", plan_no, index, seg), seg
 
     def planning_scenario(self, k: int) -> Scenario:
         """The physical state as a scenario; boxes within the goal tolerances get their pose as goal."""
@@ -655,9 +676,7 @@ class _Execution:
             self.reason = f"{where}: {why} (no replan left after {self.cfg.max_replans})"
 
     def replan(self, plan_no: int, after_step: int, why: str) -> Plan | None:
-        """A new plan from the physical state, or None (with ``end`` and ``reason`` set) when none was found."""
-        if not self.settle():
-            return None
+        """A new plan from the physical state at rest, or None (the reason is in the last :class:`Replan`)."""
         from planner.baselines import plan as run_planner
 
         scenario = self.planning_scenario(len(self.replans) + 1)
@@ -669,63 +688,73 @@ class _Execution:
         else:
             result = run_planner(scenario, self.cfg.planner, self.cfg.replan_time_limit_s)
             planner_reason = "" if result.success else str(result.reason)
-        self.replans.append(Replan(plan_no, after_step, why, result is not None and result.success, planner_reason,
-                                   time.perf_counter() - t0))  # fmt: skip
-        if result is None or not result.success:
-            where = f"after step {after_step} of plan {plan_no}"
-            self.end, self.reason = "drift", f"{where}: {why}; replanning failed: {planner_reason}"
-            return None
-        return result
+        ok = result is not None and result.success
+        self.replans.append(Replan(plan_no, after_step, why, ok, planner_reason, time.perf_counter() - t0))
+        return result if ok else None
 
     # ------------------------------------------------------------------ the loop
+
+    def run_plan(self, plan: Plan, plan_no: int, start: int, expected: FloatArray, checks: bool) -> _PlanStop:
+        """Run the steps of a plan from ``start``; stop at the end, at a slip, or (with ``checks``) at a drift."""
+        expected = np.array(expected)
+        last: Segment | None = None
+        for i in range(start, len(plan.steps)):
+            step = plan.steps[i]
+            result, last = self.run_step(plan_no, i, step)
+            if result.status in ("ended", "stalled"):
+                return _PlanStop(result.status, "", i, last, result.s, expected)
+            if isinstance(step, PushStep):
+                expected[self.index[step.object]] = step.object_end
+                if result.status == "slip":
+                    return _PlanStop("slip", f"{step.object} slid off the bumper", i, last, result.s, expected)
+            why = self.drifted(expected) if checks else ""
+            if why:
+                return _PlanStop("drift", why, i, last, result.s, expected)
+        return _PlanStop("done", "", len(plan.steps), last, last.length if last is not None else 0.0, expected)
 
     def execute(self, plan: Plan) -> ExecutionReport:
         """Run the plan, replanning on drift (module docstring), and report."""
         wall0 = time.perf_counter()
-        current = plan
-        plan_no = 0
+        current, plan_no, start, checks = plan, 0, 0, self.may_replan
         expected = self.scenario.box_poses()
         while True:
-            why, after, last, s_reached = "", len(current.steps), None, 0.0
-            for i, step in enumerate(current.steps):
-                result, last = self.run_step(plan_no, i, step)
-                s_reached = result.s
-                if result.status == "ended":
-                    return self.report(plan, wall0)
-                if result.status == "stalled":
-                    self.end, self.reason = "stalled", f"plan {plan_no} step {i}: tracking stalled before its end"
-                    return self.report(plan, wall0)
-                if isinstance(step, PushStep):
-                    expected = np.array(expected)
-                    expected[self.index[step.object]] = step.object_end
-                if result.status == "slip" and isinstance(step, PushStep):
-                    why, after = f"{step.object} slid off the bumper", i
-                    if not self.may_replan:
-                        self.no_replan_left(f"step {i} of plan {plan_no}", why)
-                        return self.report(plan, wall0)
-                    break
-                if self.may_replan:
-                    why = self.drifted(expected)
-                    if why:
-                        after = i
-                        break
-            if not why:
+            stop = self.run_plan(current, plan_no, start, expected, checks)
+            expected = stop.expected
+            if stop.kind == "stalled":
+                self.end = "stalled"
+                self.reason = f"step {stop.after} of plan {plan_no}: tracking stalled before its end"
+            if stop.kind in ("ended", "stalled"):
+                return self.report(plan, wall0)
+            where = f"after step {stop.after} of plan {plan_no}"
+            why = stop.why
+            if stop.kind == "done":
                 if not self.settle():
                     return self.report(plan, wall0)
                 why = self.drifted(self.goals)
                 if not why:
                     return self.report(plan, wall0)
-                if not self.may_replan:
-                    self.no_replan_left(f"after plan {plan_no}", why)
+                where = f"after plan {plan_no}"
+            if not self.may_replan:
+                self.no_replan_left(where, why)
+                return self.report(plan, wall0)
+            ok, retreat = self.back_off(plan_no, stop.after, stop)
+            if not ok or not self.settle():
+                return self.report(plan, wall0)
+            new_plan = self.replan(plan_no, stop.after, why)
+            if new_plan is not None:
+                current, plan_no, start, checks = new_plan, plan_no + 1, 0, self.may_replan
+                expected = self.world.box_poses()
+                continue
+            if stop.kind == "drift" and stop.after + 1 < len(current.steps):
+                # No new plan: come back and carry on with the rest of this one without drift checks; the goals
+                # are checked at its end, where a replan has fewer boxes left to deliver.
+                if retreat is not None and not self.drive_extra("return", plan_no, stop.after, retreat.reversed()):
                     return self.report(plan, wall0)
-            if not self.back_off(plan_no, after, last, s_reached):
-                return self.report(plan, wall0)
-            new_plan = self.replan(plan_no, after, why)
-            if new_plan is None:
-                return self.report(plan, wall0)
-            current = new_plan
-            plan_no += 1
-            expected = self.world.box_poses()
+                start, checks = stop.after + 1, False
+                continue
+            self.end = "drift"
+            self.reason = f"{where}: {why}; replanning failed: {self.replans[-1].planner_reason}"
+            return self.report(plan, wall0)
 
     def report(self, plan: Plan, wall0: float) -> ExecutionReport:
         poses = self.world.box_poses()

@@ -18,4 +18,4 @@ rest_speed: 0.001           # m/s (and rad/s): a box slower than this is at rest
 replan: true                # replan from the physical state when boxes drift
 max_replans: 3              # replans per execution; then the current plan runs open loop to its end
 planner: boss               # planner of the replans (DESIGN 5.8)
-replan_time_limit_s: 60.0   # s planning budget of each replan
+replan_time_limit_s: 120.0  # s planning budget of each replan (the published budget, DESIGN 5.7)

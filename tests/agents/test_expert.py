@@ -141,7 +141,7 @@ def test_push_that_stops_short_is_completed_by_a_replan(straight):
     report = execute_plan(sc, with_steps(plan, [transit, short]))
     assert report.success
     assert report.n_replans == 1
-    assert "b1 off its goal by 100 mm" in report.replans[0].reason
+    assert "b1 off its goal by 100 mm / 0.0 deg" in report.replans[0].reason
     assert report.replans[0].after_step == 1
     assert report.boxes[0].n_pushes == 2
     never = execute_plan(sc, with_steps(plan, [transit, short]), replace(ExpertConfig(), max_replans=0))
@@ -170,3 +170,33 @@ def test_failed_or_foreign_plans_are_refused(straight):
     alien = PushStep("zz", push.role, push.path, push.object_start, push.object_end)
     with pytest.raises(RelopushError, match="'zz'"):
         execute_plan(sc, with_steps(plan, [plan.steps[0], alien]))
+
+
+def test_failed_replan_mid_plan_carries_on_with_the_old_plan(prerelocation, monkeypatch):
+    # The first replan finds nothing: the robot comes back along its retreat and finishes the old plan, whose
+    # delivery still lands within the tolerances on this bumper.
+    import planner.baselines
+
+    sc, plan = prerelocation
+    real = planner.baselines.plan
+    calls = []
+
+    def first_fails(scenario, planner_name, time_limit_s=None, ordering=None):
+        calls.append(scenario.name)
+        if len(calls) == 1:
+            return failed_plan(scenario, "boss", "no plan (test)", 0.0)
+        return real(scenario, planner_name, time_limit_s, ordering)
+
+    monkeypatch.setattr(planner.baselines, "plan", first_fails)
+    report = execute_plan(sc, plan, env_kwargs={"sim": {"bumper_friction": 0.3}})
+    assert calls == ["prerelocation@replan1"]
+    assert report.success
+    (replan,) = report.replans
+    assert not replan.success
+    assert replan.planner_reason == "no plan (test)"
+    kinds = [s.kind for s in report.steps]
+    assert kinds == ["transit", "push", "retreat", "return", "transit", "push"]
+    assert [s.index for s in report.steps if s.plan == 0] == [0, 1, 1, 1, 2, 3]
+    back = report.steps[3]
+    assert back.completed
+    assert back.robot_error_xy < 0.002
