@@ -615,7 +615,6 @@ class PushWorld:
                     pose = earlier
                 travelled -= math.copysign(gone, ds)
                 self._pose[:] = pose
-                self.space.reindex_shapes_for_body(body)
             elif moving:
                 history.append(prev)
                 self._pose[:] = nxt
