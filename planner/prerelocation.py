@@ -23,7 +23,7 @@ transit re-approach from the end of the first push to the pre-push pose of the f
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -33,12 +33,15 @@ from planner.collision import Obstacles, footprints_free
 from planner.dubins import csc_length, is_long_path, long_path, shortest_length
 from planner.push_pose import HALF_PI, robot_behind
 from planner.pushing import Push, PushBatch, PushChecker, concat_pushes, make_pushes
+from planner.regrasp import RegraspConfig, find_regrasp, library_for
 from planner.transit_cache import TransitCache
 from planner.world import Problem, WorldState
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, FloatArray, Rect, wrap_angle
 
 PrerelocationMode = Literal["none", "straight", "optimized", "seeded"]
+#: Over (k, m, q): 1 where the final push starts on another face than the first (m != 0), so the robot regrasps.
+_REGRASP = (np.arange(4)[None, :, None] != 0).astype(float)
 PRERELOCATION_MODES: tuple[PrerelocationMode, ...] = ("none", "straight", "optimized", "seeded")
 
 
@@ -62,6 +65,20 @@ class PrerelocationConfig:
         loop_penalty: Added cost of a leg that is not long-path during optimisation, metres.
         reuse: Reuse a box's prerelocations in later states while their pushes stay free (see
             ``PTGraphBuilder.prerelocations_of``).
+        reapproach: How the re-approach (regrasp) of a prerelocation is verified when it is found: ``library``
+            (a precomputed manoeuvre in the box frame that is free here, :mod:`planner.regrasp`; milliseconds),
+            ``search`` (a transit search), or ``both`` (the library, then the search); ``none`` defers it to the
+            moment the search realises the candidate.
+        regrasp: The manoeuvre library's settings.
+        reapproach_searches: Transit searches a ``search`` or ``both`` re-approach may spend per box (a failing
+            search costs its whole expansion budget).
+        reapproach_expansions: Expansion budget of each of those searches.
+        thorough_searches: Re-approach searches (at the full transit budget) of a thorough look, when a box would
+            otherwise have no candidate.
+        approach_room: A final push that starts on another face (a regrasp) needs the robot to fit this far
+            behind its contact pose, metres (0: no such filter).
+        regrasp_penalty: Added to the cost of a prerelocation whose final push starts on another face (the
+            robot lets go and re-approaches) when ranking them, metres; favours continuing the push.
     """
 
     grid_step: float = 0.2
@@ -78,6 +95,13 @@ class PrerelocationConfig:
     penalty: float = 50.0
     loop_penalty: float = 5.0
     reuse: bool = True
+    reapproach: Literal["library", "search", "both", "none"] = "both"
+    regrasp: RegraspConfig = field(default_factory=RegraspConfig)
+    reapproach_searches: int = 2
+    reapproach_expansions: int = 600
+    thorough_searches: int = 8
+    approach_room: float = 0.4
+    regrasp_penalty: float = 0.0
 
     def __post_init__(self) -> None:
         positive = ("grid_step", "goal_line_step", "goal_line_max", "straight_step", "straight_max", "penalty")
@@ -87,6 +111,10 @@ class PrerelocationConfig:
         for key in ("grid_headings", "n_check", "n_keep", "max_iter"):
             if getattr(self, key) < 1:
                 raise ConfigError(f"prerelocation.{key} must be >= 1, got {getattr(self, key)!r}")
+        if self.reapproach not in ("library", "search", "both", "none"):
+            raise ConfigError(
+                f"prerelocation.reapproach must be library, search, both or none, got {self.reapproach!r}"
+            )
         if self.n_refine < 0 or self.margin < 0.0 or self.loop_penalty < 0.0:
             raise ConfigError("prerelocation: n_refine, margin and loop_penalty must be >= 0")
 
@@ -100,12 +128,15 @@ class Prerelocation:
         final: The push from the intermediate pose to the goal (role ``delivery``).
         cost: Pushing length of both, metres.
         regrasp: Whether the robot lets go and re-approaches another face between the pushes.
+        reapproach: The verified re-approach, rows ``[x, y, yaw, dir]`` from the end of the first push to the
+            pre-push pose of the final one (``None``: no regrasp, or not verified yet).
     """
 
     first: Push
     final: Push
     cost: float
     regrasp: bool
+    reapproach: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,8 +173,16 @@ class PrerelocationPlanner:
 
     # ----------------------------------------------------------------------------------------------- public
 
-    def find(self, state: WorldState, box: int) -> tuple[Prerelocation, ...]:
-        """The cheapest verified prerelocations of ``box`` in ``state`` (up to ``n_keep``, cheapest first)."""
+    def find(self, state: WorldState, box: int, thorough: bool = False) -> tuple[Prerelocation, ...]:
+        """The cheapest verified prerelocations of ``box`` in ``state`` (up to ``n_keep``, cheapest first).
+
+        Args:
+            state: The world.
+            box: The box.
+            thorough: Spend ``thorough_searches`` re-approach searches at the full transit budget instead of
+                ``reapproach_searches`` at ``reapproach_expansions`` (for a box that would otherwise have no
+                candidate at all: a false dead end costs the search much more).
+        """
         if self.mode == "none":
             return ()
         self.n_calls += 1
@@ -153,7 +192,7 @@ class PrerelocationPlanner:
             options = self._optimized_options(state, box)
         else:
             options = self._seeded_options(state, box)
-        return self._accept(state, box, options)
+        return self._accept(state, box, options, thorough)
 
     # ----------------------------------------------------------------------------------------------- costs
 
@@ -238,6 +277,16 @@ class PrerelocationPlanner:
             pf: footprints_free(r2[pf].reshape(-1, 3), body, obstacles, p.bounds, cfg.robot_clearance).reshape(-1, 4)
             for pf in parities
         }
+        room = self.config.approach_room
+        if room > 0.0:
+            # Reaching a pre-push pose on another face ends with a nearly straight run in: the robot must fit
+            # behind that pose (backed off along its heading); in a pocket the manoeuvre is (nearly) infeasible.
+            for pf in parities:
+                back = r2[pf].copy()
+                back[..., 0] -= (room - self.problem.spec.prepush_gap) * np.cos(back[..., 2])
+                back[..., 1] -= (room - self.problem.spec.prepush_gap) * np.sin(back[..., 2])
+                fits = footprints_free(back.reshape(-1, 3), body, obstacles, p.bounds, cfg.robot_clearance)
+                free2[pf][:, 1:] &= fits.reshape(-1, 4)[:, 1:]
         # First leg: (Z, 4 k).
         r0 = robot_behind(np.broadcast_to(start, (4, 3)), start[2] + kk * HALF_PI, off[kk % 2])
         r1 = np.stack([r2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
@@ -268,11 +317,13 @@ class PrerelocationPlanner:
                     leg2 = np.where(((np.arange(4) - (k + m)) % 2 == 0)[None, :], leg2, np.inf)
                 total[:, k, m, :] = j1[:, k, None] + leg2
         flat = total.reshape(Z, -1)
-        best = np.argmin(flat, axis=1)
+        # Ranked with the regrasp penalty (m != 0), reported without it (the pushing length).
+        rank = flat + self.config.regrasp_penalty * np.broadcast_to(_REGRASP, (4, 4, 4)).reshape(1, -1)
+        best = np.argmin(rank, axis=1)
         cost = flat[np.arange(Z), best]
         keep = np.isfinite(cost)
         k_best, m_best, q_best = np.unravel_index(best, (4, 4, 4))
-        order = np.argsort(np.where(keep, cost, np.inf), kind="stable")[: int(keep.sum())]
+        order = np.argsort(np.where(keep, rank[np.arange(Z), best], np.inf), kind="stable")[: int(keep.sum())]
         return _Options(
             z[order], k_best[order].astype(float), m_best[order].astype(float), q_best[order].astype(float), cost[order]
         )
@@ -379,7 +430,7 @@ class PrerelocationPlanner:
         n = len(opts.z)
         return np.asarray(free[:n] & free[n:])
 
-    def _accept(self, state: WorldState, box: int, options: _Options) -> tuple[Prerelocation, ...]:
+    def _accept(self, state: WorldState, box: int, options: _Options, thorough: bool) -> tuple[Prerelocation, ...]:
         cfg = self.config
         verified = _Options(*(np.zeros((0, 3)) if i == 0 else np.zeros(0) for i in range(5)))
         for lo in range(0, len(options.z), cfg.n_check):
@@ -393,7 +444,7 @@ class PrerelocationPlanner:
             return ()
         if self.mode == "seeded" and cfg.n_refine > 0:
             verified = self._refined(state, box, verified)
-        return self._with_reapproach(state, box, verified)
+        return self._with_reapproach(state, box, verified, thorough)
 
     def _refined(self, state: WorldState, box: int, opts: _Options) -> _Options:
         """Refine the best verified candidates locally; keep a refined point only if it verifies and is cheaper."""
@@ -414,20 +465,48 @@ class PrerelocationPlanner:
             np.array([r[4] for r in rows]),
         )
 
-    def _with_reapproach(self, state: WorldState, box: int, opts: _Options) -> tuple[Prerelocation, ...]:
+    def _with_reapproach(
+        self, state: WorldState, box: int, opts: _Options, thorough: bool
+    ) -> tuple[Prerelocation, ...]:
         first, final = self._pushes(state, box, opts)
         out: list[Prerelocation] = []
+        cfg = self.config
+        mode = cfg.reapproach
+        max_searches = cfg.thorough_searches if thorough else cfg.reapproach_searches
+        budget = None if thorough else cfg.reapproach_expansions
+        searches = 0
         for i in range(len(opts.z)):
             a, b = first.push(i), final.push(i)
-            regrasp = int(opts.m[i]) % 4 != 0
-            if regrasp:
+            m = int(opts.m[i]) % 4
+            path: FloatArray | None = None
+            if m and mode in ("library", "both"):
+                path = self._library_reapproach(state, box, a, b, m)
+            if m and path is None and mode in ("search", "both") and searches < max_searches:
+                searches += 1
                 after = state.moved(box, a.box_end, a.robot_end)
-                if isinstance(self.transits.approach(after, a.robot_end, b), str):
-                    continue
-            out.append(Prerelocation(a, b, a.length + b.length, regrasp))
+                found = self.transits.plan(after, a.robot_end, self._prepush(b), budget)
+                path = found.path
+            if m and path is None and mode != "none":
+                continue
+            out.append(Prerelocation(a, b, a.length + b.length, m != 0, path))
             if len(out) >= self.config.n_keep:
                 break
         return tuple(out)
+
+    def _prepush(self, push: Push) -> FloatArray:
+        return robot_behind(push.box_start, push.robot_start[2], push.offset + self.problem.spec.prepush_gap)
+
+    def _library_reapproach(self, state: WorldState, box: int, first: Push, final: Push, m: int) -> FloatArray | None:
+        """A library manoeuvre from the end of ``first`` to the pre-push pose of ``final`` that is free here."""
+        p = self.problem
+        size = p.sizes[box]
+        k = first.side % 2
+        library = library_for(p.spec, (float(size[k]), float(size[1 - k])), first.offset,
+                              final.offset + p.spec.prepush_gap, self.config.regrasp)  # fmt: skip
+        others = np.array([j for j in range(p.n) if j != box], dtype=np.int64)
+        obstacles = Obstacles.from_poses(state.poses[others], p.sizes[others])
+        frame = np.array([first.box_end[0], first.box_end[1], first.robot_end[2]])
+        return find_regrasp(library, frame, m, obstacles, p.bounds, p.spec, self.config.regrasp.clearance)
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,7 @@ from planner.push_pose import HALF_PI, arrival_headings
 from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.errors import ConfigError
+from relopush_env.geometry import FloatArray
 
 Vertex = tuple[str, int, int]
 CandidateKind = Literal["direct", "via", "prerelocation"]
@@ -52,15 +53,20 @@ class GraphConfig:
         max_blockers: Boxes an edge's swept check may hit and still be kept (they are cleared first).
         prerelocate_loops: Also look for prerelocations when the best direct push is free but not a long-path
             case (a loop); otherwise only when no direct push is free.
+        candidates_per_box: Candidates listed per box (its shortest path, then its prerelocations), cheapest
+            first.
     """
 
     via_boxes: bool = True
     max_blockers: int = 1
     prerelocate_loops: bool = True
+    candidates_per_box: int = 2
 
     def __post_init__(self) -> None:
         if self.max_blockers < 0:
             raise ConfigError(f"graph.max_blockers must be >= 0, got {self.max_blockers!r}")
+        if self.candidates_per_box < 1:
+            raise ConfigError(f"graph.candidates_per_box must be >= 1, got {self.candidates_per_box!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,11 +77,13 @@ class Leg:
         pushes: Consecutive pushes (each starts where the previous ends).
         role: ``delivery`` if the leg ends at the box's goal, else ``prerelocation``.
         approach: Whether the robot must transit to the first push's pre-push pose before this leg.
+        transit: A verified transit to that pre-push pose (rows ``[x, y, yaw, dir]``), if one is known.
     """
 
     pushes: tuple[Push, ...]
     role: LegRole
     approach: bool
+    transit: FloatArray | None = None
 
     @property
     def length(self) -> float:
@@ -109,7 +117,7 @@ class PTGraph:
     Attributes:
         state: The world state the graph was built for.
         graphs: Per undelivered box, its graph.
-        candidates: Every box's best candidate, sorted by (cost, box index).
+        candidates: Every box's candidates, sorted by (cost, box index).
         unreachable: Boxes with no candidate.
     """
 
@@ -147,8 +155,8 @@ class PTGraphBuilder:
         self.graph = graph
         self.blockers = blockers
         self._clear: dict[tuple[bytes, int], float] = {}
-        self._prereloc: dict[tuple[bytes, int], tuple[Prerelocation, ...]] = {}
-        self._prereloc_by_pose: dict[tuple[bytes, int], tuple[Prerelocation, ...]] = {}
+        self._prereloc: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
+        self._prereloc_by_pose: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
 
     # ----------------------------------------------------------------------------------------------- rows
 
@@ -207,27 +215,27 @@ class PTGraphBuilder:
             self._clear[key] = c
         return c
 
-    def prerelocations_of(self, state: WorldState, box: int) -> tuple[Prerelocation, ...]:
-        """Verified prerelocations of ``box`` in ``state``.
+    def prerelocations_of(self, state: WorldState, box: int, thorough: bool = False) -> tuple[Prerelocation, ...]:
+        """Verified prerelocations of ``box`` in ``state`` (``thorough``: see ``PrerelocationPlanner.find``).
 
         Found once per box pose: in a later state (other boxes moved) the earlier ones whose pushes still pass
         the swept checks are reused, and the search runs again only when none does (a box that moved away can
         make a cheaper one possible; the reuse trades that for speed, DESIGN 5.7 "lazy feasibility checks").
         """
-        key = (state.poses.tobytes(), box)
+        key = (state.poses.tobytes(), box, thorough)
         found = self._prereloc.get(key)
         if found is not None:
             return found
-        pose_key = (state.poses[box].tobytes(), box)
+        pose_key = (state.poses[box].tobytes(), box, thorough)
         earlier = self._prereloc_by_pose.get(pose_key, ())
         if earlier and self.prerelocations.config.reuse:
             pushes = batch_of([p for pre in earlier for p in (pre.first, pre.final)])
             ignore = np.zeros((len(pushes), self.problem.n), dtype=bool)
             ignore[:, box] = True
-            free = self.checker.check(pushes, state.poses, ignore).free().reshape(-1, 2).all(axis=1)
+            free = np.asarray(self.checker.check(pushes, state.poses, ignore).free().reshape(-1, 2).all(axis=1))
             found = tuple(pre for pre, ok in zip(earlier, free.tolist(), strict=True) if ok)
         if not found:
-            found = self.prerelocations.find(state, box)
+            found = self.prerelocations.find(state, box, thorough)
             self._prereloc_by_pose[pose_key] = found
         self._prereloc[key] = found
         return found
@@ -283,35 +291,56 @@ class PTGraphBuilder:
             direct = best_direct.get(i)
             if direct is not None and (direct[1] or not self.graph.prerelocate_loops):
                 continue
-            g = graphs[i]
-            for idx, pre in enumerate(self.prerelocations_of(state, i)):
-                z: Vertex = ("z", i, idx)
-                g.add_edge(("s", i, pre.first.side), z, weight=pre.first.length, push=pre.first, blockers=())
-                q = int(self._quarter(np.array(pre.final.robot_end[2]), float(p.goals[i, 2])))
-                g.add_edge(z, ("g", i, q), weight=pre.final.length, push=pre.final, blockers=(), regrasp=pre.regrasp)
+            self._add_prerelocations(graphs[i], i, self.prerelocations_of(state, i))
 
-        candidates: list[Candidate] = []
-        unreachable: list[int] = []
-        for i in und:
-            cand = self._best(graphs[i], i)
-            if cand is None:
-                unreachable.append(i)
-            else:
-                candidates.append(cand)
+        per_box = {i: self._candidates(graphs[i], i) for i in und}
+        if not any(per_box.values()) and self.prerelocations.mode != "none":
+            # A dead end sends the search back, which costs far more than a thorough look for prerelocations.
+            for i in und:
+                if deadline is not None:
+                    deadline()
+                self._add_prerelocations(graphs[i], i, self.prerelocations_of(state, i, thorough=True), offset=100)
+                per_box[i] = self._candidates(graphs[i], i)
+        candidates = [c for i in und for c in per_box[i]]
+        unreachable = [i for i in und if not per_box[i]]
+        # Stable: equal costs keep box order, and a box's alternatives keep their order.
         candidates.sort(key=lambda c: (c.cost, c.box))
         return PTGraph(state, graphs, tuple(candidates), tuple(unreachable))
 
-    def _best(self, g: nx.DiGraph, box: int) -> Candidate | None:
-        targets = [v for v in g.nodes if v[0] == "g"]
-        if not targets:
-            return None
-        sources = [("s", box, k) for k in range(4)]
-        dist, paths = nx.multi_source_dijkstra(g, sources, weight="weight")
-        reached = [(dist[t], t) for t in targets if t in dist]
-        if not reached:
-            return None
-        cost, t = min(reached)
-        path = paths[t]
+    def _add_prerelocations(self, g: nx.DiGraph, box: int, found: tuple[Prerelocation, ...], offset: int = 0) -> None:
+        """Prerelocation vertices ``("z", box, offset + r)`` and their two edges."""
+        goal_yaw = float(self.problem.goals[box, 2])
+        for idx, pre in enumerate(found):
+            z: Vertex = ("z", box, offset + idx)
+            g.add_edge(("s", box, pre.first.side), z, weight=pre.first.length, push=pre.first, blockers=())
+            q = int(self._quarter(np.array(pre.final.robot_end[2]), goal_yaw))
+            g.add_edge(z, ("g", box, q), weight=pre.final.length, push=pre.final, blockers=(), regrasp=pre.regrasp,
+                       transit=pre.reapproach)  # fmt: skip
+
+    def _candidates(self, g: nx.DiGraph, box: int) -> list[Candidate]:
+        """A box's cheapest candidates: the shortest path over direct and via edges, and one per prerelocation.
+
+        Up to ``candidates_per_box`` of them, cheapest first, so that the search has an alternative when the
+        cheapest cannot be realised (a transit or a re-approach fails).
+        """
+        out: list[Candidate] = []
+        plain = g.subgraph([v for v in g.nodes if v[0] != "z"])
+        targets = [v for v in plain.nodes if v[0] == "g"]
+        if targets:
+            dist, paths = nx.multi_source_dijkstra(plain, [("s", box, k) for k in range(4)], weight="weight")
+            reached = [(dist[t], t) for t in targets if t in dist]
+            if reached:
+                cost, t = min(reached)
+                out.append(self._chain(g, box, float(cost), paths[t]))
+        for z in sorted(v for v in g.nodes if v[0] == "z"):
+            (u,) = g.predecessors(z)
+            (t,) = g.successors(z)
+            cost = g.edges[u, z]["weight"] + g.edges[z, t]["weight"]
+            out.append(self._chain(g, box, float(cost), [u, z, t]))
+        out.sort(key=lambda c: c.cost)
+        return out[: self.graph.candidates_per_box]
+
+    def _chain(self, g: nx.DiGraph, box: int, cost: float, path: list[Vertex]) -> Candidate:
         edges = [g.edges[u, v] for u, v in itertools.pairwise(path)]
         blockers: list[int] = []
         for v, e in zip(path[1:], edges, strict=True):
@@ -325,10 +354,10 @@ class PTGraphBuilder:
             first, final = edges[0]["push"], edges[1]["push"]
             legs = (
                 Leg((first,), "prerelocation", True),
-                Leg((final,), "delivery", bool(edges[1].get("regrasp", True))),
+                Leg((final,), "delivery", bool(edges[1].get("regrasp", True)), edges[1].get("transit")),
             )
             kind: CandidateKind = "prerelocation"
         else:
             legs = (Leg(tuple(e["push"] for e in edges), "delivery", True),)
             kind = "via" if len(edges) > 1 else "direct"
-        return Candidate(box, float(cost), legs, tuple(blockers), kind)
+        return Candidate(box, cost, legs, tuple(blockers), kind)

@@ -204,7 +204,10 @@ class Search:
             first = leg.pushes[0]
             at_contact = np.abs(s.robot - first.robot_start).max() < SAME_POSE
             if leg.approach or not at_contact:
-                appr = self._approach(s, first)
+                if leg.transit is not None and np.abs(leg.transit[0, :3] - s.robot).max() < SAME_POSE:
+                    appr = self.transits.approach_along(s, leg.transit, first)
+                else:
+                    appr = self._approach(s, first)
                 if isinstance(appr, str):
                     return appr
                 steps.append(TransitStep(appr.path))

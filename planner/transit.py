@@ -43,7 +43,10 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from planner.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects, shrink_bounds
-from planner.reeds_shepp import ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths, sample_batch
+from planner.dubins import poses_at
+from planner.dubins import shortest as dubins_shortest
+from planner.dubins import shortest_length as dubins_length
+from planner.reeds_shepp import IntArray, ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths, sample_batch
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
@@ -82,6 +85,15 @@ class TransitConfig:
         cspace_resolution: Cell size of the configuration-space lookup, m.
         cspace_heading_bins: Heading bins of the configuration-space lookup.
         heuristic_resolution: Cell size of the 2-D grid distance of the heuristic, m.
+        waypoint_shots: Before searching, try two Reeds-Shepp shots through each of a set of free waypoints
+            around the start and the goal (and the direct shot); the shortest free one is the path.
+        waypoint_spacing: Spacing of the waypoint positions, m.
+        waypoint_radius: Least radius of the disc of waypoints about the start-goal midpoint, m (it grows to
+            three quarters of the start-goal distance).
+        waypoint_headings: Headings per waypoint position.
+        waypoint_checks: Shortest waypoint shots checked for collisions before falling back to the search.
+        reverse: Whether the robot may reverse. Without reverse (pushing a box, the MP-only baseline) the
+            primitives go forward only and the analytic shots and the heuristic use Dubins paths.
     """
 
     resolution: float = 0.1
@@ -105,10 +117,16 @@ class TransitConfig:
     cspace_resolution: float = 0.02
     cspace_heading_bins: int = 72
     heuristic_resolution: float = 0.05
+    waypoint_shots: bool = True
+    waypoint_spacing: float = 0.3
+    waypoint_radius: float = 1.2
+    waypoint_headings: int = 8
+    waypoint_checks: int = 64
+    reverse: bool = True
 
     def __post_init__(self) -> None:
         positive = ("resolution", "primitive_length", "sample_step", "time_limit_s", "cspace_resolution",
-                    "heuristic_resolution")  # fmt: skip
+                    "heuristic_resolution", "waypoint_spacing", "waypoint_radius")  # fmt: skip
         for key in positive:
             value = getattr(self, key)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
@@ -123,7 +141,12 @@ class TransitConfig:
             value = getattr(self, key)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 1.0):
                 raise ConfigError(f"transit config: {key} must be a finite number >= 1, got {value!r}")
-        for key in ("heading_bins", "analytic_period", "max_expansions", "cspace_heading_bins"):
+        if not isinstance(self.reverse, bool):
+            raise ConfigError(f"transit config: reverse must be true or false, got {self.reverse!r}")
+        if not isinstance(self.waypoint_shots, bool):
+            raise ConfigError(f"transit config: waypoint_shots must be true or false, got {self.waypoint_shots!r}")
+        for key in ("heading_bins", "analytic_period", "max_expansions", "cspace_heading_bins", "waypoint_headings",
+                    "waypoint_checks"):  # fmt: skip
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"transit config: {key} must be an integer >= 1, got {value!r}")
@@ -149,6 +172,56 @@ class TransitConfig:
         if any(not (isinstance(a, int | float) and math.isfinite(a) and a > 0.0) for a in lengths):
             raise ConfigError(f"transit config: approach_lengths must be finite numbers > 0, got {lengths!r}")
         object.__setattr__(self, "approach_lengths", tuple(float(a) for a in lengths))
+
+
+@dataclass(frozen=True)
+class _ForwardBatch:
+    """Dubins shots (forward only) in the shape the search uses for Reeds-Shepp batches."""
+
+    starts: FloatArray
+    goals: FloatArray
+    radius: float
+    lengths: FloatArray
+    words: IntArray
+    params: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.lengths)
+
+
+ShotBatch = ReedsSheppBatch | _ForwardBatch
+
+
+def _shot_lengths(reverse: bool, starts: FloatArray, goals: FloatArray, r: float) -> FloatArray:
+    """Obstacle-free shortest lengths: Reeds-Shepp with reverse, Dubins without."""
+    return reeds_shepp_lengths(starts, goals, r) if reverse else dubins_length(starts, goals, r)
+
+
+def _shot_batch(reverse: bool, starts: FloatArray, goals: FloatArray, r: float) -> ShotBatch:
+    if reverse:
+        return reeds_shepp_batch(starts, goals, r)
+    best = dubins_shortest(starts, goals, r)
+    return _ForwardBatch(np.asarray(starts), np.asarray(goals), r, best.lengths, best.words, best.params)
+
+
+def _shot_samples(batch: ShotBatch, indices: ArrayLike, step: float) -> tuple[FloatArray, IntArray]:
+    """Rows ``[x, y, yaw, dir]`` of several shots one after the other and where each starts (``(n + 1,)``)."""
+    if isinstance(batch, ReedsSheppBatch):
+        return sample_batch(batch, indices, step)
+    idx = np.asarray(indices, dtype=np.intp).reshape(-1)
+    lengths = batch.lengths[idx]
+    counts = np.ceil(lengths / step - 1e-9).astype(np.intp) + 1
+    owner = np.repeat(np.arange(len(idx)), counts)
+    first = np.cumsum(counts) - counts
+    arc = np.minimum((np.arange(len(owner)) - first[owner]) * step, lengths[owner])
+    rows = idx[owner]
+    poses = poses_at(batch.starts[rows], batch.words[rows], batch.params[rows], batch.radius, arc[:, None])[:, 0]
+    ends = first + counts - 1
+    poses[first] = batch.starts[idx]
+    poses[ends] = batch.goals[idx]
+    poses[:, 2] = wrap_angle(poses[:, 2])
+    out = np.column_stack([poses, np.ones(len(poses))])
+    return out, np.concatenate([first, [len(owner)]]).astype(np.intp)
 
 
 @dataclass(frozen=True)
@@ -198,7 +271,7 @@ def _make_primitives(r: float, config: TransitConfig) -> _Primitives:
         n_s = max(1, math.ceil(length / config.sample_step - 1e-9))
         s = length * np.arange(1, n_s + 1) / n_s
         s = np.concatenate([s, np.full(n_max - n_s, length)])
-        for d in (1.0, -1.0):
+        for d in (1.0, -1.0) if config.reverse else (1.0,):
             for k in kappa:
                 ss = d * s
                 if abs(k) < 1e-12:
@@ -468,9 +541,16 @@ def _pose3(p: ArrayLike, what: str) -> tuple[float, float, float]:
 class _Query:
     """The state of one transit query (kept out of TransitWorld so that worlds stay immutable)."""
 
-    def __init__(self, world: TransitWorld, start: tuple[float, float, float], goal: tuple[float, float, float]):
+    def __init__(
+        self,
+        world: TransitWorld,
+        start: tuple[float, float, float],
+        goal: tuple[float, float, float],
+        max_expansions: int,
+    ):
         self.world = world
         self.cfg = world.config
+        self.max_expansions = max_expansions
         self.start = start
         self.goal = goal
         self.zone2 = self.cfg.contact_zone**2
@@ -511,7 +591,9 @@ def _fail(reason: str, n_expanded: int, t0: float) -> TransitResult:
     return TransitResult(None, 0.0, n_expanded, reason, time.perf_counter() - t0)
 
 
-def plan_transit(world: TransitWorld, start: ArrayLike, goal: ArrayLike) -> TransitResult:
+def plan_transit(
+    world: TransitWorld, start: ArrayLike, goal: ArrayLike, max_expansions: int | None = None
+) -> TransitResult:
     """Plan a collision-free forward/reverse path of the robot from ``start`` to ``goal`` (rear-axle poses).
 
     Deterministic: the same world and query give the same path, bit for bit, unless the time limit ends the
@@ -521,6 +603,7 @@ def plan_transit(world: TransitWorld, start: ArrayLike, goal: ArrayLike) -> Tran
         world: The world state and settings.
         start: Start pose ``(x, y, yaw)``; it may touch a box (contact pose).
         goal: Goal pose ``(x, y, yaw)``; it may be close to a box (pre-push pose).
+        max_expansions: This query's expansion budget (default: the world's ``config.max_expansions``).
 
     Returns:
         The path, or ``path=None`` with a reason: ``"start outside the workspace"``, ``"goal outside the
@@ -550,7 +633,63 @@ def plan_transit(world: TransitWorld, start: ArrayLike, goal: ArrayLike) -> Tran
         return TransitResult(np.array([[*s, 1.0]]), 0.0, 0, None, time.perf_counter() - t0)
     if not math.isfinite(float(world.grid_heuristic(ends[:1], g)[0])):
         return _fail("no path", 0, t0)
-    return _search(_Query(world, s, g), t0)
+    q = _Query(world, s, g, world.config.max_expansions if max_expansions is None else max_expansions)
+    if world.config.waypoint_shots:
+        shot = _waypoint_shot(q)
+        if shot is not None:
+            h = float(_shot_lengths(world.config.reverse, ends[:1], ends[1:], world.radius)[0])
+            root = _Tree([s], [0.0], [-1], [-1], [0.0], [h], world._cell_keys(ends[:1]))
+            return _assemble(q, root, 0, shot, 0, t0)
+    return _search(q, t0)
+
+
+def _waypoints(q: _Query) -> FloatArray:
+    """Free poses on a disc about the start-goal midpoint (several headings each), and the goal itself."""
+    cfg = q.cfg
+    (sx, sy, _), (gx, gy, _) = q.start, q.goal
+    mx, my = 0.5 * (sx + gx), 0.5 * (sy + gy)
+    span = max(cfg.waypoint_radius, 0.75 * math.hypot(gx - sx, gy - sy))
+    u = np.arange(-span, span + 1e-9, cfg.waypoint_spacing)
+    ux, uy = np.meshgrid(u, u, indexing="ij")
+    disc = ux * ux + uy * uy <= span * span
+    xy = np.column_stack([mx + ux[disc], my + uy[disc]])
+    b = q.world.bounds
+    xy = xy[(xy[:, 0] > b.x_min) & (xy[:, 0] < b.x_max) & (xy[:, 1] > b.y_min) & (xy[:, 1] < b.y_max)]
+    yaw = np.arange(cfg.waypoint_headings) * (2.0 * math.pi / cfg.waypoint_headings) - math.pi
+    poses = np.column_stack([np.repeat(xy, len(yaw), axis=0), np.tile(yaw, len(xy))])
+    poses = poses[q.free(poses)] if len(poses) else poses
+    return np.concatenate([np.array([q.goal]), poses])
+
+
+def _waypoint_shot(q: _Query) -> tuple[FloatArray, float] | None:
+    """The shortest collision-free pair of Reeds-Shepp shots start -> waypoint -> goal, or None.
+
+    The direct shot is the pair through the goal itself. The shortest ``waypoint_checks`` pairs are sampled and
+    looked up at once; the exact check runs pair by pair, in order of total length, on what the lookup cannot
+    decide.
+    """
+    cfg = q.cfg
+    way = _waypoints(q)
+    n = len(way)
+    start = np.broadcast_to(np.array(q.start), (n, 3))
+    goal = np.broadcast_to(np.array(q.goal), (n, 3))
+    batch = _shot_batch(cfg.reverse, np.concatenate([start, way]), np.concatenate([way, goal]), q.world.radius)
+    totals = batch.lengths[:n] + batch.lengths[n:]
+    order = np.argsort(totals, kind="stable")[: cfg.waypoint_checks]
+    m = len(order)
+    rows, starts = _shot_samples(batch, np.concatenate([order, order + n]), cfg.sample_step)
+    cls = q.world.cspace.classify(rows[:, :3])
+    hit = np.add.reduceat((cls == HIT).astype(np.intp), starts[:-1]) > 0
+    for j, i in enumerate(order):
+        if hit[j] or hit[j + m]:
+            continue
+        legs = [rows[starts[j] : starts[j + 1]], rows[starts[j + m] : starts[j + m + 1]]]
+        samples = np.concatenate([legs[0], legs[1][1:]])
+        unknown = np.flatnonzero(q.world.cspace.classify(samples[:, :3]) == UNKNOWN)
+        if len(unknown) and not q.world.cspace.exact_free(samples[unknown, :3], q.relaxed(samples[unknown, :3])).all():
+            continue
+        return samples, float(totals[i])
+    return None
 
 
 @dataclass(frozen=True)
@@ -614,7 +753,7 @@ def _search(q: _Query, t0: float) -> TransitResult:
     dist = world._goal_distances(q.goal)[1]
 
     start = np.array([q.start])
-    h_rs0 = float(reeds_shepp_lengths(start, goal, r)[0])
+    h_rs0 = float(_shot_lengths(cfg.reverse, start, goal, r)[0])
     tree = _Tree([q.start], [0.0], [-1], [-1], [0.0], [h_rs0], world._cell_keys(start))
     best: dict[int, int] = {tree.key[0]: 0}  # cell -> node with the lowest cost reaching it
     closed: set[int] = set()
@@ -623,8 +762,8 @@ def _search(q: _Query, t0: float) -> TransitResult:
     n_expanded = 0
 
     while heap:
-        if n_expanded >= cfg.max_expansions:
-            return _fail(f"expansion budget exhausted ({cfg.max_expansions})", n_expanded, t0)
+        if n_expanded >= q.max_expansions:
+            return _fail(f"expansion budget exhausted ({q.max_expansions})", n_expanded, t0)
         if n_expanded % 16 == 0 and time.perf_counter() - t0 > cfg.time_limit_s:
             return _fail(f"time limit ({cfg.time_limit_s:g} s) reached after {n_expanded} expansions", n_expanded, t0)
         _, _, nid = heapq.heappop(heap)
@@ -647,7 +786,8 @@ def _search(q: _Query, t0: float) -> TransitResult:
         # One Reeds-Shepp call per expansion: the children's heuristic and, when due, the analytic shots.
         shoot = (n_expanded - 1) % cfg.analytic_period == 0 or tree.h_rs[nid] <= cfg.analytic_near
         if shoot:
-            batch = reeds_shepp_batch(
+            batch = _shot_batch(
+                cfg.reverse,
                 np.concatenate([ends, np.broadcast_to(np.array(pose), target_poses.shape)]),
                 np.concatenate([np.broadcast_to(goal, ends.shape), target_poses]),
                 r,
@@ -657,7 +797,7 @@ def _search(q: _Query, t0: float) -> TransitResult:
             if shot is not None:
                 return _assemble(q, tree, nid, shot, n_expanded, t0)
         elif len(idx):
-            hr = reeds_shepp_lengths(ends, goal, r)
+            hr = _shot_lengths(cfg.reverse, ends, goal, r)
         if len(idx) == 0:
             continue
 
@@ -693,7 +833,7 @@ def _search(q: _Query, t0: float) -> TransitResult:
 
 
 def _analytic(
-    q: _Query, batch: ReedsSheppBatch, first: int, targets: list[_Target], extra: FloatArray
+    q: _Query, batch: ShotBatch, first: int, targets: list[_Target], extra: FloatArray
 ) -> tuple[FloatArray, float] | None:
     """The first collision-free Reeds-Shepp shot (pairs ``first:`` of ``batch``), shortest total first.
 
@@ -703,7 +843,7 @@ def _analytic(
     Returns:
         The shot's samples ``(K, 4)`` (from the node's pose to the goal) and its length, or None.
     """
-    rows, starts = sample_batch(batch, np.arange(first, len(batch)), q.cfg.sample_step)
+    rows, starts = _shot_samples(batch, np.arange(first, len(batch)), q.cfg.sample_step)
     cls = q.world.cspace.classify(rows[:, :3])
     hit = np.add.reduceat((cls == HIT).astype(np.intp), starts[:-1]) > 0
     totals = batch.lengths[first:] + extra

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.push_pose import robot_behind
 from planner.pushing import Push
 from planner.transit import TransitConfig, TransitResult, TransitWorld, plan_transit
 from planner.world import Problem, WorldState
@@ -57,19 +56,35 @@ class TransitCache:
             self._worlds[key] = w
         return w
 
-    def plan(self, state: WorldState, start: ArrayLike, goal: ArrayLike) -> TransitResult:
-        """A transit from ``start`` to ``goal`` among the boxes of ``state`` (cached)."""
+    def plan(
+        self, state: WorldState, start: ArrayLike, goal: ArrayLike, max_expansions: int | None = None
+    ) -> TransitResult:
+        """A transit from ``start`` to ``goal`` among the boxes of ``state``.
+
+        Cached per query; a failure for want of budget is asked again with a larger budget.
+        """
         s = np.asarray(start, dtype=float)
         g = np.asarray(goal, dtype=float)
+        budget = self.config.max_expansions if max_expansions is None else max_expansions
         key = state.poses.tobytes() + s.tobytes() + g.tobytes()
         hit = self._results.get(key)
-        if hit is not None:
+        if hit is not None and (hit.success or hit.n_expanded >= budget or "budget" not in (hit.reason or "")):
             return hit
-        res = plan_transit(self.world(state), s, g)
+        res = plan_transit(self.world(state), s, g, budget)
         self.n_queries += 1
         self.n_expanded += res.n_expanded
         self._results[key] = res
         return res
+
+    def approach_along(self, state: WorldState, path: FloatArray, push: Push) -> Approach | str:
+        """A known transit to the pre-push pose of ``push`` (checked when it was found), then straight to contact."""
+        contact = push.robot_start
+        if not bool(self.world(state).is_free(contact[None])[0]):
+            return "the contact pose is in collision"
+        tail = np.array([[*contact, 1.0]])
+        length = float(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum())
+        gap = float(np.hypot(*(contact[:2] - path[-1, :2])))
+        return Approach(np.concatenate([path, tail], axis=0), length + gap, 0)
 
     def approach(self, state: WorldState, start: ArrayLike, push: Push) -> Approach | str:
         """Transit from ``start`` to the pre-push pose of ``push``, then straight to its contact pose.
@@ -77,8 +92,18 @@ class TransitCache:
         Returns:
             The approach, or the reason it failed.
         """
-        contact = push.robot_start
-        prepush = robot_behind(push.box_start, contact[2], push.offset + self.problem.spec.prepush_gap)
+        return self.approach_contact(state, start, push.robot_start)
+
+    def approach_contact(self, state: WorldState, start: ArrayLike, contact: FloatArray) -> Approach | str:
+        """Transit from ``start`` to the pre-push pose behind a contact pose, then the straight run into contact.
+
+        Args:
+            state: The world (every box an obstacle).
+            start: Robot pose.
+            contact: The contact pose (bumper on the box face).
+        """
+        gap = self.problem.spec.prepush_gap
+        prepush = np.array([contact[0] - gap * np.cos(contact[2]), contact[1] - gap * np.sin(contact[2]), contact[2]])
         world = self.world(state)
         if not bool(world.is_free(contact[None])[0]):
             return "the contact pose is in collision"
@@ -86,6 +111,4 @@ class TransitCache:
         if res.path is None:
             return f"transit to the pre-push pose failed: {res.reason}"
         tail = np.array([[*contact, 1.0]])
-        path = np.concatenate([res.path, tail], axis=0)
-        gap = float(np.hypot(*(contact[:2] - prepush[:2])))
-        return Approach(path, res.length_m + gap, res.n_expanded)
+        return Approach(np.concatenate([res.path, tail], axis=0), res.length_m + gap, res.n_expanded)

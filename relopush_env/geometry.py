@@ -50,8 +50,10 @@ def wrap_angle(angle: ArrayLike) -> FloatArray:
         The same angles wrapped to (-pi, pi] (a 0-d array for a scalar input).
     """
     a = np.asarray(angle, dtype=float)
-    # pi - ((pi - a) mod 2 pi) maps onto (-pi, pi], where numpy's plain mod would give [-pi, pi).
-    return np.asarray(np.pi - np.mod(np.pi - a, TWO_PI))
+    # pi - ((pi - a) mod 2 pi) maps onto (-pi, pi], where numpy's plain mod would give [-pi, pi); angles already
+    # in range are returned unchanged, bit for bit (the formula would round some of them).
+    inside = (a > -np.pi) & (a <= np.pi)
+    return np.asarray(np.where(inside, a, np.pi - np.mod(np.pi - a, TWO_PI)))
 
 
 def angle_diff(a: ArrayLike, b: ArrayLike) -> FloatArray:

@@ -492,36 +492,3 @@ def save_bench_picture(bars: list[BenchBar], path: str | Path) -> Path:
     axes[-1].set_xticks(x, families)
     fig.tight_layout()
     return save_figure(fig, path)
-
-
-# --------------------------------------------------------------------------------------------------- benchmarks
-
-#: A benchmark aggregate to draw: (family, planner, success rate in [0, 1], median planning time s, mean push m).
-BenchBar = tuple[str, str, float, float, float]
-
-
-def save_bench_picture(bars: list[BenchBar], path: str | Path) -> Path:
-    """Grouped bars per family and planner: success rate, median planning time (log scale), mean push length."""
-    from matplotlib.figure import Figure
-
-    families = list(dict.fromkeys(b[0] for b in bars))
-    planners = list(dict.fromkeys(b[1] for b in bars))
-    values = {(b[0], b[1]): b[2:] for b in bars}
-    fig = Figure(figsize=(max(6.0, 1.3 * len(families) + 3.0), 8.0), dpi=110)
-    axes = fig.subplots(3, 1, sharex=True)
-    width = 0.8 / max(1, len(planners))
-    x = np.arange(len(families), dtype=float)
-    titles = ("success rate", "median planning time of successes [s]", "mean pushing length of successes [m]")
-    for row, (ax, title) in enumerate(zip(axes, titles, strict=True)):
-        for j, planner in enumerate(planners):
-            ys = [values.get((f, planner), (math.nan,) * 3)[row] for f in families]
-            ax.bar(x + (j - (len(planners) - 1) / 2) * width, ys, width, label=planner, color=box_colour(j))
-        ax.set_title(title, fontsize=9)
-        ax.grid(axis="y", alpha=0.3)
-    axes[0].set_ylim(0.0, 1.05)
-    if any(b[3] > 0 for b in bars):
-        axes[1].set_yscale("log")
-    axes[0].legend(fontsize=7, ncol=min(5, len(planners)), loc="lower left")
-    axes[-1].set_xticks(x, families)
-    fig.tight_layout()
-    return save_figure(fig, path)

@@ -70,6 +70,11 @@ def run_plan(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.target)
     result = plan(scenario, args.planner, args.time_limit)
+    written = [save_plan(result, args.out)]
+    if args.png:
+        from relopush_env.render import save_plan_picture
+
+        written.append(save_plan_picture(scenario, result, args.png))
     m = result.metrics
     verdict = "succeeded" if result.success else f"failed: {result.reason}"
     print(f"{result.scenario} with {result.planner}: {verdict} ({result.planning_time_s:.2f} s)")
@@ -77,9 +82,7 @@ def run_plan(args: argparse.Namespace) -> int:
         kinds = Counter(s.kind for s in result.steps)
         roles = Counter(s.role for s in result.steps if s.kind == "push")
         role_text = ", ".join(f"{n} {r}" for r, n in sorted(roles.items()))
-        print(
-            f"  pushing {m.push_length_m:.2f} m, transit {m.transit_length_m:.2f} m, total {m.total_length_m:.2f} m"
-        )
+        print(f"  pushing {m.push_length_m:.2f} m, transit {m.transit_length_m:.2f} m, total {m.total_length_m:.2f} m")
         print(
             f"  {m.n_prerelocations} prerelocations, {m.n_relocations} relocations, {m.n_backtracks} backtracks,"
             f" {m.n_expanded} search nodes"
@@ -90,12 +93,8 @@ def run_plan(args: argparse.Namespace) -> int:
         print(f"  validator: {report.summary()}")
     else:
         print(f"  {m.n_expanded} search nodes, {m.n_backtracks} backtracks")
-    path = save_plan(result, args.out)
-    print(f"wrote {path}")
-    if args.png:
-        from relopush_env.render import save_plan_picture
-
-        print(f"wrote {save_plan_picture(scenario, result, args.png)}")
+    for path in written:
+        print(f"wrote {path}")
     return 0 if result.success else 1
 
 

@@ -32,7 +32,8 @@ def test_straight_one_box_push(planner):
     assert result.metrics.n_relocations == 0
     pushes = [s for s in result.steps if s.kind == "push"]
     assert len(pushes) == 1
-    assert np.allclose(pushes[0].path[:, 1], 2.6) and np.allclose(pushes[0].path[:, 2], 0.0)
+    assert np.allclose(pushes[0].path[:, 1], 2.6)
+    assert np.allclose(pushes[0].path[:, 2], 0.0)
     # The only transit drives straight ahead to the contact pose: 1.5 - 0.45 - 0.5 = 0.55 m.
     assert result.metrics.transit_length_m == pytest.approx(0.55, abs=0.02)
 
@@ -42,15 +43,16 @@ def test_box_whose_direct_push_fails_is_prerelocated():
     search, builder = _graph(sc)
     state = search.problem.initial_state()
     graph = builder.build(state)
-    # No free long-path direct push exists, so the only candidate is a prerelocation.
-    assert [c.kind for c in graph.candidates] == ["prerelocation"]
+    # No free long-path direct push exists, so every candidate is a prerelocation.
+    assert graph.candidates
+    assert {c.kind for c in graph.candidates} == {"prerelocation"}
     result = search.run()
     assert result.success, result.reason
     assert_valid(sc, result)
     roles = [s.role for s in result.steps if s.kind == "push"]
     assert roles == ["prerelocation", "delivery"]
     assert result.metrics.n_prerelocations == 1
-    assert result.metrics.push_length_m == pytest.approx(graph.candidates[0].cost, rel=1e-6)
+    assert any(result.metrics.push_length_m == pytest.approx(c.cost, rel=1e-6) for c in graph.candidates)
 
 
 def test_seeded_prerelocation_pushes_less_than_straight_slides():
@@ -74,7 +76,8 @@ def test_blocked_box_needs_blocker_removal():
     pushes = [(s.object, s.role) for s in result.steps if s.kind == "push"]
     # b sits on a's straight path and is cheaper to clear than to deliver first.
     assert pushes[0] == ("b", "relocation")
-    assert ("a", "delivery") in pushes and ("b", "delivery") in pushes
+    assert ("a", "delivery") in pushes
+    assert ("b", "delivery") in pushes
     assert result.metrics.n_relocations == 1
 
 

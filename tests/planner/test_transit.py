@@ -308,3 +308,25 @@ def test_config_loads_strictly() -> None:
 def test_world_rejects_bad_obstacles() -> None:
     with pytest.raises(ConfigError, match="obstacles"):
         TransitWorld(BOSS, np.zeros((2, 3, 2)), SPEC)
+
+
+def test_waypoint_shots_find_a_detour_without_searching() -> None:
+    # A wall of boxes between start and goal blocks the direct Reeds-Shepp shot; one waypoint gets around it.
+    wall = boxes(*[(2.0, y, 0.0) for y in np.arange(2.3, 2.91, 0.15)])
+    start, goal = (1.0, 2.6, 0.0), (3.0, 2.6, 0.0)
+    world = TransitWorld(BOSS, wall, SPEC)
+    assert float(reeds_shepp_lengths(np.array([start]), np.array([goal]), R)[0]) == pytest.approx(2.0)
+    res, _ = plan_and_verify(world, start, goal)
+    assert res.n_expanded == 0
+    searched = TransitWorld(BOSS, wall, SPEC, TransitConfig(waypoint_shots=False))
+    res_search, _ = plan_and_verify(searched, start, goal)
+    assert res_search.n_expanded > 0
+
+
+def test_per_query_budget_overrides_the_world_budget() -> None:
+    target = (2.0, 3.0, 0.0)
+    obstacles = boxes(target, (1.65, 3.3, 0.0), (1.65, 2.7, 0.0), (1.25, 3.3, 0.0), (1.25, 2.7, 0.0))
+    goal = robot_at(target, 0, SPEC.prepush_offset(0.075))
+    world = TransitWorld(BOSS, obstacles, SPEC, TransitConfig(waypoint_shots=False, time_limit_s=60.0))
+    res = plan_transit(world, (3.0, 1.0, math.pi), goal, max_expansions=25)
+    assert res.reason == "expansion budget exhausted (25)"

@@ -32,6 +32,8 @@ def test_wrap_angle_range_and_pi():
     assert wrap_angle(math.pi) == pytest.approx(math.pi)
     assert wrap_angle(-math.pi) == pytest.approx(math.pi)
     assert wrap_angle(3 * math.pi) == pytest.approx(math.pi)
+    inside = np.linspace(-3.14, 3.14, 1001)
+    assert np.array_equal(wrap_angle(inside), inside)
 
 
 def test_angle_diff_and_modulo_symmetry():

@@ -1,0 +1,138 @@
+"""The MP-only baseline (DESIGN 5.8): no PT-graph, no prerelocation; every push planned by hybrid A*.
+
+Greedy: at each step the undelivered boxes are tried nearest-to-goal first (straight-line distance, ties to the
+lower index), and the first box that can be pushed to its goal is. A push is planned by the transit planner's
+hybrid A* with the robot and the box on its bumper as one footprint (the body extended to the box's far face), at
+the pushing radius ``r_push``, forward only (Dubins shots instead of Reeds-Shepp), from a contact pose of one of the
+box's sides to the contact pose at its goal with one of the arrival headings; the (side, arrival) pairs are tried in
+order of their obstacle-free Dubins length, at most ``mp_tries`` of them per box. The robot reaches each contact pose
+with an ordinary transit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from planner.config import PlannerConfig
+from planner.dubins import shortest_length
+from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics
+from planner.push_pose import arrival_headings, box_from_robot, contact_pose, robot_behind
+from planner.transit import TransitWorld, plan_transit
+from planner.transit_cache import TransitCache
+from planner.world import Problem, WorldState
+from relopush_env.geometry import FloatArray, Pose
+from relopush_env.robot import RobotSpec
+from relopush_env.scenario import Scenario
+
+#: (side, arrival) pairs tried per box, shortest obstacle-free Dubins length first.
+MP_TRIES = 4
+
+
+def pushing_spec(spec: RobotSpec, box_size: FloatArray, side: int) -> RobotSpec:
+    """The robot and a box on its bumper as one car: body extended to the box's far face, pushing steering limit."""
+    along = float(box_size[side % 2])
+    across = float(box_size[(side + 1) % 2])
+    front = spec.front_overhang + along
+    return replace(
+        spec,
+        name=f"{spec.name}+box",
+        front_overhang=front,
+        width=max(spec.width, across),
+        steer_limit_free=spec.steer_limit_push,
+        prepush_distance=front + spec.nominal_box_half + spec.prepush_gap,
+    )
+
+
+class MPOnly:
+    """One planning call of the MP-only baseline."""
+
+    def __init__(self, scenario: Scenario, config: PlannerConfig) -> None:
+        """Bind the scenario and the configuration (its ``transit`` settings serve both kinds of motion)."""
+        self.scenario = scenario
+        self.config = config
+        self.problem = Problem.from_scenario(scenario)
+        self.transits = TransitCache(self.problem, config.transit)
+        self.push_config = replace(config.transit, reverse=False)
+        self.n_expanded = 0
+        self._deadline = math.inf
+
+    def run(self) -> Plan:
+        """Plan greedily within the time budget."""
+        t0 = time.perf_counter()
+        self._deadline = t0 + self.config.time_limit_s
+        name = self.config.name
+        problems = self.scenario.problems()
+        if problems:
+            return failed_plan(self.scenario, name, "invalid scenario: " + "; ".join(problems), 0.0)
+        state = self.problem.initial_state()
+        steps: list[Step] = []
+        while not state.done:
+            if time.perf_counter() > self._deadline:
+                reason = f"time limit of {self.config.time_limit_s:g} s reached"
+                return failed_plan(self.scenario, name, reason, time.perf_counter() - t0, 0, self.n_expanded)
+            moved = self._deliver_one(state)
+            if isinstance(moved, str):
+                reason = f"no box can be pushed to its goal ({moved})"
+                return failed_plan(self.scenario, name, reason, time.perf_counter() - t0, 0, self.n_expanded)
+            new_steps, state = moved
+            steps.extend(new_steps)
+        metrics = path_metrics(steps, 0, self.n_expanded)
+        return Plan(self.scenario.name, name, True, None, time.perf_counter() - t0, metrics, tuple(steps))
+
+    def _order(self, state: WorldState) -> list[int]:
+        und = state.undelivered
+        dist = [float(np.hypot(*(state.poses[i, :2] - self.problem.goals[i, :2]))) for i in und]
+        return [i for _, i in sorted(zip(dist, und, strict=True))]
+
+    def _deliver_one(self, state: WorldState) -> tuple[list[Step], WorldState] | str:
+        last = "no box left"
+        for i in self._order(state):
+            result = self._push_box(state, i)
+            if isinstance(result, str):
+                last = f"{self.scenario.objects[i].id}: {result}"
+                continue
+            return result
+        return last
+
+    def _push_box(self, state: WorldState, box: int) -> tuple[list[Step], WorldState] | str:
+        p = self.problem
+        pose, goal = state.poses[box], p.goals[box]
+        rows = []
+        for k in range(4):
+            offset = float(p.contact_offset(box, k))
+            start = contact_pose(pose, k, offset)
+            for h in arrival_headings(goal[2], k, float(p.symmetry[box])):
+                rows.append((k, offset, start, robot_behind(goal, float(h), offset)))
+        lengths = shortest_length(np.array([r[2] for r in rows]), np.array([r[3] for r in rows]), p.spec.r_push)
+        others = [j for j in range(p.n) if j != box]
+        obstacles = state.obstacles(p).corners[others]
+        reason = "no collision-free push"
+        for idx in np.argsort(lengths, kind="stable")[:MP_TRIES]:
+            if time.perf_counter() > self._deadline:
+                return "time limit"
+            k, offset, start, end = rows[int(idx)]
+            world = TransitWorld(p.bounds, obstacles, pushing_spec(p.spec, p.sizes[box], k), self.push_config)
+            push = plan_transit(world, start, end)
+            self.n_expanded += push.n_expanded
+            if push.path is None:
+                reason = f"push search: {push.reason}"
+                continue
+            appr = self.transits.approach_contact(state, state.robot, start)
+            if isinstance(appr, str):
+                reason = appr
+                continue
+            path = push.path[:, :3]
+            end_box = box_from_robot(path[-1], k, offset)
+            step = PushStep(self.scenario.objects[box].id, "delivery", path, Pose(*map(float, pose)),
+                            Pose(*map(float, end_box)))  # fmt: skip
+            return [TransitStep(appr.path), step], state.moved(box, end_box, path[-1], delivered=True)
+        return reason
+
+
+def plan_mp_only(scenario: Scenario, config: PlannerConfig) -> Plan:
+    """Plan a scenario with the MP-only baseline."""
+    return MPOnly(scenario, config).run()

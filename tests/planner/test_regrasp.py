@@ -1,0 +1,84 @@
+import math
+
+import numpy as np
+import pytest
+
+from planner.collision import Obstacles
+from planner.regrasp import RegraspConfig, build_library, find_regrasp, library_for
+from relopush_env.config import ConfigError
+from relopush_env.geometry import Bounds, Rect, angle_diff, compose, outside_depth, overlap_depth
+from relopush_env.robot import load_robot_spec
+
+SPEC = load_robot_spec("mushr")
+BOUNDS = Bounds(0.0, 0.0, 4.0, 5.2)
+
+
+@pytest.fixture(scope="module")
+def library():
+    return library_for(SPEC, (0.15, 0.15), 0.45, 0.46, RegraspConfig())
+
+
+def _check_kinematics(path, radius):
+    d = np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1)
+    assert d.max() <= 0.05 + 1e-9
+    turn = np.abs(angle_diff(path[1:, 2], path[:-1, 2]))
+    # A chord d of an arc of radius r turns the heading by 2 asin(d / 2r): the most a radius-r path can.
+    assert np.all(turn <= 2.0 * np.arcsin(np.minimum(1.0, d / (2.0 * radius))) * (1 + 1e-6) + 1e-9)
+    assert set(np.unique(path[:, 3])) <= {-1.0, 1.0}
+
+
+@pytest.mark.parametrize("m", [1, 2, 3])
+def test_library_manoeuvres_go_from_contact_to_the_other_face(library, m):
+    paths, counts = library.paths[m], library.counts[m]
+    assert len(paths) >= 10
+    box = Rect(0.15, 0.15).corners(np.zeros(3))
+    goal = np.array([-0.46 * math.cos(m * math.pi / 2), -0.46 * math.sin(m * math.pi / 2), m * math.pi / 2])
+    for path, n, length in zip(paths, counts, library.lengths[m], strict=True):
+        p = path[:n]
+        assert np.allclose(p[0, :3], [-0.45, 0.0, 0.0], atol=1e-9)
+        assert np.allclose(p[-1, :2], goal[:2], atol=1e-9)
+        assert abs(angle_diff(p[-1, 2], goal[2])) < 1e-9
+        _check_kinematics(p, SPEC.r_free)
+        assert np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1).sum() == pytest.approx(length, rel=2e-3)
+        # Off the box everywhere (touching allowed at the contact end).
+        assert np.all(overlap_depth(SPEC.footprint.corners(p[:, :3]), box) <= 1e-6)
+    assert np.all(np.diff(library.lengths[m]) >= 0.0)
+
+
+def test_find_regrasp_in_open_space_is_the_shortest(library):
+    frame = np.array([2.0, 2.6, 0.3])
+    path = find_regrasp(library, frame, 2, Obstacles.empty(), BOUNDS, SPEC, 0.01)
+    assert path is not None
+    n = library.counts[2][0]
+    assert np.allclose(path[:, :3], compose(frame, library.paths[2][0, :n, :3]))
+    assert np.allclose(path[0, :2], frame[:2] - 0.45 * np.array([math.cos(0.3), math.sin(0.3)]))
+
+
+def test_find_regrasp_avoids_obstacles_or_gives_up(library):
+    frame = np.array([2.0, 2.6, 0.0])
+    first = find_regrasp(library, frame, 2, Obstacles.empty(), BOUNDS, SPEC, 0.01)
+    assert first is not None
+    # Put a box on the shortest manoeuvre: another one is returned, and it is free.
+    mid = first[len(first) // 2, :2]
+    blocker = Obstacles.from_poses([[mid[0], mid[1], 0.0]], [0.15, 0.15])
+    other = find_regrasp(library, frame, 2, blocker, BOUNDS, SPEC, 0.01)
+    assert other is not None
+    assert not np.array_equal(other, first)
+    assert np.all(overlap_depth(SPEC.footprint.corners(other[:, :3]), blocker.corners[0]) <= -0.01 + 1e-9)
+    assert np.all(outside_depth(SPEC.footprint.corners(other[:, :3]), BOUNDS) <= -0.01 + 1e-9)
+    # A ring of boxes around the box leaves no room at all.
+    ring = [
+        [2.0 + 0.9 * math.cos(a), 2.6 + 0.9 * math.sin(a), a] for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)
+    ]
+    walls = Obstacles.from_poses(ring, [0.3, 0.15])
+    assert find_regrasp(library, frame, 2, walls, BOUNDS, SPEC, 0.01) is None
+
+
+def test_library_is_built_once():
+    a = library_for(SPEC, (0.15, 0.15), 0.45, 0.46, RegraspConfig())
+    b = library_for(SPEC, (0.15, 0.15), 0.45, 0.46, RegraspConfig())
+    assert a is b
+    small = build_library(SPEC, (0.15, 0.15), 0.45, 0.46, RegraspConfig(n_shortest=2, n_compact=0))
+    assert all(len(small.paths[m]) == 2 for m in (1, 2, 3))
+    with pytest.raises(ConfigError, match="radii"):
+        RegraspConfig(radii=())
