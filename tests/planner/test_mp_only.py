@@ -1,0 +1,37 @@
+import numpy as np
+import pytest
+from helpers import assert_valid, data_scenario
+
+from planner.baselines import plan
+from planner.mp_only import pushing_spec
+from relopush_env.robot import load_robot_spec
+
+
+def test_pushing_spec_covers_robot_and_box():
+    spec = load_robot_spec("mushr")
+    both = pushing_spec(spec, np.array([0.15, 0.2]), 1)
+    assert both.front_overhang == pytest.approx(spec.front_overhang + 0.2)
+    assert both.width == pytest.approx(spec.width)
+    assert both.r_free == pytest.approx(spec.r_push)
+
+
+@pytest.mark.parametrize("name", ["straight_push", "blocker"])
+def test_mp_only_plans_are_valid_and_forward(name):
+    sc = data_scenario(name)
+    result = plan(sc, "mp-only", time_limit_s=30)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    assert result.metrics.n_prerelocations == 0
+    for step in result.steps:
+        if step.kind == "push":
+            d = np.diff(step.path[:, :2], axis=0)
+            along = d[:, 0] * np.cos(step.path[:-1, 2]) + d[:, 1] * np.sin(step.path[:-1, 2])
+            assert (along > -1e-9).all()
+
+
+def test_mp_only_gives_a_reason_when_stuck():
+    sc = data_scenario("infeasible")
+    result = plan(sc, "mp-only", time_limit_s=10)
+    assert not result.success
+    assert "no box can be pushed to its goal" in (result.reason or "")
+    assert_valid(sc, result)
