@@ -77,10 +77,17 @@ class TransitCache:
         return res
 
     def approach_along(self, state: WorldState, path: FloatArray, push: Push) -> Approach | str:
-        """A known transit to the pre-push pose of ``push`` (checked when it was found), then straight to contact."""
+        """A known transit to the pre-push pose of ``push`` (found in another state), then straight to contact.
+
+        The path is checked again here, exactly, against this state's boxes (they may have moved since it was
+        found); if it no longer fits, a transit is planned instead.
+        """
         contact = push.robot_start
-        if not bool(self.world(state).is_free(contact[None])[0]):
+        world = self.world(state)
+        if not bool(world.is_free(contact[None])[0]):
             return "the contact pose is in collision"
+        if not bool(world.is_free(path[:, :3]).all()):
+            return self.approach(state, path[0, :3], push)
         tail = np.array([[*contact, 1.0]])
         length = float(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum())
         gap = float(np.hypot(*(contact[:2] - path[-1, :2])))

@@ -1,0 +1,44 @@
+import numpy as np
+from helpers import data_scenario
+
+from planner.pushing import make_pushes
+from planner.transit import TransitConfig
+from planner.transit_cache import TransitCache
+from planner.world import Problem
+from relopush_env.geometry import overlap_depth, rect_corners
+
+
+def _setup():
+    problem = Problem.from_scenario(data_scenario("straight_push"))
+    state = problem.initial_state()
+    push = make_pushes(problem, [0], [0], state.poses[:1], problem.goals[:1], [0.0]).push(0)
+    return problem, state, push, TransitCache(problem, TransitConfig())
+
+
+def test_approach_ends_at_contact_after_the_straight_run():
+    problem, state, push, cache = _setup()
+    appr = cache.approach(state, state.robot, push)
+    assert not isinstance(appr, str)
+    assert np.allclose(appr.path[-1, :3], push.robot_start)
+    gap = np.hypot(*(appr.path[-1, :2] - appr.path[-2, :2]))
+    assert abs(gap - problem.spec.prepush_gap) < 1e-9
+    assert cache.n_queries == 1
+    cache.approach(state, state.robot, push)
+    assert cache.n_queries == 1  # cached
+
+
+def test_known_path_is_rechecked_against_the_current_boxes():
+    problem = Problem.from_scenario(data_scenario("blocker"))
+    state = problem.initial_state()
+    cache = TransitCache(problem, TransitConfig())
+    # Push box a (1.0, 2.6) towards -x; a "known" path that drives straight through box b at (2.0, 2.6).
+    push = make_pushes(problem, [0], [2], state.poses[:1], [[0.6, 2.6, 0.0]], [np.pi]).push(0)
+    ys = np.arange(1.6, 3.6 + 1e-9, 0.05)
+    known = np.column_stack([np.full_like(ys, 2.0), ys, np.full_like(ys, np.pi / 2), np.ones_like(ys)])
+    appr = cache.approach_along(state, known, push)
+    assert not isinstance(appr, str), appr
+    assert not np.array_equal(appr.path[: len(known)], known)
+    assert np.allclose(appr.path[0, :3], known[0, :3])
+    assert np.allclose(appr.path[-1, :3], push.robot_start)
+    b = rect_corners(state.poses[1], 0.15, 0.15)
+    assert overlap_depth(problem.spec.footprint.corners(appr.path[:, :3]), b).max() <= 1e-6
