@@ -23,7 +23,7 @@ transit re-approach from the end of the first push to the pre-push pose of the f
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -77,6 +77,7 @@ class PrerelocationConfig:
             otherwise have no candidate.
         approach_room: A final push that starts on another face (a regrasp) needs the robot to fit this far
             behind its contact pose, metres (0: no such filter).
+        first_approach_room: The same for the first push, from the box's current pose (``WorldState.approachable``).
         regrasp_penalty: Added to the cost of a prerelocation whose final push starts on another face (the
             robot lets go and re-approaches) when ranking them, metres; favours continuing the push.
     """
@@ -101,6 +102,7 @@ class PrerelocationConfig:
     reapproach_expansions: int = 600
     thorough_searches: int = 8
     approach_room: float = 0.4
+    first_approach_room: float = 0.4
     regrasp_penalty: float = 0.0
 
     def __post_init__(self) -> None:
@@ -258,6 +260,8 @@ class PrerelocationPlanner:
         size = p.sizes[box]
         kk = np.arange(4)
         allowed = np.ones((len(z), 4), dtype=bool) if allowed_k is None else np.asarray(allowed_k, dtype=bool)
+        # The first push starts where the box stands: only from sides the robot can approach.
+        allowed = allowed & state.approachable(p, box, self.config.first_approach_room, cfg.robot_clearance)[None, :]
         # Cheapest filters first: the box at z (its heading phi - k pi/2 matters only modulo its symmetry).
         box_ok = np.zeros((len(z), 4), dtype=bool)
         for par in parities:
@@ -492,6 +496,24 @@ class PrerelocationPlanner:
             if len(out) >= self.config.n_keep:
                 break
         return tuple(out)
+
+    def refresh(self, state: WorldState, box: int, pre: Prerelocation) -> Prerelocation | None:
+        """A prerelocation found in another state, with its re-approach checked again in ``state``.
+
+        The pushes are the caller's to re-check (in a batch). A re-approach that now hits a box (one that moved
+        since) is replaced by another free manoeuvre of the library, or the prerelocation is dropped (``None``).
+        """
+        if not pre.regrasp:
+            return pre
+        p = self.problem
+        others = np.array([j for j in range(p.n) if j != box], dtype=np.int64)
+        obstacles = Obstacles.from_poses(state.poses[others], p.sizes[others])
+        if pre.reapproach is not None and footprints_free(pre.reapproach[:, :3], p.spec.footprint, obstacles,
+                                                          p.bounds).all():  # fmt: skip
+            return pre
+        m = int(np.round(wrap_angle(pre.final.robot_start[2] - pre.first.robot_end[2]) / HALF_PI)) % 4
+        path = self._library_reapproach(state, box, pre.first, pre.final, m)
+        return None if path is None else replace(pre, reapproach=path)
 
     def _prepush(self, push: Push) -> FloatArray:
         return robot_behind(push.box_start, push.robot_start[2], push.offset + self.problem.spec.prepush_gap)

@@ -37,7 +37,7 @@ from planner.push_pose import HALF_PI, arrival_headings
 from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import FloatArray
+from relopush_env.geometry import BoolArray, FloatArray
 
 Vertex = tuple[str, int, int]
 CandidateKind = Literal["direct", "via", "prerelocation"]
@@ -55,12 +55,15 @@ class GraphConfig:
             case (a loop); otherwise only when no direct push is free.
         candidates_per_box: Candidates listed per box (its shortest path, then its prerelocations), cheapest
             first.
+        approach_room: A box's first push from a side needs the robot to fit this far straight behind that
+            side's pre-push pose (``WorldState.approachable``), metres; sides without the room start no push.
     """
 
     via_boxes: bool = True
     max_blockers: int = 1
     prerelocate_loops: bool = True
     candidates_per_box: int = 2
+    approach_room: float = 0.4
 
     def __post_init__(self) -> None:
         if self.max_blockers < 0:
@@ -155,6 +158,7 @@ class PTGraphBuilder:
         self.graph = graph
         self.blockers = blockers
         self._clear: dict[tuple[bytes, int], float] = {}
+        self._approach: dict[tuple[bytes, int], BoolArray] = {}
         self._prereloc: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
         self._prereloc_by_pose: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
 
@@ -206,6 +210,15 @@ class PTGraphBuilder:
 
     # ----------------------------------------------------------------------------------------------- costs
 
+    def approachable(self, state: WorldState, box: int) -> BoolArray:
+        """Which sides of ``box`` the robot can approach in ``state`` (cached; see ``WorldState.approachable``)."""
+        key = (state.poses.tobytes(), box)
+        ok = self._approach.get(key)
+        if ok is None:
+            ok = state.approachable(self.problem, box, self.graph.approach_room, self.checker.config.robot_clearance)
+            self._approach[key] = ok
+        return ok
+
     def clearing_cost(self, state: WorldState, box: int) -> float:
         """Estimated pushing length to clear ``box`` out of the way in ``state`` (cached)."""
         key = (state.poses.tobytes(), box)
@@ -233,7 +246,12 @@ class PTGraphBuilder:
             ignore = np.zeros((len(pushes), self.problem.n), dtype=bool)
             ignore[:, box] = True
             free = np.asarray(self.checker.check(pushes, state.poses, ignore).free().reshape(-1, 2).all(axis=1))
-            found = tuple(pre for pre, ok in zip(earlier, free.tolist(), strict=True) if ok)
+            kept = (
+                self.prerelocations.refresh(state, box, pre)
+                for pre, ok in zip(earlier, free.tolist(), strict=True)
+                if ok
+            )
+            found = tuple(pre for pre in kept if pre is not None)
         if not found:
             found = self.prerelocations.find(state, box, thorough)
             self._prereloc_by_pose[pose_key] = found
@@ -262,6 +280,11 @@ class PTGraphBuilder:
         delivered = np.array(state.delivered)
         n_hits = res.hits.sum(axis=1)
         usable = ~res.wall & (n_hits <= self.graph.max_blockers) & ~(res.hits & delivered[None, :]).any(axis=1)
+        # A box's own first push needs an approachable side; pushes continuing through another box's place do not.
+        approach = {i: self.approachable(state, i) for i in und}
+        own_start = np.array([u[1] == b for u, b in zip(rows.source, rows.pushes.box.tolist(), strict=True)])
+        reachable = np.array([approach[b][u[2]] for u, b in zip(rows.source, rows.pushes.box.tolist(), strict=True)])
+        usable &= ~own_start | reachable
 
         graphs: dict[int, nx.DiGraph] = {}
         for i in und:

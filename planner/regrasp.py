@@ -24,7 +24,7 @@ import numpy as np
 from planner.collision import Obstacles, footprints_free
 from planner.reeds_shepp import reeds_shepp_batch, sample_batch
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import BoolArray, Bounds, FloatArray, Rect, compose, outside_depth, overlap_depth
+from relopush_env.geometry import BoolArray, Bounds, FloatArray, Rect, compose, overlap_depth
 from relopush_env.robot import RobotSpec
 
 HALF_PI = 0.5 * math.pi
@@ -46,11 +46,11 @@ class RegraspConfig:
         sample_step: Spacing of the path samples (<= 0.05 m, the Plan contract).
     """
 
-    radii: tuple[float, ...] = (0.55, 0.8, 1.05, 1.3, 1.6, 1.9)
-    bearings: int = 24
-    headings: int = 8
-    n_shortest: int = 24
-    n_compact: int = 24
+    radii: tuple[float, ...] = (0.5, 0.7, 0.9, 1.1, 1.3, 1.6, 1.9)
+    bearings: int = 32
+    headings: int = 12
+    n_shortest: int = 384
+    n_compact: int = 128
     clearance: float = 0.01
     contact_zone: float = 0.2
     sample_step: float = 0.05
@@ -209,14 +209,16 @@ def find_regrasp(
     """
     paths = library.paths[m % 4]
     K, M = paths.shape[:2]
-    if K == 0:
-        return None
-    world = compose(frame, paths[..., :3].reshape(-1, 3))
-    inside = outside_depth(spec.footprint.corners(world), bounds).reshape(K, M) <= -clearance
-    ok: BoolArray = np.asarray(inside.all(axis=1))
-    for j in np.flatnonzero(ok):
-        poses = world.reshape(K, M, 3)[j, : library.counts[m][j]]
-        if footprints_free(poses, spec.footprint, obstacles, bounds, clearance).all():
-            out = np.column_stack([poses, paths[j, : library.counts[m][j], 3]])
-            return out
+    chunk = 64
+    for lo in range(0, K, chunk):
+        part = paths[lo : lo + chunk]
+        k = len(part)
+        world = compose(frame, part[..., :3].reshape(-1, 3))
+        # Padding repeats each path's last row, so checking whole rows checks every real sample (and no more).
+        free = footprints_free(world, spec.footprint, obstacles, bounds, clearance, wall_clearance=clearance)
+        ok = free.reshape(k, M).all(axis=1)
+        if ok.any():
+            j = int(np.flatnonzero(ok)[0])
+            n = int(library.counts[m % 4][lo + j])
+            return np.column_stack([world.reshape(k, M, 3)[j, :n], part[j, :n, 3]])
     return None

@@ -14,8 +14,9 @@ from typing import Self
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.collision import Obstacles
-from relopush_env.geometry import Bounds, FloatArray, wrap_angle
+from planner.collision import Obstacles, footprints_free
+from planner.push_pose import robot_behind
+from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
 from relopush_env.scenario import Scenario, at_goal
 
@@ -132,6 +133,29 @@ class WorldState:
         flags = list(self.delivered)
         flags[box] = flags[box] or delivered
         return WorldState(_frozen(poses), tuple(flags), _frozen(robot))
+
+    def approachable(self, problem: Problem, box: int, room: float, clearance: float) -> BoolArray:
+        """Per side of ``box``: whether the robot fits at its pre-push pose and ``room`` metres straight behind it.
+
+        Reaching a pre-push pose ends with a nearly straight run in (DESIGN 5.3: the last centimetres are the
+        straight approach); a side with no room behind it is (nearly) impossible to approach, and testing this
+        costs a footprint check where a failing transit search costs its whole budget.
+
+        Args:
+            problem: The planning problem.
+            box: The box.
+            room: Distance behind the pre-push pose that must be free, metres (0: only the pre-push pose).
+            clearance: Gap from the other boxes and the walls, metres.
+        """
+        sides = np.arange(4)
+        heading = self.poses[box, 2] + sides * 0.5 * np.pi
+        offsets = problem.prepush_offset(np.full(4, box), sides)
+        backs = np.linspace(0.0, room, 3) if room > 0.0 else np.zeros(1)
+        poses = robot_behind(self.poses[box], heading[:, None], offsets[:, None] + backs[None, :])
+        others = np.array([j for j in range(problem.n) if j != box], dtype=np.int64)
+        obstacles = Obstacles.from_poses(self.poses[others], problem.sizes[others])
+        free = footprints_free(poses.reshape(-1, 3), problem.spec.footprint, obstacles, problem.bounds, clearance)
+        return np.asarray(free.reshape(4, -1).all(axis=1))
 
     def with_robot(self, robot: ArrayLike) -> WorldState:
         """The same boxes with the robot elsewhere."""

@@ -180,11 +180,16 @@ def rect_corners(poses: ArrayLike, length: ArrayLike, width: ArrayLike, offset: 
     return transform_points(p, local)
 
 
-def _axes(corners: FloatArray) -> FloatArray:
-    """Unit edge normals ``(..., 2, 2)`` of rectangles given by corners ``(..., 4, 2)``."""
-    e = np.stack([corners[..., 1, :] - corners[..., 0, :], corners[..., 3, :] - corners[..., 0, :]], axis=-2)
-    n = np.linalg.norm(e, axis=-1, keepdims=True)
-    return e / np.where(n > 0.0, n, 1.0)
+def _frames(corners: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Centres ``(..., 2)``, unit edge directions ``(..., 2)`` x2 and half extents ``(...)`` x2 of rectangles."""
+    e1 = corners[..., 1, :] - corners[..., 0, :]
+    e2 = corners[..., 3, :] - corners[..., 0, :]
+    n1 = np.hypot(e1[..., 0], e1[..., 1])
+    n2 = np.hypot(e2[..., 0], e2[..., 1])
+    u1 = e1 / np.where(n1 > 0.0, n1, 1.0)[..., None]
+    u2 = e2 / np.where(n2 > 0.0, n2, 1.0)[..., None]
+    centre = 0.5 * (corners[..., 0, :] + corners[..., 2, :])
+    return centre, u1, u2, 0.5 * n1, 0.5 * n2
 
 
 def overlap_depth(a: ArrayLike, b: ArrayLike) -> FloatArray:
@@ -192,23 +197,31 @@ def overlap_depth(a: ArrayLike, b: ArrayLike) -> FloatArray:
 
     For two rectangles the result is the smallest overlap of their projections over the four edge normals:
     positive when they interpenetrate (by at least that much along some axis), negative when a separating axis
-    exists (its magnitude is a lower bound of the gap along that axis).
+    exists (its magnitude is a lower bound of the gap along that axis). On an axis ``u`` the projections overlap
+    by ``r_a(u) + r_b(u) - |(c_b - c_a) . u|``, with ``r(u)`` the projected half width of a rectangle about its
+    centre ``c``: a closed form over centres, edge directions and half extents (no corner projections).
 
     Args:
-        a: Corners ``(..., 4, 2)``.
+        a: Corners ``(..., 4, 2)`` of rectangles (counter-clockwise or clockwise, consecutive corners).
         b: Corners ``(..., 4, 2)``, broadcast against ``a``.
 
     Returns:
         Depths ``(...)`` in metres.
     """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    a, b = np.broadcast_arrays(a, b)
-    axes = np.concatenate([_axes(a), _axes(b)], axis=-2)  # (..., 4, 2)
-    pa = np.einsum("...kd,...cd->...kc", axes, a)  # (..., 4 axes, 4 corners)
-    pb = np.einsum("...kd,...cd->...kc", axes, b)
-    over = np.minimum(pa.max(axis=-1) - pb.min(axis=-1), pb.max(axis=-1) - pa.min(axis=-1))
-    return np.asarray(over.min(axis=-1))
+    ca, a1, a2, ha1, ha2 = _frames(np.asarray(a, dtype=float))
+    cb, b1, b2, hb1, hb2 = _frames(np.asarray(b, dtype=float))
+    dx = cb[..., 0] - ca[..., 0]
+    dy = cb[..., 1] - ca[..., 1]
+    # Dot products between the edge directions of a and of b (shared by all four axes).
+    c11 = np.abs(a1[..., 0] * b1[..., 0] + a1[..., 1] * b1[..., 1])
+    c12 = np.abs(a1[..., 0] * b2[..., 0] + a1[..., 1] * b2[..., 1])
+    c21 = np.abs(a2[..., 0] * b1[..., 0] + a2[..., 1] * b1[..., 1])
+    c22 = np.abs(a2[..., 0] * b2[..., 0] + a2[..., 1] * b2[..., 1])
+    over = ha1 + hb1 * c11 + hb2 * c12 - np.abs(dx * a1[..., 0] + dy * a1[..., 1])
+    over = np.minimum(over, ha2 + hb1 * c21 + hb2 * c22 - np.abs(dx * a2[..., 0] + dy * a2[..., 1]))
+    over = np.minimum(over, hb1 + ha1 * c11 + ha2 * c21 - np.abs(dx * b1[..., 0] + dy * b1[..., 1]))
+    over = np.minimum(over, hb2 + ha1 * c12 + ha2 * c22 - np.abs(dx * b2[..., 0] + dy * b2[..., 1]))
+    return np.asarray(over)
 
 
 def rects_overlap(a: ArrayLike, b: ArrayLike, clearance: float = 0.0) -> BoolArray:

@@ -126,3 +126,28 @@ def test_inside_and_outside_depth():
 def test_arc_length_polyline():
     assert arc_length([[0, 0], [3, 4], [3, 5]]) == pytest.approx(6.0)
     assert arc_length([[1, 1]]) == 0.0
+
+
+def _projection_depth(a, b):
+    """Independent separating-axis depth: project all corners on the four edge normals."""
+    best = np.inf
+    for rect in (a, b):
+        for e in (rect[1] - rect[0], rect[3] - rect[0]):
+            u = e / np.linalg.norm(e)
+            pa, pb = a @ u, b @ u
+            best = min(best, min(pa.max() - pb.min(), pb.max() - pa.min()))
+    return best
+
+
+def test_overlap_depth_equals_corner_projections():
+    rng = np.random.default_rng(5)
+    n = 500
+    pa = np.column_stack([rng.uniform(0, 1, (n, 2)), rng.uniform(-4, 4, n)])
+    pb = np.column_stack([rng.uniform(0, 1, (n, 2)), rng.uniform(-4, 4, n)])
+    ca = rect_corners(pa, rng.uniform(0.05, 0.8, n), rng.uniform(0.05, 0.8, n), rng.uniform(-0.2, 0.2, n))
+    cb = rect_corners(pb, rng.uniform(0.05, 0.8, n), rng.uniform(0.05, 0.8, n))
+    ours = overlap_depth(ca, cb)
+    ref = np.array([_projection_depth(x, y) for x, y in zip(ca, cb, strict=True)])
+    assert np.allclose(ours, ref, atol=1e-12)
+    # Symmetric in its arguments.
+    assert np.allclose(overlap_depth(cb, ca), ours, atol=1e-12)
