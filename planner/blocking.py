@@ -79,15 +79,19 @@ def clear_estimate(problem: Problem, state: WorldState, box: int, checker: PushC
     return float(batch.lengths[free].min()) if free.any() else float("inf")
 
 
-def find_relocation(
+def find_relocations(
     problem: Problem,
     state: WorldState,
     box: int,
     keep_out: ArrayLike,
     checker: PushChecker,
     config: BlockerConfig,
-) -> Push | None:
-    """The shortest straight push that moves ``box`` clear of the ``keep_out`` footprints.
+    approachable: ArrayLike | None = None,
+) -> list[Push]:
+    """Straight pushes that move ``box`` clear of the ``keep_out`` footprints, shortest first.
+
+    At most one push per side (the shortest that works from it), so that a caller whose transit to one side
+    fails can try the next.
 
     Args:
         problem: The planning problem.
@@ -97,21 +101,26 @@ def find_relocation(
             chosen pushes' swept robot and box footprints).
         checker: Swept checks (walls, other boxes).
         config: Distances and clearances.
+        approachable: ``(4,)`` sides the robot can approach (default: all).
 
     Returns:
-        The relocation push (ties go to the lower side index), or ``None`` if no tried distance works.
+        The relocation pushes, by length (ties: lower side first); empty if no tried distance works.
     """
     distances = np.arange(config.step, config.max_distance + 1e-9, config.step)
     batch = straight_pushes(problem, state, box, distances)
     free = _free(checker, batch, state)
+    if approachable is not None:
+        free &= np.asarray(approachable, dtype=bool)[batch.side]
     size = problem.sizes[box]
     ends = rect_corners(batch.box_end, size[0], size[1])
     zone = np.asarray(keep_out, dtype=float).reshape(-1, 4, 2)
     if len(zone):
         blocked = rects_overlap(ends[:, None], zone[None], config.keep_out_clearance).any(axis=1)
         free &= ~blocked
-    if not free.any():
-        return None
-    order = np.lexsort((batch.side, batch.lengths))
-    first = order[free[order]][0]
-    return batch.push(int(first))
+    out: list[Push] = []
+    sides: set[int] = set()
+    for i in np.lexsort((batch.side, batch.lengths)):
+        if free[i] and int(batch.side[i]) not in sides:
+            sides.add(int(batch.side[i]))
+            out.append(batch.push(int(i)))
+    return out

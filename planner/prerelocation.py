@@ -78,12 +78,13 @@ class PrerelocationConfig:
         approach_room: A final push that starts on another face (a regrasp) needs the robot to fit this far
             behind its contact pose, metres (0: no such filter).
         first_approach_room: The same for the first push, from the box's current pose (``WorldState.approachable``).
+        max_blockers: Undelivered boxes the final push may hit (they are cleared first, DESIGN 5.6).
         regrasp_penalty: Added to the cost of a prerelocation whose final push starts on another face (the
             robot lets go and re-approaches) when ranking them, metres; favours continuing the push.
     """
 
-    grid_step: float = 0.2
-    grid_headings: int = 16
+    grid_step: float = 0.25
+    grid_headings: int = 12
     margin: float = 0.2
     goal_line_step: float = 0.05
     goal_line_max: float = 3.0
@@ -95,14 +96,15 @@ class PrerelocationConfig:
     n_keep: int = 2
     penalty: float = 50.0
     loop_penalty: float = 5.0
-    reuse: bool = True
+    reuse: bool = False
     reapproach: Literal["library", "search", "both", "none"] = "both"
     regrasp: RegraspConfig = field(default_factory=RegraspConfig)
-    reapproach_searches: int = 2
+    reapproach_searches: int = 0
     reapproach_expansions: int = 600
     thorough_searches: int = 8
     approach_room: float = 0.4
     first_approach_room: float = 0.4
+    max_blockers: int = 1
     regrasp_penalty: float = 0.0
 
     def __post_init__(self) -> None:
@@ -132,6 +134,7 @@ class Prerelocation:
         regrasp: Whether the robot lets go and re-approaches another face between the pushes.
         reapproach: The verified re-approach, rows ``[x, y, yaw, dir]`` from the end of the first push to the
             pre-push pose of the final one (``None``: no regrasp, or not verified yet).
+        blockers: Boxes in the way of the final push (e.g. standing on the goal), to clear first.
     """
 
     first: Push
@@ -139,6 +142,7 @@ class Prerelocation:
     cost: float
     regrasp: bool
     reapproach: FloatArray | None = None
+    blockers: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -425,14 +429,27 @@ class PrerelocationPlanner:
         final = make_pushes(p, np.full(n, box), f, inter, np.broadcast_to(p.goals[box], (n, 3)), h3)
         return first, final
 
-    def _verified(self, state: WorldState, box: int, opts: _Options) -> BoolArray:
+    def _verified(self, state: WorldState, box: int, opts: _Options) -> tuple[BoolArray, list[tuple[int, ...]]]:
+        """Exact swept checks of both legs of option rows.
+
+        The first leg must be free. The final leg may hit up to ``max_blockers`` undelivered boxes (typically a
+        box standing on the goal), which the search then clears first (DESIGN 5.6).
+
+        Returns:
+            Which rows pass, and per row the boxes its final leg needs cleared.
+        """
         first, final = self._pushes(state, box, opts)
         both = concat_pushes([first, final])
         ignore = np.zeros((len(both), self.problem.n), dtype=bool)
         ignore[:, box] = True
-        free = self.checker.check(both, state.poses, ignore).free()
+        res = self.checker.check(both, state.poses, ignore)
         n = len(opts.z)
-        return np.asarray(free[:n] & free[n:])
+        movable = ~np.array(state.delivered)
+        hits = res.hits[n:]
+        blockable = ~res.wall[n:] & (hits.sum(axis=1) <= self.config.max_blockers) & ~(hits & ~movable).any(axis=1)
+        ok = res.free()[:n] & blockable
+        blockers = [tuple(int(j) for j in np.flatnonzero(hits[i])) for i in range(n)]
+        return np.asarray(ok), blockers
 
     def _accept(self, state: WorldState, box: int, options: _Options, thorough: bool) -> tuple[Prerelocation, ...]:
         cfg = self.config
@@ -440,7 +457,7 @@ class PrerelocationPlanner:
         for lo in range(0, len(options.z), cfg.n_check):
             sl = slice(lo, lo + cfg.n_check)
             part = _Options(options.z[sl], options.k[sl], options.m[sl], options.q[sl], options.cost[sl])
-            ok = self._verified(state, box, part)
+            ok, _ = self._verified(state, box, part)
             if ok.any():
                 verified = _Options(part.z[ok], part.k[ok], part.m[ok], part.q[ok], part.cost[ok])
                 break
@@ -458,7 +475,7 @@ class PrerelocationPlanner:
             zr, _ = self._refine(state, box, z, float(k), float(m), float(q))
             cand = _Options(zr[None], np.array([k]), np.array([m]), np.array([q]), np.zeros(1))
             c, long = self._evaluate(state, box, cand.z, cand.k, cand.m, cand.q)
-            if bool(long[0]) and float(c[0]) < cost - 1e-9 and bool(self._verified(state, box, cand)[0]):
+            if bool(long[0]) and float(c[0]) < cost - 1e-9 and bool(self._verified(state, box, cand)[0][0]):
                 rows.append((zr, k, m, q, float(c[0])))
         rows.sort(key=lambda r: float(r[4]))
         return _Options(
@@ -473,6 +490,7 @@ class PrerelocationPlanner:
         self, state: WorldState, box: int, opts: _Options, thorough: bool
     ) -> tuple[Prerelocation, ...]:
         first, final = self._pushes(state, box, opts)
+        _, blockers = self._verified(state, box, opts)
         out: list[Prerelocation] = []
         cfg = self.config
         mode = cfg.reapproach
@@ -492,7 +510,7 @@ class PrerelocationPlanner:
                 path = found.path
             if m and path is None and mode != "none":
                 continue
-            out.append(Prerelocation(a, b, a.length + b.length, m != 0, path))
+            out.append(Prerelocation(a, b, a.length + b.length, m != 0, path, blockers[i]))
             if len(out) >= self.config.n_keep:
                 break
         return tuple(out)

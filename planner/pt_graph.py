@@ -314,7 +314,7 @@ class PTGraphBuilder:
             direct = best_direct.get(i)
             if direct is not None and (direct[1] or not self.graph.prerelocate_loops):
                 continue
-            self._add_prerelocations(graphs[i], i, self.prerelocations_of(state, i))
+            self._add_prerelocations(state, graphs[i], i, self.prerelocations_of(state, i))
 
         per_box = {i: self._candidates(graphs[i], i) for i in und}
         if not any(per_box.values()) and self.prerelocations.mode != "none":
@@ -322,7 +322,7 @@ class PTGraphBuilder:
             for i in und:
                 if deadline is not None:
                     deadline()
-                self._add_prerelocations(graphs[i], i, self.prerelocations_of(state, i, thorough=True), offset=100)
+                self._add_prerelocations(state, graphs[i], i, self.prerelocations_of(state, i, thorough=True), 100)
                 per_box[i] = self._candidates(graphs[i], i)
         candidates = [c for i in und for c in per_box[i]]
         unreachable = [i for i in und if not per_box[i]]
@@ -330,15 +330,20 @@ class PTGraphBuilder:
         candidates.sort(key=lambda c: (c.cost, c.box))
         return PTGraph(state, graphs, tuple(candidates), tuple(unreachable))
 
-    def _add_prerelocations(self, g: nx.DiGraph, box: int, found: tuple[Prerelocation, ...], offset: int = 0) -> None:
+    def _add_prerelocations(
+        self, state: WorldState, g: nx.DiGraph, box: int, found: tuple[Prerelocation, ...], offset: int = 0
+    ) -> None:
         """Prerelocation vertices ``("z", box, offset + r)`` and their two edges."""
         goal_yaw = float(self.problem.goals[box, 2])
         for idx, pre in enumerate(found):
+            clear = sum(self.clearing_cost(state, b) for b in pre.blockers)
+            if math.isinf(clear):
+                continue
             z: Vertex = ("z", box, offset + idx)
             g.add_edge(("s", box, pre.first.side), z, weight=pre.first.length, push=pre.first, blockers=())
             q = int(self._quarter(np.array(pre.final.robot_end[2]), goal_yaw))
-            g.add_edge(z, ("g", box, q), weight=pre.final.length, push=pre.final, blockers=(), regrasp=pre.regrasp,
-                       transit=pre.reapproach)  # fmt: skip
+            g.add_edge(z, ("g", box, q), weight=pre.final.length + clear, push=pre.final, blockers=pre.blockers,
+                       regrasp=pre.regrasp, transit=pre.reapproach)  # fmt: skip
 
     def _candidates(self, g: nx.DiGraph, box: int) -> list[Candidate]:
         """A box's cheapest candidates: the shortest path over direct and via edges, and one per prerelocation.

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.blocking import find_relocation
+from planner.blocking import find_relocations
 from planner.config import PlannerConfig
 from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics
 from planner.prerelocation import PrerelocationPlanner
@@ -188,14 +188,22 @@ class Search:
             keep_out = self._keep_out(cand)
             for b in cand.blockers:
                 self.check_time()
-                reloc = find_relocation(self.problem, s, b, keep_out, self.checker, self.config.blockers)
-                if reloc is None:
-                    return f"no relocation clears blocker {self.scenario.objects[b].id}"
-                appr = self._approach(s, reloc)
-                if isinstance(appr, str):
-                    return f"blocker {self.scenario.objects[b].id}: {appr}"
-                steps.append(TransitStep(appr.path))
-                step, s = self._push_step(s, [reloc], "relocation")
+                name = self.scenario.objects[b].id
+                sides = self.builder.approachable(s, b)
+                relocs = find_relocations(self.problem, s, b, keep_out, self.checker, self.config.blockers, sides)
+                if not relocs:
+                    return f"no relocation clears blocker {name}"
+                found: tuple[Push, Approach] | str = f"blocker {name}: no side reachable"
+                for reloc in relocs:
+                    appr = self._approach(s, reloc)
+                    if not isinstance(appr, str):
+                        found = (reloc, appr)
+                        break
+                    found = f"blocker {name}: {appr}"
+                if isinstance(found, str):
+                    return found
+                steps.append(TransitStep(found[1].path))
+                step, s = self._push_step(s, [found[0]], "relocation")
                 steps.append(step)
             if not self._legs_free(s, cand):
                 return "the relocated blockers obstruct the pushes"

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.pushing import Push
-from planner.transit import TransitConfig, TransitResult, TransitWorld, plan_transit
+from planner.transit import MAX_SAMPLE_STEP, TransitConfig, TransitResult, TransitWorld, plan_transit
 from planner.world import Problem, WorldState
 from relopush_env.geometry import FloatArray
 
@@ -32,6 +32,21 @@ class Approach:
     path: FloatArray
     length: float
     n_expanded: int
+
+
+def straight_run(start: FloatArray, contact: FloatArray, step: float = MAX_SAMPLE_STEP) -> FloatArray:
+    """The straight forward run from a pre-push pose into contact, rows ``[x, y, yaw, +1]`` after ``start``.
+
+    Sampled at most ``step`` metres apart (the Plan contract): the pre-push gap is 1 cm for the MuSHR spec but
+    17.5 cm for the ICRA one.
+    """
+    gap = float(np.hypot(*(contact[:2] - start[:2])))
+    n = max(1, int(np.ceil(gap / step - 1e-9)))
+    t = np.arange(1, n + 1)[:, None] / n
+    xy = start[:2] + t * (contact[:2] - start[:2])
+    rows = np.column_stack([xy, np.full(n, contact[2]), np.ones(n)])
+    rows[-1, :3] = contact
+    return rows
 
 
 class TransitCache:
@@ -88,10 +103,9 @@ class TransitCache:
             return "the contact pose is in collision"
         if not bool(world.is_free(path[:, :3]).all()):
             return self.approach(state, path[0, :3], push)
-        tail = np.array([[*contact, 1.0]])
         length = float(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum())
         gap = float(np.hypot(*(contact[:2] - path[-1, :2])))
-        return Approach(np.concatenate([path, tail], axis=0), length + gap, 0)
+        return Approach(np.concatenate([path, straight_run(path[-1], contact)], axis=0), length + gap, 0)
 
     def approach(self, state: WorldState, start: ArrayLike, push: Push) -> Approach | str:
         """Transit from ``start`` to the pre-push pose of ``push``, then straight to its contact pose.
@@ -117,5 +131,5 @@ class TransitCache:
         res = self.plan(state, start, prepush)
         if res.path is None:
             return f"transit to the pre-push pose failed: {res.reason}"
-        tail = np.array([[*contact, 1.0]])
+        tail = straight_run(res.path[-1], contact)
         return Approach(np.concatenate([res.path, tail], axis=0), res.length_m + gap, res.n_expanded)

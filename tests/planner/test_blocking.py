@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from helpers import data_scenario
 
-from planner.blocking import BlockerConfig, clear_estimate, find_relocation, straight_pushes
+from planner.blocking import BlockerConfig, clear_estimate, find_relocations, straight_pushes
 from planner.collision import CollisionConfig
 from planner.pushing import PushChecker
 from planner.world import Problem
@@ -32,8 +32,11 @@ def test_relocation_clears_the_keep_out_zone(world):
     # Keep out: a's straight corridor to its goal (box-sized rectangles every 5 cm).
     xs = np.arange(1.0, 3.0, 0.05)
     zone = rect_corners(np.column_stack([xs, np.full_like(xs, 2.6), np.zeros_like(xs)]), 0.6, 0.3)
-    push = find_relocation(problem, state, 1, zone, checker, cfg)
-    assert push is not None
+    found = find_relocations(problem, state, 1, zone, checker, cfg)
+    assert found
+    assert [p.length for p in found] == sorted(p.length for p in found)
+    assert len({p.side for p in found}) == len(found)
+    push = found[0]
     end = rect_corners(push.box_end, 0.15, 0.15)
     assert not rects_overlap(end[None], zone, cfg.keep_out_clearance).any()
     # Nothing shorter on the tried distances works: one step less along the same side is still in the zone.
@@ -45,7 +48,10 @@ def test_relocation_clears_the_keep_out_zone(world):
 def test_no_relocation_when_the_zone_covers_everything(world):
     problem, state, checker = world
     everywhere = rect_corners(np.array([2.0, 2.6, 0.0]), 8.0, 10.4)
-    assert find_relocation(problem, state, 1, everywhere[None], checker, BlockerConfig()) is None
+    assert find_relocations(problem, state, 1, everywhere[None], checker, BlockerConfig()) == []
+    # Sides the robot cannot approach are never proposed.
+    none = np.zeros(4, dtype=bool)
+    assert find_relocations(problem, state, 1, np.zeros((0, 4, 2)), checker, BlockerConfig(), none) == []
 
 
 def test_clear_estimate(world):

@@ -106,3 +106,25 @@ def test_mode_none_finds_nothing_and_bad_config_is_named():
         PrerelocationConfig(grid_step=0.0)
     with pytest.raises(ConfigError, match="mode"):
         _planner(sc, "sideways")
+
+
+def test_a_box_on_the_goal_is_a_blocker_of_the_final_push():
+    sc = data_scenario("goal_occupied")
+    problem, planner = _planner(sc, "seeded")
+    found = planner.find(problem.initial_state(), 0)
+    assert found
+    assert all(pre.blockers == (1,) for pre in found)
+    # Without blockers allowed there is nothing: b stands on a's goal.
+    _, strict = _planner(sc, "seeded", max_blockers=0)
+    assert strict.find(problem.initial_state(), 0) == ()
+
+
+def test_goal_occupied_scenario_is_solved_and_valid():
+    from helpers import assert_valid
+
+    from planner.baselines import plan
+
+    sc = data_scenario("goal_occupied")
+    result = plan(sc, "boss", time_limit_s=60)
+    assert result.success, result.reason
+    assert_valid(sc, result)

@@ -3,7 +3,7 @@ from helpers import data_scenario
 
 from planner.pushing import make_pushes
 from planner.transit import TransitConfig
-from planner.transit_cache import TransitCache
+from planner.transit_cache import TransitCache, straight_run
 from planner.world import Problem
 from relopush_env.geometry import overlap_depth, rect_corners
 
@@ -42,3 +42,26 @@ def test_known_path_is_rechecked_against_the_current_boxes():
     assert np.allclose(appr.path[-1, :3], push.robot_start)
     b = rect_corners(state.poses[1], 0.15, 0.15)
     assert overlap_depth(problem.spec.footprint.corners(appr.path[:, :3]), b).max() <= 1e-6
+
+
+def test_straight_run_is_sampled_within_the_contract():
+    start = np.array([1.0, 1.0, 0.3])
+    contact = start + np.array([0.175 * np.cos(0.3), 0.175 * np.sin(0.3), 0.0])
+    rows = straight_run(start, contact)
+    assert np.allclose(rows[-1, :3], contact)
+    steps = np.linalg.norm(np.diff(np.vstack([start[:2], rows[:, :2]]), axis=0), axis=1)
+    assert steps.max() <= 0.05 + 1e-12
+    assert np.all(rows[:, 3] == 1.0)
+    assert np.allclose(rows[:, 2], 0.3)
+
+
+def test_icra_plan_is_valid():
+    from helpers import assert_valid
+
+    from planner.baselines import plan
+    from relopush_env.scenario import load_scenario
+
+    sc = load_scenario("icra-3#0")
+    result = plan(sc, "boss", time_limit_s=60)
+    assert result.success, result.reason
+    assert_valid(sc, result)
