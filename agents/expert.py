@@ -20,7 +20,10 @@ with normalised actions only (``PushEnv.command_to_action``); it reads the true 
   no longer touches a box), waits for the boxes to come to rest, and the planner replans from the physical state
   (``world.to_scenario()``), at most ``max_replans`` times. In the replanning scenario a box already within the
   goal tolerances keeps its current pose as its goal, so the planner treats it as delivered (a static obstacle)
-  instead of asking for an exact push to its nominal goal.
+  instead of asking for an exact push to its nominal goal. When a replan in the middle of a plan finds nothing
+  (a budget ran out), the robot drives back along its retreat and carries on with the rest of the old plan
+  without drift checks; the goals are checked at its end, where a replan has fewer boxes left to deliver. With
+  no replan left (or ``replan: false``) a plan runs open loop to its end.
 * **Success** is judged at rest after the last step: every box within ``goal_tol_xy`` (0.03 m) and
   ``goal_tol_yaw`` (0.10 rad, modulo its symmetry) of its goal. The environment signals success (``terminated``)
   as soon as every box is inside the tolerances, usually a few centimetres before the last push ends; the expert
@@ -67,8 +70,10 @@ class ExpertConfig:
         tracking: Gains and limits of the path tracker.
         drift_tol_xy: A box farther than this from where the plan expects it (not at a goal) triggers a replan.
         drift_tol_yaw: The same for its orientation, modulo the box symmetry.
-        slip_abort_xy: A pushed box that slides this far across the bumper (from the plan's attachment) ends the
-            push and triggers a replan.
+        slip_abort_xy: A pushed box this far across the bumper from the plan's attachment ends the push and
+            triggers a replan. A box met at an angle is turned flat onto the bumper and then rides stably,
+            shifted across it by about 1.5 mm per degree (measured in the sim), so only a box close to the
+            bumper's end (0.0675 m of margin for a 0.15 m box) is about to be lost.
         slip_abort_yaw: The same for the box turning on the bumper.
         contact_gap_m: A pushed box without bumper contact and this far ahead of its attachment has left the
             bumper (a contact loss).
@@ -85,8 +90,8 @@ class ExpertConfig:
     tracking: TrackerConfig = field(default_factory=TrackerConfig)
     drift_tol_xy: float = 0.015
     drift_tol_yaw: float = 0.10
-    slip_abort_xy: float = 0.03
-    slip_abort_yaw: float = 0.25
+    slip_abort_xy: float = 0.06
+    slip_abort_yaw: float = 0.35
     contact_gap_m: float = 0.002
     retreat_m: float = 0.15
     clearance_m: float = 0.01
@@ -198,6 +203,8 @@ class Replan:
         success: Whether the planner found a plan.
         planner_reason: The planner's reason on failure, else ``""``.
         planning_time_s: Wall-clock planning time, seconds (not compared between reports).
+        scenario: The physical state it planned from (goals of boxes already at them moved onto them).
+        plan: The new plan (``None`` when the planner found none).
     """
 
     after_plan: int
@@ -206,6 +213,8 @@ class Replan:
     success: bool
     planner_reason: str
     planning_time_s: float = field(compare=False)
+    scenario: Scenario | None = field(default=None, compare=False, repr=False)
+    plan: Plan | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -689,8 +698,10 @@ class _Execution:
             result = run_planner(scenario, self.cfg.planner, self.cfg.replan_time_limit_s)
             planner_reason = "" if result.success else str(result.reason)
         ok = result is not None and result.success
-        self.replans.append(Replan(plan_no, after_step, why, ok, planner_reason, time.perf_counter() - t0))
-        return result if ok else None
+        elapsed = time.perf_counter() - t0
+        kept = result if ok else None
+        self.replans.append(Replan(plan_no, after_step, why, ok, planner_reason, elapsed, scenario, kept))
+        return kept
 
     # ------------------------------------------------------------------ the loop
 
@@ -725,7 +736,7 @@ class _Execution:
                 self.reason = f"step {stop.after} of plan {plan_no}: tracking stalled before its end"
             if stop.kind in ("ended", "stalled"):
                 return self.report(plan, wall0)
-            where = f"after step {stop.after} of plan {plan_no}"
+            where = f"{'in' if stop.kind == 'slip' else 'after'} step {stop.after} of plan {plan_no}"
             why = stop.why
             if stop.kind == "done":
                 if not self.settle():

@@ -8,8 +8,8 @@ tracking:                   # agents.tracking.TrackerConfig: rear-wheel feedback
   max_steps_factor: 3.0     # commands per segment at most: this times its nominal driving time
 drift_tol_xy: 0.015         # m: a box this far from where the plan expects it (not at a goal) triggers a replan
 drift_tol_yaw: 0.10         # rad, modulo the box symmetry
-slip_abort_xy: 0.03         # m: a pushed box sliding this far across the bumper ends the push (then replan)
-slip_abort_yaw: 0.25        # rad: the same for the box turning on the bumper
+slip_abort_xy: 0.06         # m: a pushed box this far across the bumper from the plan (of 0.0675 m of margin) ends the push
+slip_abort_yaw: 0.35        # rad: a box turning this far on the bumper (the flat bumper aligns it) ends the push
 contact_gap_m: 0.002        # m: a pushed box this far ahead of the bumper without contact has left it
 retreat_m: 0.15             # m backed off along the last path before replanning
 clearance_m: 0.01           # m to every box the robot needs before replanning

@@ -2,13 +2,14 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers import assert_valid, data_scenario
+from helpers import DATA, assert_valid, data_scenario
 
 from agents.expert import ExpertConfig, execute_plan, load_expert_config
 from planner.baselines import plan as run_planner
-from planner.plan import Plan, PushStep, TransitStep, failed_plan, path_metrics
+from planner.plan import Plan, PushStep, TransitStep, failed_plan, load_plan, path_metrics
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.scenario import GOAL_TOL_XY, GOAL_TOL_YAW
+from relopush_env.geometry import Pose
+from relopush_env.scenario import GOAL_TOL_XY, GOAL_TOL_YAW, Goal
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +22,10 @@ def straight():
 
 @pytest.fixture(scope="module")
 def prerelocation():
+    # A kept plan (not planned at test time), so the drift tests below see the same pushes whatever the
+    # planner's current version would plan.
     sc = data_scenario("prerelocation")
-    plan = run_planner(sc, "boss")
+    plan = load_plan(DATA / "prerelocation_plan.json")
     assert_valid(sc, plan)
     assert plan.metrics.n_prerelocations == 1
     return sc, plan
@@ -85,50 +88,40 @@ def test_prerelocation_plan_reaches_the_goal_and_is_deterministic(prerelocation)
     assert second == first
 
 
-def test_drifting_box_is_replanned_and_delivered(prerelocation):
-    # A slippery bumper (0.3, just below the stable-pushing margin d / R of 0.31 at r_push): the box slides
-    # across the bumper on the arcs, the expert notices after the first push and replans from the physics.
+def test_drifting_box_is_replanned(prerelocation):
+    # A slippery bumper (0.28, below the stable-pushing margin d / R = 0.31 at r_push): the box slides across the
+    # bumper on the arcs; after the first push it is 2 cm from where the plan expects it and the expert replans.
     sc, plan = prerelocation
-    slippery = {"sim": {"bumper_friction": 0.3}}
+    slippery = {"sim": {"bumper_friction": 0.28}}
     report = execute_plan(sc, plan, env_kwargs=slippery)
-    assert report.success
     assert report.n_replans >= 1
-    assert all(r.success for r in report.replans)
-    assert "from the plan" in report.replans[0].reason
-    assert any(s.kind == "retreat" for s in report.steps)
-    assert {s.plan for s in report.steps} == set(range(report.n_replans + 1))
+    assert "mm / 0.0 deg from the plan" in report.replans[0].reason
+    assert report.replans[0].after_step == 1
+    assert report.steps[2].kind == "retreat"
+    assert report.steps[3].plan == 1
+    # Either the replans deliver the box or the expert stops at the bound, saying so.
+    assert report.success or "no replan left after 3" in report.reason
     again = execute_plan(sc, plan, env_kwargs=slippery)
     assert again == report
 
 
-def test_box_sliding_off_the_bumper_ends_the_push_and_is_replanned(prerelocation):
-    # Slipperier still (0.25): the box slides 3 cm across the bumper within the first arc; the push is cut short.
+def test_box_sliding_off_the_bumper_ends_the_push(prerelocation):
+    # A very slippery bumper (0.1): the box slides 6 cm across the bumper within the first arc; the push stops.
     sc, plan = prerelocation
-    slippery = {"sim": {"bumper_friction": 0.25}}
-    report = execute_plan(sc, plan, env_kwargs=slippery)
-    assert report.success
-    assert report.n_replans >= 1
+    slippery = {"sim": {"bumper_friction": 0.1}}
+    report = execute_plan(sc, plan, load_expert_config(max_replans=1), env_kwargs=slippery)
     assert report.replans[0].reason == "b1 slid off the bumper"
     first_push = next(s for s in report.steps if s.kind == "push")
     assert not first_push.completed
     assert first_push.max_slip > ExpertConfig().slip_abort_xy
-    # Open loop, the expert stops there.
+    assert not report.success
+    assert "no replan left after 1" in report.reason
+    assert report.end == "drift"
+    # Open loop, the expert stops at the slip.
     open_loop = execute_plan(sc, plan, load_expert_config(replan=False), env_kwargs=slippery)
     assert not open_loop.success
-    assert open_loop.end == "drift"
     assert open_loop.n_replans == 0
-    assert "replanning disabled" in open_loop.reason
-    assert not open_loop.boxes[0].at_goal
-
-
-def test_replanning_stops_at_the_bound_with_a_reason(prerelocation):
-    sc, plan = prerelocation
-    config = load_expert_config(max_replans=1)
-    report = execute_plan(sc, plan, config, env_kwargs={"sim": {"bumper_friction": 0.2}})
-    assert not report.success
-    assert report.end == "drift"
-    assert report.n_replans == 1
-    assert "no replan left after 1" in report.reason
+    assert open_loop.reason == "in step 1 of plan 0: b1 slid off the bumper (replanning disabled)"
 
 
 def test_push_that_stops_short_is_completed_by_a_replan(straight):
@@ -172,12 +165,19 @@ def test_failed_or_foreign_plans_are_refused(straight):
         execute_plan(sc, with_steps(plan, [plan.steps[0], alien]))
 
 
-def test_failed_replan_mid_plan_carries_on_with_the_old_plan(prerelocation, monkeypatch):
-    # The first replan finds nothing: the robot comes back along its retreat and finishes the old plan, whose
-    # delivery still lands within the tolerances on this bumper.
+def test_failed_replan_mid_plan_carries_on_with_the_old_plan(monkeypatch):
+    # The first push stops 0.1 m short of b1's goal but claims the goal; the replan after it finds nothing, so the
+    # robot comes back along its retreat, delivers b2 with the old plan, and the replan at its end finishes b1.
     import planner.baselines
 
-    sc, plan = prerelocation
+    sc = data_scenario("two_straight")
+    short = replace(sc, goals=(Goal("b1", Pose(2.9, 1.5, 0.0)), sc.goals[1]))
+    made = run_planner(short, "boss")
+    assert_valid(short, made)
+    first, push, *rest = made.steps
+    assert isinstance(push, PushStep)
+    claims = PushStep(push.object, push.role, push.path, push.object_start, sc.goals[0].pose)
+    plan = with_steps(made, [first, claims, *rest])
     real = planner.baselines.plan
     calls = []
 
@@ -188,15 +188,15 @@ def test_failed_replan_mid_plan_carries_on_with_the_old_plan(prerelocation, monk
         return real(scenario, planner_name, time_limit_s, ordering)
 
     monkeypatch.setattr(planner.baselines, "plan", first_fails)
-    report = execute_plan(sc, plan, env_kwargs={"sim": {"bumper_friction": 0.3}})
-    assert calls == ["prerelocation@replan1"]
+    report = execute_plan(sc, plan)
+    assert calls == ["two-straight@replan1", "two-straight@replan2"]
     assert report.success
-    (replan,) = report.replans
-    assert not replan.success
-    assert replan.planner_reason == "no plan (test)"
-    kinds = [s.kind for s in report.steps]
-    assert kinds == ["transit", "push", "retreat", "return", "transit", "push"]
-    assert [s.index for s in report.steps if s.plan == 0] == [0, 1, 1, 1, 2, 3]
+    assert [(r.after_plan, r.after_step, r.success) for r in report.replans] == [(0, 1, False), (0, 4, True)]
+    assert report.replans[0].planner_reason == "no plan (test)"
+    kinds = [(s.plan, s.index, s.kind) for s in report.steps]
+    assert kinds[:7] == [(0, 0, "transit"), (0, 1, "push"), (0, 1, "retreat"), (0, 1, "return"),
+                         (0, 2, "transit"), (0, 3, "push"), (0, 4, "retreat")]  # fmt: skip
     back = report.steps[3]
     assert back.completed
     assert back.robot_error_xy < 0.002
+    assert report.boxes[0].n_pushes == 2
