@@ -38,6 +38,8 @@ class PlannerConfig:
         motion: ``pt_graph`` (Dubins pushes over the PT-graph) or ``hybrid_astar`` (MP-only: every push planned
             by hybrid A* at ``r_push``, forward only, no graph).
         time_limit_s: Planning time budget, seconds (120 in the published experiments).
+        restart_backtracks: Backtracks a DFS pass may spend before it restarts with the box most often found
+            unreachable promoted (doubled at every restart; 0: one plain DFS pass). See ``Search``.
         collision: Swept-check settings of pushes.
         graph: PT-graph settings.
         prerelocations: Prerelocation search settings.
@@ -50,6 +52,7 @@ class PlannerConfig:
     prerelocation: PrerelocationMode = "seeded"
     motion: MotionModel = "pt_graph"
     time_limit_s: float = 120.0
+    restart_backtracks: int = 16
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
     prerelocations: PrerelocationConfig = field(default_factory=PrerelocationConfig)
@@ -59,6 +62,10 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         if not self.time_limit_s > 0.0:
             raise ConfigError(f"planner {self.name!r}: time_limit_s must be > 0, got {self.time_limit_s!r}")
+        if self.restart_backtracks < 0:
+            raise ConfigError(
+                f"planner {self.name!r}: restart_backtracks must be >= 0, got {self.restart_backtracks!r}"
+            )
         if self.prerelocation not in PRERELOCATION_MODES:
             raise ConfigError(f"planner {self.name!r}: unknown prerelocation mode {self.prerelocation!r}")
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -38,6 +39,10 @@ CandidateOrdering = Callable[[WorldState, Sequence[Candidate]], Sequence[Candida
 
 #: Robot poses closer than this (metres, radians) are the same pose: the robot continues without a transit.
 SAME_POSE = 1e-9
+
+
+class _RestartError(Exception):
+    """A search pass spent its backtracking budget (internal: the search restarts with learned priorities)."""
 
 
 class BudgetExceededError(Exception):
@@ -78,6 +83,12 @@ class Search:
         self.builder = PTGraphBuilder(self.problem, self.checker, self.prerelocations, config.graph, config.blockers)
         self.n_expanded = 0
         self.n_backtracks = 0
+        self.n_restarts = 0
+        #: Boxes promoted by restarts, tried first at every node.
+        self.promoted: list[int] = []
+        self._dead_ends: Counter[int] = Counter()
+        self._pass_backtracks = 0
+        self._pass_budget: int | None = None
         self.last_failure = "no candidate"
         self._deadline = math.inf
 
@@ -93,7 +104,7 @@ class Search:
             return failed_plan(self.scenario, name, "invalid scenario: " + "; ".join(problems), 0.0)
         steps: list[Step] = []
         try:
-            ok = self._dfs(self.problem.initial_state(), steps)
+            ok = self._search_with_restarts(steps)
         except BudgetExceededError:
             reason = f"time limit of {self.config.time_limit_s:g} s reached"
             return failed_plan(
@@ -106,6 +117,36 @@ class Search:
         metrics = path_metrics(steps, self.n_backtracks, self.n_expanded)
         return Plan(self.scenario.name, name, True, None, elapsed, metrics, tuple(steps))
 
+    def _search_with_restarts(self, steps: list[Step]) -> bool:
+        """Depth-first search, restarted with learned priorities when a pass spends its backtracking budget.
+
+        A pass that backtracks more than its budget (``restart_backtracks``, doubled at every restart) stops; the
+        box most often found unreachable at its dead ends is promoted (tried before the others at every node,
+        cost order otherwise) and the search starts again. With the budget at 0 the search is the plain DFS of
+        DESIGN 5.7; either way it is complete: the budget grows without bound.
+        """
+        budget = self.config.restart_backtracks
+        while True:
+            del steps[:]
+            self._pass_backtracks = 0
+            self._pass_budget = budget if budget > 0 else None
+            self._dead_ends.clear()
+            try:
+                return self._dfs(self.problem.initial_state(), steps) is None
+            except _RestartError:
+                fresh = [b for b, _ in self._dead_ends.most_common() if b not in self.promoted]
+                if fresh:
+                    self.promoted.append(fresh[0])
+                budget *= 2
+                self.n_restarts += 1
+
+    def _order(self, candidates: Sequence[Candidate]) -> list[Candidate]:
+        """Promoted boxes first (in promotion order), cost order otherwise (stable)."""
+        if not self.promoted:
+            return list(candidates)
+        rank = {b: i for i, b in enumerate(self.promoted)}
+        return sorted(candidates, key=lambda c: rank.get(c.box, len(rank)))
+
     def check_time(self) -> None:
         """Raise :class:`BudgetExceededError` when the budget is spent."""
         if time.perf_counter() > self._deadline:
@@ -113,34 +154,50 @@ class Search:
 
     # ----------------------------------------------------------------------------------------------- search
 
-    def _dfs(self, state: WorldState, steps: list[Step]) -> bool:
+    def _dfs(self, state: WorldState, steps: list[Step]) -> set[int] | None:
+        """Search from ``state``, appending the steps of a solution to ``steps``.
+
+        Returns:
+            ``None`` when solved; otherwise the boxes that could not be rearranged below this node (the dead ends'
+            unreachable boxes and the candidates that could not be realised), which the caller moves to the front
+            of its remaining candidates: conflict-directed ordering, so that a box shut out by the deliveries
+            before it is tried earlier instead of after every permutation of the others.
+        """
         if state.done:
-            return True
+            return None
         self.check_time()
         self.n_expanded += 1
         graph = self.builder.build(state, deadline=self.check_time)
-        if graph.unreachable and self.config.search == "dfs" and not graph.candidates:
+        culprits = set(graph.unreachable)
+        if not graph.candidates:
             self.last_failure = f"no pushing path for {self._ids(graph.unreachable)}"
-            return False
-        candidates: Sequence[Candidate] = graph.candidates
-        if self.ordering is not None:
-            candidates = self.ordering(state, candidates)
-        for cand in candidates:
+            self._dead_ends.update(graph.unreachable)
+            return culprits
+        ordered = self._order(graph.candidates)
+        pending = list(ordered if self.ordering is None else self.ordering(state, ordered))
+        while pending:
+            cand = pending.pop(0)
             self.check_time()
             outcome = self.realise(state, cand)
             if isinstance(outcome, str):
                 self.last_failure = f"{self.scenario.objects[cand.box].id}: {outcome}"
+                culprits.add(cand.box)
                 continue
             steps.extend(outcome.steps)
-            if self._dfs(outcome.state, steps):
-                return True
+            below = self._dfs(outcome.state, steps)
+            if below is None:
+                return None
             del steps[len(steps) - len(outcome.steps) :]
             self.n_backtracks += 1
+            self._pass_backtracks += 1
+            if self._pass_budget is not None and self._pass_backtracks > self._pass_budget:
+                raise _RestartError
+            culprits |= below
             if self.config.search == "greedy":
-                return False
-        if not candidates:
-            self.last_failure = f"no pushing path for {self._ids(graph.unreachable)}"
-        return False
+                return culprits
+            if below:
+                pending.sort(key=lambda c: c.box not in below)  # stable: cost order within both groups
+        return culprits
 
     def _ids(self, boxes: Sequence[int]) -> str:
         return ", ".join(self.scenario.objects[b].id for b in boxes) or "any box"
