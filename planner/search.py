@@ -18,7 +18,7 @@ import math
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -89,6 +89,7 @@ class Search:
         self._dead_ends: Counter[int] = Counter()
         self._pass_backtracks = 0
         self._pass_budget: int | None = None
+        self._hopeless_cache: dict[tuple[int, bytes], bool] = {}
         self.last_failure = "no candidate"
         self._deadline = math.inf
 
@@ -140,6 +141,19 @@ class Search:
                 budget *= 2
                 self.n_restarts += 1
 
+    def _hopeless(self, box: int, pose: FloatArray) -> bool:
+        """Whether a box at ``pose`` has no candidate even with every other box removed (cached per pose)."""
+        key = (box, pose.tobytes())
+        known = self._hopeless_cache.get(key)
+        if known is None:
+            alone = self.scenario.objects[box].at(pose)
+            sc = replace(self.scenario, name=f"{self.scenario.name}:{alone.id}", objects=(alone,),
+                         goals=(self.scenario.goal_of(alone.id),))  # fmt: skip
+            solo = Search(sc, self.config)
+            known = not solo.builder.build(solo.problem.initial_state(), deadline=self.check_time).candidates
+            self._hopeless_cache[key] = known
+        return known
+
     def _order(self, candidates: Sequence[Candidate]) -> list[Candidate]:
         """Promoted boxes first (in promotion order), cost order otherwise (stable)."""
         if not self.promoted:
@@ -169,6 +183,12 @@ class Search:
         self.n_expanded += 1
         graph = self.builder.build(state, deadline=self.check_time)
         culprits = set(graph.unreachable)
+        hopeless = [b for b in graph.unreachable if self._hopeless(b, state.poses[b])]
+        if hopeless:
+            # More boxes only take options away: a box with no candidate even alone can never be delivered.
+            self.last_failure = f"{self._ids(hopeless)} cannot be pushed to its goal even with every other box removed"
+            self._dead_ends.update(hopeless)
+            return culprits
         if not graph.candidates:
             self.last_failure = f"no pushing path for {self._ids(graph.unreachable)}"
             self._dead_ends.update(graph.unreachable)

@@ -26,9 +26,7 @@ def register(sub: Any) -> None:
         help="validator tolerances (keys of planner.validate.ValidationTolerances; missing keys keep defaults)",
     )
     p.add_argument("--max-lines", type=non_negative_int, default=50, metavar="N", help="list at most N violations")
-    p.add_argument(
-        "--png", type=picture, metavar="OUT", help="also draw the plan to this picture (.png, .pdf or .svg)"
-    )
+    p.add_argument("--png", type=picture, metavar="OUT", help="also draw the plan to this picture (.png, .pdf or .svg)")
     p.set_defaults(handler=run_validate)
 
 

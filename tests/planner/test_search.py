@@ -101,7 +101,9 @@ def test_infeasible_instance_fails_with_reason_within_budget():
     sc = data_scenario("infeasible")
     result = plan(sc, "boss", time_limit_s=5)
     assert not result.success
-    assert "no pushing path for a" in (result.reason or "")
+    # The narrow corridor leaves no way to turn the box: hopeless even alone, found without searching.
+    assert "a cannot be pushed to its goal even with every other box removed" in (result.reason or "")
+    assert result.metrics.n_expanded == 1
     assert result.planning_time_s <= 5.0 + 1.0
     assert_valid(sc, result)
 
