@@ -729,11 +729,11 @@ def _scalar_normal_form(q0: Sequence[float], q1: Sequence[float], radius: float)
     return math.hypot(dx, dy) / radius, (q0[2] - line) % _TWO_PI, (q1[2] - line) % _TWO_PI
 
 
-def csc_length(q0: Sequence[float], q1: Sequence[float], radius: float) -> float:
-    """Length of the shortest CSC word (LSL, RSR, LSR, RSL) between two poses, in plain Python.
+def csc_path(q0: Sequence[float], q1: Sequence[float], radius: float) -> tuple[float, float, float]:
+    """The shortest CSC word (LSL, RSR, LSR, RSL) between two poses, in plain Python.
 
     For objective functions that optimisers call one point at a time, where numpy's per-call overhead would
-    dominate. On long-path pairs (:func:`long_path`) it is the Dubins distance; elsewhere a CCC word may be
+    dominate. On long-path pairs (:func:`long_path`) it is the Dubins optimum; elsewhere a CCC word may be
     shorter. Same closed forms as the vectorised words.
 
     Args:
@@ -742,12 +742,12 @@ def csc_length(q0: Sequence[float], q1: Sequence[float], radius: float) -> float
         radius: Turning radius, metres.
 
     Returns:
-        Metres (``inf`` never: LSL and RSR always exist).
+        ``(length, first arc, last arc)`` in metres (LSL and RSR always exist, so never ``inf``).
     """
     d, a, b = _scalar_normal_form(q0, q1, radius)
     sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
     cab = math.cos(a - b)
-    best = math.inf
+    best = (math.inf, 0.0, 0.0)
     # LSL and RSR.
     for sign in (1.0, -1.0):
         p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * sign * (sa - sb)
@@ -755,7 +755,7 @@ def csc_length(q0: Sequence[float], q1: Sequence[float], radius: float) -> float
             tmp = math.atan2(sign * (cb - ca), d + sign * (sa - sb))
             t = (sign * (tmp - a)) % _TWO_PI
             q = (sign * (b - tmp)) % _TWO_PI
-            best = min(best, t + math.sqrt(p2) + q)
+            best = min(best, (t + math.sqrt(p2) + q, t, q))
     # LSR and RSL.
     for sign in (1.0, -1.0):
         p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * sign * (sa + sb)
@@ -764,8 +764,13 @@ def csc_length(q0: Sequence[float], q1: Sequence[float], radius: float) -> float
             tmp = math.atan2(-sign * (ca + cb), d + sign * (sa + sb)) - math.atan2(-sign * 2.0, p)
             t = (sign * (tmp - a)) % _TWO_PI
             q = (sign * (tmp - b)) % _TWO_PI
-            best = min(best, t + p + q)
-    return best * radius
+            best = min(best, (t + p + q, t, q))
+    return best[0] * radius, best[1] * radius, best[2] * radius
+
+
+def csc_length(q0: Sequence[float], q1: Sequence[float], radius: float) -> float:
+    """Length of the shortest CSC word between two poses, metres (see :func:`csc_path`)."""
+    return csc_path(q0, q1, radius)[0]
 
 
 def long_path(q0: Sequence[float], q1: Sequence[float], radius: float) -> bool:

@@ -30,7 +30,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from planner.collision import Obstacles, footprints_free
-from planner.dubins import csc_length, is_long_path, long_path, shortest_length
+from planner.dubins import csc_path, is_long_path, long_path, shortest, shortest_length
 from planner.push_pose import HALF_PI, robot_behind
 from planner.pushing import Push, PushBatch, PushChecker, concat_pushes, make_pushes
 from planner.regrasp import RegraspConfig, find_regrasp, library_for
@@ -79,6 +79,13 @@ class PrerelocationConfig:
             behind its contact pose, metres (0: no such filter).
         first_approach_room: The same for the first push, from the box's current pose (``WorldState.approachable``).
         max_blockers: Undelivered boxes the final push may hit (they are cleared first, DESIGN 5.6).
+        uninformed_simplex: Size of the ``optimized`` mode's initial simplex, in multiples of a seed's (0.2 m,
+            0.3 rad): from the box where it is, a small simplex never leaves the start's flat basin.
+        uninformed_loop_penalty: ``loop_penalty`` of the ``optimized`` mode's objective (its legs start as loops;
+            a penalty makes the start a local minimum it cannot leave).
+        leg_test: When a leg counts as an easy push: ``long_path`` (the long-path test of DESIGN 5.1: the optimum
+            is CSC and no loop is optimal) or ``csc`` (the shortest word is CSC with both arcs under a half turn,
+            a weaker condition that also admits shorter legs).
         regrasp_penalty: Added to the cost of a prerelocation whose final push starts on another face (the
             robot lets go and re-approaches) when ranking them, metres; favours continuing the push.
     """
@@ -105,6 +112,9 @@ class PrerelocationConfig:
     approach_room: float = 0.4
     first_approach_room: float = 0.4
     max_blockers: int = 1
+    uninformed_simplex: float = 5.0
+    uninformed_loop_penalty: float = 0.0
+    leg_test: Literal["long_path", "csc"] = "csc"
     regrasp_penalty: float = 0.0
 
     def __post_init__(self) -> None:
@@ -226,6 +236,15 @@ class PrerelocationPlanner:
         r3 = robot_behind(np.broadcast_to(goal, z.shape), h3, off[f % 2])
         return r0, r1, r2, r3
 
+    def _easy(self, a: FloatArray, b: FloatArray, r: float) -> BoolArray:
+        """Whether pushes between robot poses are easy (no loop), by the configured ``leg_test``."""
+        if self.config.leg_test == "long_path":
+            return is_long_path(a, b, r)
+        best = shortest(a, b, r)
+        # A CSC word whose arcs stay below a half turn: the shortest path neither loops nor doubles back.
+        half = math.pi * r
+        return np.asarray((best.words < 4) & (best.params[..., 0] <= half) & (best.params[..., 2] <= half))
+
     def _evaluate(
         self, state: WorldState, box: int, z: FloatArray, k: FloatArray, m: FloatArray, q: FloatArray
     ) -> tuple[FloatArray, BoolArray]:
@@ -234,7 +253,7 @@ class PrerelocationPlanner:
         r0, r1, r2, r3 = self._leg_robot_poses(state, box, z, k, m, q)
         l1 = shortest_length(r0, r1, r)
         l2 = shortest_length(r2, r3, r)
-        long = is_long_path(r0, r1, r) & is_long_path(r2, r3, r)
+        long = self._easy(r0, r1, r) & self._easy(r2, r3, r)
         return l1 + l2, long
 
     def _grid_options(self, state: WorldState, box: int, z: FloatArray, allowed_k: BoolArray | None = None) -> _Options:
@@ -300,7 +319,7 @@ class PrerelocationPlanner:
         r1 = np.stack([r2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
         ok1 = allowed & np.stack([free2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
         r0b = np.broadcast_to(r0[None], r1.shape)
-        ok1 &= is_long_path(r0b, r1, r)
+        ok1 &= self._easy(r0b, r1, r)
         j1 = np.where(ok1, shortest_length(r0b, r1, r), np.inf)
         keep = np.isfinite(j1).any(axis=1)
         z, j1 = z[keep], j1[keep]
@@ -313,7 +332,7 @@ class PrerelocationPlanner:
             a = np.broadcast_to(r2[pf][keep][:, :, None, :], (Z, 4, 4, 3))
             r3 = robot_behind(np.broadcast_to(goal, (4, 3)), goal[2] + kk * HALF_PI, off[pf])  # (4 q, 3)
             b = np.broadcast_to(r3[None, None], (Z, 4, 4, 3))
-            ok2 = is_long_path(a, b, r) & free2[pf][keep][:, :, None]
+            ok2 = self._easy(a, b, r) & free2[pf][keep][:, :, None]
             j2[pf] = np.where(ok2, shortest_length(a, b, r), np.inf)
         # Total over (k, m, q): (Z, 4, 4, 4).
         total = np.full((Z, 4, 4, 4), np.inf)
@@ -387,7 +406,10 @@ class PrerelocationPlanner:
                 ((float(m), float(q)) for m in range(4) for q in range(4)),
                 key=lambda mq: self._penalised_cost(state, box, z0, float(k), mq[0], mq[1]),
             )
-            zs.append(self._refine(state, box, z0, float(k), m, q)[0])
+            cfg = self.config
+            zs.append(
+                self._refine(state, box, z0, float(k), m, q, cfg.uninformed_simplex, cfg.uninformed_loop_penalty)[0]
+            )
         allowed = np.eye(4, dtype=bool)
         return self._grid_options(state, box, np.array(zs), allowed)
 
@@ -398,12 +420,25 @@ class PrerelocationPlanner:
         return _Objective.build(self, state, box, int(k), int(m), int(q))(z)
 
     def _refine(
-        self, state: WorldState, box: int, z0: FloatArray, k: float, m: float, q: float
+        self,
+        state: WorldState,
+        box: int,
+        z0: FloatArray,
+        k: float,
+        m: float,
+        q: float,
+        scale: float = 1.0,
+        loop_penalty: float | None = None,
     ) -> tuple[FloatArray, float]:
-        """Nelder-Mead from ``z0`` with the discrete choices fixed; returns the best point and its penalised cost."""
-        scale = np.array([0.2, 0.2, 0.3])
-        simplex = np.vstack([z0, z0 + np.diag(scale)])
+        """Nelder-Mead from ``z0`` with the discrete choices fixed; returns the best point and its penalised cost.
+
+        The initial simplex spans 0.2 m and 0.3 rad times ``scale`` (a seed is near a good point already; the
+        uninformed start of the ``optimized`` mode is not).
+        """
+        simplex = np.vstack([z0, z0 + np.diag(scale * np.array([0.2, 0.2, 0.3]))])
         objective = _Objective.build(self, state, box, int(k), int(m), int(q))
+        if loop_penalty is not None:
+            objective = replace(objective, loop_penalty=loop_penalty)
         res = minimize(
             objective,
             z0,
@@ -553,8 +588,8 @@ class PrerelocationPlanner:
 class _Objective:
     """The prerelocation cost ``J(z)`` with smooth penalties, in plain Python for the local optimiser.
 
-    ``J = L1 + L2`` (best CSC words of both legs, :func:`planner.dubins.csc_length`) plus ``loop_penalty`` per leg
-    that is not long-path, plus ``penalty`` times the overlaps of circles covering the box at ``z`` and the robot
+    ``J = L1 + L2`` (best CSC words of both legs, :func:`planner.dubins.csc_path`) plus ``loop_penalty`` per leg
+    that loops (by the leg test), plus ``penalty`` times the overlaps of circles covering the box at ``z`` and the robot
     at both ends of ``z`` (body: three circles of its half width along its axis) with the walls and with the
     other boxes' circumcircles. The circles only steer the optimiser; the exact swept checks decide afterwards.
     """
@@ -573,6 +608,8 @@ class _Objective:
     clearance: float
     loop_penalty: float
     penalty: float
+    long_path_legs: bool
+    half_turn: float
 
     @classmethod
     def build(cls, planner: PrerelocationPlanner, state: WorldState, box: int, k: int, m: int, q: int) -> _Objective:
@@ -609,6 +646,8 @@ class _Objective:
             planner.checker.config.box_clearance,
             planner.config.loop_penalty,
             planner.config.penalty,
+            planner.config.leg_test == "long_path",
+            math.pi * spec.r_push,
         )
 
     def __call__(self, z: FloatArray) -> float:
@@ -619,11 +658,14 @@ class _Objective:
         h2 = phi + self.turn2
         c2, s2 = math.cos(h2), math.sin(h2)
         r2 = (x - self.off2 * c2, y - self.off2 * s2, h2)
-        cost = csc_length(self.start, r1, self.radius) + csc_length(r2, self.goal, self.radius)
-        if not long_path(self.start, r1, self.radius):
-            cost += self.loop_penalty
-        if not long_path(r2, self.goal, self.radius):
-            cost += self.loop_penalty
+        cost = 0.0
+        for a, b in ((self.start, r1), (r2, self.goal)):
+            length, t, q = csc_path(a, b, self.radius)
+            cost += length
+            # A loop, by the configured leg test (see PrerelocationPlanner._easy).
+            easy = long_path(a, b, self.radius) if self.long_path_legs else max(t, q) <= self.half_turn
+            if not easy:
+                cost += self.loop_penalty
         circles = [(x, y, self.box_radius)]
         for rx, ry, c, s_ in ((r1[0], r1[1], c1, s1), (r2[0], r2[1], c2, s2)):
             circles.extend((rx + o * c, ry + o * s_, self.body_radius) for o in self.body_offsets)

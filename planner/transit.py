@@ -78,7 +78,8 @@ class TransitConfig:
             finishing with a forward run into the goal, m.
         approach_turns: Whether that run may also be a left or right arc at ``r_free`` (else straight only).
         max_expansions: Expansion budget of one query.
-        time_limit_s: Wall-time budget of one query, s.
+        time_limit_s: Wall-time budget of one query, s: a safety net far above what the expansion budget takes, so
+            that the expansion budget binds and results do not depend on the machine's load.
         clearance: Gap kept from boxes and walls away from the start and the goal, m.
         contact_zone: Rear-axle distance from the start or the goal within which only penetration counts, m.
         penetration_tol: Overlap depth below which footprints touch rather than collide, m.
@@ -110,7 +111,7 @@ class TransitConfig:
     approach_lengths: tuple[float, ...] = (0.1, 0.3, 0.6)
     approach_turns: bool = True
     max_expansions: int = 1500
-    time_limit_s: float = 5.0
+    time_limit_s: float = 30.0
     clearance: float = 0.01
     contact_zone: float = 0.2
     penetration_tol: float = 1e-6

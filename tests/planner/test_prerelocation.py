@@ -5,7 +5,7 @@ import pytest
 from helpers import data_scenario
 
 from planner.collision import CollisionConfig, Obstacles, push_attachments, sample_flat, sweep
-from planner.dubins import is_long_path
+from planner.dubins import is_long_path, shortest
 from planner.prerelocation import PrerelocationConfig, PrerelocationPlanner, _Objective
 from planner.pushing import PushChecker, batch_of
 from planner.transit import TransitConfig
@@ -34,7 +34,7 @@ def _independent_free(problem, state, pushes, box):
 
 
 @pytest.mark.parametrize("mode", ["straight", "seeded"])
-def test_prerelocations_are_verified_long_path_pushes(mode):
+def test_prerelocations_are_verified_easy_pushes(mode):
     sc = data_scenario("prerelocation")
     problem, planner = _planner(sc, mode)
     state = problem.initial_state()
@@ -43,7 +43,11 @@ def test_prerelocations_are_verified_long_path_pushes(mode):
     for pre in found:
         assert _independent_free(problem, state, [pre.first, pre.final], 0).all()
         for push in (pre.first, pre.final):
-            assert bool(is_long_path(push.robot_start, push.robot_end, problem.spec.r_push))
+            # The default leg test: the shortest word is CSC with both arcs under a half turn (no loop).
+            best = shortest(push.robot_start, push.robot_end, problem.spec.r_push)
+            assert int(best.words) < 4
+            assert max(best.params[0], best.params[2]) <= math.pi * problem.spec.r_push + 1e-9
+            assert push.length == pytest.approx(float(best.lengths))
         assert pre.cost == pytest.approx(pre.first.length + pre.final.length)
         assert np.allclose(pre.first.box_start, state.poses[0])
         assert np.allclose(pre.final.box_start[:2], pre.first.box_end[:2])
@@ -96,6 +100,17 @@ def test_objective_equals_leg_lengths_on_valid_grid_points():
         assert value >= opts.cost[i] - 1e-9
         exact += abs(value - opts.cost[i]) < 1e-9
     assert exact >= 80
+
+
+def test_long_path_leg_test_is_stricter():
+    sc = data_scenario("prerelocation")
+    problem, strict = _planner(sc, "seeded", leg_test="long_path")
+    state = problem.initial_state()
+    for pre in strict.find(state, 0):
+        for push in (pre.first, pre.final):
+            assert bool(is_long_path(push.robot_start, push.robot_end, problem.spec.r_push))
+    _, loose = _planner(sc, "seeded")
+    assert len(loose._seeded_options(state, 0).z) >= len(strict._seeded_options(state, 0).z)
 
 
 def test_mode_none_finds_nothing_and_bad_config_is_named():
