@@ -28,6 +28,8 @@ from relopush_env.geometry import BoolArray, Bounds, FloatArray, Rect, compose, 
 from relopush_env.robot import RobotSpec
 
 HALF_PI = 0.5 * math.pi
+#: Sample spacing of the library's first, cheap collision pass, metres.
+COARSE_STEP = 0.05
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,7 @@ class RegraspConfig:
     n_compact: int = 128
     clearance: float = 0.01
     contact_zone: float = 0.2
-    sample_step: float = 0.05
+    sample_step: float = 0.02
 
     def __post_init__(self) -> None:
         if not self.radii or min(self.radii) <= 0.0:
@@ -121,15 +123,22 @@ def build_library(
         batch = reeds_shepp_batch(np.concatenate([np.broadcast_to(start, (n, 3)), w]),
                                   np.concatenate([w, np.broadcast_to(goal, (n, 3))]), r)  # fmt: skip
         totals = batch.lengths[:n] + batch.lengths[n:]
-        rows, starts = sample_batch(batch, np.concatenate([np.arange(n), np.arange(n) + n]), config.sample_step)
+        both = np.concatenate([np.arange(n), np.arange(n) + n])
+        # A coarse pass (the contract's 5 cm) rejects most pairs cheaply; the survivors are sampled finely and
+        # checked again, since a turning body sweeps its corners between samples.
+        rows, starts = sample_batch(batch, both, max(config.sample_step, COARSE_STEP))
         clear = _clear_of_box(rows, starts, spec, box, start, goal, config)
+        coarse_ok = np.flatnonzero(clear[:n] & clear[n:])
+        rows, starts = sample_batch(batch, np.concatenate([coarse_ok, coarse_ok + n]), config.sample_step)
+        clear = _clear_of_box(rows, starts, spec, box, start, goal, config)
+        c = len(coarse_ok)
         kept: list[tuple[float, float, FloatArray]] = []
-        for i in np.argsort(totals, kind="stable"):
-            if not (clear[i] and clear[i + n]):
+        for j in np.argsort(totals[coarse_ok], kind="stable"):
+            if not (clear[j] and clear[j + c]):
                 continue
-            path = np.concatenate([rows[starts[i] : starts[i + 1]], rows[starts[i + n] + 1 : starts[i + n + 1]]])
+            path = np.concatenate([rows[starts[j] : starts[j + 1]], rows[starts[j + c] + 1 : starts[j + c + 1]]])
             reach = float(np.hypot(path[:, 0], path[:, 1]).max())
-            kept.append((float(totals[i]), reach, path))
+            kept.append((float(totals[coarse_ok[j]]), reach, path))
         shortest = kept[: config.n_shortest]
         compact = sorted(kept, key=lambda t: (t[1], t[0]))[: config.n_compact]
         chosen: list[tuple[float, float, FloatArray]] = []

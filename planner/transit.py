@@ -67,7 +67,9 @@ class TransitConfig:
         short_primitive_length: Arc length of a second, shorter set of primitives for tight manoeuvres, m (0: none).
         steering_samples: Number of curvatures per direction, evenly spaced in ``[-1/r_free, 1/r_free]``
             (odd, so that straight motion is one of them).
-        sample_step: Largest arc length between collision-checked (and returned) path samples, m (<= 0.05).
+        sample_step: Largest arc length between collision-checked (and returned) path samples, m (<= 0.05, the
+            Plan contract). Finer than the contract: near a contact pose only penetration counts, and a turning
+            body sweeps its corners between samples (at 5 cm, up to about 9 mm into the box it touches).
         reverse_penalty: Cost per metre of reverse driving, relative to forward (>= 1).
         switch_penalty: Cost of each change between forward and reverse, m (>= 0).
         heuristic_weight: Factor on the heuristic in the search order (1: plain A*; larger: greedier, far fewer
@@ -102,7 +104,7 @@ class TransitConfig:
     primitive_length: float = 0.3
     short_primitive_length: float = 0.12
     steering_samples: int = 3
-    sample_step: float = 0.05
+    sample_step: float = 0.02
     reverse_penalty: float = 1.5
     switch_penalty: float = 0.5
     heuristic_weight: float = 3.0
