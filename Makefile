@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PIP_FLAGS ?= -q
 
-.PHONY: run test test-all bench lint format clean
+.PHONY: run test test-all bench bench-planners lint format clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,9 +25,19 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -m ''
 
-## bench: the speed benchmarks recorded in BENCHMARKS.md
+## bench: the micro-benchmarks recorded in BENCHMARKS.md (a few minutes; the planner and execution
+## benchmarks are longer: see `make bench-planners` and BENCHMARKS.md)
 bench: $(STAMP)
 	$(BIN)/relopush microbench dubins --pairs 100000
+	$(BIN)/relopush microbench transit --instances 20 --queries-per-instance 10
+	$(BIN)/relopush microbench env --boxes 1,8,13 --steps 2000
+
+## bench-planners: ReloPush-BOSS on every published BOSS instance, and all five planners on the first 20 of every
+## family (hours on 2 cores; resumable: rerun to continue)
+bench-planners: $(STAMP)
+	$(BIN)/relopush bench --suite boss-8 boss-10 boss-12 boss-13 --planners boss --jobs 2 --out out/bench-boss
+	$(BIN)/relopush bench --suite boss-8 boss-10 boss-12 boss-13 icra-2 icra-3 icra-4 icra-5 icra-6 icra-8 \
+		--limit 20 --planners boss,relopush,relopush-b,relopush-bo,mp-only --jobs 2 --out out/bench-five
 
 ## lint: ruff and mypy
 lint: $(STAMP)

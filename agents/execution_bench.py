@@ -11,8 +11,6 @@ replanning was needed, contact losses and nudged boxes. With replanning disabled
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import statistics
 from collections.abc import Callable, Iterable, Sequence
@@ -25,6 +23,7 @@ from planner.plan import load_plan
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text
 from relopush_env.scenario import load_scenario
+from relopush_env.tables import Row, instance_order, read_table, write_table
 
 #: Columns of execution.csv.
 EXECUTION_COLUMNS = (
@@ -47,8 +46,6 @@ EXECUTION_COLUMNS = (
     "sim_time_s",
     "wall_time_s",
 )
-
-Row = dict[str, str]
 
 
 def execution_files(out_dir: str | Path, replan: bool) -> tuple[Path, Path]:
@@ -94,28 +91,12 @@ def read_execution(path: Path) -> list[Row]:
     Raises:
         RelopushError: The file exists with another header.
     """
-    if not path.is_file():
-        return []
-    with path.open(newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        if tuple(reader.fieldnames or ()) != EXECUTION_COLUMNS:
-            raise RelopushError(f"{path}: not an execution file of this version (header {reader.fieldnames})")
-        return list(reader)
-
-
-def _order(r: Row) -> tuple[str, int, str]:
-    fam, _, idx = r["instance"].partition("#")
-    return fam, int(idx) if idx.isdigit() else -1, r["planner"]
+    return read_table(path, EXECUTION_COLUMNS, "execution")
 
 
 def write_execution(path: Path, rows: Iterable[Row]) -> None:
     """Write an execution CSV atomically, rows sorted by (family, instance index, planner)."""
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=EXECUTION_COLUMNS, lineterminator="\n")
-    w.writeheader()
-    for r in sorted(rows, key=_order):
-        w.writerow({k: r.get(k, "") for k in EXECUTION_COLUMNS})
-    atomic_write_text(path, buf.getvalue())
+    write_table(path, rows, EXECUTION_COLUMNS)
 
 
 @dataclass(frozen=True)
@@ -173,14 +154,18 @@ def run_execution_bench(
     if limit is not None:
         kept: list[Row] = []
         per_family: dict[str, int] = {}
-        for r in sorted(planned, key=_order):
+        for r in sorted(planned, key=instance_order):
             fam = family_of(r["instance"])
             if per_family.get(fam, 0) < limit:
                 kept.append(r)
                 per_family[fam] = per_family.get(fam, 0) + 1
         planned = kept
     rows = {(r["instance"], r["planner"]): r for r in read_execution(csv_path)}
-    todo = [r for r in sorted(planned, key=_order) if r["success"] == "1" and (r["instance"], r["planner"]) not in rows]
+    todo = [
+        r
+        for r in sorted(planned, key=instance_order)
+        if r["success"] == "1" and (r["instance"], r["planner"]) not in rows
+    ]
     n_ok = sum(1 for r in planned if r["success"] == "1")
     for i, r in enumerate(todo):
         instance, planner = r["instance"], r["planner"]
@@ -195,7 +180,7 @@ def run_execution_bench(
         write_execution(csv_path, rows.values())
         if progress is not None:
             progress(i + 1, len(todo), instance)
-    all_rows = tuple(sorted(rows.values(), key=_order))
+    all_rows = tuple(sorted(rows.values(), key=instance_order))
     atomic_write_text(md_path, execution_markdown(all_rows, planned, cfg))
     return ExecutionBenchOutcome(all_rows, len(todo), n_ok - len(todo), len(planned) - n_ok, csv_path, md_path)
 
@@ -296,7 +281,7 @@ def execution_markdown(rows: Sequence[Row], planned: Sequence[Row], config: Expe
         " mean wall [s] |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    families = list(dict.fromkeys(family_of(r["instance"]) for r in sorted(planned, key=_order)))
+    families = list(dict.fromkeys(family_of(r["instance"]) for r in sorted(planned, key=instance_order)))
     for fam in [*families, None]:
         s = execution_stats(rows, planned, fam)
         rate = s.n_success / s.n_executed if s.n_executed else math.nan

@@ -13,7 +13,6 @@ mean planning time, mean lengths over successes) beside the authors' reference f
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
 import statistics
@@ -26,9 +25,9 @@ from pathlib import Path
 from planner.baselines import plan, resolve_planner
 from planner.plan import Plan, save_plan
 from planner.validate import validate_plan
-from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
+from relopush_env.tables import Row, instance_order, read_table, write_table
 
 #: Columns of results.csv: DESIGN section 3, then the validator's verdict.
 RESULT_COLUMNS = (
@@ -46,8 +45,6 @@ RESULT_COLUMNS = (
     "n_expanded",
     "valid",
 )
-
-Row = dict[str, str]
 
 
 @dataclass(frozen=True)
@@ -119,31 +116,12 @@ def read_results(path: Path) -> list[Row]:
     Raises:
         RelopushError: The file exists but its header is not the results header.
     """
-    if not path.is_file():
-        return []
-    with path.open(newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        if tuple(reader.fieldnames or ()) != RESULT_COLUMNS:
-            raise RelopushError(
-                f"{path}: not a results file of this version (header {reader.fieldnames}); use another --out"
-            )
-        return list(reader)
+    return read_table(path, RESULT_COLUMNS, "results")
 
 
 def write_results(path: Path, rows: Iterable[Row]) -> None:
     """Write results.csv atomically, rows sorted by (family, instance index, planner)."""
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=RESULT_COLUMNS, lineterminator="\n")
-    w.writeheader()
-    for r in sorted(rows, key=_row_order):
-        w.writerow({k: r.get(k, "") for k in RESULT_COLUMNS})
-    atomic_write_text(path, buf.getvalue())
-
-
-def _row_order(r: Row) -> tuple[str, int, str]:
-    name = r["instance"]
-    fam, _, idx = name.partition("#")
-    return fam, int(idx) if idx.isdigit() else -1, r["planner"]
+    write_table(path, rows, RESULT_COLUMNS)
 
 
 def expand_suites(suites: Sequence[str], limit: int | None) -> list[Scenario]:
@@ -234,7 +212,7 @@ def run_bench(
             futures: list[Future[Row]] = [pool.submit(run_job, job) for job in todo]
             for fut in as_completed(futures):
                 done(fut.result())
-    all_rows = tuple(sorted(rows.values(), key=_row_order))
+    all_rows = tuple(sorted(rows.values(), key=instance_order))
     write_summary(out, all_rows)
     return BenchOutcome(all_rows, len(todo), skipped, out)
 

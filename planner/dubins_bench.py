@@ -10,8 +10,6 @@ of machine load hits them alike. Nothing global is set: numpy elementwise code r
 
 from __future__ import annotations
 
-import os
-import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from planner.dubins import shortest, shortest_length
+from relopush_env import tables
 from relopush_env.errors import RelopushError
 from relopush_env.geometry import Bounds, FloatArray
 
@@ -177,12 +176,4 @@ def bench_dubins(pairs: int = 100_000, radius: float = 1.43, seed: int = 0, repe
 
 def machine_line() -> str:
     """One line naming the processor, the core count and the Python and numpy versions."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            names = [line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")]
-        if names:
-            cpu = names[0]
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+    return tables.machine_line(numpy=np.__version__)

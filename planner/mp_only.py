@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.config import PlannerConfig
 from planner.dubins import shortest_length
-from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics
+from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
 from planner.push_pose import arrival_headings, box_from_robot, contact_pose, robot_behind
 from planner.transit import TransitWorld, plan_transit
 from planner.transit_cache import TransitCache
@@ -65,9 +65,9 @@ class MPOnly:
         t0 = time.perf_counter()
         self._deadline = t0 + self.config.time_limit_s
         name = self.config.name
-        problems = self.scenario.problems()
-        if problems:
-            return failed_plan(self.scenario, name, "invalid scenario: " + "; ".join(problems), 0.0)
+        refused = refusal(self.scenario, name)
+        if refused is not None:
+            return refused
         state = self.problem.initial_state()
         steps: list[Step] = []
         while not state.done:

@@ -489,6 +489,15 @@ def failed_plan(
     return Plan(name, planner, False, reason, planning_time_s, metrics, ())
 
 
+def refusal(scenario: Scenario, planner: str) -> Plan | None:
+    """The failed plan a planner returns for a scenario that violates the model (its problems as the reason).
+
+    ``None`` for a valid scenario. Planners call it first: a plan in an invalid world could not pass the validator.
+    """
+    problems = scenario.problems()
+    return failed_plan(scenario, planner, "invalid scenario: " + "; ".join(problems), 0.0) if problems else None
+
+
 def save_plan(plan: Plan, path: str | Path) -> Path:
     """Write a plan as JSON (:meth:`Plan.to_json`), atomically. Returns the path written."""
     return atomic_write_text(path, plan.to_json())

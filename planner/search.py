@@ -24,7 +24,7 @@ import numpy as np
 
 from planner.blocking import find_relocations
 from planner.config import PlannerConfig
-from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics
+from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
 from planner.prerelocation import PrerelocationPlanner
 from planner.pt_graph import Candidate, PTGraphBuilder
 from planner.push_pose import HALF_PI, box_from_robot
@@ -100,9 +100,9 @@ class Search:
         t0 = time.perf_counter()
         self._deadline = t0 + self.config.time_limit_s
         name = self.config.name
-        problems = self.scenario.problems()
-        if problems:
-            return failed_plan(self.scenario, name, "invalid scenario: " + "; ".join(problems), 0.0)
+        refused = refusal(self.scenario, name)
+        if refused is not None:
+            return refused
         steps: list[Step] = []
         try:
             ok = self._search_with_restarts(steps)

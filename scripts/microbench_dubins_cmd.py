@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from scripts.args import positive_float, positive_int
+
 
 def register(sub: Any) -> None:
     """Add the ``dubins`` micro-benchmark to the ``microbench`` sub-parsers."""
@@ -17,35 +19,15 @@ def register(sub: Any) -> None:
         "--repeat rounds), and print pairs per second, the speed-ups and the largest relative length difference "
         "to OMPL. Needs OMPL: pip install 'relopush[test]'.",
     )
-    p.add_argument("--pairs", type=_positive_int, default=100_000, metavar="N", help="number of pairs (default 100000)")
+    p.add_argument("--pairs", type=positive_int, default=100_000, metavar="N", help="number of pairs (default 100000)")
     p.add_argument(
-        "--radius", type=_positive_float, default=1.43, metavar="M", help="turning radius in metres (default 1.43)"
+        "--radius", type=positive_float, default=1.43, metavar="M", help="turning radius in metres (default 1.43)"
     )
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the random pairs (default 0)")
     p.add_argument(
-        "--repeat", type=_positive_int, default=5, metavar="K", help="timed rounds; the best is reported (default 5)"
+        "--repeat", type=positive_int, default=5, metavar="K", help="timed rounds; the best is reported (default 5)"
     )
     p.set_defaults(handler=run_dubins)
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
-    return n
-
-
-def _positive_float(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (x > 0.0 and x != float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
-    return x
 
 
 def run_dubins(args: argparse.Namespace) -> int:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from scripts.args import positive_int
+
 
 def register(sub: Any) -> None:
     """Add the ``env`` micro-benchmark to the ``microbench`` sub-parsers."""
@@ -17,24 +19,14 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--boxes", type=_counts, default=(1, 8, 13), metavar="N,N,..",
                    help="box counts, comma-separated (default 1,8,13)")  # fmt: skip
-    p.add_argument("--steps", type=_positive_int, default=2000, metavar="N",
+    p.add_argument("--steps", type=positive_int, default=2000, metavar="N",
                    help="steps per environment copy (default 2000)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of resets and actions (default 0)")
     p.set_defaults(handler=run_env)
 
 
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
-    return n
-
-
 def _counts(text: str) -> tuple[int, ...]:
-    return tuple(_positive_int(part.strip()) for part in text.split(",") if part.strip()) or (_positive_int(text),)
+    return tuple(positive_int(part.strip()) for part in text.split(",") if part.strip()) or (positive_int(text),)
 
 
 def run_env(args: argparse.Namespace) -> int:

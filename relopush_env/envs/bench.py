@@ -7,14 +7,14 @@ wall, which ends the episode), so the figures include resets as a random policy 
 
 from __future__ import annotations
 
-import os
-import platform
 import time
 from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
 import numpy as np
+
+from relopush_env import tables
 
 
 @dataclass(frozen=True)
@@ -99,15 +99,4 @@ def machine_line() -> str:
     import gymnasium
     import pymunk
 
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            names = [line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")]
-        if names:
-            cpu = names[0]
-    except OSError:
-        pass
-    return (
-        f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, pymunk {pymunk.version},"
-        f" gymnasium {gymnasium.__version__}"
-    )
+    return tables.machine_line(pymunk=str(pymunk.version), gymnasium=gymnasium.__version__)

@@ -1,0 +1,73 @@
+"""Result tables of the benchmarks: CSV files of text rows, written atomically and read back to resume.
+
+A row is a mapping of column name to text. A table is identified by its header: reading a file whose header is
+not the expected one is an error (a results folder of another version, or another kind of table), never a
+silent mix-up. Rows about instances sort by (family, instance index, planner), so files diff cleanly.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from relopush_env.errors import RelopushError
+from relopush_env.files import atomic_write_text
+
+Row = dict[str, str]
+
+
+def instance_order(row: Row) -> tuple[str, int, str]:
+    """Sort key of a row about an instance: family, index within the family (``boss-8#12`` -> 12), planner."""
+    family, _, index = row["instance"].partition("#")
+    return family, int(index) if index.isdigit() else -1, row.get("planner", "")
+
+
+def read_table(path: Path, columns: Sequence[str], what: str) -> list[Row]:
+    """Rows of an existing table (empty if there is none).
+
+    Args:
+        path: The CSV file.
+        columns: The expected header.
+        what: What the table is, for the error message (``results``, ``execution``).
+
+    Raises:
+        RelopushError: The file exists with another header.
+    """
+    if not path.is_file():
+        return []
+    with path.open(newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        if tuple(reader.fieldnames or ()) != tuple(columns):
+            raise RelopushError(
+                f"{path}: not a {what} file of this version (header {reader.fieldnames}); use another folder"
+            )
+        return list(reader)
+
+
+def write_table(path: Path, rows: Iterable[Row], columns: Sequence[str]) -> None:
+    """Write a table atomically, rows in :func:`instance_order` (missing columns left empty)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
+    w.writeheader()
+    for r in sorted(rows, key=instance_order):
+        w.writerow({k: r.get(k, "") for k in columns})
+    atomic_write_text(path, buf.getvalue())
+
+
+def machine_line(**versions: str) -> str:
+    """One line naming the processor, the core count, Python and the given package versions."""
+    import os
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            names = [line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")]
+        if names:
+            cpu = names[0]
+    except OSError:
+        pass
+    extra = "".join(f", {name} {version}" for name, version in versions.items())
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}{extra}"
