@@ -43,6 +43,8 @@ PrerelocationMode = Literal["none", "straight", "optimized", "seeded"]
 #: Over (k, m, q): 1 where the final push starts on another face than the first (m != 0), so the robot regrasps.
 _REGRASP = (np.arange(4)[None, :, None] != 0).astype(float)
 PRERELOCATION_MODES: tuple[PrerelocationMode, ...] = ("none", "straight", "optimized", "seeded")
+#: Straight slides checked exactly per batch when the seeded mode adds straight candidates.
+STRAIGHT_CHECK = 16
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,9 @@ class PrerelocationConfig:
             a weaker condition that also admits shorter legs).
         regrasp_penalty: Added to the cost of a prerelocation whose final push starts on another face (the
             robot lets go and re-approaches) when ranking them, metres; favours continuing the push.
+        straight_candidates: In the ``seeded`` mode, also return up to this many of the cheapest ``straight``
+            prerelocations (slides along a side, unrefined). The seeded ones are cheaper but often leave the box
+            nearer the others; the straight ones are what ReloPush finds, so BOSS's candidates include them.
     """
 
     grid_step: float = 0.25
@@ -116,6 +121,7 @@ class PrerelocationConfig:
     uninformed_loop_penalty: float = 0.0
     leg_test: Literal["long_path", "csc"] = "csc"
     regrasp_penalty: float = 0.0
+    straight_candidates: int = 1
 
     def __post_init__(self) -> None:
         positive = ("grid_step", "goal_line_step", "goal_line_max", "straight_step", "straight_max", "penalty")
@@ -125,6 +131,8 @@ class PrerelocationConfig:
         for key in ("grid_headings", "n_check", "n_keep", "max_iter"):
             if getattr(self, key) < 1:
                 raise ConfigError(f"prerelocation.{key} must be >= 1, got {getattr(self, key)!r}")
+        if self.straight_candidates < 0:
+            raise ConfigError(f"prerelocation.straight_candidates must be >= 0, got {self.straight_candidates!r}")
         if self.reapproach not in ("library", "search", "both", "none"):
             raise ConfigError(
                 f"prerelocation.reapproach must be library, search, both or none, got {self.reapproach!r}"
@@ -190,7 +198,10 @@ class PrerelocationPlanner:
     # ----------------------------------------------------------------------------------------------- public
 
     def find(self, state: WorldState, box: int, thorough: bool = False) -> tuple[Prerelocation, ...]:
-        """The cheapest verified prerelocations of ``box`` in ``state`` (up to ``n_keep``, cheapest first).
+        """The cheapest verified prerelocations of ``box`` in ``state``, cheapest first.
+
+        Up to ``n_keep`` of the mode's own, and in the ``seeded`` mode up to ``straight_candidates`` straight
+        slides besides.
 
         Args:
             state: The world.
@@ -207,7 +218,13 @@ class PrerelocationPlanner:
         elif self.mode == "optimized":
             options = self._optimized_options(state, box)
         else:
-            options = self._seeded_options(state, box)
+            seeded = self._accept(state, box, self._seeded_options(state, box), thorough)
+            if not self.config.straight_candidates:
+                return seeded
+            # One candidate is wanted: check a few slides at a time (most of the cost is the exact check).
+            straight = self._accept(state, box, self._straight_options(state, box), thorough, False, STRAIGHT_CHECK)
+            extra = [pre for pre in straight if not any(_same(pre, s) for s in seeded)]
+            return tuple(sorted((*seeded, *extra[: self.config.straight_candidates]), key=lambda pre: pre.cost))
         return self._accept(state, box, options, thorough)
 
     # ----------------------------------------------------------------------------------------------- costs
@@ -236,25 +253,25 @@ class PrerelocationPlanner:
         r3 = robot_behind(np.broadcast_to(goal, z.shape), h3, off[f % 2])
         return r0, r1, r2, r3
 
-    def _easy(self, a: FloatArray, b: FloatArray, r: float) -> BoolArray:
-        """Whether pushes between robot poses are easy (no loop), by the configured ``leg_test``."""
+    def _legs(self, a: FloatArray, b: FloatArray, r: float) -> tuple[FloatArray, BoolArray]:
+        """Shortest lengths of pushes between robot poses and whether each is easy (no loop, by ``leg_test``)."""
         if self.config.leg_test == "long_path":
-            return is_long_path(a, b, r)
+            return shortest_length(a, b, r), is_long_path(a, b, r)
         best = shortest(a, b, r)
         # A CSC word whose arcs stay below a half turn: the shortest path neither loops nor doubles back.
         half = math.pi * r
-        return np.asarray((best.words < 4) & (best.params[..., 0] <= half) & (best.params[..., 2] <= half))
+        easy = (best.words < 4) & (best.params[..., 0] <= half) & (best.params[..., 2] <= half)
+        return best.lengths, np.asarray(easy)
 
     def _evaluate(
         self, state: WorldState, box: int, z: FloatArray, k: FloatArray, m: FloatArray, q: FloatArray
     ) -> tuple[FloatArray, BoolArray]:
-        """Cost ``J`` of option rows and whether both legs are long-path (CSC) cases."""
+        """Cost ``J`` of option rows and whether both legs are easy (see :meth:`_legs`)."""
         r = self.problem.spec.r_push
         r0, r1, r2, r3 = self._leg_robot_poses(state, box, z, k, m, q)
-        l1 = shortest_length(r0, r1, r)
-        l2 = shortest_length(r2, r3, r)
-        long = self._easy(r0, r1, r) & self._easy(r2, r3, r)
-        return l1 + l2, long
+        l1, easy1 = self._legs(r0, r1, r)
+        l2, easy2 = self._legs(r2, r3, r)
+        return l1 + l2, easy1 & easy2
 
     def _grid_options(self, state: WorldState, box: int, z: FloatArray, allowed_k: BoolArray | None = None) -> _Options:
         """The cheapest valid choice (k, m, q) at each intermediate pose, sorted by cost.
@@ -319,8 +336,8 @@ class PrerelocationPlanner:
         r1 = np.stack([r2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
         ok1 = allowed & np.stack([free2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
         r0b = np.broadcast_to(r0[None], r1.shape)
-        ok1 &= self._easy(r0b, r1, r)
-        j1 = np.where(ok1, shortest_length(r0b, r1, r), np.inf)
+        l1, easy1 = self._legs(r0b, r1, r)
+        j1 = np.where(ok1 & easy1, l1, np.inf)
         keep = np.isfinite(j1).any(axis=1)
         z, j1 = z[keep], j1[keep]
         Z = len(z)
@@ -332,8 +349,8 @@ class PrerelocationPlanner:
             a = np.broadcast_to(r2[pf][keep][:, :, None, :], (Z, 4, 4, 3))
             r3 = robot_behind(np.broadcast_to(goal, (4, 3)), goal[2] + kk * HALF_PI, off[pf])  # (4 q, 3)
             b = np.broadcast_to(r3[None, None], (Z, 4, 4, 3))
-            ok2 = self._easy(a, b, r) & free2[pf][keep][:, :, None]
-            j2[pf] = np.where(ok2, shortest_length(a, b, r), np.inf)
+            l2, easy2 = self._legs(a, b, r)
+            j2[pf] = np.where(easy2 & free2[pf][keep][:, :, None], l2, np.inf)
         # Total over (k, m, q): (Z, 4, 4, 4).
         total = np.full((Z, 4, 4, 4), np.inf)
         for k in range(4):
@@ -486,46 +503,58 @@ class PrerelocationPlanner:
         blockers = [tuple(int(j) for j in np.flatnonzero(hits[i])) for i in range(n)]
         return np.asarray(ok), blockers
 
-    def _accept(self, state: WorldState, box: int, options: _Options, thorough: bool) -> tuple[Prerelocation, ...]:
-        cfg = self.config
-        verified = _Options(*(np.zeros((0, 3)) if i == 0 else np.zeros(0) for i in range(5)))
-        for lo in range(0, len(options.z), cfg.n_check):
-            sl = slice(lo, lo + cfg.n_check)
-            part = _Options(options.z[sl], options.k[sl], options.m[sl], options.q[sl], options.cost[sl])
-            ok, _ = self._verified(state, box, part)
-            if ok.any():
-                verified = _Options(part.z[ok], part.k[ok], part.m[ok], part.q[ok], part.cost[ok])
-                break
-        if not len(verified.z):
-            return ()
-        if self.mode == "seeded" and cfg.n_refine > 0:
-            verified = self._refined(state, box, verified)
-        return self._with_reapproach(state, box, verified, thorough)
+    def _accept(
+        self, state: WorldState, box: int, options: _Options, thorough: bool, refine: bool = True, chunk: int = 0
+    ) -> tuple[Prerelocation, ...]:
+        """The first verified candidates, in cost order, that also have a re-approach.
 
-    def _refined(self, state: WorldState, box: int, opts: _Options) -> _Options:
-        """Refine the best verified candidates locally; keep a refined point only if it verifies and is cheaper."""
-        rows = [(opts.z[i], opts.k[i], opts.m[i], opts.q[i], opts.cost[i]) for i in range(len(opts.z))]
+        Options are verified ``chunk`` (default ``n_check``) at a time and refined if ``refine``. A batch whose
+        verified rows all lack a re-approach gives way to the next batch, so a box is not written off while
+        cheap but cramped candidates hide feasible ones further down the list.
+        """
+        cfg = self.config
+        step = chunk or cfg.n_check
+        for lo in range(0, len(options.z), step):
+            sl = slice(lo, lo + step)
+            part = _Options(options.z[sl], options.k[sl], options.m[sl], options.q[sl], options.cost[sl])
+            ok, blockers = self._verified(state, box, part)
+            if not ok.any():
+                continue
+            verified = _Options(part.z[ok], part.k[ok], part.m[ok], part.q[ok], part.cost[ok])
+            kept = [blockers[i] for i in np.flatnonzero(ok)]
+            if refine and self.mode == "seeded" and cfg.n_refine > 0:
+                verified, kept = self._refined(state, box, verified, kept)
+            found = self._with_reapproach(state, box, verified, kept, thorough)
+            if found:
+                return found
+        return ()
+
+    def _refined(
+        self, state: WorldState, box: int, opts: _Options, blockers: list[tuple[int, ...]]
+    ) -> tuple[_Options, list[tuple[int, ...]]]:
+        """Refine the best verified candidates locally; keep a refined point only if it verifies and is cheaper.
+
+        Returns the candidates, cheapest first, with the boxes in the way of each one's final push.
+        """
+        rows = [(opts.z[i], opts.k[i], opts.m[i], opts.q[i], opts.cost[i], blockers[i]) for i in range(len(opts.z))]
         for i in range(min(self.config.n_refine, len(rows))):
-            z, k, m, q, cost = rows[i]
+            z, k, m, q, cost, _ = rows[i]
             zr, _ = self._refine(state, box, z, float(k), float(m), float(q))
             cand = _Options(zr[None], np.array([k]), np.array([m]), np.array([q]), np.zeros(1))
             c, long = self._evaluate(state, box, cand.z, cand.k, cand.m, cand.q)
-            if bool(long[0]) and float(c[0]) < cost - 1e-9 and bool(self._verified(state, box, cand)[0][0]):
-                rows.append((zr, k, m, q, float(c[0])))
+            if not (bool(long[0]) and float(c[0]) < cost - 1e-9):
+                continue
+            ok, found = self._verified(state, box, cand)
+            if bool(ok[0]):
+                rows.append((zr, k, m, q, float(c[0]), found[0]))
         rows.sort(key=lambda r: float(r[4]))
-        return _Options(
-            np.array([r[0] for r in rows]),
-            np.array([r[1] for r in rows]),
-            np.array([r[2] for r in rows]),
-            np.array([r[3] for r in rows]),
-            np.array([r[4] for r in rows]),
-        )
+        refined = _Options(*(np.array([r[c] for r in rows]) for c in range(5)))
+        return refined, [r[5] for r in rows]
 
     def _with_reapproach(
-        self, state: WorldState, box: int, opts: _Options, thorough: bool
+        self, state: WorldState, box: int, opts: _Options, blockers: list[tuple[int, ...]], thorough: bool
     ) -> tuple[Prerelocation, ...]:
         first, final = self._pushes(state, box, opts)
-        _, blockers = self._verified(state, box, opts)
         out: list[Prerelocation] = []
         cfg = self.config
         mode = cfg.reapproach
@@ -662,7 +691,7 @@ class _Objective:
         for a, b in ((self.start, r1), (r2, self.goal)):
             length, t, q = csc_path(a, b, self.radius)
             cost += length
-            # A loop, by the configured leg test (see PrerelocationPlanner._easy).
+            # A loop, by the configured leg test (see PrerelocationPlanner._legs).
             easy = long_path(a, b, self.radius) if self.long_path_legs else max(t, q) <= self.half_turn
             if not easy:
                 cost += self.loop_penalty
@@ -675,5 +704,15 @@ class _Objective:
             over += max(0.0, x_min + r - cx) + max(0.0, cx + r - x_max) + max(0.0, y_min + r - cy)
             over += max(0.0, cy + r - y_max)
             for ox, oy, orad in self.obstacles:
-                over += max(0.0, r + orad + self.clearance - math.hypot(cx - ox, cy - oy))
+                reach = r + orad + self.clearance
+                dx, dy = cx - ox, cy - oy
+                # Outside the reach box the term is zero: skip the square root (the sum is unchanged).
+                if -reach < dx < reach and -reach < dy < reach:
+                    over += max(0.0, reach - math.hypot(dx, dy))
         return cost + self.penalty * over
+
+
+def _same(a: Prerelocation, b: Prerelocation) -> bool:
+    """Whether two prerelocations put the box at the same intermediate pose (1 mm, 1 mrad) on the same side."""
+    d = np.asarray(a.first.box_end) - np.asarray(b.first.box_end)
+    return a.first.side == b.first.side and a.final.side == b.final.side and bool(np.abs(d).max() <= 1e-3)

@@ -30,6 +30,10 @@ from relopush_env.robot import RobotSpec
 HALF_PI = 0.5 * math.pi
 #: Sample spacing of the library's first, cheap collision pass, metres.
 COARSE_STEP = 0.05
+#: A query checks every this many samples of all manoeuvres first, then the survivors in full.
+QUERY_STRIDE = 4
+#: Survivors checked in full per batch (the first free one ends the query).
+QUERY_CHUNK = 16
 
 
 @dataclass(frozen=True)
@@ -218,16 +222,20 @@ def find_regrasp(
     """
     paths = library.paths[m % 4]
     K, M = paths.shape[:2]
-    chunk = 64
-    for lo in range(0, K, chunk):
-        part = paths[lo : lo + chunk]
-        k = len(part)
-        world = compose(frame, part[..., :3].reshape(-1, 3))
+    # Every QUERY_STRIDE-th row first (a subset of the samples: a hit there is a hit of the path), then every
+    # row of the survivors in order, a few at a time: the answer is the first wholly free manoeuvre either way.
+    coarse = paths[:, ::QUERY_STRIDE, :3]
+    rows = compose(frame, coarse.reshape(-1, 3))
+    free = footprints_free(rows, spec.footprint, obstacles, bounds, clearance, wall_clearance=clearance)
+    survivors = np.flatnonzero(free.reshape(K, -1).all(axis=1))
+    for lo in range(0, len(survivors), QUERY_CHUNK):
+        idx = survivors[lo : lo + QUERY_CHUNK]
+        world = compose(frame, paths[idx, :, :3].reshape(-1, 3))
         # Padding repeats each path's last row, so checking whole rows checks every real sample (and no more).
         free = footprints_free(world, spec.footprint, obstacles, bounds, clearance, wall_clearance=clearance)
-        ok = free.reshape(k, M).all(axis=1)
+        ok = free.reshape(len(idx), M).all(axis=1)
         if ok.any():
             j = int(np.flatnonzero(ok)[0])
-            n = int(library.counts[m % 4][lo + j])
-            return np.column_stack([world.reshape(k, M, 3)[j, :n], part[j, :n, 3]])
+            n = int(library.counts[m % 4][idx[j]])
+            return np.column_stack([world.reshape(len(idx), M, 3)[j, :n], paths[idx[j], :n, 3]])
     return None

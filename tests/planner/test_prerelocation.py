@@ -143,3 +143,21 @@ def test_goal_occupied_scenario_is_solved_and_valid():
     result = plan(sc, "boss", time_limit_s=60)
     assert result.success, result.reason
     assert_valid(sc, result)
+
+
+def test_seeded_mode_also_offers_a_straight_slide():
+    sc = data_scenario("prerelocation")
+    problem, planner = _planner(sc, "seeded")
+    _, pure = _planner(sc, "seeded", straight_candidates=0)
+    state = problem.initial_state()
+    found, own = planner.find(state, 0), pure.find(state, 0)
+
+    def straight(pre):
+        t, _, q = pre.first.params
+        return abs(t) < 1e-9 and abs(q) < 1e-9
+
+    assert [p.cost for p in found] == sorted(p.cost for p in found)
+    assert len(found) == len(own) + 1
+    assert sum(straight(p) for p in found) == sum(straight(p) for p in own) + 1
+    with pytest.raises(ConfigError, match="straight_candidates"):
+        PrerelocationConfig(straight_candidates=-1)

@@ -82,3 +82,31 @@ def test_library_is_built_once():
     assert all(len(small.paths[m]) == 2 for m in (1, 2, 3))
     with pytest.raises(ConfigError, match="radii"):
         RegraspConfig(radii=())
+
+
+def test_find_regrasp_is_the_first_wholly_free_manoeuvre(library):
+    """The coarse-then-fine query equals checking every sample of every manoeuvre in library order."""
+    rng = np.random.default_rng(3)
+    for _ in range(6):
+        frame = np.array([rng.uniform(1.0, 3.0), rng.uniform(1.0, 4.2), rng.uniform(-math.pi, math.pi)])
+        poses = np.column_stack([frame[:2] + rng.uniform(-1.2, 1.2, (6, 2)), rng.uniform(-math.pi, math.pi, 6)])
+        far = np.hypot(*(poses[:, :2] - frame[:2]).T) > 0.3
+        obstacles = Obstacles.from_poses(poses[far], [0.15, 0.15])
+        m = int(rng.integers(1, 4))
+        expected = None
+        for path, n in zip(library.paths[m], library.counts[m], strict=True):
+            world = compose(frame, path[:n, :3])
+            depth = outside_depth(SPEC.footprint.corners(world), BOUNDS)
+            if len(obstacles):
+                depth = np.maximum(
+                    depth, overlap_depth(SPEC.footprint.corners(world)[:, None], obstacles.corners).max(1)
+                )
+            if np.all(depth <= -0.01 + 1e-12):
+                expected = world
+                break
+        found = find_regrasp(library, frame, m, obstacles, BOUNDS, SPEC, 0.01)
+        if expected is None:
+            assert found is None
+        else:
+            assert found is not None
+            assert np.allclose(found[:, :3], expected)
