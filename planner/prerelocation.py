@@ -263,6 +263,16 @@ class PrerelocationPlanner:
         easy = (best.words < 4) & (best.params[..., 0] <= half) & (best.params[..., 2] <= half)
         return best.lengths, np.asarray(easy)
 
+    def _masked_legs(self, a: FloatArray, b: FloatArray, mask: BoolArray, r: float) -> FloatArray:
+        """Lengths of the easy pushes between robot poses where ``mask`` holds, ``inf`` elsewhere.
+
+        Only the masked pairs are solved (the footprint filters before it usually drop most of them).
+        """
+        out = np.full(mask.shape, np.inf)
+        lengths, easy = self._legs(a[mask], b[mask], r)
+        out[mask] = np.where(easy, lengths, np.inf)
+        return out
+
     def _evaluate(
         self, state: WorldState, box: int, z: FloatArray, k: FloatArray, m: FloatArray, q: FloatArray
     ) -> tuple[FloatArray, BoolArray]:
@@ -326,18 +336,18 @@ class PrerelocationPlanner:
             # Reaching a pre-push pose on another face ends with a nearly straight run in: the robot must fit
             # behind that pose (backed off along its heading); in a pocket the manoeuvre is (nearly) infeasible.
             for pf in parities:
-                back = r2[pf].copy()
-                back[..., 0] -= (room - self.problem.spec.prepush_gap) * np.cos(back[..., 2])
-                back[..., 1] -= (room - self.problem.spec.prepush_gap) * np.sin(back[..., 2])
-                fits = footprints_free(back.reshape(-1, 3), body, obstacles, p.bounds, cfg.robot_clearance)
-                free2[pf][:, 1:] &= fits.reshape(-1, 4)[:, 1:]
+                todo = free2[pf][:, 1:]
+                back = r2[pf][:, 1:][todo]
+                back[:, 0] -= (room - self.problem.spec.prepush_gap) * np.cos(back[:, 2])
+                back[:, 1] -= (room - self.problem.spec.prepush_gap) * np.sin(back[:, 2])
+                todo[todo] = footprints_free(back, body, obstacles, p.bounds, cfg.robot_clearance)
+                free2[pf][:, 1:] = todo
         # First leg: (Z, 4 k).
         r0 = robot_behind(np.broadcast_to(start, (4, 3)), start[2] + kk * HALF_PI, off[kk % 2])
         r1 = np.stack([r2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
         ok1 = allowed & np.stack([free2[(k % 2) % len(parities)][:, 0] for k in range(4)], axis=1)
         r0b = np.broadcast_to(r0[None], r1.shape)
-        l1, easy1 = self._legs(r0b, r1, r)
-        j1 = np.where(ok1 & easy1, l1, np.inf)
+        j1 = self._masked_legs(r0b, r1, ok1, r)
         keep = np.isfinite(j1).any(axis=1)
         z, j1 = z[keep], j1[keep]
         Z = len(z)
@@ -349,8 +359,7 @@ class PrerelocationPlanner:
             a = np.broadcast_to(r2[pf][keep][:, :, None, :], (Z, 4, 4, 3))
             r3 = robot_behind(np.broadcast_to(goal, (4, 3)), goal[2] + kk * HALF_PI, off[pf])  # (4 q, 3)
             b = np.broadcast_to(r3[None, None], (Z, 4, 4, 3))
-            l2, easy2 = self._legs(a, b, r)
-            j2[pf] = np.where(easy2 & free2[pf][keep][:, :, None], l2, np.inf)
+            j2[pf] = self._masked_legs(a, b, np.broadcast_to(free2[pf][keep][:, :, None], (Z, 4, 4)), r)
         # Total over (k, m, q): (Z, 4, 4, 4).
         total = np.full((Z, 4, 4, 4), np.inf)
         for k in range(4):

@@ -486,8 +486,11 @@ def save_bench_picture(bars: list[BenchBar], path: str | Path) -> Path:
         ax.set_title(title, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylim(0.0, 1.05)
-    if any(b[3] > 0 for b in bars):
+    times = [b[3] for b in bars if b[3] > 0]
+    if times:
+        # Bars on a log axis grow from its bottom: put it a decade below the fastest so heights compare.
         axes[1].set_yscale("log")
+        axes[1].set_ylim(10.0 ** math.floor(math.log10(min(times)) - 1.0), 2.0 * max(times))
     axes[0].legend(fontsize=7, ncol=min(5, len(planners)), loc="lower left")
     axes[-1].set_xticks(x, families)
     fig.tight_layout()

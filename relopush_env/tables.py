@@ -18,10 +18,12 @@ from relopush_env.files import atomic_write_text
 Row = dict[str, str]
 
 
-def instance_order(row: Row) -> tuple[str, int, str]:
-    """Sort key of a row about an instance: family, index within the family (``boss-8#12`` -> 12), planner."""
+def instance_order(row: Row) -> tuple[str, int, str, int, str]:
+    """Sort key of a row about an instance: family (``boss-8`` before ``boss-10``), index within it, planner."""
     family, _, index = row["instance"].partition("#")
-    return family, int(index) if index.isdigit() else -1, row.get("planner", "")
+    stem = family.rstrip("0123456789")
+    number = family[len(stem) :]
+    return stem, int(number) if number else -1, family, int(index) if index.isdigit() else -1, row.get("planner", "")
 
 
 def read_table(path: Path, columns: Sequence[str], what: str) -> list[Row]:
