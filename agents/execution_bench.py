@@ -21,7 +21,7 @@ from agents.expert import ExecutionReport, ExpertConfig, execute_plan, load_expe
 from planner.bench import expand_suites, family_of, plan_file_name, read_results
 from planner.plan import load_plan
 from relopush_env.errors import RelopushError
-from relopush_env.files import atomic_write_text
+from relopush_env.files import atomic_write_text, exclusive
 from relopush_env.scenario import load_scenario
 from relopush_env.tables import Row, instance_order, read_table, write_table
 
@@ -150,39 +150,40 @@ def run_execution_bench(
         raise RelopushError(f"{out}: no results.csv (run 'relopush bench --out {out}' first)")
     cfg = config if config is not None else load_expert_config()
     csv_path, md_path = execution_files(out, cfg.replan)
-    planned = read_results(results)
-    if limit is not None:
-        kept: list[Row] = []
-        per_family: dict[str, int] = {}
-        for r in sorted(planned, key=instance_order):
-            fam = family_of(r["instance"])
-            if per_family.get(fam, 0) < limit:
-                kept.append(r)
-                per_family[fam] = per_family.get(fam, 0) + 1
-        planned = kept
-    rows = {(r["instance"], r["planner"]): r for r in read_execution(csv_path)}
-    todo = [
-        r
-        for r in sorted(planned, key=instance_order)
-        if r["success"] == "1" and (r["instance"], r["planner"]) not in rows
-    ]
-    n_ok = sum(1 for r in planned if r["success"] == "1")
-    for i, r in enumerate(todo):
-        instance, planner = r["instance"], r["planner"]
-        try:
-            plan_ = load_plan(out / "plans" / plan_file_name(instance, planner))
-            scenario = known[instance] if instance in known else load_scenario(instance)
-            report = execute_plan(scenario, plan_, cfg, seed=seed)
-            row = row_of(instance, planner, report)
-        except Exception as exc:
-            row = _failure_row(instance, planner, f"error: {type(exc).__name__}: {exc}")
-        rows[(instance, planner)] = row
-        write_execution(csv_path, rows.values())
-        if progress is not None:
-            progress(i + 1, len(todo), instance)
-    all_rows = tuple(sorted(rows.values(), key=instance_order))
-    atomic_write_text(md_path, execution_markdown(all_rows, planned, cfg))
-    return ExecutionBenchOutcome(all_rows, len(todo), n_ok - len(todo), len(planned) - n_ok, csv_path, md_path)
+    with exclusive(csv_path):
+        planned = read_results(results)
+        if limit is not None:
+            kept: list[Row] = []
+            per_family: dict[str, int] = {}
+            for r in sorted(planned, key=instance_order):
+                fam = family_of(r["instance"])
+                if per_family.get(fam, 0) < limit:
+                    kept.append(r)
+                    per_family[fam] = per_family.get(fam, 0) + 1
+            planned = kept
+        rows = {(r["instance"], r["planner"]): r for r in read_execution(csv_path)}
+        todo = [
+            r
+            for r in sorted(planned, key=instance_order)
+            if r["success"] == "1" and (r["instance"], r["planner"]) not in rows
+        ]
+        n_ok = sum(1 for r in planned if r["success"] == "1")
+        for i, r in enumerate(todo):
+            instance, planner = r["instance"], r["planner"]
+            try:
+                plan_ = load_plan(out / "plans" / plan_file_name(instance, planner))
+                scenario = known[instance] if instance in known else load_scenario(instance)
+                report = execute_plan(scenario, plan_, cfg, seed=seed)
+                row = row_of(instance, planner, report)
+            except Exception as exc:
+                row = _failure_row(instance, planner, f"error: {type(exc).__name__}: {exc}")
+            rows[(instance, planner)] = row
+            write_execution(csv_path, rows.values())
+            if progress is not None:
+                progress(i + 1, len(todo), instance)
+        all_rows = tuple(sorted(rows.values(), key=instance_order))
+        atomic_write_text(md_path, execution_markdown(all_rows, planned, cfg))
+        return ExecutionBenchOutcome(all_rows, len(todo), n_ok - len(todo), len(planned) - n_ok, csv_path, md_path)
 
 
 @dataclass(frozen=True)

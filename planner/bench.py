@@ -25,7 +25,7 @@ from pathlib import Path
 from planner.baselines import plan, resolve_planner
 from planner.plan import Plan, save_plan
 from planner.validate import validate_plan
-from relopush_env.files import atomic_write_text
+from relopush_env.files import atomic_write_text, exclusive
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
 from relopush_env.tables import Row, instance_order, read_table, write_table
 
@@ -180,41 +180,42 @@ def run_bench(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = out / "results.csv"
-    names = [resolve_planner(p, time_limit_s).name for p in planners]
-    scenarios = expand_suites(suites, limit)
-    rows = {(r["instance"], r["planner"]): r for r in read_results(results)}
-    todo = [
-        BenchJob(sc, p, time_limit_s, out / "plans")
-        for sc in scenarios
-        for p, name in zip(planners, names, strict=True)
-        if (sc.name, name) not in rows
-    ]
-    skipped = len(scenarios) * len(planners) - len(todo)
+    with exclusive(results):
+        names = [resolve_planner(p, time_limit_s).name for p in planners]
+        scenarios = expand_suites(suites, limit)
+        rows = {(r["instance"], r["planner"]): r for r in read_results(results)}
+        todo = [
+            BenchJob(sc, p, time_limit_s, out / "plans")
+            for sc in scenarios
+            for p, name in zip(planners, names, strict=True)
+            if (sc.name, name) not in rows
+        ]
+        skipped = len(scenarios) * len(planners) - len(todo)
 
-    finished = 0
+        finished = 0
 
-    def done(row: Row) -> None:
-        nonlocal finished
-        rows[(row["instance"], row["planner"])] = row
-        write_results(results, rows.values())
-        finished += 1
-        if progress is not None:
-            progress(finished, len(todo))
+        def done(row: Row) -> None:
+            nonlocal finished
+            rows[(row["instance"], row["planner"])] = row
+            write_results(results, rows.values())
+            finished += 1
+            if progress is not None:
+                progress(finished, len(todo))
 
-    if jobs <= 1 or len(todo) <= 1:
-        for job in todo:
-            done(run_job(job))
-    else:
-        # One BLAS thread per worker: one instance per core (DESIGN 5, the reference ran the same way).
-        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-            os.environ.setdefault(var, "1")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-            futures: list[Future[Row]] = [pool.submit(run_job, job) for job in todo]
-            for fut in as_completed(futures):
-                done(fut.result())
-    all_rows = tuple(sorted(rows.values(), key=instance_order))
-    write_summary(out, all_rows)
-    return BenchOutcome(all_rows, len(todo), skipped, out)
+        if jobs <= 1 or len(todo) <= 1:
+            for job in todo:
+                done(run_job(job))
+        else:
+            # One BLAS thread per worker: one instance per core (DESIGN 5, the reference ran the same way).
+            for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+                os.environ.setdefault(var, "1")
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+                futures: list[Future[Row]] = [pool.submit(run_job, job) for job in todo]
+                for fut in as_completed(futures):
+                    done(fut.result())
+        all_rows = tuple(sorted(rows.values(), key=instance_order))
+        write_summary(out, all_rows)
+        return BenchOutcome(all_rows, len(todo), skipped, out)
 
 
 # --------------------------------------------------------------------------------------------------- summary

@@ -3,7 +3,8 @@ import stat
 
 import pytest
 
-from relopush_env.files import atomic_write_bytes, atomic_write_text
+from relopush_env.errors import RelopushError
+from relopush_env.files import atomic_write_bytes, atomic_write_text, exclusive
 
 
 def test_atomic_write_creates_parents_and_replaces(tmp_path):
@@ -35,3 +36,25 @@ def test_failed_write_leaves_no_temporary(tmp_path, monkeypatch):
         atomic_write_text(p, "new")
     assert p.read_text() == "original"
     assert [x.name for x in tmp_path.iterdir()] == ["keep.txt"]
+
+
+def test_exclusive_refuses_a_second_holder_and_releases(tmp_path):
+    import subprocess
+    import sys
+
+    table = tmp_path / "results.csv"
+    with exclusive(table):
+        # Another process (flock locks are per open file, so a second process is the real case).
+        code = (
+            "import sys; from relopush_env.files import exclusive; from relopush_env.errors import RelopushError\n"
+            "try:\n    exclusive(sys.argv[1]).__enter__()\nexcept RelopushError as e:\n    print(e); sys.exit(3)\n"
+        )
+        res = subprocess.run([sys.executable, "-c", code, str(table)], capture_output=True, text=True, check=False)
+        assert res.returncode == 3
+        assert "being written by another run" in res.stdout
+        assert str(table) in res.stdout
+    with exclusive(table):
+        pass
+    with pytest.raises(RelopushError):
+        with exclusive(table), exclusive(table):
+            pass
