@@ -55,6 +55,6 @@ def test_exclusive_refuses_a_second_holder_and_releases(tmp_path):
         assert str(table) in res.stdout
     with exclusive(table):
         pass
-    with pytest.raises(RelopushError):
-        with exclusive(table), exclusive(table):
-            pass
+    # Two open files of the lock in one process conflict too.
+    with pytest.raises(RelopushError), exclusive(table), exclusive(table):
+        pass
