@@ -48,7 +48,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.tracking import PathTracker, Segment, TrackerConfig, push_segment, split_at_cusps
-from planner.plan import Plan, PushStep, TransitStep
+from planner.plans import Plan, PushStep, TransitStep
 from relopush_env.config import load_config
 from relopush_env.envs.push import PushEnv
 from relopush_env.errors import ConfigError, RelopushError

@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from planner.config import PlannerConfig, load_planner_config
-from planner.plan import Plan
+from planner.plans import Plan
 from planner.search import CandidateOrdering, Search
 from relopush_env.errors import ConfigError
 from relopush_env.scenario import Scenario

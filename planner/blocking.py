@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.push_pose import SIDES, push_heading
+from planner.motion.push_pose import SIDES, push_heading
 from planner.pushing import Push, PushBatch, PushChecker, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.errors import ConfigError

@@ -12,10 +12,10 @@ from pathlib import Path
 from typing import Literal
 
 from planner.blocking import BlockerConfig
-from planner.collision import CollisionConfig
+from planner.motion.collision import CollisionConfig
+from planner.motion.transit import TransitConfig
 from planner.prerelocation import PRERELOCATION_MODES, PrerelocationConfig, PrerelocationMode
 from planner.pt_graph import GraphConfig
-from planner.transit import TransitConfig
 from relopush_env.config import available_configs, load_config
 from relopush_env.errors import ConfigError
 

@@ -18,10 +18,10 @@ from dataclasses import replace
 import numpy as np
 
 from planner.config import PlannerConfig
-from planner.dubins import shortest_length
-from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
-from planner.push_pose import arrival_headings, box_from_robot, contact_pose, robot_behind
-from planner.transit import TransitWorld, plan_transit
+from planner.motion.dubins import shortest_length
+from planner.motion.push_pose import arrival_headings, box_from_robot, contact_pose, robot_behind
+from planner.motion.transit import TransitWorld, plan_transit
+from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
 from planner.transit_cache import TransitCache
 from planner.world import Problem, WorldState
 from relopush_env.geometry import FloatArray, Pose

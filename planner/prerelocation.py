@@ -29,11 +29,11 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import minimize
 
-from planner.collision import Obstacles, footprints_free
-from planner.dubins import csc_path, is_long_path, long_path, shortest, shortest_length
-from planner.push_pose import HALF_PI, robot_behind
+from planner.motion.collision import Obstacles, footprints_free
+from planner.motion.dubins import csc_path, is_long_path, long_path, shortest, shortest_length
+from planner.motion.push_pose import HALF_PI, robot_behind
+from planner.motion.regrasp import RegraspConfig, find_regrasp, library_for
 from planner.pushing import Push, PushBatch, PushChecker, concat_pushes, make_pushes
-from planner.regrasp import RegraspConfig, find_regrasp, library_for
 from planner.transit_cache import TransitCache
 from planner.world import Problem, WorldState
 from relopush_env.errors import ConfigError
@@ -68,7 +68,7 @@ class PrerelocationConfig:
         reuse: Reuse a box's prerelocations in later states while their pushes stay free (see
             ``PTGraphBuilder.prerelocations_of``).
         reapproach: How the re-approach (regrasp) of a prerelocation is verified when it is found: ``library``
-            (a precomputed manoeuvre in the box frame that is free here, :mod:`planner.regrasp`; milliseconds),
+            (a precomputed manoeuvre in the box frame that is free here, :mod:`planner.motion.regrasp`; milliseconds),
             ``search`` (a transit search), or ``both`` (the library, then the search); ``none`` defers it to the
             moment the search realises the candidate.
         regrasp: The manoeuvre library's settings.
@@ -626,7 +626,7 @@ class PrerelocationPlanner:
 class _Objective:
     """The prerelocation cost ``J(z)`` with smooth penalties, in plain Python for the local optimiser.
 
-    ``J = L1 + L2`` (best CSC words of both legs, :func:`planner.dubins.csc_path`) plus ``loop_penalty`` per leg
+    ``J = L1 + L2`` (best CSC words of both legs, :func:`planner.motion.dubins.csc_path`) plus ``loop_penalty`` per leg
     that loops (by the leg test), plus ``penalty`` times the overlaps of circles covering the box at ``z`` and the robot
     at both ends of ``z`` (body: three circles of its half width along its axis) with the walls and with the
     other boxes' circumcircles. The circles only steer the optimiser; the exact swept checks decide afterwards.

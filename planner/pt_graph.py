@@ -32,8 +32,8 @@ import networkx as nx
 import numpy as np
 
 from planner.blocking import BlockerConfig, clear_estimate
+from planner.motion.push_pose import HALF_PI, arrival_headings
 from planner.prerelocation import Prerelocation, PrerelocationPlanner
-from planner.push_pose import HALF_PI, arrival_headings
 from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.errors import ConfigError

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.collision import (
+from planner.motion.collision import (
     Attached,
     CollisionConfig,
     Obstacles,
@@ -29,8 +29,8 @@ from planner.collision import (
     sample_flat,
     sweep,
 )
-from planner.dubins import IntArray, is_long_path, sample_path, shortest
-from planner.push_pose import box_from_robot, contact_pose, robot_behind
+from planner.motion.dubins import IntArray, is_long_path, sample_path, shortest
+from planner.motion.push_pose import box_from_robot, contact_pose, robot_behind
 from planner.world import Problem
 from relopush_env.geometry import BoolArray, FloatArray
 

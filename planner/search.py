@@ -6,7 +6,7 @@ transit (robot to each pre-push pose); if all of that succeeds the candidate is 
 becomes a static obstacle, relocated boxes stay where they were pushed) and the search recurses; if the recursion
 fails, the candidate is undone and the next one tried; none left: backtrack. Greedy mode (ReloPush) commits to the
 first candidate that realises and never backtracks. The search stops at success, exhaustion or the time budget
-and returns a :class:`~planner.plan.Plan` (with a reason on failure).
+and returns a :class:`~planner.plans.Plan` (with a reason on failure).
 
 An optional ``ordering`` callable reorders the candidate list at each depth (a learned scorer plugs in here); the
 default keeps cost order.
@@ -24,10 +24,10 @@ import numpy as np
 
 from planner.blocking import find_relocations
 from planner.config import PlannerConfig
-from planner.plan import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
+from planner.motion.push_pose import HALF_PI, box_from_robot
+from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
 from planner.prerelocation import PrerelocationPlanner
 from planner.pt_graph import Candidate, PTGraphBuilder
-from planner.push_pose import HALF_PI, box_from_robot
 from planner.pushing import Push, PushChecker, batch_of
 from planner.transit_cache import Approach, TransitCache
 from planner.world import Problem, WorldState

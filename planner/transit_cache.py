@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.motion.transit import MAX_SAMPLE_STEP, TransitConfig, TransitResult, TransitWorld, plan_transit
 from planner.pushing import Push
-from planner.transit import MAX_SAMPLE_STEP, TransitConfig, TransitResult, TransitWorld, plan_transit
 from planner.world import Problem, WorldState
 from relopush_env.geometry import FloatArray
 

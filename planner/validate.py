@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.plan import MAX_SAMPLE_SPACING, Plan, PlanMetrics, PushStep
+from planner.plans import MAX_SAMPLE_SPACING, Plan, PlanMetrics, PushStep
 from relopush_env.config import from_mapping, read_yaml_mapping
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import (

@@ -14,8 +14,8 @@ from typing import Self
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.collision import Obstacles, footprints_free
-from planner.push_pose import robot_behind
+from planner.motion.collision import Obstacles, footprints_free
+from planner.motion.push_pose import robot_behind
 from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
 from relopush_env.scenario import Scenario, at_goal

@@ -191,7 +191,7 @@ class PushLike(Protocol):
 
 
 class PlanLike(Protocol):
-    """Anything with a sequence of steps (a :class:`planner.plan.Plan`)."""
+    """Anything with a sequence of steps (a :class:`planner.plans.Plan`)."""
 
     @property
     def steps(self) -> Sequence[TransitLike | PushLike]:

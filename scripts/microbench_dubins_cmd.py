@@ -13,11 +13,12 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "dubins",
         help="Dubins core (shortest_length, shortest) against a Python loop of OMPL distance calls",
-        description="Draw random start/goal pairs in the 4 x 5.2 m workspace, time planner.dubins.shortest_length "
-        "and planner.dubins.shortest on the whole batch and two Python loops of OMPL DubinsStateSpace.distance "
-        "on the same pairs (one sets two states per pair, one runs over states built before timing; best of "
-        "--repeat rounds), and print pairs per second, the speed-ups and the largest relative length difference "
-        "to OMPL. Needs OMPL: pip install 'relopush[test]'.",
+        description="Draw random start/goal pairs in the 4 x 5.2 m workspace, time "
+        "planner.motion.dubins.shortest_length "
+        "and planner.motion.dubins.shortest on the whole batch and two Python loops of OMPL "
+        "DubinsStateSpace.distance on the same pairs (one sets two states per pair, one runs over states "
+        "built before timing; best of --repeat rounds), and print pairs per second, the speed-ups and the "
+        "largest relative length difference to OMPL. Needs OMPL: pip install 'relopush[test]'.",
     )
     p.add_argument("--pairs", type=positive_int, default=100_000, metavar="N", help="number of pairs (default 100000)")
     p.add_argument(
@@ -32,7 +33,7 @@ def register(sub: Any) -> None:
 
 def run_dubins(args: argparse.Namespace) -> int:
     """Run the benchmark and print its figures."""
-    from planner.dubins_bench import bench_dubins, machine_line
+    from scripts.benchmarks.dubins import bench_dubins, machine_line
 
     res = bench_dubins(pairs=args.pairs, radius=args.radius, seed=args.seed, repeat=args.repeat)
     print(

@@ -31,7 +31,7 @@ def _counts(text: str) -> tuple[int, ...]:
 
 def run_env(args: argparse.Namespace) -> int:
     """Run the benchmark and print its figures."""
-    from relopush_env.envs.bench import bench_env, machine_line
+    from scripts.benchmarks.env import bench_env, machine_line
 
     print(f"relopush/Push-v0, random actions, {args.steps} steps per copy, seed {args.seed}")
     print(f"machine: {machine_line()}")

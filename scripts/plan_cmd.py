@@ -64,7 +64,7 @@ def _order(plan: Any) -> str:
 def run_plan(args: argparse.Namespace) -> int:
     """Plan, validate, summarise, write; 0 when a plan was found, 1 otherwise."""
     from planner.baselines import plan
-    from planner.plan import save_plan
+    from planner.plans import save_plan
     from planner.validate import validate_plan
     from relopush_env.scenario import load_scenario
 
@@ -102,8 +102,8 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
     """Run the benchmark with a progress bar and print where the results are."""
     from tqdm import tqdm
 
-    from planner.bench import expand_suites, run_bench
     from planner.config import load_planner_config
+    from scripts.benchmarks.planners import expand_suites, run_bench
 
     for name in args.planners:
         load_planner_config(name)

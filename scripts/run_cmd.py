@@ -112,7 +112,7 @@ def _execute_recorded(scenario: Any, plan: Any, config: Any, seed: int, record: 
 def run_execute(args: argparse.Namespace) -> int:
     """Execute a plan file, print the report, write the animations; 0 on success, 1 otherwise."""
     from agents.recording import check_video_path, save_animation
-    from planner.plan import load_plan
+    from planner.plans import load_plan
     from relopush_env.scenario import load_scenario
 
     videos = []
@@ -138,7 +138,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from agents.expert import load_expert_config
     from agents.recording import save_animation
     from planner.baselines import plan as run_planner
-    from planner.plan import save_plan
+    from planner.plans import save_plan
     from planner.validate import validate_plan
     from relopush_env.render import save_plan_picture
     from relopush_env.scenario import load_scenario
@@ -173,7 +173,7 @@ def run_execute_bench(args: argparse.Namespace) -> int:
     """Execute the kept plans of a benchmark folder with a progress bar; print where the results are."""
     from tqdm import tqdm
 
-    from agents.execution_bench import run_execution_bench
+    from scripts.benchmarks.execution import run_execution_bench
 
     config = _expert_config(args)
     with tqdm(desc="execute", unit="plan", disable=args.no_progress) as bar:

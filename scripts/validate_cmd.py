@@ -34,7 +34,7 @@ def run_validate(args: argparse.Namespace) -> int:
     """Validate the plan; print the verdict, the violations and the recomputed metrics; 0 valid, 1 invalid."""
     import time
 
-    from planner.plan import load_plan
+    from planner.plans import load_plan
     from planner.validate import RULES, ValidationTolerances, load_tolerances, validate_plan
     from relopush_env.scenario import load_scenario
 

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from planner.plan import Plan
+from planner.plans import Plan
 from planner.validate import validate_plan
 from relopush_env.scenario import Scenario, load_scenario
 

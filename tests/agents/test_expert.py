@@ -6,7 +6,7 @@ from helpers import DATA, assert_valid, data_scenario
 
 from agents.expert import ExpertConfig, execute_plan, load_expert_config
 from planner.baselines import plan as run_planner
-from planner.plan import Plan, PushStep, TransitStep, failed_plan, load_plan, path_metrics
+from planner.plans import Plan, PushStep, TransitStep, failed_plan, load_plan, path_metrics
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.geometry import Pose
 from relopush_env.scenario import GOAL_TOL_XY, GOAL_TOL_YAW, Goal

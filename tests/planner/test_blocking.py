@@ -3,7 +3,7 @@ import pytest
 from helpers import data_scenario
 
 from planner.blocking import BlockerConfig, clear_estimate, find_relocations, straight_pushes
-from planner.collision import CollisionConfig
+from planner.motion.collision import CollisionConfig
 from planner.pushing import PushChecker
 from planner.world import Problem
 from relopush_env.config import ConfigError

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from helpers import data_scenario
 
-from planner.collision import CollisionConfig, Obstacles, push_attachments, sample_flat, sweep
-from planner.dubins import is_long_path, shortest
+from planner.motion.collision import CollisionConfig, Obstacles, push_attachments, sample_flat, sweep
+from planner.motion.dubins import is_long_path, shortest
+from planner.motion.transit import TransitConfig
 from planner.prerelocation import PrerelocationConfig, PrerelocationPlanner, _Objective
 from planner.pushing import PushChecker, batch_of
-from planner.transit import TransitConfig
 from planner.transit_cache import TransitCache
 from planner.world import Problem
 from relopush_env.errors import ConfigError

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from planner.collision import CollisionConfig
-from planner.dubins import shortest_length
-from planner.push_pose import HALF_PI, arrival_headings, contact_pose
+from planner.motion.collision import CollisionConfig
+from planner.motion.dubins import shortest_length
+from planner.motion.push_pose import HALF_PI, arrival_headings, contact_pose
 from planner.pushing import PushChecker, batch_of, make_pushes
 from planner.world import Problem
 from relopush_env.geometry import angle_diff, angle_diff_mod, compose, relative

@@ -1,8 +1,8 @@
 import numpy as np
 from helpers import data_scenario
 
+from planner.motion.transit import TransitConfig
 from planner.pushing import make_pushes
-from planner.transit import TransitConfig
 from planner.transit_cache import TransitCache, straight_run
 from planner.world import Problem
 from relopush_env.geometry import overlap_depth, rect_corners

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import shapely
 
-from planner.plan import Plan, PushStep, TransitStep, failed_plan, load_plan, path_metrics, save_plan
+from planner.plans import Plan, PushStep, TransitStep, failed_plan, load_plan, path_metrics, save_plan
 from planner.validate import RULES, ValidationTolerances, Violation, load_tolerances, validate_plan
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import compose
@@ -181,7 +181,7 @@ def test_recomputed_lengths_are_the_arc_lengths():
 
 
 def test_recomputed_metrics_agree_with_path_metrics():
-    # Two independent implementations of the contract's lengths (validator and planner.plan).
+    # Two independent implementations of the contract's lengths (validator and planner.plans).
     for sc, plan in (two_box(), (one_box(), prerelocation_plan())):
         rec = validate_plan(sc, plan).recomputed
         ref = path_metrics(plan.steps)
@@ -703,7 +703,7 @@ def test_validator_imports_no_planner_code():
         elif isinstance(node, ast.Import):
             imported.update(a.name for a in node.names)
     project = {m for m in imported if m.split(".")[0] in ("planner", "relopush_env", "agents", "scripts")}
-    assert project <= {"planner.plan", "relopush_env.geometry", "relopush_env.scenario", "relopush_env.robot",
+    assert project <= {"planner.plans", "relopush_env.geometry", "relopush_env.scenario", "relopush_env.robot",
                        "relopush_env.config", "relopush_env.errors"}  # fmt: skip
 
 

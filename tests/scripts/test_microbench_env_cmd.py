@@ -1,6 +1,6 @@
 import pytest
 
-from relopush_env.envs.bench import bench_env, setting_for
+from scripts.benchmarks.env import bench_env, setting_for
 from scripts.cli import main
 
 

@@ -3,7 +3,7 @@ import numpy as np
 from helpers import DATA
 
 from agents.recording import _mp4_plugin
-from planner.plan import Plan, TransitStep, load_plan, path_metrics, save_plan
+from planner.plans import Plan, TransitStep, load_plan, path_metrics, save_plan
 from scripts.cli import main
 
 STRAIGHT = str(DATA / "straight_push.json")

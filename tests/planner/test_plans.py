@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.plan import (
+from planner.plans import (
     Plan,
     PlanError,
     PlanMetrics,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects
+from planner.motion.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects
 from relopush_env.geometry import Bounds, outside_depth, overlap_depth, rect_corners
 from relopush_env.robot import load_robot_spec
 

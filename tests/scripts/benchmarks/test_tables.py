@@ -1,7 +1,7 @@
 import pytest
 
 from relopush_env.errors import RelopushError
-from relopush_env.tables import instance_order, read_table, write_table
+from scripts.benchmarks.tables import instance_order, read_table, write_table
 
 
 def test_rows_sort_by_family_number_then_index_then_planner():

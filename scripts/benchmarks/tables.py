@@ -1,4 +1,6 @@
-"""Result tables of the benchmarks: CSV files of text rows, written atomically and read back to resume.
+"""Shared code of the benchmark harnesses: result tables, aggregates, number formatting and the machine line.
+
+Result tables are CSV files of text rows, written atomically and read back to resume.
 
 A row is a mapping of column name to text. A table is identified by its header: reading a file whose header is
 not the expected one is an error (a results folder of another version, or another kind of table), never a
@@ -9,6 +11,8 @@ from __future__ import annotations
 
 import csv
 import io
+import math
+import statistics
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -73,3 +77,23 @@ def machine_line(**versions: str) -> str:
         pass
     extra = "".join(f", {name} {version}" for name, version in versions.items())
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}{extra}"
+
+
+def floats(rows: Iterable[Row], key: str) -> list[float]:
+    """The non-empty values of a column as floats."""
+    return [float(r[key]) for r in rows if r.get(key, "") != ""]
+
+
+def mean(values: Sequence[float]) -> float:
+    """The mean, NaN for no values."""
+    return statistics.fmean(values) if values else math.nan
+
+
+def median(values: Sequence[float]) -> float:
+    """The median, NaN for no values."""
+    return statistics.median(values) if values else math.nan
+
+
+def fmt(value: float, digits: int = 1, scale: float = 1.0) -> str:
+    """A table cell: ``value * scale`` with ``digits`` decimals, ``-`` for NaN."""
+    return "-" if math.isnan(value) else f"{value * scale:.{digits}f}"

@@ -3,10 +3,10 @@ import csv
 import pytest
 from helpers import DATA
 
-from agents.execution_bench import EXECUTION_COLUMNS, execution_files, run_execution_bench
 from agents.expert import load_expert_config
-from planner.bench import run_bench
 from relopush_env.errors import RelopushError
+from scripts.benchmarks.execution import EXECUTION_COLUMNS, execution_files, run_execution_bench
+from scripts.benchmarks.planners import run_bench
 
 SUITES = [str(DATA / "straight_push.json"), str(DATA / "prerelocation.json")]
 

@@ -1,9 +1,9 @@
 """Executed success of kept plans (``relopush execute-bench DIR``): every plan of a planner benchmark, in physics.
 
-A planner benchmark folder (``relopush bench --out DIR``, :mod:`planner.bench`) holds ``DIR/results.csv`` and every
-plan as ``DIR/plans/<instance>__<planner>.json``. :func:`run_execution_bench` executes each successful plan with
-the expert (:func:`agents.expert.execute_plan`) and writes one row per (instance, planner) to
-``DIR/execution.csv`` as it finishes (atomically; a rerun skips the rows already there), then
+A planner benchmark folder (``relopush bench --out DIR``, :mod:`scripts.benchmarks.planners`) holds
+``DIR/results.csv`` and every plan as ``DIR/plans/<instance>__<planner>.json``. :func:`run_execution_bench` executes
+each successful plan with the expert (:func:`agents.expert.execute_plan`) and writes one row per (instance, planner)
+to ``DIR/execution.csv`` as it finishes (atomically; a rerun skips the rows already there), then
 ``DIR/execution.md``: per family, how many plans reached every goal in physics, the final box errors, how often
 replanning was needed, contact losses and nudged boxes. With replanning disabled the files are
 ``execution-open-loop.csv`` and ``execution-open-loop.md``, so both modes can sit side by side.
@@ -12,18 +12,17 @@ replanning was needed, contact losses and nudged boxes. With replanning disabled
 from __future__ import annotations
 
 import math
-import statistics
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from agents.expert import ExecutionReport, ExpertConfig, execute_plan, load_expert_config
-from planner.bench import expand_suites, family_of, plan_file_name, read_results
-from planner.plan import load_plan
+from planner.plans import load_plan
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive
 from relopush_env.scenario import load_scenario
-from relopush_env.tables import Row, instance_order, read_table, write_table
+from scripts.benchmarks.planners import expand_suites, family_of, plan_file_name, read_results
+from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, read_table, write_table
 
 #: Columns of execution.csv.
 EXECUTION_COLUMNS = (
@@ -227,16 +226,8 @@ class ExecutionStats:
     mean_wall_time_s: float
 
 
-def _floats(rows: Sequence[Row], key: str) -> list[float]:
-    return [float(r[key]) for r in rows if r.get(key, "") != ""]
-
-
 def _ints(rows: Sequence[Row], key: str) -> list[int]:
     return [int(r[key]) for r in rows if r.get(key, "") != ""]
-
-
-def _mean(values: Sequence[float]) -> float:
-    return statistics.fmean(values) if values else math.nan
 
 
 def execution_stats(rows: Sequence[Row], planned: Sequence[Row], family: str | None = None) -> ExecutionStats:
@@ -252,21 +243,17 @@ def execution_stats(rows: Sequence[Row], planned: Sequence[Row], family: str | N
         n_planned=sum(1 for r in ps if r["success"] == "1"),
         n_executed=len(rs),
         n_success=sum(1 for r in rs if r["success"] == "1"),
-        mean_error_xy_m=_mean(_floats(ok, "mean_error_xy_m")),
-        max_error_xy_m=max(_floats(ok, "max_error_xy_m"), default=math.nan),
-        mean_error_yaw_rad=_mean(_floats(ok, "mean_error_yaw_rad")),
-        max_step_error_xy_m=max(_floats(rs, "max_step_error_xy_m"), default=math.nan),
+        mean_error_xy_m=mean(floats(ok, "mean_error_xy_m")),
+        max_error_xy_m=max(floats(ok, "max_error_xy_m"), default=math.nan),
+        mean_error_yaw_rad=mean(floats(ok, "mean_error_yaw_rad")),
+        max_step_error_xy_m=max(floats(rs, "max_step_error_xy_m"), default=math.nan),
         n_replanned=sum(1 for n in _ints(rs, "n_replans") if n > 0),
-        mean_replans=_mean([float(n) for n in _ints(rs, "n_replans")]),
+        mean_replans=mean([float(n) for n in _ints(rs, "n_replans")]),
         contact_losses=sum(_ints(rs, "contact_losses")),
         nudges=sum(_ints(rs, "n_nudges")),
-        mean_sim_time_s=_mean(_floats(rs, "sim_time_s")),
-        mean_wall_time_s=_mean(_floats(rs, "wall_time_s")),
+        mean_sim_time_s=mean(floats(rs, "sim_time_s")),
+        mean_wall_time_s=mean(floats(rs, "wall_time_s")),
     )
-
-
-def _fmt(v: float, scale: float = 1.0, digits: int = 1) -> str:
-    return "-" if math.isnan(v) else f"{v * scale:.{digits}f}"
 
 
 def execution_markdown(rows: Sequence[Row], planned: Sequence[Row], config: ExpertConfig) -> str:
@@ -289,11 +276,11 @@ def execution_markdown(rows: Sequence[Row], planned: Sequence[Row], config: Expe
         name = f"**{s.family}**" if fam is None else s.family
         lines.append(
             f"| {name} | {s.planner} | {s.n_planned}/{s.n_instances} | {s.n_success}/{s.n_executed} |"
-            f" {_fmt(rate, 100.0, 0)}% | {_fmt(s.mean_error_xy_m, 1000.0)} | {_fmt(s.max_error_xy_m, 1000.0)} |"
-            f" {_fmt(s.mean_error_yaw_rad, 180.0 / math.pi, 2)} | {_fmt(s.max_step_error_xy_m, 1000.0)} |"
+            f" {fmt(rate, 0, 100.0)}% | {fmt(s.mean_error_xy_m, 1, 1000.0)} | {fmt(s.max_error_xy_m, 1, 1000.0)} |"
+            f" {fmt(s.mean_error_yaw_rad, 2, 180.0 / math.pi)} | {fmt(s.max_step_error_xy_m, 1, 1000.0)} |"
             f" {s.n_replanned}/{s.n_executed} |"
-            f" {_fmt(s.mean_replans, 1.0, 2)} | {s.contact_losses} | {s.nudges} | {_fmt(s.mean_sim_time_s)} |"
-            f" {_fmt(s.mean_wall_time_s)} |"
+            f" {fmt(s.mean_replans, 2, 1.0)} | {s.contact_losses} | {s.nudges} | {fmt(s.mean_sim_time_s)} |"
+            f" {fmt(s.mean_wall_time_s)} |"
         )
     failed = [r for r in rows if r["success"] != "1"]
     lines += [

@@ -21,7 +21,7 @@ from typing import Self
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.dubins import IntArray, poses_at
+from planner.motion.dubins import IntArray, poses_at
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, Bounds, FloatArray, Rect, overlap_depth, rect_corners
 from relopush_env.robot import RobotSpec

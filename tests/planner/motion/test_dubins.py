@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from planner import dubins
-from planner.dubins import (
+from planner.motion.dubins import (
     CSC,
     LRL,
     LSL,
@@ -492,7 +492,7 @@ def test_dubins_path_object():
 
 def test_bench_dubins_small_run():
     pytest.importorskip("ompl.base")
-    from planner.dubins_bench import bench_dubins
+    from scripts.benchmarks.dubins import bench_dubins
 
     res = bench_dubins(pairs=300, radius=R, seed=1, repeat=1)
     assert res.pairs == 300
@@ -504,8 +504,8 @@ def test_bench_dubins_small_run():
 def test_bench_dubins_names_the_extra_without_ompl(monkeypatch):
     import sys
 
-    from planner.dubins_bench import bench_dubins
     from relopush_env.errors import RelopushError
+    from scripts.benchmarks.dubins import bench_dubins
 
     monkeypatch.setitem(sys.modules, "ompl.base", None)
     with pytest.raises(RelopushError, match=r"pip install 'relopush\[test\]'"):
@@ -513,7 +513,7 @@ def test_bench_dubins_names_the_extra_without_ompl(monkeypatch):
 
 
 def test_scalar_csc_length_and_long_path_match_the_vectorised_core():
-    from planner.dubins import csc_length, long_path
+    from planner.motion.dubins import csc_length, long_path
 
     rng = np.random.default_rng(11)
     n = 3000

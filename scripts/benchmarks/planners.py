@@ -13,9 +13,7 @@ mean planning time, mean lengths over successes) beside the authors' reference f
 from __future__ import annotations
 
 import csv
-import math
 import os
-import statistics
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -23,11 +21,11 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from planner.baselines import plan, resolve_planner
-from planner.plan import Plan, save_plan
+from planner.plans import Plan, save_plan
 from planner.validate import validate_plan
 from relopush_env.files import atomic_write_text, exclusive
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
-from relopush_env.tables import Row, instance_order, read_table, write_table
+from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, median, read_table, write_table
 
 #: Columns of results.csv: DESIGN section 3, then the validator's verdict.
 RESULT_COLUMNS = (
@@ -254,10 +252,6 @@ class FamilyStats:
     mean_relocations: float
 
 
-def _mean(values: list[float]) -> float:
-    return statistics.fmean(values) if values else math.nan
-
-
 def family_stats(rows: Iterable[Row]) -> list[FamilyStats]:
     """Per (family, planner) aggregates, in order of first appearance."""
     groups: dict[tuple[str, str], list[Row]] = {}
@@ -267,10 +261,7 @@ def family_stats(rows: Iterable[Row]) -> list[FamilyStats]:
     for (fam, planner), rs in groups.items():
         ok = [r for r in rs if r["success"] == "1"]
 
-        def col(key: str, ok: list[Row] = ok) -> list[float]:
-            return [float(r[key]) for r in ok if r.get(key, "") != ""]
-
-        times = col("planning_time_s")
+        times = floats(ok, "planning_time_s")
         out.append(
             FamilyStats(
                 fam,
@@ -278,13 +269,13 @@ def family_stats(rows: Iterable[Row]) -> list[FamilyStats]:
                 len(rs),
                 len(ok),
                 sum(1 for r in ok if r.get("valid") == "1"),
-                statistics.median(times) if times else math.nan,
-                _mean(times),
-                _mean(col("push_length_m")),
-                _mean(col("transit_length_m")),
-                _mean(col("total_length_m")),
-                _mean(col("n_prerelocations")),
-                _mean(col("n_relocations")),
+                median(times),
+                mean(times),
+                mean(floats(ok, "push_length_m")),
+                mean(floats(ok, "transit_length_m")),
+                mean(floats(ok, "total_length_m")),
+                mean(floats(ok, "n_prerelocations")),
+                mean(floats(ok, "n_relocations")),
             )
         )
     return out
@@ -295,10 +286,6 @@ def reference_rows() -> list[Row]:
     path = benchmarks_dir() / "reference" / "results.csv"
     with path.open(newline="", encoding="utf-8") as f:
         return list(csv.DictReader(f))
-
-
-def _fmt(v: float, digits: int = 1) -> str:
-    return "-" if math.isnan(v) else f"{v:.{digits}f}"
 
 
 def summary_markdown(rows: Sequence[Row]) -> str:
@@ -317,16 +304,16 @@ def summary_markdown(rows: Sequence[Row]) -> str:
         lines += [f"## {fam}", "", header, sep]
         for s in (x for x in ours if x.family == fam):
             lines.append(
-                f"| {s.planner} | {s.successes}/{s.n} | {s.valid}/{s.successes} | {_fmt(s.median_time_s, 2)} |"
-                f" {_fmt(s.mean_time_s, 2)} | {_fmt(s.mean_push_m)} | {_fmt(s.mean_transit_m)} |"
-                f" {_fmt(s.mean_total_m)} | {_fmt(s.mean_prerelocations)} | {_fmt(s.mean_relocations)} |"
+                f"| {s.planner} | {s.successes}/{s.n} | {s.valid}/{s.successes} | {fmt(s.median_time_s, 2)} |"
+                f" {fmt(s.mean_time_s, 2)} | {fmt(s.mean_push_m)} | {fmt(s.mean_transit_m)} |"
+                f" {fmt(s.mean_total_m)} | {fmt(s.mean_prerelocations)} | {fmt(s.mean_relocations)} |"
             )
         for (rfam, rplanner), s in ref.items():
             if rfam == fam:
                 lines.append(
-                    f"| reference C++ {rplanner} | {s.successes}/{s.n} | - | {_fmt(s.median_time_s, 2)} |"
-                    f" {_fmt(s.mean_time_s, 2)} | {_fmt(s.mean_push_m)} | - | {_fmt(s.mean_total_m)} |"
-                    f" {_fmt(s.mean_prerelocations)} | {_fmt(s.mean_relocations)} |"
+                    f"| reference C++ {rplanner} | {s.successes}/{s.n} | - | {fmt(s.median_time_s, 2)} |"
+                    f" {fmt(s.mean_time_s, 2)} | {fmt(s.mean_push_m)} | - | {fmt(s.mean_total_m)} |"
+                    f" {fmt(s.mean_prerelocations)} | {fmt(s.mean_relocations)} |"
                 )
         lines.append("")
     lines += [

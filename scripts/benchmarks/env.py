@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from relopush_env import tables
+from scripts.benchmarks import tables
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,6 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> Any:
 
 def machine_line() -> str:
     """One line naming the processor, the core count and the Python, Pymunk and Gymnasium versions."""
-    import gymnasium
-    import pymunk
+    from importlib.metadata import version
 
-    return tables.machine_line(pymunk=str(pymunk.version), gymnasium=gymnasium.__version__)
+    return tables.machine_line(pymunk=version("pymunk"), gymnasium=version("gymnasium"))

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.collision import (
+from planner.motion.collision import (
     Attached,
     CollisionConfig,
     Obstacles,
@@ -14,7 +14,7 @@ from planner.collision import (
     sweep,
     sweep_paths,
 )
-from planner.dubins import sample_path, shortest
+from planner.motion.dubins import sample_path, shortest
 from relopush_env.config import ConfigError
 from relopush_env.geometry import Bounds, Rect, outside_depth, overlap_depth, rect_corners
 from relopush_env.robot import load_robot_spec

@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from planner.collision import Obstacles
-from planner.regrasp import RegraspConfig, build_library, find_regrasp, library_for
+from planner.motion.collision import Obstacles
+from planner.motion.regrasp import RegraspConfig, build_library, find_regrasp, library_for
 from relopush_env.config import ConfigError
 from relopush_env.geometry import Bounds, Rect, angle_diff, compose, outside_depth, overlap_depth
 from relopush_env.robot import load_robot_spec

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.reeds_shepp import (
+from planner.motion.reeds_shepp import (
     CANDIDATE_WORDS,
     N_CANDIDATES,
     reeds_shepp_batch,

@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from planner.reeds_shepp import reeds_shepp_lengths
-from planner.transit import TransitConfig, TransitResult, TransitWorld, plan_transit
+from planner.motion.reeds_shepp import reeds_shepp_lengths
+from planner.motion.transit import TransitConfig, TransitResult, TransitWorld, plan_transit
 from relopush_env.config import from_mapping
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import Bounds, overlap_depth, rect_corners, rects_inside, wrap_angle

@@ -1,11 +1,12 @@
 """Micro-benchmark of the Dubins core against OMPL (``relopush microbench dubins``; figures in BENCHMARKS.md).
 
-The same random pairs go through :func:`planner.dubins.shortest_length`, :func:`planner.dubins.shortest` and
-two Python loops over ``ompl.base.DubinsStateSpace.distance``: the *OMPL loop* sets two reused OMPL states from
-each pair and calls ``distance`` (what a caller holding poses in arrays writes), and the *OMPL distance calls*
-loop runs over states built before the clock starts (the bare cost of the calls, a lower bound for any Python
-caller). All four are timed in turn in every round (best of the rounds, ``time.perf_counter``) so that a change
-of machine load hits them alike. Nothing global is set: numpy elementwise code runs on one core.
+The same random pairs go through :func:`planner.motion.dubins.shortest_length`,
+:func:`planner.motion.dubins.shortest` and two Python loops over ``ompl.base.DubinsStateSpace.distance``: the *OMPL
+loop* sets two reused OMPL states from each pair and calls ``distance`` (what a caller holding poses in arrays
+writes), and the *OMPL distance calls* loop runs over states built before the clock starts (the bare cost of the
+calls, a lower bound for any Python caller). All four are timed in turn in every round (best of the rounds,
+``time.perf_counter``) so that a change of machine load hits them alike. Nothing global is set: numpy elementwise
+code runs on one core.
 """
 
 from __future__ import annotations
@@ -17,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from planner.dubins import shortest, shortest_length
-from relopush_env import tables
+from planner.motion.dubins import shortest, shortest_length
 from relopush_env.errors import RelopushError
 from relopush_env.geometry import Bounds, FloatArray
+from scripts.benchmarks import tables
 
 #: The workspace of the published instances (DESIGN section 3), metres.
 BENCH_WORKSPACE = Bounds(0.0, 0.0, 4.0, 5.2)
@@ -35,8 +36,8 @@ class DubinsBenchResult:
         radius: Turning radius, metres.
         seed: Seed of the pair generator.
         repeat: Rounds timed (each figure is the best round).
-        shortest_length_s: One :func:`~planner.dubins.shortest_length` call on every pair.
-        shortest_s: One :func:`~planner.dubins.shortest` call on every pair.
+        shortest_length_s: One :func:`~planner.motion.dubins.shortest_length` call on every pair.
+        shortest_s: One :func:`~planner.motion.dubins.shortest` call on every pair.
         ompl_loop_s: The Python loop that sets two OMPL states per pair and calls ``distance``.
         ompl_calls_s: The Python loop of ``distance`` calls over OMPL states built beforehand.
         max_rel_diff: Largest ``|ours - OMPL| / OMPL`` over the pairs (lengths of :func:`shortest_length`).

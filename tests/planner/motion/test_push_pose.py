@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from planner.push_pose import arrival_headings, box_from_robot, contact_pose, push_heading, robot_behind
+from planner.motion.push_pose import arrival_headings, box_from_robot, contact_pose, push_heading, robot_behind
 from relopush_env.geometry import angle_diff, angle_diff_mod
 
 

@@ -21,8 +21,8 @@ from functools import cache
 
 import numpy as np
 
-from planner.collision import Obstacles, footprints_free
-from planner.reeds_shepp import reeds_shepp_batch, sample_batch
+from planner.motion.collision import Obstacles, footprints_free
+from planner.motion.reeds_shepp import reeds_shepp_batch, sample_batch
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, Bounds, FloatArray, Rect, compose, overlap_depth
 from relopush_env.robot import RobotSpec

@@ -11,7 +11,7 @@ feasible, not optimal.
 
 The heuristic is the larger of two lower bounds of the remaining path length:
 
-* the obstacle-free Reeds-Shepp length at ``r_free`` (:mod:`planner.reeds_shepp`), and
+* the obstacle-free Reeds-Shepp length at ``r_free`` (:mod:`planner.motion.reeds_shepp`), and
 * a 2-D grid distance to the goal of a reference point ``a`` metres ahead of the rear axle, computed for this goal
   by a breadth-first wavefront (scipy) and cached per world and goal cell. The point is the one nearest the rear
   axle about which a disc of the robot's half width fits inside the footprint (``a = 0.0225`` m for the mushr car),
@@ -22,8 +22,9 @@ The heuristic is the larger of two lower bounds of the remaining path length:
   as the rear axle (it is ``a`` ahead and the heading turns at most ``1 / r_free`` per metre), so
   ``h * (D - 1) / sqrt(1 + (a / r_free)^2)`` never exceeds the remaining rear-axle length.
 
-Collision checks go through the world's configuration-space lookup (:mod:`planner.cspace`); poses it cannot decide
-are checked exactly with separating axes, and every returned path is re-checked exactly at every sample.
+Collision checks go through the world's configuration-space lookup (:mod:`planner.motion.cspace`); poses it
+cannot decide are checked exactly with separating axes, and every returned path is re-checked exactly at every
+sample.
 
 Clearance: away from the start and the goal the footprint must keep ``clearance`` from boxes and walls; within
 ``contact_zone`` metres (rear-axle distance) of the start or the goal only penetration counts, because the start is
@@ -42,11 +43,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import shortest_path
 
-from planner.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects, shrink_bounds
-from planner.dubins import poses_at
-from planner.dubins import shortest as dubins_shortest
-from planner.dubins import shortest_length as dubins_length
-from planner.reeds_shepp import IntArray, ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths, sample_batch
+from planner.motion.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects, shrink_bounds
+from planner.motion.dubins import poses_at
+from planner.motion.dubins import shortest as dubins_shortest
+from planner.motion.dubins import shortest_length as dubins_length
+from planner.motion.reeds_shepp import IntArray, ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths, sample_batch
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec

@@ -1,0 +1,74 @@
+"""The import rules of docs/design.md section 4, checked on the source of every module."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("relopush_env", "planner", "agents", "scripts")
+
+
+def _imports(path: Path) -> set[str]:
+    """Every module a file imports, at any depth (lazy imports inside functions included)."""
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return out
+
+
+def _modules(package: str) -> list[Path]:
+    return sorted((ROOT / package).rglob("*.py"))
+
+
+def _offending(package: str, forbidden: tuple[str, ...], allow: tuple[str, ...] = ()) -> list[str]:
+    bad = []
+    for path in _modules(package):
+        rel = str(path.relative_to(ROOT))
+        if rel in allow:
+            continue
+        for module in _imports(path):
+            if any(module == f or module.startswith(f + ".") for f in forbidden):
+                bad.append(f"{rel} imports {module}")
+    return bad
+
+
+def test_every_package_has_modules():
+    for package in PACKAGES:
+        assert _modules(package), package
+
+
+def test_planner_imports_no_drawing_physics_learning_or_agents():
+    forbidden = ("matplotlib", "PIL", "pymunk", "torch", "stable_baselines3", "sb3_contrib", "gymnasium",
+                 "relopush_env.render", "relopush_env.sim", "relopush_env.envs", "agents", "scripts")  # fmt: skip
+    assert _offending("planner", forbidden) == []
+
+
+def test_motion_layer_imports_nothing_of_the_rearrangement_layer():
+    bad = []
+    for path in _modules("planner/motion"):
+        for module in _imports(path):
+            if module.startswith("planner") and not module.startswith("planner.motion"):
+                bad.append(f"{path.name} imports {module}")
+    assert bad == []
+
+
+def test_relopush_env_imports_no_planner_agents_scripts_or_torch():
+    assert _offending("relopush_env", ("planner", "agents", "scripts", "torch", "stable_baselines3")) == []
+
+
+def test_agents_import_no_scripts():
+    assert _offending("agents", ("scripts",)) == []
+
+
+@pytest.mark.parametrize(
+    ("module", "home"),
+    [("pymunk", "relopush_env/sim.py"), ("matplotlib", "relopush_env/render.py"), ("PIL", "relopush_env/render.py")],
+)
+def test_one_module_touches_each_backend(module, home):
+    users = [str(p.relative_to(ROOT)) for pkg in PACKAGES for p in _modules(pkg) if module in {
+        m.split(".")[0] for m in _imports(p)}]  # fmt: skip
+    assert users == [home]
