@@ -27,6 +27,69 @@ T = TypeVar("T")
 CONFIG_KINDS = ("robot", "planner", "env", "train", "agents")
 
 
+def check_range(
+    owner: str,
+    field: str,
+    value: Any,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    open_low: bool = False,
+    open_high: bool = False,
+    integer: bool = False,
+) -> None:
+    """Check one configuration value against its range; the one error format of every configuration.
+
+    Args:
+        owner: What the value belongs to (``collision``, ``robot 'mushr'``), the start of the message.
+        field: The field name.
+        value: The value.
+        low: Least allowed value (``None``: no lower bound).
+        high: Largest allowed value (``None``: no upper bound).
+        open_low: Exclude ``low`` itself.
+        open_high: Exclude ``high`` itself.
+        integer: The value must be an integer (not a bool).
+
+    Raises:
+        ConfigError: ``"<owner>: <field> must be <expected>, got <value>"``, e.g. ``collision: sample_step must
+            be a number in (0, 0.05], got 0.1``; non-finite numbers and bools are always refused.
+    """
+    kind = "an integer" if integer else "a number"
+    if low is not None and high is not None:
+        expected = f"{kind} in {'(' if open_low else '['}{low:g}, {high:g}{')' if open_high else ']'}"
+    elif low is not None:
+        expected = f"{kind} {'>' if open_low else '>='} {low:g}"
+    elif high is not None:
+        expected = f"{kind} {'<' if open_high else '<='} {high:g}"
+    else:
+        expected = f"a finite {kind[2:].lstrip()}" if not integer else kind
+    ok = not isinstance(value, bool) and isinstance(value, int if integer else int | float)
+    if ok:
+        v = float(value)
+        ok = math.isfinite(v)
+        ok = ok and (low is None or (v > low if open_low else v >= low))
+        ok = ok and (high is None or (v < high if open_high else v <= high))
+    if not ok:
+        raise ConfigError(f"{owner}: {field} must be {expected}, got {value!r}")
+
+
+def check_fields(
+    config: Any,
+    owner: str,
+    fields: tuple[str, ...],
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    open_low: bool = False,
+    open_high: bool = False,
+    integer: bool = False,
+) -> None:
+    """:func:`check_range` on several fields of one configuration that share a range."""
+    for name in fields:
+        check_range(owner, name, getattr(config, name), low, high, open_low=open_low, open_high=open_high,
+                    integer=integer)  # fmt: skip
+
+
 def config_dir(kind: str) -> Path:
     """The folder of shipped configurations of one kind (``robot``, ``planner``, ``env``, ``train``)."""
     if kind not in CONFIG_KINDS:

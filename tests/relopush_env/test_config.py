@@ -91,3 +91,30 @@ def test_overrides_are_checked():
     assert spec.speed_push == 0.2
     with pytest.raises(ConfigError, match="speed_push"):
         load_config(RobotSpec, "robot", "mushr", speed_push="slow")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "value", "message"),
+    [
+        ({"low": 0.0, "high": 0.05, "open_low": True}, 0.1, r"c: f must be a number in \(0, 0.05\], got 0.1"),
+        ({"low": 0.0, "high": 0.05, "open_low": True}, 0.0, r"in \(0, 0.05\], got 0.0"),
+        ({"low": 1, "integer": True}, 0, "c: f must be an integer >= 1, got 0"),
+        ({"low": 1, "integer": True}, 2.0, "an integer >= 1, got 2.0"),
+        ({"low": 0.0, "open_low": True}, float("nan"), "a number > 0, got nan"),
+        ({"high": 1.0, "open_high": True}, True, "a number < 1, got True"),
+        ({}, float("inf"), "must be a finite number, got inf"),
+    ],
+)
+def test_check_range_names_field_value_and_range(kwargs, value, message):
+    from relopush_env.config import check_range
+
+    with pytest.raises(ConfigError, match=message):
+        check_range("c", "f", value, **kwargs)
+
+
+def test_check_range_accepts_the_bounds_it_includes():
+    from relopush_env.config import check_range
+
+    check_range("c", "f", 0.05, 0.0, 0.05, open_low=True)
+    check_range("c", "f", 1, 1, integer=True)
+    check_range("c", "f", 3, 0.0)
