@@ -62,4 +62,4 @@ def plan(
         from planner.mp_only import plan_mp_only
 
         return plan_mp_only(scenario, config)
-    return Search(scenario, config, ordering).run()
+    return Search.create(scenario, config, ordering).run()

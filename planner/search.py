@@ -24,13 +24,13 @@ import numpy as np
 
 from planner.blocking import find_relocations
 from planner.config import PlannerConfig
+from planner.context import PlanningContext
 from planner.motion.push_pose import HALF_PI, box_from_robot
 from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
-from planner.prerelocation import PrerelocationPlanner
-from planner.pt_graph import Candidate, PTGraphBuilder
-from planner.pushing import Push, PushChecker, batch_of
-from planner.transit_cache import Approach, TransitCache
-from planner.world import Problem, WorldState
+from planner.pt_graph import Candidate
+from planner.pushing import Push, batch_of
+from planner.transit_cache import Approach
+from planner.world import WorldState
 from relopush_env.geometry import FloatArray, Pose, rect_corners, wrap_angle
 from relopush_env.scenario import Scenario
 
@@ -69,29 +69,32 @@ def _pose(a: FloatArray) -> Pose:
 class Search:
     """One planning call of the PT-graph planners (``boss``, ``relopush``, ``relopush-b``, ``relopush-bo``)."""
 
-    def __init__(self, scenario: Scenario, config: PlannerConfig, ordering: CandidateOrdering | None = None) -> None:
-        """Prepare the caches of one planning call."""
-        self.scenario = scenario
-        self.config = config
+    def __init__(self, context: PlanningContext, ordering: CandidateOrdering | None = None) -> None:
+        """Search with the caches of ``context`` (one planning call)."""
+        self.context = context
+        self.scenario = context.scenario
+        self.config = context.config
         self.ordering = ordering
-        self.problem = Problem.from_scenario(scenario)
-        self.checker = PushChecker(self.problem, config.collision)
-        self.transits = TransitCache(self.problem, config.transit)
-        self.prerelocations = PrerelocationPlanner(
-            self.problem, self.checker, self.transits, config.prerelocation, config.prerelocations
-        )
-        self.builder = PTGraphBuilder(self.problem, self.checker, self.prerelocations, config.graph, config.blockers)
+        self.problem = context.problem
+        self.checker = context.checker
+        self.transits = context.transits
+        self.builder = context.builder
         self.n_expanded = 0
         self.n_backtracks = 0
-        self.n_restarts = 0
         #: Boxes promoted by restarts, tried first at every node.
         self.promoted: list[int] = []
         self._dead_ends: Counter[int] = Counter()
         self._pass_backtracks = 0
         self._pass_budget: int | None = None
         self._hopeless_cache: dict[tuple[int, bytes], bool] = {}
+        self._solo: dict[int, PlanningContext] = {}
         self.last_failure = "no candidate"
         self._deadline = math.inf
+
+    @classmethod
+    def create(cls, scenario: Scenario, config: PlannerConfig, ordering: CandidateOrdering | None = None) -> Search:
+        """A search of ``scenario`` with fresh caches."""
+        return cls(PlanningContext.create(scenario, config), ordering)
 
     # ----------------------------------------------------------------------------------------------- entry
 
@@ -139,18 +142,24 @@ class Search:
                 if fresh:
                     self.promoted.append(fresh[0])
                 budget *= 2
-                self.n_restarts += 1
 
     def _hopeless(self, box: int, pose: FloatArray) -> bool:
-        """Whether a box at ``pose`` has no candidate even with every other box removed (cached per pose)."""
+        """Whether a box at ``pose`` has no candidate even with every other box removed (cached per pose).
+
+        The box alone is a problem of its own; its context (checks, transits, prerelocations) is built once per
+        box and reused for every pose the box takes during the search.
+        """
         key = (box, pose.tobytes())
         known = self._hopeless_cache.get(key)
         if known is None:
-            alone = self.scenario.objects[box].at(pose)
-            sc = replace(self.scenario, name=f"{self.scenario.name}:{alone.id}", objects=(alone,),
-                         goals=(self.scenario.goal_of(alone.id),))  # fmt: skip
-            solo = Search(sc, self.config)
-            known = not solo.builder.build(solo.problem.initial_state(), deadline=self.check_time).candidates
+            solo = self._solo.get(box)
+            if solo is None:
+                sc = self.scenario
+                alone = sc.objects[box]
+                single = replace(sc, name=f"{sc.name}:{alone.id}", objects=(alone,), goals=(sc.goal_of(alone.id),))
+                solo = self._solo[box] = PlanningContext.create(single, self.config)
+            state = WorldState(pose.reshape(1, 3), (False,), solo.problem.initial_state().robot)
+            known = not solo.builder.build(state, deadline=self.check_time).candidates
             self._hopeless_cache[key] = known
         return known
 
@@ -305,11 +314,3 @@ class Search:
         ignore = np.zeros((len(batch), self.problem.n), dtype=bool)
         ignore[:, cand.box] = True
         return bool(self.checker.check(batch, state.poses, ignore).free().all())
-
-
-def plan_with_search(
-    scenario: Scenario, config: PlannerConfig, ordering: CandidateOrdering | None = None
-) -> tuple[Plan, Search]:
-    """Plan a scenario with a PT-graph planner configuration; also returns the search (for its statistics)."""
-    search = Search(scenario, config, ordering)
-    return search.run(), search

@@ -356,7 +356,8 @@ class TransitWorld:
             clearance=cfg.clearance,
             penetration_tol=cfg.penetration_tol,
         )
-        self._primitives = _make_primitives(self.radius, cfg)
+        #: Motion primitives of the search lattice (shared by every query of this world).
+        self.primitives = _make_primitives(self.radius, cfg)
         self._grid = self._make_grid()
         # Per goal cell: the move counts (ny, nx) and the same with a border of inf cells, flat.
         self._distances: dict[int, tuple[FloatArray, FloatArray]] = {}
@@ -482,9 +483,15 @@ class TransitWorld:
 
         Cached per goal cell (of the goal's reference point, which lies in a free cell for every collision-free goal).
         """
-        return self._goal_distances(goal)[0]
+        return self.goal_distances(goal)[0]
 
-    def _goal_distances(self, goal: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    def goal_distances(self, goal: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """King-move counts from every heuristic-grid cell to the goal's cell, cached per goal cell.
+
+        Returns:
+            The counts ``(ny, nx)`` (inf: unreachable), and the same flat with a border of inf cells, the form
+            :meth:`grid_bound` takes.
+        """
         g = self._grid
         ref = self._reference_points(np.asarray(goal, dtype=float).reshape(1, 3))
         flat, ok = self._grid_cell(ref[0])
@@ -509,9 +516,9 @@ class TransitWorld:
 
         Infinite where the goal cannot be reached from the pose's cell.
         """
-        return self._grid_bound(np.asarray(poses, dtype=float).reshape(-1, 3), self._goal_distances(goal)[1])
+        return self.grid_bound(np.asarray(poses, dtype=float).reshape(-1, 3), self.goal_distances(goal)[1])
 
-    def _grid_bound(self, poses: FloatArray, padded: FloatArray) -> FloatArray:
+    def grid_bound(self, poses: FloatArray, padded: FloatArray) -> FloatArray:
         """``scale * max(D - 1, 0)`` for the poses' cells (inf off the grid), given the goal's padded move counts."""
         g = self._grid
         ref = poses[:, :2] + g.ahead * np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
@@ -521,7 +528,7 @@ class TransitWorld:
         moves = padded[ref.astype(np.intp) @ self._grid_strides]
         return np.asarray(g.scale * np.maximum(moves - 1.0, 0.0))
 
-    def _cell_keys(self, poses: FloatArray) -> list[int]:
+    def cell_keys(self, poses: FloatArray) -> list[int]:
         """Search-lattice cells of poses ``(M, 3)`` (inside the workspace, yaw in (-pi, pi]) as flat integers."""
         f = poses * self._key_scale + self._key_shift
         np.clip(f, 0.0, self._key_upper, out=f)
@@ -642,7 +649,7 @@ def plan_transit(
         shot = _waypoint_shot(q)
         if shot is not None:
             h = float(_shot_lengths(world.config.reverse, ends[:1], ends[1:], world.radius)[0])
-            root = _Tree([s], [0.0], [-1], [-1], [0.0], [h], world._cell_keys(ends[:1]))
+            root = _Tree([s], [0.0], [-1], [-1], [0.0], [h], world.cell_keys(ends[:1]))
             return _assemble(q, root, 0, shot, 0, t0)
     return _search(q, t0)
 
@@ -742,7 +749,7 @@ class _Tree:
 def _search(q: _Query, t0: float) -> TransitResult:
     """Hybrid A* from the start to the goal (see the module docstring)."""
     world, cfg = q.world, q.cfg
-    prims = world._primitives
+    prims = world.primitives
     n_prims, n_s = prims.offsets.shape[:2]
     r = world.radius
     goal = np.array(q.goal)
@@ -754,14 +761,14 @@ def _search(q: _Query, t0: float) -> TransitResult:
     targets = _targets(q)
     target_poses = np.array([t.pose for t in targets])
     target_extra = np.array([t.length for t in targets])
-    dist = world._goal_distances(q.goal)[1]
+    dist = world.goal_distances(q.goal)[1]
 
     start = np.array([q.start])
     h_rs0 = float(_shot_lengths(cfg.reverse, start, goal, r)[0])
-    tree = _Tree([q.start], [0.0], [-1], [-1], [0.0], [h_rs0], world._cell_keys(start))
+    tree = _Tree([q.start], [0.0], [-1], [-1], [0.0], [h_rs0], world.cell_keys(start))
     best: dict[int, int] = {tree.key[0]: 0}  # cell -> node with the lowest cost reaching it
     closed: set[int] = set()
-    h0 = max(h_rs0, float(world._grid_bound(start, dist)[0]))
+    h0 = max(h_rs0, float(world.grid_bound(start, dist)[0]))
     heap: list[tuple[float, float, int]] = [(w * h0, h0, 0)]  # (f, h, id): ties to the lower h, then older
     n_expanded = 0
 
@@ -783,7 +790,7 @@ def _search(q: _Query, t0: float) -> TransitResult:
         ok = q.free(children.reshape(-1, 3)).reshape(n_prims, n_s).all(axis=1)
         idx = np.flatnonzero(ok)
         ends = children[idx, -1]
-        hg = world._grid_bound(ends, dist)
+        hg = world.grid_bound(ends, dist)
         reach = np.isfinite(hg)
         idx, ends, hg = idx[reach], ends[reach], hg[reach]
 
@@ -805,7 +812,7 @@ def _search(q: _Query, t0: float) -> TransitResult:
         if len(idx) == 0:
             continue
 
-        keys = world._cell_keys(ends)
+        keys = world.cell_keys(ends)
         d_parent = tree.direction[nid]
         g_here = tree.g[nid]
         for j in range(len(idx)):
@@ -873,7 +880,7 @@ def _assemble(
 ) -> TransitResult:
     """Join the primitives from the start to node ``nid`` and the analytic shot; verify exactly; return."""
     world = q.world
-    prims = world._primitives
+    prims = world.primitives
     chain = []
     k = nid
     while k > 0:

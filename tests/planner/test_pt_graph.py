@@ -6,7 +6,7 @@ from planner.search import Search
 
 
 def _graph(name, planner="boss"):
-    search = Search(data_scenario(name), resolve_planner(planner))
+    search = Search.create(data_scenario(name), resolve_planner(planner))
     state = search.problem.initial_state()
     return search, state, search.builder.build(state)
 
@@ -47,6 +47,6 @@ def test_no_via_edges_when_disabled():
     from planner.pt_graph import GraphConfig
 
     cfg = replace(resolve_planner("boss"), graph=GraphConfig(via_boxes=False))
-    search = Search(data_scenario("blocker"), cfg)
+    search = Search.create(data_scenario("blocker"), cfg)
     graph = search.builder.build(search.problem.initial_state())
     assert all(v[1] == i for i, g in graph.graphs.items() for v in g.nodes)

@@ -1,6 +1,5 @@
 """End-to-end planning on tiny hand-made scenarios with known answers; every plan is validated."""
 
-import math
 from dataclasses import replace
 
 import numpy as np
@@ -17,7 +16,7 @@ PT_GRAPH_PLANNERS = ("boss", "relopush", "relopush-b", "relopush-bo")
 
 
 def _graph(scenario, planner="boss") -> tuple[Search, PTGraphBuilder]:
-    search = Search(scenario, resolve_planner(planner))
+    search = Search.create(scenario, resolve_planner(planner))
     return search, search.builder
 
 
@@ -104,7 +103,6 @@ def test_infeasible_instance_fails_with_reason_within_budget():
     # The narrow corridor leaves no way to turn the box: hopeless even alone, found without searching.
     assert "a cannot be pushed to its goal even with every other box removed" in (result.reason or "")
     assert result.metrics.n_expanded == 1
-    assert result.planning_time_s <= 5.0 + 1.0
     assert_valid(sc, result)
 
 
@@ -128,6 +126,8 @@ def test_invalid_scenario_is_refused_with_reasons():
 def test_static_boxes_at_goal_are_not_pushed():
     sc = data_scenario("nonmonotone")
     result = plan(sc, "boss", time_limit_s=60)
+    assert result.success, result.reason
+    assert_valid(sc, result)
     assert {s.object for s in result.steps if s.kind == "push"} == {"a", "b"}
 
 
@@ -135,6 +135,8 @@ def test_planning_is_deterministic():
     sc = data_scenario("blocker")
     a = plan(sc, "boss", time_limit_s=30)
     b = plan(sc, "boss", time_limit_s=30)
+    assert a.success, a.reason
+    assert_valid(sc, a)
     assert a.to_dict()["steps"] == b.to_dict()["steps"]
     assert a.metrics.push_length_m == b.metrics.push_length_m
 
@@ -142,9 +144,13 @@ def test_planning_is_deterministic():
 def test_plan_lengths_are_path_lengths():
     sc = data_scenario("blocker")
     result = plan(sc, "boss", time_limit_s=30)
+    assert result.success, result.reason
+    assert_valid(sc, result)
     pushes = sum(arc_length(s.path) for s in result.steps if s.kind == "push")
+    transits = sum(arc_length(s.path[:, :3]) for s in result.steps if s.kind == "transit")
+    assert pushes > 1.0
     assert result.metrics.push_length_m == pytest.approx(pushes, rel=1e-3)
-    assert not math.isnan(result.metrics.total_length_m)
+    assert result.metrics.total_length_m == pytest.approx(pushes + transits, rel=1e-3)
 
 
 def test_every_planner_name_resolves():

@@ -1,0 +1,56 @@
+"""The shared machinery of one planning call: the problem and the cached checks and planners built on it.
+
+A PT-graph search (DESIGN 5.7) asks the same questions many times: the same swept pushes after a backtrack, the
+same transits, the same prerelocations of a box that has not moved. :class:`PlanningContext` owns the caches that
+answer them once per planning call: the push checker, the transit cache, the prerelocation planner and the
+PT-graph builder (DESIGN 5.4-5.6). The search receives a context instead of building these itself, so that each
+part can also be built and tested on its own (``PlanningContext.create(scenario, config).builder.build(state)``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from planner.config import PlannerConfig
+from planner.prerelocation import PrerelocationPlanner
+from planner.pt_graph import PTGraphBuilder
+from planner.pushing import PushChecker
+from planner.transit_cache import TransitCache
+from planner.world import Problem
+from relopush_env.scenario import Scenario
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningContext:
+    """The problem of one planning call and its cached collaborators.
+
+    Attributes:
+        problem: The fixed data of the scenario.
+        config: The planner configuration.
+        checker: Swept checks of pushes (cached per push and world state).
+        transits: Transit worlds and queries (cached per world state and query).
+        prerelocations: Prerelocation search (DESIGN 5.5).
+        builder: PT-graphs of world states and their candidates (DESIGN 5.4).
+    """
+
+    problem: Problem
+    config: PlannerConfig
+    checker: PushChecker
+    transits: TransitCache
+    prerelocations: PrerelocationPlanner
+    builder: PTGraphBuilder
+
+    @classmethod
+    def create(cls, scenario: Scenario, config: PlannerConfig) -> PlanningContext:
+        """Fresh caches for planning ``scenario`` with ``config``."""
+        problem = Problem.from_scenario(scenario)
+        checker = PushChecker(problem, config.collision)
+        transits = TransitCache(problem, config.transit)
+        prerelocations = PrerelocationPlanner(problem, checker, transits, config.prerelocation, config.prerelocations)
+        builder = PTGraphBuilder(problem, checker, prerelocations, config.graph, config.blockers)
+        return cls(problem, config, checker, transits, prerelocations, builder)
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario being planned."""
+        return self.problem.scenario
