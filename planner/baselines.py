@@ -18,7 +18,8 @@ from pathlib import Path
 
 from planner.config import PlannerConfig, load_planner_config
 from planner.plans import Plan
-from planner.search import CandidateOrdering, Search
+from planner.scoring import CandidateScorer
+from planner.search import Search, TraceCallback
 from relopush_env.errors import ConfigError
 from relopush_env.scenario import Scenario
 
@@ -41,7 +42,8 @@ def plan(
     scenario: Scenario,
     planner: str | Path | PlannerConfig = "boss",
     time_limit_s: float | None = None,
-    ordering: CandidateOrdering | None = None,
+    scorer: CandidateScorer | None = None,
+    trace: TraceCallback | None = None,
 ) -> Plan:
     """Plan a scenario with a named planner.
 
@@ -49,7 +51,9 @@ def plan(
         scenario: The instance.
         planner: A planner name of DESIGN 5.8, a YAML file, or a :class:`PlannerConfig`.
         time_limit_s: Overrides the configuration's budget, seconds.
-        ordering: Reorders the candidates at each search node (learned scorers); PT-graph planners only.
+        scorer: Orders the boxes and candidates of each search node (learned scorers; DESIGN 6b); PT-graph
+            planners only, and required by ``lazy: learned`` planners such as ``boss-learned``.
+        trace: Receives a record of every expanded search node when planning ends (PT-graph planners only).
 
     Returns:
         The plan; a failed plan carries the reason (infeasible, time limit, invalid scenario). Never raises for
@@ -57,9 +61,9 @@ def plan(
     """
     config = resolve_planner(planner, time_limit_s)
     if config.motion == "hybrid_astar":
-        if ordering is not None:
-            raise ConfigError(f"planner {config.name!r} has no candidate list to reorder (motion: hybrid_astar)")
+        if scorer is not None or trace is not None:
+            raise ConfigError(f"planner {config.name!r} has no candidates to score or trace (motion: hybrid_astar)")
         from planner.mp_only import plan_mp_only
 
         return plan_mp_only(scenario, config)
-    return Search.create(scenario, config, ordering).run()
+    return Search.create(scenario, config, scorer, trace).run()

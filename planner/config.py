@@ -20,10 +20,11 @@ from relopush_env.config import available_configs, load_config
 from relopush_env.errors import ConfigError
 
 SearchMode = Literal["dfs", "greedy"]
+LazyMode = Literal["off", "bounds", "learned"]
 MotionModel = Literal["pt_graph", "hybrid_astar"]
 
 #: The planners of DESIGN 5.8, by name; each has ``configs/planner/<name>.yaml``.
-PLANNER_NAMES = ("boss", "relopush", "relopush-b", "relopush-bo", "mp-only")
+PLANNER_NAMES = ("boss", "boss-lazy", "boss-learned", "relopush", "relopush-b", "relopush-bo", "mp-only")
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,11 @@ class PlannerConfig:
         time_limit_s: Planning time budget, seconds (120 in the published experiments).
         restart_backtracks: Backtracks a DFS pass may spend before it restarts with the box most often found
             unreachable promoted (doubled at every restart; 0: one plain DFS pass). See ``Search``.
+        lazy: Candidate construction at a node (DESIGN 5.7): ``off`` builds every box's candidates;
+            ``bounds`` builds boxes in order of a lower bound of their cost and stops once the cheapest known
+            candidate beats every remaining bound (the same plans as ``off``); ``learned`` builds the boxes a
+            scorer ranks first, ``learned_top_k`` of them, then widens (needs a scorer).
+        learned_top_k: Boxes built in the first wave of ``lazy: learned`` (each further wave doubles them).
         collision: Swept-check settings of pushes.
         graph: PT-graph settings.
         prerelocations: Prerelocation search settings.
@@ -53,6 +59,8 @@ class PlannerConfig:
     motion: MotionModel = "pt_graph"
     time_limit_s: float = 120.0
     restart_backtracks: int = 16
+    lazy: LazyMode = "off"
+    learned_top_k: int = 1
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
     prerelocations: PrerelocationConfig = field(default_factory=PrerelocationConfig)
@@ -66,6 +74,10 @@ class PlannerConfig:
             raise ConfigError(
                 f"planner {self.name!r}: restart_backtracks must be >= 0, got {self.restart_backtracks!r}"
             )
+        if self.lazy not in ("off", "bounds", "learned"):
+            raise ConfigError(f"planner {self.name!r}: lazy must be off, bounds or learned, got {self.lazy!r}")
+        if self.learned_top_k < 1:
+            raise ConfigError(f"planner {self.name!r}: learned_top_k must be >= 1, got {self.learned_top_k!r}")
         if self.prerelocation not in PRERELOCATION_MODES:
             raise ConfigError(f"planner {self.name!r}: unknown prerelocation mode {self.prerelocation!r}")
 

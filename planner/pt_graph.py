@@ -260,12 +260,34 @@ class PTGraphBuilder:
 
     # ----------------------------------------------------------------------------------------------- build
 
+    def node(self, state: WorldState, deadline: Callable[[], None] | None = None) -> NodeGraph:
+        """The PT-graph of ``state`` with its direct and via edges, each box's prerelocations still to find.
+
+        Args:
+            state: The world state.
+            deadline: Called before each box's prerelocation search; raises to stop (the search's time budget).
+        """
+        return NodeGraph(self, state, deadline)
+
     def build(self, state: WorldState, deadline: Callable[[], None] | None = None) -> PTGraph:
-        """The PT-graph of ``state`` and its candidates.
+        """The whole PT-graph of ``state`` and its candidates: every box built (see :class:`NodeGraph`).
 
         Args:
             state: The world state.
             deadline: Called between boxes; raises to stop (the search's time budget).
+        """
+        node = self.node(state, deadline)
+        node.build_all()
+        if not any(node.candidates(i) for i in node.boxes):
+            node.thorough()
+        return node.graph()
+
+    def _edges(self, state: WorldState) -> tuple[dict[int, nx.DiGraph], dict[int, tuple[float, bool]]]:
+        """Per undelivered box, its graph with the direct and via edges, and its best free direct push.
+
+        Returns:
+            The graphs, and per box (weight, whether long-path) of its cheapest free direct push with no blocker
+            (which decides whether to look for prerelocations).
         """
         p = self.problem
         und = state.undelivered
@@ -291,7 +313,6 @@ class PTGraphBuilder:
             g = nx.DiGraph()
             g.add_nodes_from([("s", i, k) for k in range(4)])
             graphs[i] = g
-        # Best free direct push per box (weight, long-path), which decides whether to look for prerelocations.
         best_direct: dict[int, tuple[float, bool]] = {}
         for r in np.flatnonzero(usable):
             i = int(rows.pushes.box[r])
@@ -307,28 +328,7 @@ class PTGraphBuilder:
             old = graphs[i].get_edge_data(u, v)
             if old is None or weight < old["weight"]:
                 graphs[i].add_edge(u, v, weight=weight, push=rows.pushes.push(int(r)), blockers=blockers)
-
-        for i in und:
-            if deadline is not None:
-                deadline()
-            direct = best_direct.get(i)
-            if direct is not None and (direct[1] or not self.graph.prerelocate_loops):
-                continue
-            self._add_prerelocations(state, graphs[i], i, self.prerelocations_of(state, i))
-
-        per_box = {i: self._candidates(graphs[i], i) for i in und}
-        if not any(per_box.values()) and self.prerelocations.mode != "none":
-            # A dead end sends the search back, which costs far more than a thorough look for prerelocations.
-            for i in und:
-                if deadline is not None:
-                    deadline()
-                self._add_prerelocations(state, graphs[i], i, self.prerelocations_of(state, i, thorough=True), 100)
-                per_box[i] = self._candidates(graphs[i], i)
-        candidates = [c for i in und for c in per_box[i]]
-        unreachable = [i for i in und if not per_box[i]]
-        # Stable: equal costs keep box order, and a box's alternatives keep their order.
-        candidates.sort(key=lambda c: (c.cost, c.box))
-        return PTGraph(state, graphs, tuple(candidates), tuple(unreachable))
+        return graphs, best_direct
 
     def _add_prerelocations(
         self, state: WorldState, g: nx.DiGraph, box: int, found: tuple[Prerelocation, ...], offset: int = 0
@@ -345,21 +345,26 @@ class PTGraphBuilder:
             g.add_edge(z, ("g", box, q), weight=pre.final.length + clear, push=pre.final, blockers=pre.blockers,
                        regrasp=pre.regrasp, transit=pre.reapproach)  # fmt: skip
 
-    def _candidates(self, g: nx.DiGraph, box: int) -> list[Candidate]:
-        """A box's cheapest candidates: the shortest path over direct and via edges, and one per prerelocation.
+    def _plain(self, g: nx.DiGraph, box: int) -> Candidate | None:
+        """A box's shortest path over its direct and via edges, as a candidate (``None``: no such path)."""
+        plain = g.subgraph([v for v in g.nodes if v[0] != "z"])
+        targets = [v for v in plain.nodes if v[0] == "g"]
+        if not targets:
+            return None
+        dist, paths = nx.multi_source_dijkstra(plain, [("s", box, k) for k in range(4)], weight="weight")
+        reached = [(dist[t], t) for t in targets if t in dist]
+        if not reached:
+            return None
+        cost, t = min(reached)
+        return self._chain(g, box, float(cost), paths[t])
+
+    def _candidates(self, g: nx.DiGraph, box: int, plain: Candidate | None) -> list[Candidate]:
+        """A box's cheapest candidates: its shortest plain path (given) and one per prerelocation.
 
         Up to ``candidates_per_box`` of them, cheapest first, so that the search has an alternative when the
         cheapest cannot be realised (a transit or a re-approach fails).
         """
-        out: list[Candidate] = []
-        plain = g.subgraph([v for v in g.nodes if v[0] != "z"])
-        targets = [v for v in plain.nodes if v[0] == "g"]
-        if targets:
-            dist, paths = nx.multi_source_dijkstra(plain, [("s", box, k) for k in range(4)], weight="weight")
-            reached = [(dist[t], t) for t in targets if t in dist]
-            if reached:
-                cost, t = min(reached)
-                out.append(self._chain(g, box, float(cost), paths[t]))
+        out: list[Candidate] = [] if plain is None else [plain]
         for z in sorted(v for v in g.nodes if v[0] == "z"):
             (u,) = g.predecessors(z)
             (t,) = g.successors(z)
@@ -389,3 +394,102 @@ class PTGraphBuilder:
             legs = (Leg(tuple(e["push"] for e in edges), "delivery", True),)
             kind = "via" if len(edges) > 1 else "direct"
         return Candidate(box, cost, legs, tuple(blockers), kind)
+
+
+class NodeGraph:
+    """The PT-graph of one world state, built box by box (DESIGN 5.4; lazy candidate construction, DESIGN 5.7).
+
+    Construction checks every direct and via push of every undelivered box in one batch (cheap next to a
+    prerelocation search) and knows at once the boxes whose candidates need no prerelocation. A box's
+    prerelocations are searched when its candidates are first asked for (:meth:`candidates`);
+    :meth:`lower_bound` bounds its cheapest candidate's cost without that search. Building every box in box order
+    and then :meth:`thorough` if none has a candidate gives the whole graph, as :meth:`PTGraphBuilder.build` does.
+    """
+
+    def __init__(self, builder: PTGraphBuilder, state: WorldState, deadline: Callable[[], None] | None) -> None:
+        self.builder = builder
+        self.state = state
+        self.boxes: tuple[int, ...] = state.undelivered
+        self._deadline = deadline
+        self._graphs, self._best_direct = builder._edges(state)
+        self._plain = {i: builder._plain(self._graphs[i], i) for i in self.boxes}
+        self._built: dict[int, tuple[Candidate, ...]] = {}
+        self.thorough_done = False
+
+    def needs_prerelocation(self, box: int) -> bool:
+        """Whether building ``box`` searches prerelocations: no free direct push, or only a loop (DESIGN 5.5)."""
+        if self.builder.prerelocations.mode == "none":
+            return False
+        direct = self._best_direct.get(box)
+        return direct is None or (not direct[1] and self.builder.graph.prerelocate_loops)
+
+    def is_complete(self) -> bool:
+        """Whether every box is built."""
+        return len(self._built) == len(self.boxes)
+
+    def candidates(self, box: int) -> tuple[Candidate, ...]:
+        """The candidates of ``box``, cheapest first (built on first use: its prerelocation search, if needed)."""
+        found = self._built.get(box)
+        if found is None:
+            if self._deadline is not None:
+                self._deadline()
+            g = self._graphs[box]
+            if self.needs_prerelocation(box):
+                self.builder._add_prerelocations(self.state, g, box, self.builder.prerelocations_of(self.state, box))
+            found = tuple(self.builder._candidates(g, box, self._plain[box]))
+            self._built[box] = found
+        return found
+
+    def build_all(self) -> None:
+        """Build every box, in box order."""
+        for box in self.boxes:
+            self.candidates(box)
+
+    def lower_bound(self, box: int) -> float:
+        """A cost no candidate of ``box`` can beat, metres (exact when its candidates are built or need none).
+
+        A prerelocation moves the box centre from its pose to its goal; the centre rides ``offset`` ahead of the
+        rear axle, so it moves at most ``sqrt(1 + (offset / r_push)^2)`` times as far as the robot drives
+        (curvature at most ``1 / r_push``), and both pushes together are at least the straight-line distance
+        over that factor.
+        """
+        if box in self._built:
+            return min((c.cost for c in self._built[box]), default=math.inf)
+        plain = self._plain[box]
+        best = math.inf if plain is None else plain.cost
+        if not self.needs_prerelocation(box):
+            return best
+        p = self.builder.problem
+        offset = float(p.contact_offset(np.array([box, box]), np.array([0, 1])).max())
+        stretch = math.sqrt(1.0 + (offset / p.spec.r_push) ** 2)
+        distance = float(np.hypot(*(p.goals[box, :2] - self.state.poses[box, :2])))
+        return min(best, distance / stretch)
+
+    def thorough(self) -> dict[int, tuple[Candidate, ...]]:
+        """A thorough look for prerelocations of every box (a node without any candidate; DESIGN 5.5).
+
+        A dead end sends the search back, which costs far more than a thorough look. Every box is built first.
+
+        Returns:
+            Per box, its candidates after the look (those found before included).
+        """
+        self.build_all()
+        if self.builder.prerelocations.mode == "none" or self.thorough_done:
+            return dict(self._built)
+        self.thorough_done = True
+        for i in self.boxes:
+            if self._deadline is not None:
+                self._deadline()
+            g = self._graphs[i]
+            found = self.builder.prerelocations_of(self.state, i, thorough=True)
+            self.builder._add_prerelocations(self.state, g, i, found, 100)
+            self._built[i] = tuple(self.builder._candidates(g, i, self._plain[i]))
+        return dict(self._built)
+
+    def graph(self) -> PTGraph:
+        """The graph as built so far: the built boxes' candidates sorted by (cost, box)."""
+        candidates = [c for i in self.boxes if i in self._built for c in self._built[i]]
+        unreachable = [i for i in self.boxes if i in self._built and not self._built[i]]
+        # Stable: equal costs keep box order, and a box's alternatives keep their order.
+        candidates.sort(key=lambda c: (c.cost, c.box))
+        return PTGraph(self.state, self._graphs, tuple(candidates), tuple(unreachable))

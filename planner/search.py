@@ -1,15 +1,19 @@
-"""Cost-ordered depth-first search with backtracking over which box to rearrange next (DESIGN 5.7).
+"""Depth-first search with backtracking over which box to rearrange next (DESIGN 5.7).
 
-At each depth the PT-graph of the current state lists every box's best candidate, sorted by cost (stable: ties go
-to the lower box index). A candidate is realised by relocating its blockers (DESIGN 5.6) and planning every
-transit (robot to each pre-push pose); if all of that succeeds the candidate is applied (the delivered box
-becomes a static obstacle, relocated boxes stay where they were pushed) and the search recurses; if the recursion
-fails, the candidate is undone and the next one tried; none left: backtrack. Greedy mode (ReloPush) commits to the
-first candidate that realises and never backtracks. The search stops at success, exhaustion or the time budget
-and returns a :class:`~planner.plans.Plan` (with a reason on failure).
+Each node is a world state. Its PT-graph (:mod:`planner.pt_graph`) gives every box still to deliver up to
+``candidates_per_box`` candidates (its shortest direct or via path and its prerelocations); the search tries them
+in precedence order (:mod:`planner.agenda`): conflict-directed moves first, then restart promotions, then cost
+(or a scorer's score), then box index. A candidate is realised by relocating its blockers (DESIGN 5.6) and
+planning every transit (robot to each pre-push pose); if all of that succeeds the candidate is applied (the
+delivered box becomes a static obstacle, relocated boxes stay where they were pushed) and the search recurses; if
+the recursion fails, the candidate is undone and the next one tried; none left: backtrack. Greedy mode (ReloPush)
+commits to the first candidate that realises and never backtracks. The search stops at success, exhaustion or the
+time budget and returns a :class:`~planner.plans.Plan` (with a reason on failure).
 
-An optional ``ordering`` callable reorders the candidate list at each depth (a learned scorer plugs in here); the
-default keeps cost order.
+Candidates are built lazily when the configuration asks (``lazy: bounds`` or ``learned``): a box's expensive
+prerelocation search runs only when the box comes up in the precedence order. A :class:`~planner.scoring.
+CandidateScorer` may order boxes and candidates (``lazy: learned`` needs one), and a trace callback receives a
+:class:`~planner.trace.NodeRecord` of every expanded node when the search ends.
 """
 
 from __future__ import annotations
@@ -22,23 +26,33 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from planner.agenda import Agenda, ScoreCandidates, box_bound_free, waves
 from planner.blocking import find_relocations
 from planner.config import PlannerConfig
 from planner.context import PlanningContext
+from planner.features import box_features, candidate_features
 from planner.motion.push_pose import HALF_PI, box_from_robot
-from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
-from planner.pt_graph import Candidate
+from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_length, path_metrics, refusal
+from planner.pt_graph import Candidate, NodeGraph
 from planner.pushing import Push, batch_of
+from planner.scoring import CandidateScorer, SearchNode, checked_scores
+from planner.trace import CandidateRecord, NodeRecord, Outcome
 from planner.transit_cache import Approach
 from planner.world import WorldState
+from relopush_env.errors import ConfigError
 from relopush_env.geometry import FloatArray, Pose, rect_corners, wrap_angle
 from relopush_env.scenario import Scenario
 
-#: Reorders the candidates of a search node: ``ordering(state, candidates) -> candidates`` (same objects).
-CandidateOrdering = Callable[[WorldState, Sequence[Candidate]], Sequence[Candidate]]
+#: Receives the record of every expanded node when a search ends, in expansion order.
+TraceCallback = Callable[[NodeRecord], None]
 
 #: Robot poses closer than this (metres, radians) are the same pose: the robot continues without a transit.
 SAME_POSE = 1e-9
+
+
+def _note(record: NodeRecord | None, agenda: Agenda, cand: Candidate, outcome: Outcome) -> None:
+    if record is not None:
+        record.tried.append((agenda.built.index(cand), outcome))
 
 
 class _RestartError(Exception):
@@ -69,12 +83,35 @@ def _pose(a: FloatArray) -> Pose:
 class Search:
     """One planning call of the PT-graph planners (``boss``, ``relopush``, ``relopush-b``, ``relopush-bo``)."""
 
-    def __init__(self, context: PlanningContext, ordering: CandidateOrdering | None = None) -> None:
-        """Search with the caches of ``context`` (one planning call)."""
+    def __init__(
+        self, context: PlanningContext, scorer: CandidateScorer | None = None, trace: TraceCallback | None = None
+    ) -> None:
+        """Search with the caches of ``context`` (one planning call).
+
+        Args:
+            context: The problem and its cached collaborators.
+            scorer: Orders boxes and candidates (lower scores first); required by ``lazy: learned``.
+            trace: Receives a record of every expanded node when the search ends.
+
+        Raises:
+            ConfigError: ``lazy: learned`` without a scorer, or a scorer with ``lazy: bounds`` (whose order must
+                stay the cost order).
+        """
+        config = context.config
+        if config.lazy == "learned" and scorer is None:
+            raise ConfigError(
+                f"planner {config.name!r} (lazy: learned) ranks boxes with a learned scorer: pass one "
+                "(agents.scorer.load_scorer(), or `relopush plan --scorer PATH`)"
+            )
+        if config.lazy == "bounds" and scorer is not None:
+            raise ConfigError(f"planner {config.name!r} (lazy: bounds) keeps the cost order: it takes no scorer")
         self.context = context
         self.scenario = context.scenario
-        self.config = context.config
-        self.ordering = ordering
+        self.config = config
+        self.scorer = scorer
+        self.trace = trace
+        self._records: list[NodeRecord] = []
+        self._built: dict[int, list[Candidate]] = {}
         self.problem = context.problem
         self.checker = context.checker
         self.transits = context.transits
@@ -92,9 +129,15 @@ class Search:
         self._deadline = math.inf
 
     @classmethod
-    def create(cls, scenario: Scenario, config: PlannerConfig, ordering: CandidateOrdering | None = None) -> Search:
-        """A search of ``scenario`` with fresh caches."""
-        return cls(PlanningContext.create(scenario, config), ordering)
+    def create(
+        cls,
+        scenario: Scenario,
+        config: PlannerConfig,
+        scorer: CandidateScorer | None = None,
+        trace: TraceCallback | None = None,
+    ) -> Search:
+        """A search of ``scenario`` with fresh caches (see :meth:`__init__`)."""
+        return cls(PlanningContext.create(scenario, config), scorer, trace)
 
     # ----------------------------------------------------------------------------------------------- entry
 
@@ -111,15 +154,38 @@ class Search:
             ok = self._search_with_restarts(steps)
         except BudgetExceededError:
             reason = f"time limit of {self.config.time_limit_s:g} s reached"
-            return failed_plan(
+            result = failed_plan(
                 self.scenario, name, reason, time.perf_counter() - t0, self.n_backtracks, self.n_expanded
             )
-        elapsed = time.perf_counter() - t0
-        if not ok:
-            reason = f"no feasible rearrangement found ({self.n_expanded} nodes expanded; last: {self.last_failure})"
-            return failed_plan(self.scenario, name, reason, elapsed, self.n_backtracks, self.n_expanded)
-        metrics = path_metrics(steps, self.n_backtracks, self.n_expanded)
-        return Plan(self.scenario.name, name, True, None, elapsed, metrics, tuple(steps))
+        else:
+            elapsed = time.perf_counter() - t0
+            if ok:
+                metrics = path_metrics(steps, self.n_backtracks, self.n_expanded)
+                result = Plan(self.scenario.name, name, True, None, elapsed, metrics, tuple(steps))
+            else:
+                reason = (
+                    f"no feasible rearrangement found ({self.n_expanded} nodes expanded; last: {self.last_failure})"
+                )
+                result = failed_plan(self.scenario, name, reason, elapsed, self.n_backtracks, self.n_expanded)
+        self._emit_trace(result)
+        return result
+
+    def _emit_trace(self, result: Plan) -> None:
+        """Hand every node record to the trace callback, with the cost-to-go of the nodes on the plan's path."""
+        if self.trace is None:
+            return
+        pushes = [path_length(s.path) if isinstance(s, PushStep) else 0.0 for s in result.steps]
+        for record in self._records:
+            built = self._built.get(record.index, [])
+            rows = candidate_features(built)
+            record.candidates = [
+                CandidateRecord(c.box, c.cost, c.kind, c.blockers, tuple(leg.length for leg in c.legs), tuple(row))
+                for c, row in zip(built, rows.tolist(), strict=True)
+            ]
+            record.solved = any(outcome == "solved" for _, outcome in record.tried)
+            if result.success and record.solved:
+                record.cost_to_go = float(sum(pushes[record.steps_before :]))
+            self.trace(record)
 
     def _search_with_restarts(self, steps: list[Step]) -> bool:
         """Depth-first search, restarted with learned priorities when a pass spends its backtracking budget.
@@ -163,13 +229,6 @@ class Search:
             self._hopeless_cache[key] = known
         return known
 
-    def _order(self, candidates: Sequence[Candidate]) -> list[Candidate]:
-        """Promoted boxes first (in promotion order), cost order otherwise (stable)."""
-        if not self.promoted:
-            return list(candidates)
-        rank = {b: i for i, b in enumerate(self.promoted)}
-        return sorted(candidates, key=lambda c: rank.get(c.box, len(rank)))
-
     def check_time(self) -> None:
         """Raise :class:`BudgetExceededError` when the budget is spent."""
         if time.perf_counter() > self._deadline:
@@ -177,7 +236,7 @@ class Search:
 
     # ----------------------------------------------------------------------------------------------- search
 
-    def _dfs(self, state: WorldState, steps: list[Step]) -> set[int] | None:
+    def _dfs(self, state: WorldState, steps: list[Step], depth: int = 0) -> set[int] | None:
         """Search from ``state``, appending the steps of a solution to ``steps``.
 
         Returns:
@@ -190,32 +249,45 @@ class Search:
             return None
         self.check_time()
         self.n_expanded += 1
-        graph = self.builder.build(state, deadline=self.check_time)
-        culprits = set(graph.unreachable)
-        hopeless = [b for b in graph.unreachable if self._hopeless(b, state.poses[b])]
-        if hopeless:
-            # More boxes only take options away: a box with no candidate even alone can never be delivered.
-            self.last_failure = f"{self._ids(hopeless)} cannot be pushed to its goal even with every other box removed"
-            self._dead_ends.update(hopeless)
-            return culprits
-        if not graph.candidates:
-            self.last_failure = f"no pushing path for {self._ids(graph.unreachable)}"
-            self._dead_ends.update(graph.unreachable)
-            return culprits
-        ordered = self._order(graph.candidates)
-        pending = list(ordered if self.ordering is None else self.ordering(state, ordered))
-        while pending:
-            cand = pending.pop(0)
+        node = self.builder.node(state, deadline=self.check_time)
+        # A lazy node first asks whether some box has no candidate even alone (cached per pose): such a node is a
+        # dead end, found by building every box as a full build would. With every box built, the same test runs
+        # on the unreachable boxes; more boxes only take options away, so both find the same dead ends.
+        if self.config.lazy == "off" or any(self._hopeless(b, state.poses[b]) for b in node.boxes):
+            self._build_node(node)
+            dead = self._dead_end(node)
+            if dead is not None:
+                return dead
+        view = self._view(node, depth)
+        record = self._record(state, depth, view, len(steps))
+        agenda = self._agenda(node, view)
+        if record is not None:
+            self._built[record.index] = agenda.built
+        culprits: set[int] = set()
+        while True:
+            cand = agenda.pop()
+            if cand is None:
+                if agenda.built or node.thorough_done:
+                    break
+                # Every box is built and none has a candidate: the thorough look a full build takes.
+                agenda.add([c for cands in node.thorough().values() for c in cands])
+                dead = self._dead_end(node)
+                if dead is not None:
+                    return dead
+                continue
             self.check_time()
             outcome = self.realise(state, cand)
             if isinstance(outcome, str):
                 self.last_failure = f"{self.scenario.objects[cand.box].id}: {outcome}"
                 culprits.add(cand.box)
+                _note(record, agenda, cand, "unrealisable")
                 continue
             steps.extend(outcome.steps)
-            below = self._dfs(outcome.state, steps)
+            below = self._dfs(outcome.state, steps, depth + 1)
             if below is None:
+                _note(record, agenda, cand, "solved")
                 return None
+            _note(record, agenda, cand, "failed")
             del steps[len(steps) - len(outcome.steps) :]
             self.n_backtracks += 1
             self._pass_backtracks += 1
@@ -223,10 +295,76 @@ class Search:
                 raise _RestartError
             culprits |= below
             if self.config.search == "greedy":
-                return culprits
-            if below:
-                pending.sort(key=lambda c: c.box not in below)  # stable: cost order within both groups
-        return culprits
+                break
+            agenda.move_to_front(below)
+        # The node gives up: its culprits include every unreachable box, whatever was built lazily.
+        node.build_all()
+        return culprits | set(node.graph().unreachable)
+
+    def _build_node(self, node: NodeGraph) -> None:
+        """Build every box, and take the thorough look when no box has a candidate (a full PT-graph build)."""
+        node.build_all()
+        if not node.graph().candidates:
+            node.thorough()
+
+    def _dead_end(self, node: NodeGraph) -> set[int] | None:
+        """The unreachable boxes of a fully built node that is a dead end (``None``: it is not)."""
+        graph = node.graph()
+        unreachable = graph.unreachable
+        hopeless = [b for b in unreachable if self._hopeless(b, node.state.poses[b])]
+        if hopeless:
+            # More boxes only take options away: a box with no candidate even alone can never be delivered.
+            self.last_failure = f"{self._ids(hopeless)} cannot be pushed to its goal even with every other box removed"
+            self._dead_ends.update(hopeless)
+            return set(unreachable)
+        if not graph.candidates:
+            self.last_failure = f"no pushing path for {self._ids(unreachable)}"
+            self._dead_ends.update(unreachable)
+            return set(unreachable)
+        return None
+
+    def _view(self, node: NodeGraph, depth: int) -> SearchNode | None:
+        """The node as a scorer and the trace see it (``None`` when neither is there)."""
+        if self.scorer is None and self.trace is None:
+            return None
+        state = node.state
+        approachable = np.array([self.builder.approachable(state, i) for i in range(self.problem.n)])
+        features = box_features(self.problem, state, self.checker, depth, approachable)
+        return SearchNode(self.problem, state, depth, node.boxes, features, ())
+
+    def _record(self, state: WorldState, depth: int, view: SearchNode | None, steps_before: int) -> NodeRecord | None:
+        if self.trace is None or view is None:
+            return None
+        record = NodeRecord(
+            len(self._records), depth, view.boxes_left, np.array(state.poses), np.array(state.robot),
+            view.features.values, steps_before=steps_before,
+        )  # fmt: skip
+        self._records.append(record)
+        return record
+
+    def _agenda(self, node: NodeGraph, view: SearchNode | None) -> Agenda:
+        """The precedence order of the node's candidates, by the configured laziness and scorer."""
+        score: ScoreCandidates | None = None
+        scorer = self.scorer
+        if scorer is not None and view is not None:
+            built: list[Candidate] = []
+
+            def score(candidates: Sequence[Candidate]) -> FloatArray:
+                at = replace(view, candidates=(*built, *candidates))
+                built.extend(candidates)
+                return checked_scores(scorer.score_candidates(at, candidates), len(candidates), "candidate")
+
+        lazy = self.config.lazy
+        if lazy == "off" or node.is_complete():
+            return Agenda(node.boxes, node.candidates, None, score, promoted=self.promoted)
+        if lazy == "bounds":
+            return Agenda(node.boxes, node.candidates, node.lower_bound, None, promoted=self.promoted)
+        assert scorer is not None
+        assert view is not None
+        ranks = checked_scores(scorer.score_boxes(view), len(node.boxes), "box")
+        order = [node.boxes[i] for i in np.argsort(ranks, kind="stable")]
+        groups = waves(order, self.config.learned_top_k)
+        return Agenda(node.boxes, node.candidates, box_bound_free, score, groups, self.promoted)
 
     def _ids(self, boxes: Sequence[int]) -> str:
         return ", ".join(self.scenario.objects[b].id for b in boxes) or "any box"
