@@ -250,6 +250,8 @@ class Search:
         self.check_time()
         self.n_expanded += 1
         node = self.builder.node(state, deadline=self.check_time)
+        view = self._view(node, depth)
+        record = self._record(state, depth, view, len(steps))
         # A lazy node first asks whether some box has no candidate even alone (cached per pose): such a node is a
         # dead end, found by building every box as a full build would. With every box built, the same test runs
         # on the unreachable boxes; more boxes only take options away, so both find the same dead ends.
@@ -257,9 +259,9 @@ class Search:
             self._build_node(node)
             dead = self._dead_end(node)
             if dead is not None:
+                if record is not None:
+                    self._built[record.index] = list(node.graph().candidates)
                 return dead
-        view = self._view(node, depth)
-        record = self._record(state, depth, view, len(steps))
         agenda = self._agenda(node, view)
         if record is not None:
             self._built[record.index] = agenda.built
