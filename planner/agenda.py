@@ -55,6 +55,7 @@ class Agenda:
         score: Scores candidates as they are built (``None``: their costs).
         group: Per box, its widening wave (absent: 0).
         promoted: Boxes promoted by restarts, in promotion order.
+        on_build: Called with each box and its candidates once it is built (may raise to abandon the node).
     """
 
     def __init__(
@@ -65,8 +66,10 @@ class Agenda:
         score: ScoreCandidates | None = None,
         group: Mapping[int, int] | None = None,
         promoted: Sequence[int] = (),
+        on_build: Callable[[int, Sequence[Candidate]], None] | None = None,
     ) -> None:
         self._build = build
+        self._on_build = on_build
         self._bound = bound
         self._score = score
         self._group = dict(group or {})
@@ -110,11 +113,19 @@ class Agenda:
         """Build one box's candidates now (no-op if built)."""
         if box in self._unbuilt:
             self._unbuilt.remove(box)
-            self._add(self._build(box))
+            found = self._build(box)
+            if self._on_build is not None:
+                self._on_build(box, found)
+            self._add(found)
 
     def build_all(self) -> None:
         """Build every box not built yet, in box order (their candidates scored together)."""
-        found = [c for box in sorted(self._unbuilt) for c in self._build(box)]
+        found: list[Candidate] = []
+        for box in sorted(self._unbuilt):
+            cands = self._build(box)
+            if self._on_build is not None:
+                self._on_build(box, cands)
+            found.extend(cands)
         self._unbuilt.clear()
         self._add(found)
 

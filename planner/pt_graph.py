@@ -168,7 +168,8 @@ class PTGraphBuilder:
         """Index ``q`` of headings ``yaw + q pi/2``."""
         return np.asarray(np.round((heading - yaw) / HALF_PI).astype(np.int64) % 4)
 
-    def _rows(self, state: WorldState) -> _Rows:
+    def _rows(self, state: WorldState, boxes: tuple[int, ...]) -> _Rows:
+        """The direct and via pushes of ``boxes`` (through the places of every undelivered box)."""
         p = self.problem
         und = state.undelivered
         box: list[int] = []
@@ -194,7 +195,7 @@ class PTGraphBuilder:
                 dst.append(("g", i, q) if target_box < 0 else ("s", target_box, q))
                 via.append(target_box if target_box >= 0 else (u if u != i else -1))
 
-        for i in und:
+        for i in boxes:
             for k in range(4):
                 add(i, k, i, state.poses[i], -1, p.goals[i])
             if not self.graph.via_boxes:
@@ -260,14 +261,16 @@ class PTGraphBuilder:
 
     # ----------------------------------------------------------------------------------------------- build
 
-    def node(self, state: WorldState, deadline: Callable[[], None] | None = None) -> NodeGraph:
-        """The PT-graph of ``state`` with its direct and via edges, each box's prerelocations still to find.
+    def node(self, state: WorldState, deadline: Callable[[], None] | None = None, edges: bool = True) -> NodeGraph:
+        """The PT-graph of ``state``, its boxes to build (each box's prerelocations still to find).
 
         Args:
             state: The world state.
             deadline: Called before each box's prerelocation search; raises to stop (the search's time budget).
+            edges: Check every box's direct and via pushes now, in one batch (otherwise box by box, when a box is
+                first needed).
         """
-        return NodeGraph(self, state, deadline)
+        return NodeGraph(self, state, deadline, edges)
 
     def build(self, state: WorldState, deadline: Callable[[], None] | None = None) -> PTGraph:
         """The whole PT-graph of ``state`` and its candidates: every box built (see :class:`NodeGraph`).
@@ -282,16 +285,21 @@ class PTGraphBuilder:
             node.thorough()
         return node.graph()
 
-    def _edges(self, state: WorldState) -> tuple[dict[int, nx.DiGraph], dict[int, tuple[float, bool]]]:
-        """Per undelivered box, its graph with the direct and via edges, and its best free direct push.
+    def _edges(
+        self, state: WorldState, boxes: tuple[int, ...]
+    ) -> tuple[dict[int, nx.DiGraph], dict[int, tuple[float, bool]]]:
+        """Per box of ``boxes``, its graph with the direct and via edges, and its best free direct push.
+
+        The pushes of all the boxes are checked in one batch; a box's graph does not depend on which others are
+        in the batch (the checks and clearing costs are cached per push and state).
 
         Returns:
             The graphs, and per box (weight, whether long-path) of its cheapest free direct push with no blocker
             (which decides whether to look for prerelocations).
         """
         p = self.problem
-        und = state.undelivered
-        rows = self._rows(state)
+        und = boxes
+        rows = self._rows(state, boxes)
         P = len(rows.pushes)
         ignore = np.zeros((P, p.n), dtype=bool)
         ignore[np.arange(P), rows.pushes.box] = True
@@ -406,20 +414,34 @@ class NodeGraph:
     and then :meth:`thorough` if none has a candidate gives the whole graph, as :meth:`PTGraphBuilder.build` does.
     """
 
-    def __init__(self, builder: PTGraphBuilder, state: WorldState, deadline: Callable[[], None] | None) -> None:
+    def __init__(
+        self, builder: PTGraphBuilder, state: WorldState, deadline: Callable[[], None] | None, edges: bool = True
+    ) -> None:
         self.builder = builder
         self.state = state
         self.boxes: tuple[int, ...] = state.undelivered
         self._deadline = deadline
-        self._graphs, self._best_direct = builder._edges(state)
-        self._plain = {i: builder._plain(self._graphs[i], i) for i in self.boxes}
+        self._graphs: dict[int, nx.DiGraph] = {}
+        self._best_direct: dict[int, tuple[float, bool]] = {}
+        self._plain: dict[int, Candidate | None] = {}
         self._built: dict[int, tuple[Candidate, ...]] = {}
         self.thorough_done = False
+        if edges:
+            self._add_edges(self.boxes)
+
+    def _add_edges(self, boxes: tuple[int, ...]) -> None:
+        todo = tuple(i for i in boxes if i not in self._graphs)
+        if todo:
+            graphs, best = self.builder._edges(self.state, todo)
+            self._graphs.update(graphs)
+            self._best_direct.update(best)
+            self._plain.update({i: self.builder._plain(graphs[i], i) for i in todo})
 
     def needs_prerelocation(self, box: int) -> bool:
         """Whether building ``box`` searches prerelocations: no free direct push, or only a loop (DESIGN 5.5)."""
         if self.builder.prerelocations.mode == "none":
             return False
+        self._add_edges((box,))
         direct = self._best_direct.get(box)
         return direct is None or (not direct[1] and self.builder.graph.prerelocate_loops)
 
@@ -433,6 +455,7 @@ class NodeGraph:
         if found is None:
             if self._deadline is not None:
                 self._deadline()
+            self._add_edges((box,))
             g = self._graphs[box]
             if self.needs_prerelocation(box):
                 self.builder._add_prerelocations(self.state, g, box, self.builder.prerelocations_of(self.state, box))
@@ -442,6 +465,7 @@ class NodeGraph:
 
     def build_all(self) -> None:
         """Build every box, in box order."""
+        self._add_edges(self.boxes)
         for box in self.boxes:
             self.candidates(box)
 
@@ -455,6 +479,7 @@ class NodeGraph:
         """
         if box in self._built:
             return min((c.cost for c in self._built[box]), default=math.inf)
+        self._add_edges((box,))
         plain = self._plain[box]
         best = math.inf if plain is None else plain.cost
         if not self.needs_prerelocation(box):
@@ -487,9 +512,9 @@ class NodeGraph:
         return dict(self._built)
 
     def graph(self) -> PTGraph:
-        """The graph as built so far: the built boxes' candidates sorted by (cost, box)."""
+        """The graph as built so far: the built boxes' graphs and candidates, sorted by (cost, box)."""
         candidates = [c for i in self.boxes if i in self._built for c in self._built[i]]
         unreachable = [i for i in self.boxes if i in self._built and not self._built[i]]
         # Stable: equal costs keep box order, and a box's alternatives keep their order.
         candidates.sort(key=lambda c: (c.cost, c.box))
-        return PTGraph(self.state, self._graphs, tuple(candidates), tuple(unreachable))
+        return PTGraph(self.state, dict(self._graphs), tuple(candidates), tuple(unreachable))

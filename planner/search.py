@@ -55,6 +55,14 @@ def _note(record: NodeRecord | None, agenda: Agenda, cand: Candidate, outcome: O
         record.tried.append((agenda.built.index(cand), outcome))
 
 
+class _HopelessError(Exception):
+    """A box built at a learned node has no candidate even alone: the node is a dead end (internal)."""
+
+    def __init__(self, box: int) -> None:
+        super().__init__(box)
+        self.box = box
+
+
 class _RestartError(Exception):
     """A search pass spent its backtracking budget (internal: the search restarts with learned priorities)."""
 
@@ -249,13 +257,15 @@ class Search:
             return None
         self.check_time()
         self.n_expanded += 1
-        node = self.builder.node(state, deadline=self.check_time)
+        lazy = self.config.lazy
+        node = self.builder.node(state, deadline=self.check_time, edges=lazy != "learned")
         view = self._view(node, depth)
         record = self._record(state, depth, view, len(steps))
-        # A lazy node first asks whether some box has no candidate even alone (cached per pose): such a node is a
-        # dead end, found by building every box as a full build would. With every box built, the same test runs
-        # on the unreachable boxes; more boxes only take options away, so both find the same dead ends.
-        if self.config.lazy == "off" or any(self._hopeless(b, state.poses[b]) for b in node.boxes):
+        # A node in bounds mode first asks whether some box has no candidate even alone (cached per pose): such a
+        # node is a dead end, found by building every box as a full build would. With every box built, the same
+        # test runs on the unreachable boxes; more boxes only take options away, so both find the same dead ends.
+        # The learned mode makes no such promise and asks only of the boxes it builds (see _agenda).
+        if lazy == "off" or (lazy == "bounds" and any(self._hopeless(b, state.poses[b]) for b in node.boxes)):
             self._build_node(node)
             dead = self._dead_end(node)
             if dead is not None:
@@ -267,7 +277,14 @@ class Search:
             self._built[record.index] = agenda.built
         culprits: set[int] = set()
         while True:
-            cand = agenda.pop()
+            try:
+                cand = agenda.pop()
+            except _HopelessError as hopeless:
+                self.last_failure = (
+                    f"{self._ids([hopeless.box])} cannot be pushed to its goal even with every other box removed"
+                )
+                self._dead_ends[hopeless.box] += 1
+                return culprits | set(node.graph().unreachable)
             if cand is None:
                 if agenda.built or node.thorough_done:
                     break
@@ -366,7 +383,12 @@ class Search:
         ranks = checked_scores(scorer.score_boxes(view), len(node.boxes), "box")
         order = [node.boxes[i] for i in np.argsort(ranks, kind="stable")]
         groups = waves(order, self.config.learned_top_k)
-        return Agenda(node.boxes, node.candidates, box_bound_free, score, groups, self.promoted)
+
+        def dead_end(box: int, candidates: Sequence[Candidate]) -> None:
+            if not candidates and self._hopeless(box, node.state.poses[box]):
+                raise _HopelessError(box)
+
+        return Agenda(node.boxes, node.candidates, box_bound_free, score, groups, self.promoted, dead_end)
 
     def _ids(self, boxes: Sequence[int]) -> str:
         return ", ".join(self.scenario.objects[b].id for b in boxes) or "any box"

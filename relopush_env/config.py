@@ -24,7 +24,7 @@ from relopush_env.errors import ConfigError
 T = TypeVar("T")
 
 #: Configuration kinds, each a folder of ``configs/``.
-CONFIG_KINDS = ("robot", "planner", "env", "train", "agents")
+CONFIG_KINDS = ("robot", "planner", "env", "train", "agents", "families")
 
 
 def check_range(

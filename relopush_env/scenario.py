@@ -659,8 +659,9 @@ def _selection(sel: str | None, target: str) -> slice | int | None:
 def load_scenarios(target: str | Path) -> list[Scenario]:
     """Load the scenarios a target names.
 
-    Targets: a family (``boss-8``, every instance), ``family#i``, ``family#a:b`` (a slice), a legacy ``.txt``
-    file (optionally ``#i`` or ``#a:b``), or a ``.json`` / ``.yaml`` scenario file.
+    Targets: a family (``boss-8``, every instance; or a generated family such as ``gen-eval-8``, see
+    :mod:`relopush_env.families`), ``family#i``, ``family#a:b`` (a slice), a legacy ``.txt`` file (optionally
+    ``#i`` or ``#a:b``), or a ``.json`` / ``.yaml`` scenario file.
 
     Raises:
         ScenarioError: Unknown family, missing file, bad selector, malformed content; the message names it.
@@ -673,6 +674,11 @@ def load_scenarios(target: str | Path) -> list[Scenario]:
     if base in FAMILIES:
         fam = FAMILIES[base]
         return _select_legacy(fam.path, sel, text, fam.name, fam.workspace, fam.robot_spec)
+    # Generated families are built on the generator of this module, so their module imports this one.
+    from relopush_env.families import family_names, load_family
+
+    if base in family_names():
+        return load_family(base).instances(sel)
     path = Path(base)
     suffix = path.suffix.lower()
     if suffix in (".json", ".yaml", ".yml"):
@@ -681,7 +687,7 @@ def load_scenarios(target: str | Path) -> list[Scenario]:
         return [load_scenario_file(path)]
     if suffix == ".txt":
         return _select_legacy(path, sel, text, path.stem, BOSS_WORKSPACE, "mushr")
-    fams = ", ".join(FAMILIES)
+    fams = ", ".join((*FAMILIES, *family_names()))
     raise ScenarioError(
         f"unknown scenario target {text!r}: expected a family ({fams}), family#i, or a .json/.yaml/.txt file"
     )
