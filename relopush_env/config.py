@@ -9,6 +9,8 @@ list for a tuple field).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
 import types
 import typing
@@ -202,6 +204,11 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "<mapping>"
         raise
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{where}: {exc}") from None
+
+
+def config_digest(obj: Any) -> str:
+    """A short hash of a configuration's values: the identity of a configuration in result tables."""
+    return hashlib.sha256(json.dumps(to_mapping(obj), sort_keys=True).encode()).hexdigest()[:16]
 
 
 def to_mapping(obj: Any) -> dict[str, Any]:

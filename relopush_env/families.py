@@ -42,6 +42,7 @@ class FamilyConfig:
         box_sizes: Box sizes ``[length, width]`` to draw from (one size per instance).
         goals: Goal placement (``walls``, ``inside`` or ``mixed``).
         clearance: Least gap between boxes and between goals.
+        start_margin: Least gap between a box's start and the walls (goals may lie along the walls).
         robot_spec: Robot configuration name.
     """
 
@@ -54,6 +55,7 @@ class FamilyConfig:
     box_sizes: tuple[tuple[float, float], ...] = ((0.15, 0.15),)
     goals: GoalPlacement = "mixed"
     clearance: float = 0.3
+    start_margin: float = 0.7
     robot_spec: str = "mushr"
 
     def __post_init__(self) -> None:
@@ -63,6 +65,7 @@ class FamilyConfig:
         check_range(owner, "n_boxes[0]", self.n_boxes[0], 1, integer=True)
         check_range(owner, "n_boxes[1]", self.n_boxes[1], self.n_boxes[0], integer=True)
         check_range(owner, "clearance", self.clearance, 0.0)
+        check_range(owner, "start_margin", self.start_margin, 0.0)
         if not self.rooms or not self.box_sizes:
             raise ConfigError(f"{owner}: rooms and box_sizes must each list at least one size")
         for what, sizes in (("rooms", self.rooms), ("box_sizes", self.box_sizes)):
@@ -85,7 +88,8 @@ class FamilyConfig:
             width, height = self.rooms[int(rng.integers(len(self.rooms)))]
             box = self.box_sizes[int(rng.integers(len(self.box_sizes)))]
             cfg = GeneratorConfig(n_boxes=n, workspace=(0.0, 0.0, width, height), box_size=box,
-                                  clearance=self.clearance, goals=self.goals, robot_spec=self.robot_spec,
+                                  clearance=self.clearance, start_margin=self.start_margin, goals=self.goals,
+                                  robot_spec=self.robot_spec,
                                   max_attempts=500)  # fmt: skip
             try:
                 return generate_scenario(rng, cfg, name=f"{self.name}#{index}")

@@ -11,12 +11,60 @@ from pathlib import Path
 from relopush_env.errors import RelopushError
 
 
+def check_output_file(path: str | Path) -> Path:
+    """Check, before any work, that ``path`` can be written as a regular file; returns it.
+
+    An existing target must be a regular file: a rename over a device, a FIFO, a socket or a symlink would replace
+    it (as root, ``/dev/null`` itself). Missing parent folders are fine (they are created); an existing parent must
+    be a writable folder.
+
+    Raises:
+        RelopushError: One line naming the path and what is wrong with it.
+    """
+    p = Path(path)
+    if p.is_symlink():
+        raise RelopushError(f"{p}: is a symbolic link; refusing to replace it (write to the file it points to)")
+    if p.is_dir():
+        raise RelopushError(f"{p}: is a directory, not a file")
+    if p.exists() and not p.is_file():
+        raise RelopushError(f"{p}: is not a regular file (a device, FIFO or socket); refusing to replace it")
+    parent = p.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise RelopushError(f"{p}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise RelopushError(f"{p}: the folder {parent} is not writable")
+    return p
+
+
+def prepare_dir(path: str | Path) -> Path:
+    """Create an output folder (and its parents) and check that it is a writable folder; returns it.
+
+    Raises:
+        RelopushError: One line naming the path: it is a file, or it cannot be created or written.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise RelopushError(f"{p}: exists and is not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RelopushError(f"{p}: cannot create the folder: {exc.strerror or exc}") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise RelopushError(f"{p}: the folder is not writable")
+    return p
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder and an atomic rename.
 
     Missing parent folders are created. Returns the path written.
+
+    Raises:
+        RelopushError: The target is not a regular file (see :func:`check_output_file`).
     """
-    p = Path(path)
+    p = check_output_file(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, cast
@@ -458,6 +458,28 @@ def save_curve_picture(
     ax.grid(True, alpha=0.3)
     if title:
         ax.set_title(title, fontsize=9)
+    return save_figure(fig, path)
+
+
+def save_curves_picture(
+    curves: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+    path: str | Path,
+    xlabel: str,
+    title: str | None = None,
+) -> Path:
+    """Draw several curves, one panel each, over a shared x axis (e.g. a training loss and a validation score)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.0, 1.2 + 2.0 * len(curves)), dpi=110)
+    axes = fig.subplots(len(curves), 1, sharex=True, squeeze=False)[:, 0]
+    for i, (ax, (label, (x, y))) in enumerate(zip(axes, curves.items(), strict=True)):
+        ax.plot(np.asarray(x, dtype=float), np.asarray(y, dtype=float), "o-", color=box_colour(i), ms=3)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(xlabel)
+    if title:
+        axes[0].set_title(title, fontsize=9)
+    fig.tight_layout()
     return save_figure(fig, path)
 
 

@@ -17,6 +17,7 @@ raises :class:`~relopush_env.errors.ScenarioError` naming the field and the valu
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import re
@@ -436,6 +437,12 @@ class Scenario:
         """JSON text of :meth:`to_dict`."""
         return json.dumps(self.to_dict(), indent=2) + "\n"
 
+    def digest(self) -> str:
+        """A short hash of the content (everything but the name): the identity of a scenario in result tables."""
+        content = self.to_dict()
+        del content["name"]
+        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
+
 
 def at_goal(
     poses: ArrayLike,
@@ -786,6 +793,8 @@ class GeneratorConfig:
         box_size: Size of every box.
         clearance: Least gap between any two boxes, and between any two goals.
         wall_margin: Least gap between a box (start or goal) and the workspace boundary.
+        start_margin: Least gap between a box's start and the boundary, if larger than ``wall_margin`` (a box
+            started in a corner often cannot be pushed at all: the robot has no room behind it).
         goals: ``walls``: goals in a band along the walls; ``inside``: anywhere; ``mixed``: each goal either.
         wall_band: Width of the band along the walls where ``walls`` goals are placed (beyond ``wall_margin``).
         robot_pose: Fixed robot start ``[x, y, yaw]``, or ``None`` to draw a free one.
@@ -800,6 +809,7 @@ class GeneratorConfig:
     box_size: tuple[float, float] = DEFAULT_BOX_SIZE
     clearance: float = 0.3
     wall_margin: float = 0.2
+    start_margin: float = 0.0
     goals: GoalPlacement = "mixed"
     wall_band: float = 0.3
     robot_pose: tuple[float, float, float] | None = None
@@ -811,7 +821,7 @@ class GeneratorConfig:
     def __post_init__(self) -> None:
         if self.n_boxes < 1:
             raise ConfigError(f"generator: n_boxes must be >= 1, got {self.n_boxes!r}")
-        for key in ("clearance", "wall_margin", "wall_band", "robot_clearance"):
+        for key in ("clearance", "wall_margin", "start_margin", "wall_band", "robot_clearance"):
             if getattr(self, key) < 0.0:
                 raise ConfigError(f"generator: {key} must be >= 0, got {getattr(self, key)!r}")
         if min(self.box_size) <= 0.0:
@@ -843,16 +853,16 @@ def generate_scenario(
     def corners(p: ArrayLike) -> FloatArray:
         return rect_corners(np.asarray(p, dtype=float), sx, sy)
 
-    def inside(c: FloatArray) -> bool:
-        return bool(outside_depth(c, ws.bounds) <= -cfg.wall_margin)
+    def inside(c: FloatArray, margin: float = cfg.wall_margin) -> bool:
+        return bool(outside_depth(c, ws.bounds) <= -margin)
 
     def clear_of(c: FloatArray, placed: list[FloatArray], gap: float) -> bool:
         if not placed:
             return True
         return not bool(rects_overlap(c[None], np.stack(placed), gap).any())
 
-    def draw_inside() -> FloatArray:
-        lo = circ + cfg.wall_margin
+    def draw_inside(margin: float = cfg.wall_margin) -> FloatArray:
+        lo = circ + margin
         x = rng.uniform(ws.x_min + lo, ws.x_max - lo) if ws.width > 2 * lo else rng.uniform(ws.x_min, ws.x_max)
         y = rng.uniform(ws.y_min + lo, ws.y_max - lo) if ws.height > 2 * lo else rng.uniform(ws.y_min, ws.y_max)
         return np.array([x, y, rng.uniform(-math.pi, math.pi)])
@@ -870,11 +880,13 @@ def generate_scenario(
         ][wall]
         return np.array([x, y, rng.uniform(-math.pi, math.pi)])
 
-    def place(draw: Any, placed: list[FloatArray], avoid: list[FloatArray], what: str) -> FloatArray:
+    def place(
+        draw: Any, placed: list[FloatArray], avoid: list[FloatArray], what: str, margin: float = cfg.wall_margin
+    ) -> FloatArray:
         for _ in range(cfg.max_attempts):
             p = draw()
             c = corners(p)
-            if inside(c) and clear_of(c, placed, cfg.clearance) and clear_of(c, avoid, OVERLAP_EPS):
+            if inside(c, margin) and clear_of(c, placed, cfg.clearance) and clear_of(c, avoid, OVERLAP_EPS):
                 placed.append(c)
                 return np.asarray(p)
         raise ScenarioError(
@@ -883,7 +895,10 @@ def generate_scenario(
         )
 
     start_c: list[FloatArray] = []
-    starts = [place(draw_inside, start_c, [], f"box {i + 1}") for i in range(cfg.n_boxes)]
+    start_margin = max(cfg.wall_margin, cfg.start_margin)
+    starts = [
+        place(lambda: draw_inside(start_margin), start_c, [], f"box {i + 1}", start_margin) for i in range(cfg.n_boxes)
+    ]
     goal_c: list[FloatArray] = []
     goals = []
     for i in range(cfg.n_boxes):

@@ -13,15 +13,18 @@ def non_negative_int(text: str) -> int:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if n < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {n}")
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {n}")
     return n
 
 
 def positive_int(text: str) -> int:
     """A whole number >= 1."""
-    n = non_negative_int(text)
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {n}")
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {n}")
     return n
 
 
@@ -49,3 +52,29 @@ def name_list(text: str) -> list[str]:
     if not text.strip() or any(not n for n in names):
         raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
     return names
+
+
+def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
+    """The flags every batch command shares: parallelism, backend, progress bar."""
+    parser.add_argument("--jobs", type=positive_int, default=1, metavar="J",
+                        help="tasks at a time: worker processes, or the CPUs of a local Ray (default 1)")  # fmt: skip
+    parser.add_argument(
+        "--backend",
+        choices=("process", "ray"),
+        default="process",
+        help="where tasks run: local worker processes (default) or Ray (pip install 'relopush[ray]')",
+    )
+    parser.add_argument(
+        "--address",
+        metavar="ADDR",
+        help="Ray cluster to join (default: RAY_ADDRESS, else a local Ray with --jobs CPUs); --backend ray only",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def check_batch_arguments(args: argparse.Namespace) -> None:
+    """Refuse flag combinations that make no sense (one line, before any work)."""
+    from relopush_env.errors import RelopushError
+
+    if args.address and args.backend != "ray":
+        raise RelopushError("--address names a Ray cluster: use it with --backend ray")

@@ -6,12 +6,14 @@ import argparse
 from collections import Counter
 from typing import Any
 
-from scripts.args import name_list, picture, positive_float, positive_int
+from scripts.args import add_batch_arguments, check_batch_arguments, name_list, picture, positive_float, positive_int
 from scripts.scenario_cmd import TARGET_HELP
 
 PLANNER_HELP = (
-    "planner name: boss (ReloPush-BOSS, default), relopush, relopush-b, relopush-bo, mp-only; or a planner YAML file"
+    "planner name: boss (ReloPush-BOSS, default), boss-lazy, boss-learned, relopush, relopush-b, relopush-bo, "
+    "mp-only; or a planner YAML file"
 )
+SCORER_HELP = "model folder of the learned scorer used by boss-learned (default: the shipped model)"
 
 
 def register(sub: Any) -> None:
@@ -29,6 +31,7 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--out", required=True, metavar="PLAN.json", help="where to write the plan (JSON, atomically)")
     p.add_argument("--png", type=picture, metavar="FILE", help="also draw the plan (.png, .pdf or .svg)")
+    p.add_argument("--scorer", metavar="DIR", help=SCORER_HELP)
     p.set_defaults(handler=run_plan)
 
     b = sub.add_parser(
@@ -47,9 +50,9 @@ def register(sub: Any) -> None:
     b.add_argument(
         "--time-limit", type=positive_float, metavar="S", help="planning budget per instance, seconds (default: 120)"
     )
-    b.add_argument("--jobs", type=positive_int, default=1, metavar="J", help="worker processes (default 1)")
     b.add_argument("--out", required=True, metavar="DIR", help="output folder (created; reused to resume)")
-    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--scorer", metavar="DIR", help=SCORER_HELP)
+    add_batch_arguments(b)
     b.set_defaults(handler=run_bench_cmd)
 
 
@@ -63,13 +66,19 @@ def _order(plan: Any) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Plan, validate, summarise, write; 0 when a plan was found, 1 otherwise."""
-    from planner.baselines import plan
+    from planner.baselines import plan, resolve_planner
     from planner.plans import save_plan
     from planner.validate import validate_plan
+    from relopush_env.files import check_output_file
     from relopush_env.scenario import load_scenario
+    from scripts.scorers import load_scorer_for
 
     scenario = load_scenario(args.target)
-    result = plan(scenario, args.planner, args.time_limit)
+    config = resolve_planner(args.planner, args.time_limit)
+    check_output_file(args.out)
+    if args.png:
+        check_output_file(args.png)
+    result = plan(scenario, config, scorer=load_scorer_for(config, args.scorer))
     written = [save_plan(result, args.out)]
     if args.png:
         from relopush_env.render import save_plan_picture
@@ -102,19 +111,19 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
     """Run the benchmark with a progress bar and print where the results are."""
     from tqdm import tqdm
 
-    from planner.config import load_planner_config
-    from scripts.benchmarks.planners import expand_suites, run_bench
+    from scripts.benchmarks.planners import run_bench
 
-    for name in args.planners:
-        load_planner_config(name)
-    expand_suites(args.suite, args.limit)
+    check_batch_arguments(args)
     with tqdm(desc="bench", unit="run", disable=args.no_progress) as bar:
 
         def progress(done: int, total: int) -> None:
             bar.total = total
             bar.update(done - bar.n)
 
-        outcome = run_bench(args.suite, args.planners, args.out, args.limit, args.time_limit, args.jobs, progress)
+        outcome = run_bench(
+            args.suite, args.planners, args.out, args.limit, args.time_limit, args.jobs, progress, args.scorer,
+            args.backend, args.address,
+        )  # fmt: skip
     solved = sum(1 for r in outcome.rows if r["success"] == "1")
     print(f"{outcome.ran} run, {outcome.skipped} already done; {solved}/{len(outcome.rows)} solved")
     out = outcome.out_dir

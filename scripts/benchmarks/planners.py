@@ -13,21 +13,24 @@ mean planning time, mean lengths over successes) beside the authors' reference f
 from __future__ import annotations
 
 import csv
-import os
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 from planner.baselines import plan, resolve_planner
+from planner.config import PlannerConfig
 from planner.plans import Plan, save_plan
 from planner.validate import validate_plan
-from relopush_env.files import atomic_write_text, exclusive
+from relopush_env.config import config_digest
+from relopush_env.errors import RelopushError
+from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
+from scripts.batch import Backend, Batch, run_batch
 from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, median, read_table, write_table
+from scripts.scorers import load_scorer_for
 
-#: Columns of results.csv: DESIGN section 3, then the validator's verdict.
+#: Columns of results.csv: DESIGN section 3, then the validator's verdict and the identity of the inputs (digests
+#: of the scenario's content and of the planner configuration, so that a rerun resumes only identical runs).
 RESULT_COLUMNS = (
     "instance",
     "planner",
@@ -42,6 +45,8 @@ RESULT_COLUMNS = (
     "n_backtracks",
     "n_expanded",
     "valid",
+    "scenario_digest",
+    "planner_digest",
 )
 
 
@@ -54,12 +59,30 @@ class BenchJob:
         planner: Planner name or YAML file.
         time_limit_s: Planning budget, seconds (``None``: the planner's own).
         plans_dir: Where the plan JSON goes (``None``: not kept).
+        scorer: The learned scorer of a ``lazy: learned`` planner (a model folder; ``None``: the shipped one).
     """
 
     scenario: Scenario
     planner: str
     time_limit_s: float | None
     plans_dir: Path | None
+    scorer: str | None = None
+
+    @property
+    def config(self) -> PlannerConfig:
+        """The planner configuration with the budget applied."""
+        return resolve_planner(self.planner, self.time_limit_s)
+
+    @property
+    def key(self) -> tuple[str, str]:
+        """The (instance, planner) key of the job's row."""
+        return self.scenario.name, self.config.name
+
+    def digests(self) -> tuple[str, str]:
+        """Digests of the scenario's content and of the planner configuration (with the scorer, if any)."""
+        config = self.config
+        planner = config_digest(config) + (f":{self.scorer}" if config.lazy == "learned" and self.scorer else "")
+        return self.scenario.digest(), planner
 
 
 def family_of(instance: str) -> str:
@@ -94,18 +117,27 @@ def row_of(plan_: Plan, valid: bool | None) -> Row:
 
 
 def run_job(job: BenchJob) -> Row:
-    """Plan, validate and keep one instance; any exception becomes a failure row with the reason."""
-    name = resolve_planner(job.planner).name
-    try:
-        result = plan(job.scenario, job.planner, job.time_limit_s)
-        valid = validate_plan(job.scenario, result).ok if result.success else None
-        if job.plans_dir is not None:
-            save_plan(result, job.plans_dir / plan_file_name(job.scenario.name, name))
-        return row_of(result, valid)
-    except Exception as exc:
-        row = dict.fromkeys(RESULT_COLUMNS, "")
-        row.update(instance=job.scenario.name, planner=name, success="0", reason=f"error: {type(exc).__name__}: {exc}")
-        return row
+    """Plan, validate and keep one instance (a worker's task)."""
+    config = job.config
+    scorer = load_scorer_for(config, job.scorer)
+    result = plan(job.scenario, config, scorer=scorer)
+    valid = validate_plan(job.scenario, result).ok if result.success else None
+    if job.plans_dir is not None:
+        save_plan(result, job.plans_dir / plan_file_name(job.scenario.name, config.name))
+    return _with_digests(row_of(result, valid), job)
+
+
+def _with_digests(row: Row, job: BenchJob) -> Row:
+    row["scenario_digest"], row["planner_digest"] = job.digests()
+    return row
+
+
+def failure_row(job: BenchJob, reason: str) -> Row:
+    """The row of a job that raised or whose worker died."""
+    row = dict.fromkeys(RESULT_COLUMNS, "")
+    instance, planner = job.key
+    row.update(instance=instance, planner=planner, success="0", reason=reason)
+    return _with_digests(row, job)
 
 
 def read_results(path: Path) -> list[Row]:
@@ -123,15 +155,22 @@ def write_results(path: Path, rows: Iterable[Row]) -> None:
 
 
 def expand_suites(suites: Sequence[str], limit: int | None) -> list[Scenario]:
-    """The instances of each suite target (first ``limit`` of each), in order, without duplicates."""
+    """The instances of each suite target (first ``limit`` of each), in order, without duplicates.
+
+    Raises:
+        RelopushError: Two different scenarios share a name (rows and plan files are keyed by it).
+    """
     out: list[Scenario] = []
-    seen: set[str] = set()
+    seen: dict[str, str] = {}
     for target in suites:
         found = load_scenarios(target)
         for sc in found[:limit] if limit is not None else found:
+            digest = sc.digest()
             if sc.name not in seen:
-                seen.add(sc.name)
+                seen[sc.name] = digest
                 out.append(sc)
+            elif seen[sc.name] != digest:
+                raise RelopushError(f"{target}: two different scenarios are both named {sc.name!r}; rename one")
     return out
 
 
@@ -160,8 +199,15 @@ def run_bench(
     time_limit_s: float | None = None,
     jobs: int = 1,
     progress: Callable[[int, int], object] | None = None,
+    scorer: str | None = None,
+    backend: Backend = "process",
+    address: str | None = None,
 ) -> BenchOutcome:
     """Run planners on instance suites and write results.csv, summary.md and summary.png.
+
+    Rows are keyed by (instance, planner) and carry the digests of the scenario's content and of the planner
+    configuration: a rerun skips a row only when both are the same, and refuses a folder whose rows came from
+    other inputs under the same names (an edited planner YAML, another file with the same scenario name).
 
     Args:
         suites: Scenario targets (families, slices, files).
@@ -169,51 +215,52 @@ def run_bench(
         out_dir: Output folder (created).
         limit: First instances of each suite.
         time_limit_s: Planning budget per instance, seconds (default: each planner's own).
-        jobs: Worker processes (one instance each at a time).
+        jobs: Tasks at a time (one instance each).
         progress: Called after each row with (rows done in this call, rows to run in this call).
+        scorer: Model folder of the learned scorer for ``lazy: learned`` planners (default: the shipped model).
+        backend: ``process`` (local worker processes) or ``ray``.
+        address: Ray cluster address (``ray`` backend).
 
     Raises:
-        RelopushError: Bad suite, planner or output folder (before anything runs).
+        RelopushError: Bad suite, planner, output folder or mismatched inputs (before anything runs).
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    configs = [resolve_planner(p, time_limit_s) for p in planners]
+    scenarios = expand_suites(suites, limit)
+    if not scenarios:
+        raise RelopushError(f"the suites {' '.join(suites)} name no instance")
+    out = prepare_dir(out_dir)
     results = out / "results.csv"
     with exclusive(results):
-        names = [resolve_planner(p, time_limit_s).name for p in planners]
-        scenarios = expand_suites(suites, limit)
         rows = {(r["instance"], r["planner"]): r for r in read_results(results)}
-        todo = [
-            BenchJob(sc, p, time_limit_s, out / "plans")
-            for sc in scenarios
-            for p, name in zip(planners, names, strict=True)
-            if (sc.name, name) not in rows
-        ]
-        skipped = len(scenarios) * len(planners) - len(todo)
-
+        jobs_all = [BenchJob(sc, p, time_limit_s, out / "plans", scorer) for sc in scenarios for p in planners]
+        names = [c.name for c in configs]
+        if len(set(names)) != len(names):
+            raise RelopushError(f"two planners share a name: {', '.join(names)}")
+        todo = []
+        for job in jobs_all:
+            old = rows.get(job.key)
+            if old is None:
+                todo.append(job)
+            elif (old["scenario_digest"], old["planner_digest"]) != job.digests():
+                instance, planner = job.key
+                raise RelopushError(
+                    f"{results}: the row of {instance} / {planner} was made from another scenario or planner "
+                    "configuration of the same name; use another folder (or delete the row)"
+                )
         finished = 0
 
-        def done(row: Row) -> None:
+        def done(job: BenchJob, row: Row) -> None:
             nonlocal finished
-            rows[(row["instance"], row["planner"])] = row
+            rows[job.key] = row
             write_results(results, rows.values())
             finished += 1
             if progress is not None:
                 progress(finished, len(todo))
 
-        if jobs <= 1 or len(todo) <= 1:
-            for job in todo:
-                done(run_job(job))
-        else:
-            # One BLAS thread per worker: one instance per core (DESIGN 5, the reference ran the same way).
-            for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-                os.environ.setdefault(var, "1")
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-                futures: list[Future[Row]] = [pool.submit(run_job, job) for job in todo]
-                for fut in as_completed(futures):
-                    done(fut.result())
+        run_batch(Batch(todo, run_job, done, failure_row), jobs, backend, address)
         all_rows = tuple(sorted(rows.values(), key=instance_order))
         write_summary(out, all_rows)
-        return BenchOutcome(all_rows, len(todo), skipped, out)
+        return BenchOutcome(all_rows, len(todo), len(jobs_all) - len(todo), out)
 
 
 # --------------------------------------------------------------------------------------------------- summary

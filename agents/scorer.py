@@ -1,0 +1,543 @@
+"""A learned candidate scorer for ReloPush-BOSS: a set model over the boxes of a search node (docs/design.md 6b).
+
+The model reads the cheap per-box features of a node (:func:`planner.features.box_features`; every box of the
+room is a token, delivered ones flagged) and the features of the candidates built there
+(:func:`planner.features.candidate_features`), and has three heads:
+
+* a **box head**: one logit per box still to deliver, trained with a listwise cross-entropy on the box the full
+  planner realised at that node (which box's candidates to build first);
+* a **candidate head**: one logit per built candidate, from the candidate's features and its box's embedding,
+  trained on the candidate realised (which one to try first);
+* a **cost-to-go head**: the pushing length from the node to the end of the plan (regression).
+
+Boxes talk to each other through self-attention with padding masks, so the model is permutation-invariant and
+takes rooms of any box count. :class:`LearnedScorer` adapts a trained model to the planner's
+:class:`~planner.scoring.CandidateScorer` protocol (scores are negated logits: lower first). A model is saved as a
+folder with ``scorer.pt`` (a ``state_dict``, loaded with ``weights_only=True``) and ``scorer.json`` (architecture,
+feature normalisation, training settings, data and validation metrics). Training is deterministic for a seed.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import platform
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, candidate_features
+from planner.pt_graph import Candidate
+from planner.scoring import SearchNode
+from planner.trace import SearchTrace, load_trace
+from relopush_env.config import check_fields, check_range, load_config
+from relopush_env.errors import ConfigError, RelopushError
+from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.geometry import FloatArray
+from relopush_env.render import save_curves_picture
+
+#: File names of a saved model folder.
+WEIGHTS, META = "scorer.pt", "scorer.json"
+#: Version of the saved-model format.
+MODEL_VERSION = 1
+
+
+@dataclass(frozen=True)
+class ScorerConfig:
+    """Architecture and training settings of the scorer (``configs/train/scorer.yaml``).
+
+    Attributes:
+        seed: Seed of the initialisation, the validation split and the batch order.
+        width: Embedding width.
+        heads: Attention heads.
+        layers: Self-attention layers.
+        epochs: Passes over the training nodes.
+        batch_size: Nodes per gradient step.
+        learning_rate: Adam step size.
+        weight_decay: AdamW weight decay.
+        validation_fraction: Share of the trace files held out for validation (split by instance).
+        candidate_weight: Weight of the candidate head's loss.
+        cost_weight: Weight of the cost-to-go loss (on the standardised target).
+        threads: Torch CPU threads.
+    """
+
+    seed: int = 0
+    width: int = 64
+    heads: int = 4
+    layers: int = 2
+    epochs: int = 30
+    batch_size: int = 64
+    learning_rate: float = 1e-3
+    weight_decay: float = 1e-4
+    validation_fraction: float = 0.2
+    candidate_weight: float = 1.0
+    cost_weight: float = 0.2
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        check_fields(self, "scorer", ("width", "heads", "layers", "epochs", "batch_size", "threads"), 1, integer=True)
+        check_range("scorer", "seed", self.seed, 0, integer=True)
+        check_range("scorer", "learning_rate", self.learning_rate, 0.0, open_low=True)
+        check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight"), 0.0)
+        check_range("scorer", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
+        if self.width % self.heads:
+            raise ConfigError(f"scorer: width ({self.width}) must be a multiple of heads ({self.heads})")
+
+
+def load_scorer_config(name_or_path: str | Path = "scorer", **overrides: Any) -> ScorerConfig:
+    """Load a :class:`ScorerConfig` from ``configs/train/<name>.yaml`` or a YAML file."""
+    return load_config(ScorerConfig, "train", name_or_path, **overrides)
+
+
+def _torch() -> Any:
+    try:
+        import torch
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        raise RelopushError(f"the learned scorer needs torch (pip install 'relopush[rl]'): {exc}") from None
+    return torch
+
+
+# --------------------------------------------------------------------------------------------------- data
+
+
+@dataclass(frozen=True)
+class Example:
+    """One training node: its features and what the planner realised there.
+
+    Attributes:
+        boxes: ``(n, len(BOX_FEATURES))`` box features.
+        choosable: ``(n,)`` boxes still to deliver.
+        candidates: ``(m, len(CANDIDATE_FEATURES))`` features of the candidates built.
+        candidate_box: ``(m,)`` the box of each candidate.
+        box_target: The box realised.
+        candidate_target: The candidate realised.
+        cost_to_go: Pushing length from the node to the end of the plan, metres.
+    """
+
+    boxes: FloatArray
+    choosable: np.ndarray
+    candidates: FloatArray
+    candidate_box: np.ndarray
+    box_target: int
+    candidate_target: int
+    cost_to_go: float
+
+
+def examples_of(trace: SearchTrace) -> list[Example]:
+    """The nodes of a trace that lie on its plan's path (where the planner's choice solved the node)."""
+    out = []
+    for node in trace.nodes:
+        chosen = node.realised
+        if chosen is None or not node.candidates or math.isnan(node.cost_to_go):
+            continue
+        choosable = np.zeros(len(node.box_features), dtype=bool)
+        choosable[list(node.boxes_left)] = True
+        out.append(
+            Example(
+                node.box_features,
+                choosable,
+                np.array([c.features for c in node.candidates], dtype=float),
+                np.array([c.box for c in node.candidates], dtype=np.int64),
+                node.candidates[chosen].box,
+                chosen,
+                node.cost_to_go,
+            )
+        )
+    return out
+
+
+def read_traces(folder: str | Path) -> list[tuple[str, list[Example]]]:
+    """Every trace file of a folder (``*.json``), as (instance, examples), sorted by file name.
+
+    Raises:
+        RelopushError: No trace file in the folder; a file that is not a trace of this version.
+    """
+    files = sorted(Path(folder).glob("*.json"))
+    if not files:
+        raise RelopushError(f"{folder}: no trace files (*.json); make them with 'relopush traces --out {folder}'")
+    return [(t.instance, examples_of(t)) for t in (load_trace(f) for f in files)]
+
+
+@dataclass(frozen=True)
+class _Stats:
+    box_mean: list[float]
+    box_std: list[float]
+    cand_mean: list[float]
+    cand_std: list[float]
+    cost_mean: float
+    cost_std: float
+
+
+def _stats(examples: Sequence[Example]) -> _Stats:
+    boxes = np.concatenate([e.boxes for e in examples])
+    cands = np.concatenate([e.candidates for e in examples])
+    costs = np.array([e.cost_to_go for e in examples])
+
+    def spread(a: FloatArray) -> list[float]:
+        return [float(v) for v in np.maximum(a.std(axis=0), 1e-3)]
+
+    return _Stats(
+        [float(v) for v in boxes.mean(axis=0)], spread(boxes), [float(v) for v in cands.mean(axis=0)], spread(cands),
+        float(costs.mean()), float(max(costs.std(), 1e-3)),
+    )  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------------- model
+
+
+def build_model(config: ScorerConfig, stats: _Stats) -> Any:
+    """The torch module of the scorer (see the module docstring)."""
+    torch = _torch()
+    nn = torch.nn
+
+    class SetScorer(nn.Module):  # type: ignore[misc,name-defined]
+        def __init__(self) -> None:
+            super().__init__()
+            d = config.width
+            self.register_buffer("box_mean", torch.tensor(stats.box_mean, dtype=torch.float32))
+            self.register_buffer("box_std", torch.tensor(stats.box_std, dtype=torch.float32))
+            self.register_buffer("cand_mean", torch.tensor(stats.cand_mean, dtype=torch.float32))
+            self.register_buffer("cand_std", torch.tensor(stats.cand_std, dtype=torch.float32))
+            self.embed = nn.Sequential(nn.Linear(len(BOX_FEATURES), d), nn.ReLU(), nn.Linear(d, d))
+            layer = nn.TransformerEncoderLayer(d, config.heads, 2 * d, dropout=0.0, batch_first=True, norm_first=True)
+            self.encoder = nn.TransformerEncoder(layer, config.layers, enable_nested_tensor=False)
+            self.box_head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, 1))
+            self.cand_head = nn.Sequential(nn.Linear(len(CANDIDATE_FEATURES) + d, d), nn.ReLU(), nn.Linear(d, 1))
+            self.cost_head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, d), nn.ReLU(), nn.Linear(d, 1))
+
+        def encode(self, boxes: Any, valid: Any) -> Any:
+            x = self.embed((boxes - self.box_mean) / self.box_std)
+            return self.encoder(x, src_key_padding_mask=~valid)
+
+        def forward(self, boxes: Any, valid: Any, cands: Any, cand_box: Any) -> tuple[Any, Any, Any]:
+            h = self.encode(boxes, valid)
+            box_logits = self.box_head(h).squeeze(-1)
+            owner = torch.gather(h, 1, cand_box.clamp(min=0)[..., None].expand(-1, -1, h.shape[-1]))
+            c = torch.cat([(cands - self.cand_mean) / self.cand_std, owner], dim=-1)
+            cand_logits = self.cand_head(c).squeeze(-1)
+            w = valid.to(h.dtype)[..., None]
+            pooled = (h * w).sum(1) / w.sum(1).clamp(min=1.0)
+            return box_logits, cand_logits, self.cost_head(pooled).squeeze(-1)
+
+    return SetScorer()
+
+
+def _batch(examples: Sequence[Example]) -> dict[str, Any]:
+    """Padded tensors of a batch of nodes."""
+    torch = _torch()
+    n = max(len(e.boxes) for e in examples)
+    m = max(len(e.candidates) for e in examples)
+    B = len(examples)
+    boxes = np.zeros((B, n, len(BOX_FEATURES)), dtype=np.float32)
+    valid = np.zeros((B, n), dtype=bool)
+    choosable = np.zeros((B, n), dtype=bool)
+    cands = np.zeros((B, m, len(CANDIDATE_FEATURES)), dtype=np.float32)
+    cand_box = np.zeros((B, m), dtype=np.int64)
+    cand_valid = np.zeros((B, m), dtype=bool)
+    for i, e in enumerate(examples):
+        boxes[i, : len(e.boxes)] = e.boxes
+        valid[i, : len(e.boxes)] = True
+        choosable[i, : len(e.boxes)] = e.choosable
+        cands[i, : len(e.candidates)] = e.candidates
+        cand_box[i, : len(e.candidates)] = e.candidate_box
+        cand_valid[i, : len(e.candidates)] = True
+    return {
+        "boxes": torch.from_numpy(boxes),
+        "valid": torch.from_numpy(valid),
+        "choosable": torch.from_numpy(choosable),
+        "cands": torch.from_numpy(cands),
+        "cand_box": torch.from_numpy(cand_box),
+        "cand_valid": torch.from_numpy(cand_valid),
+        "box_target": torch.tensor([e.box_target for e in examples]),
+        "cand_target": torch.tensor([e.candidate_target for e in examples]),
+        "cost": torch.tensor([e.cost_to_go for e in examples], dtype=torch.float32),
+    }
+
+
+def _masked(logits: Any, mask: Any) -> Any:
+    return logits.masked_fill(~mask, -1e9)
+
+
+# --------------------------------------------------------------------------------------------------- training
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Validation figures of a scorer.
+
+    Attributes:
+        nodes: Validation nodes.
+        box_top1: Share of nodes where the box ranked first is the one the planner realised.
+        box_top3: The same within the first three.
+        candidate_top1: Share of nodes where the candidate ranked first is the one realised.
+        cost_mae_m: Mean absolute error of the cost-to-go, metres.
+        first_choice_top1: The same agreement for the cost order the planner uses without a scorer (cheapest
+            candidate's box), for comparison.
+    """
+
+    nodes: int
+    box_top1: float
+    box_top3: float
+    candidate_top1: float
+    cost_mae_m: float
+    first_choice_top1: float
+
+
+def evaluate_model(model: Any, examples: Sequence[Example], cost_mean: float, cost_std: float) -> Metrics:
+    """Agreement of a model with the planner's choices on some nodes."""
+    torch = _torch()
+    if not examples:
+        return Metrics(0, math.nan, math.nan, math.nan, math.nan, math.nan)
+    model.eval()
+    top1 = top3 = cand1 = cheapest = 0
+    err = 0.0
+    with torch.no_grad():
+        for lo in range(0, len(examples), 256):
+            part = examples[lo : lo + 256]
+            b = _batch(part)
+            box_logits, cand_logits, cost = model(b["boxes"], b["valid"], b["cands"], b["cand_box"])
+            box_logits = _masked(box_logits, b["choosable"])
+            ranked = torch.argsort(box_logits, dim=1, descending=True, stable=True)
+            target = b["box_target"][:, None]
+            top1 += int((ranked[:, :1] == target).any(1).sum())
+            top3 += int((ranked[:, :3] == target).any(1).sum())
+            best_cand = _masked(cand_logits, b["cand_valid"]).argmax(1)
+            cand1 += int((best_cand == b["cand_target"]).sum())
+            err += float((cost * cost_std + cost_mean - b["cost"]).abs().sum())
+            for e in part:
+                cheapest += int(e.candidate_box[int(np.argmin(e.candidates[:, 0]))] == e.box_target)
+    n = len(examples)
+    return Metrics(n, top1 / n, top3 / n, cand1 / n, err / n, cheapest / n)
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What :func:`train_scorer` wrote and measured.
+
+    Attributes:
+        out_dir: The model folder.
+        metrics: Validation metrics of the final model.
+        curve: Per epoch: (epoch, training loss, validation box top-1).
+        n_train: Training nodes.
+        n_validation: Validation nodes.
+    """
+
+    out_dir: Path
+    metrics: Metrics
+    curve: tuple[tuple[int, float, float], ...]
+    n_train: int
+    n_validation: int
+
+
+def _split(instances: Sequence[tuple[str, list[Example]]], fraction: float, seed: int) -> tuple[list[Example], ...]:
+    """Split by instance (a node and its parent never fall on both sides)."""
+    order = np.random.default_rng(seed).permutation(len(instances))
+    n_val = round(fraction * len(instances))
+    if fraction > 0.0 and len(instances) > 1:
+        n_val = min(max(n_val, 1), len(instances) - 1)
+    val = {int(i) for i in order[:n_val]}
+    train = [e for i, (_, ex) in enumerate(instances) if i not in val for e in ex]
+    valid = [e for i, (_, ex) in enumerate(instances) if i in val for e in ex]
+    return train, valid
+
+
+def train_scorer(
+    traces: str | Path,
+    out_dir: str | Path,
+    config: ScorerConfig | None = None,
+    progress: Any = None,
+    command: str = "",
+) -> TrainResult:
+    """Train a scorer on a folder of traces and save it (with its curve picture and metrics).
+
+    Args:
+        traces: A folder of trace files (``relopush traces --out``).
+        out_dir: The model folder to write (``scorer.pt``, ``scorer.json``, ``curve.png``).
+        config: Settings (default: ``configs/train/scorer.yaml``).
+        progress: Called after each epoch with (epoch, epochs, training loss, validation box top-1).
+        command: The command that made the model, recorded in ``scorer.json``.
+
+    Raises:
+        RelopushError: No usable traces, or an output folder that cannot be written.
+    """
+    torch = _torch()
+    cfg = config or load_scorer_config()
+    out = prepare_dir(out_dir)
+    instances = read_traces(traces)
+    train, valid = _split(instances, cfg.validation_fraction, cfg.seed)
+    if not train:
+        raise RelopushError(f"{traces}: no solved node to train on (the traces hold no successful plan)")
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    torch.use_deterministic_algorithms(True)
+    stats = _stats(train)
+    model = build_model(cfg, stats)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+    rng = np.random.default_rng(cfg.seed)
+    ce = torch.nn.functional.cross_entropy
+    curve: list[tuple[int, float, float]] = []
+    for epoch in range(1, cfg.epochs + 1):
+        model.train()
+        order = rng.permutation(len(train))
+        total = 0.0
+        for lo in range(0, len(order), cfg.batch_size):
+            b = _batch([train[int(i)] for i in order[lo : lo + cfg.batch_size]])
+            box_logits, cand_logits, cost = model(b["boxes"], b["valid"], b["cands"], b["cand_box"])
+            loss = ce(_masked(box_logits, b["choosable"]), b["box_target"])
+            loss = loss + cfg.candidate_weight * ce(_masked(cand_logits, b["cand_valid"]), b["cand_target"])
+            target = (b["cost"] - stats.cost_mean) / stats.cost_std
+            loss = loss + cfg.cost_weight * torch.nn.functional.mse_loss(cost, target)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss) * len(b["cost"])
+        metrics = evaluate_model(model, valid or train, stats.cost_mean, stats.cost_std)
+        curve.append((epoch, total / len(train), metrics.box_top1))
+        if progress is not None:
+            progress(epoch, cfg.epochs, total / len(train), metrics.box_top1)
+    metrics = evaluate_model(model, valid or train, stats.cost_mean, stats.cost_std)
+    meta = {
+        "version": MODEL_VERSION,
+        "config": asdict(cfg),
+        "stats": asdict(stats),
+        "box_features": list(BOX_FEATURES),
+        "candidate_features": list(CANDIDATE_FEATURES),
+        "data": {
+            "traces": str(traces),
+            "instances": [name for name, _ in instances],
+            "train_nodes": len(train),
+            "validation_nodes": len(valid),
+        },
+        "metrics": asdict(metrics),
+        "curve": curve,
+        "command": command,
+        "torch": str(torch.__version__),
+        "python": platform.python_version(),
+    }
+    buffer = io.BytesIO()
+    torch.save(model.state_dict(), buffer)
+    atomic_write_bytes(out / WEIGHTS, buffer.getvalue())
+    atomic_write_text(out / META, json.dumps(meta, indent=1) + "\n")
+    epochs = [c[0] for c in curve]
+    save_curves_picture(
+        {"training loss": (epochs, [c[1] for c in curve]), "validation box top-1": (epochs, [c[2] for c in curve])},
+        out / "curve.png",
+        "epoch",
+        title=f"scorer: {len(train)} training nodes, {len(valid)} validation nodes",
+    )
+    return TrainResult(out, metrics, tuple(curve), len(train), len(valid))
+
+
+# --------------------------------------------------------------------------------------------------- use
+
+
+def default_model_dir() -> Path:
+    """The model shipped with the package (``agents/data/scorer``)."""
+    return Path(str(resources.files("agents").joinpath("data", "scorer")))
+
+
+@dataclass(frozen=True, eq=False)
+class SavedModel:
+    """A loaded model folder.
+
+    Attributes:
+        path: The folder.
+        model: The torch module (evaluation mode).
+        meta: The contents of ``scorer.json``.
+    """
+
+    path: Path
+    model: Any
+    meta: dict[str, Any]
+
+    @property
+    def metrics(self) -> Metrics:
+        """The validation metrics recorded when the model was trained."""
+        return Metrics(**self.meta["metrics"])
+
+
+def load_model(path: str | Path | None = None) -> SavedModel:
+    """Load a model folder (default: the shipped model); weights are read with ``weights_only=True``.
+
+    Raises:
+        RelopushError: Missing files, another format version, or features that differ from this featuriser's.
+    """
+    torch = _torch()
+    folder = Path(path) if path is not None else default_model_dir()
+    meta_file, weights = folder / META, folder / WEIGHTS
+    if not meta_file.is_file() or not weights.is_file():
+        raise RelopushError(f"{folder}: not a scorer model folder (needs {META} and {WEIGHTS})")
+    try:
+        meta = json.loads(meta_file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise RelopushError(f"{meta_file}: unreadable: {exc}") from None
+    if meta.get("version") != MODEL_VERSION:
+        raise RelopushError(f"{meta_file}: version: expected {MODEL_VERSION}, got {meta.get('version')!r}")
+    if tuple(meta.get("box_features", ())) != BOX_FEATURES or tuple(meta.get("candidate_features", ())) != (
+        CANDIDATE_FEATURES
+    ):
+        raise RelopushError(f"{meta_file}: trained on other features than this featuriser's; train it again")
+    config = ScorerConfig(**meta["config"])
+    model = build_model(config, _Stats(**meta["stats"]))
+    model.load_state_dict(torch.load(weights, weights_only=True))
+    model.eval()
+    return SavedModel(folder, model, meta)
+
+
+class LearnedScorer:
+    """A trained model as the planner's :class:`~planner.scoring.CandidateScorer` (lower scores first).
+
+    The box embeddings of a node are computed once, when its boxes are scored, and reused for its candidates.
+    """
+
+    def __init__(self, saved: SavedModel) -> None:
+        """Wrap a loaded model."""
+        self.saved = saved
+        self._torch = _torch()
+        self._node: tuple[object, Any] | None = None
+
+    def _encoded(self, node: SearchNode) -> Any:
+        if self._node is not None and self._node[0] is node.state:
+            return self._node[1]
+        torch = self._torch
+        boxes = torch.from_numpy(node.features.values.astype(np.float32))[None]
+        valid = torch.ones(boxes.shape[:2], dtype=torch.bool)
+        with torch.no_grad():
+            h = self.saved.model.encode(boxes, valid)
+        self._node = (node.state, h)
+        return h
+
+    def score_boxes(self, node: SearchNode) -> FloatArray:
+        """Negated box logits of ``node.boxes_left``."""
+        with self._torch.no_grad():
+            logits = self.saved.model.box_head(self._encoded(node)).squeeze(-1)[0]
+        return np.asarray(-logits.numpy().astype(float)[list(node.boxes_left)], dtype=float)
+
+    def score_candidates(self, node: SearchNode, candidates: Sequence[Candidate]) -> FloatArray:
+        """Negated candidate logits, the features taken among every candidate built at the node."""
+        torch = self._torch
+        model = self.saved.model
+        built = list(node.candidates)
+        rows = candidate_features(built)
+        index = [next(i for i, c in enumerate(built) if c is cand) for cand in candidates]
+        h = self._encoded(node)
+        with torch.no_grad():
+            feats = torch.from_numpy(rows[index].astype(np.float32))[None]
+            owner = h[0, [c.box for c in candidates]][None]
+            c = torch.cat([(feats - model.cand_mean) / model.cand_std, owner], dim=-1)
+            logits = model.cand_head(c).squeeze(-1)[0]
+        return np.asarray(-logits.numpy().astype(float), dtype=float)
+
+
+@cache
+def load_scorer(path: str | None = None) -> LearnedScorer:
+    """A :class:`LearnedScorer` of a model folder (default: the shipped model), cached per path and process."""
+    torch = _torch()
+    torch.set_num_threads(1)
+    return LearnedScorer(load_model(path))

@@ -1,0 +1,14 @@
+# The learned candidate scorer of boss-learned (agents/scorer.py): a set model over the boxes of a search node,
+# trained on search traces (relopush traces). See README "Learned scoring".
+seed: 0
+width: 64
+heads: 4
+layers: 2
+epochs: 30
+batch_size: 64
+learning_rate: 0.001
+weight_decay: 0.0001
+validation_fraction: 0.2
+candidate_weight: 1.0
+cost_weight: 0.2
+threads: 1

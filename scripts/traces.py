@@ -1,0 +1,160 @@
+"""Search traces at scale (``relopush traces``): one trace file per instance, resumable, in worker processes.
+
+Each task plans one instance with a PT-graph planner and the trace callback of the search
+(:mod:`planner.trace`), and writes ``DIR/<instance>.json`` atomically. A rerun skips the instances whose file is
+there (and whose recorded scenario and planner digests match), so an interrupted run resumes; ``DIR/index.csv``
+lists every instance with its outcome.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from planner.baselines import plan, resolve_planner
+from planner.config import PlannerConfig
+from planner.trace import NodeRecord, SearchTrace
+from relopush_env.config import config_digest
+from relopush_env.errors import RelopushError
+from relopush_env.files import exclusive, prepare_dir
+from relopush_env.scenario import Scenario
+from scripts.batch import Backend, Batch, run_batch
+from scripts.benchmarks.planners import expand_suites
+from scripts.benchmarks.tables import Row, read_table, write_table
+
+#: Columns of index.csv.
+INDEX_COLUMNS = (
+    "instance",
+    "file",
+    "success",
+    "reason",
+    "nodes",
+    "push_length_m",
+    "planning_time_s",
+    "scenario_digest",
+    "planner_digest",
+)
+
+
+@dataclass(frozen=True)
+class TraceJob:
+    """One instance to trace.
+
+    Attributes:
+        scenario: The instance.
+        config: The planner configuration (a PT-graph planner).
+        path: The trace file to write.
+    """
+
+    scenario: Scenario
+    config: PlannerConfig
+    path: Path
+
+
+def trace_file_name(instance: str) -> str:
+    """The file of an instance's trace (``#`` and path separators replaced)."""
+    return instance.replace("#", "_").replace("/", "_") + ".json"
+
+
+def _index_row(job: TraceJob, success: bool, reason: str, nodes: int, push: float, seconds: float) -> Row:
+    return {
+        "instance": job.scenario.name,
+        "file": job.path.name,
+        "success": "1" if success else "0",
+        "reason": reason,
+        "nodes": str(nodes),
+        "push_length_m": f"{push:.4f}",
+        "planning_time_s": f"{seconds:.3f}",
+        "scenario_digest": job.scenario.digest(),
+        "planner_digest": config_digest(job.config),
+    }
+
+
+def trace_instance(job: TraceJob) -> Row:
+    """Plan one instance with the trace callback and write its trace (a worker's task)."""
+    records: list[NodeRecord] = []
+    result = plan(job.scenario, job.config, trace=records.append)
+    push = result.metrics.push_length_m if result.success else 0.0
+    SearchTrace(job.scenario.name, job.config.name, result.success, push, result.planning_time_s, records).save(
+        job.path
+    )
+    return _index_row(job, result.success, result.reason or "", len(records), push, result.planning_time_s)
+
+
+def _failed(job: TraceJob, reason: str) -> Row:
+    return _index_row(job, False, reason, 0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class TracesOutcome:
+    """What a traces run did.
+
+    Attributes:
+        ran: Instances traced in this call.
+        skipped: Instances traced before.
+        solved: Instances of the folder whose plan succeeded.
+        out_dir: The folder.
+    """
+
+    ran: int
+    skipped: int
+    solved: int
+    out_dir: Path
+
+
+def run_traces(
+    suites: Sequence[str],
+    out_dir: str | Path,
+    planner: str = "boss",
+    time_limit_s: float | None = None,
+    limit: int | None = None,
+    jobs: int = 1,
+    progress: Callable[[int, int], object] | None = None,
+    backend: Backend = "process",
+    address: str | None = None,
+) -> TracesOutcome:
+    """Trace a PT-graph planner on instance suites, one file per instance (see the module docstring).
+
+    Raises:
+        RelopushError: Bad suite or planner, an MP-only planner (no search to trace), an empty selection, an output
+            folder that cannot be written, or a folder traced with another planner configuration.
+    """
+    config = resolve_planner(planner, time_limit_s)
+    if config.motion != "pt_graph":
+        raise RelopushError(f"planner {config.name!r} has no search to trace (motion: {config.motion})")
+    if config.lazy == "learned":
+        raise RelopushError(
+            f"planner {config.name!r}: trace the planner a scorer learns from (boss), not a learned one"
+        )
+    scenarios = expand_suites(suites, limit)
+    if not scenarios:
+        raise RelopushError(f"the suites {' '.join(suites)} name no instance")
+    out = prepare_dir(out_dir)
+    index = out / "index.csv"
+    with exclusive(index):
+        rows = {r["instance"]: r for r in read_table(index, INDEX_COLUMNS, "trace index")}
+        todo = []
+        for sc in scenarios:
+            job = TraceJob(sc, config, out / trace_file_name(sc.name))
+            old = rows.get(sc.name)
+            if old is None or not job.path.is_file():
+                todo.append(job)
+            elif (old["scenario_digest"], old["planner_digest"]) != (sc.digest(), config_digest(config)):
+                raise RelopushError(
+                    f"{index}: {sc.name} was traced from another scenario or planner configuration of the same "
+                    "name; use another folder"
+                )
+        finished = 0
+
+        def done(job: TraceJob, row: Row) -> None:
+            nonlocal finished
+            rows[job.scenario.name] = row
+            write_table(index, rows.values(), INDEX_COLUMNS)
+            finished += 1
+            if progress is not None:
+                progress(finished, len(todo))
+
+        run_batch(Batch(todo, trace_instance, done, _failed), jobs, backend, address)
+        solved = sum(1 for r in rows.values() if r["success"] == "1")
+        return TracesOutcome(len(todo), len(scenarios) - len(todo), solved, out)
