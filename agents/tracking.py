@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from relopush_env.errors import ConfigError
+from relopush_env.config import check_fields, check_range
 from relopush_env.geometry import FloatArray, wrap_angle
 
 #: Samples of the path searched ahead of the last projection (0.05 m apart: 1 m ahead).
@@ -66,11 +66,9 @@ class TrackerConfig:
     max_steps_factor: float = 3.0
 
     def __post_init__(self) -> None:
-        for key in ("k_heading", "k_lateral", "accel", "decel", "arrive_tol"):
-            if not getattr(self, key) > 0.0:
-                raise ConfigError(f"expert tracking: {key} must be > 0, got {getattr(self, key)!r}")
-        if not self.max_steps_factor >= 1.0:
-            raise ConfigError(f"expert tracking: max_steps_factor must be >= 1, got {self.max_steps_factor!r}")
+        check_fields(self, "expert tracking", ("k_heading", "k_lateral", "accel", "decel", "arrive_tol"), 0.0,
+                     open_low=True)  # fmt: skip
+        check_range("expert tracking", "max_steps_factor", self.max_steps_factor, 1.0)
 
 
 @dataclass(frozen=True, eq=False)

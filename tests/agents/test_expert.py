@@ -39,8 +39,17 @@ def test_shipped_config_is_the_defaults():
     assert load_expert_config() == ExpertConfig()
     with pytest.raises(ConfigError, match="unknown key 'gain'"):
         load_expert_config(gain=1.0)
-    with pytest.raises(ConfigError, match="max_replans"):
+    with pytest.raises(ConfigError, match=r"^expert: max_replans must be an integer >= 0, got -1$"):
         ExpertConfig(max_replans=-1)
+    with pytest.raises(ConfigError, match=r"^expert: max_replans must be an integer >= 0, got 1.5$"):
+        ExpertConfig(max_replans=1.5)
+    with pytest.raises(ConfigError, match=r"^expert: settle_s must be a number >= 0, got -0.5$"):
+        ExpertConfig(settle_s=-0.5)
+    ExpertConfig(settle_s=0.0)
+    with pytest.raises(ConfigError, match=r"^expert: drift_tol_xy must be a number > 0, got 0.0$"):
+        ExpertConfig(drift_tol_xy=0.0)
+    with pytest.raises(ConfigError, match=r"^expert: rest_speed must be a number > 0, got nan$"):
+        ExpertConfig(rest_speed=float("nan"))
 
 
 def test_straight_push_reaches_the_goal(straight):

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from agents.tracking import PathTracker, Segment, TrackerConfig, push_segment, split_at_cusps
+from relopush_env.errors import ConfigError
 from relopush_env.geometry import wrap_angle
 from relopush_env.robot import load_robot_spec, simple_car_step
 
@@ -152,7 +153,8 @@ def test_tail_and_reversed():
 
 
 def test_config_rejects_bad_gains():
-    with pytest.raises(ValueError, match="k_heading"):
+    with pytest.raises(ConfigError, match=r"^expert tracking: k_heading must be a number > 0, got 0.0$"):
         TrackerConfig(k_heading=0.0)
-    with pytest.raises(ValueError, match="max_steps_factor"):
+    with pytest.raises(ConfigError, match=r"^expert tracking: max_steps_factor must be a number >= 1, got 0.5$"):
         TrackerConfig(max_steps_factor=0.5)
+    TrackerConfig(max_steps_factor=1.0)
