@@ -34,6 +34,7 @@ from agents.reports import BoxOutcome, EndReason, ExecutionReport, Replan, StepO
 from agents.tracking import PathTracker, Segment, TrackerConfig, push_segment, split_at_cusps
 from planner.plans import Plan, PushStep, TransitStep
 from relopush_env.config import check_fields, check_range, load_config
+from relopush_env.envs.goals import encode_goals, slots_at_goal
 from relopush_env.envs.push import PushEnv
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, FloatArray, Rect, angle_diff_mod, overlap_depth, relative, wrap_angle
@@ -265,6 +266,18 @@ class _DriftCheck:
         """Which of the box poses ``(n, 3)`` are at their goals."""
         return at_goal(poses, self.goals, self.symmetry, self.tol_xy, self.tol_yaw)
 
+    def env_placed(self, poses: FloatArray) -> BoolArray:
+        """Which boxes the environment counts as at their goals: the same test on its float32 goal vectors.
+
+        The report judges success with it, so that it agrees with the environment's ``is_success`` even for a
+        box on the edge of a tolerance.
+        """
+        n = len(self.ids)
+        achieved = encode_goals(poses, self.symmetry, n).astype(np.float32)
+        desired = encode_goals(self.goals, self.symmetry, n).astype(np.float32)
+        tol_yaw = self.tol_yaw if math.isfinite(self.tol_yaw) else None
+        return np.asarray(slots_at_goal(achieved, desired, self.tol_xy, tol_yaw) > 0.5)
+
     def goal_errors(self, poses: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Centre distances (metres) and orientation errors modulo the symmetry (radians) from the goals."""
         dxy = np.hypot(*(poses[:, :2] - self.goals[:, :2]).T)
@@ -346,8 +359,12 @@ class _Replanner:
         return f"{where}: {why} (no replan left after {self.cfg.max_replans})"
 
     def planning_scenario(self, world: PushWorld, k: int) -> Scenario:
+        """The physical state as the scenario of replan ``k`` (:meth:`physical_scenario`)."""
+        return self.physical_scenario(world, f"{self.name}@replan{k}")
+
+    def physical_scenario(self, world: PushWorld, name: str) -> Scenario:
         """The physical state as a scenario; boxes within the goal tolerances get their pose as goal."""
-        current = world.to_scenario(name=f"{self.name}@replan{k}")
+        current = world.to_scenario(name=name)
         placed = self.check.placed(current.box_poses())
         goals = tuple(Goal(g.object, current.objects[i].pose) if placed[i] else g for i, g in enumerate(current.goals))
         adjusted = replace(current, goals=goals)
@@ -420,7 +437,7 @@ class _Ledger:
         totals: _Totals,
     ) -> ExecutionReport:
         """The report from the final box poses ``(n, 3)``, the replans, what ended the execution and why."""
-        ok = check.placed(poses)
+        ok = check.env_placed(poses)
         dxy, dyaw = check.goal_errors(poses)
         boxes = tuple(
             BoxOutcome(
@@ -428,7 +445,7 @@ class _Ledger:
             )
             for i, (oid, t) in enumerate(zip(self.ids, self.tallies, strict=True))
         )
-        success = bool(ok.all()) and not end
+        success = bool(ok.all()) and end in ("", "success")
         if not success and not reason:
             reason = "boxes off their goals: " + check.drifted(poses, check.goals)
         return ExecutionReport(

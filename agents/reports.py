@@ -15,8 +15,10 @@ import numpy as np
 from planner.plans import Plan
 from relopush_env.scenario import Scenario
 
-#: What ends an execution early: the env stopped the car, the time limit, tracking stalled, drift not recovered.
-EndReason = Literal["", "robot_wall", "jam", "time_limit", "stalled", "drift"]
+#: What ended an execution: the environment's termination on success, the env stopped the car, another
+#: termination, the time limit; tracking stalled, drift not recovered; ``""``: none of these (the execution ran out
+#: of steps).
+EndReason = Literal["", "success", "robot_wall", "jam", "terminated", "time_limit", "stalled", "drift"]
 
 
 @dataclass(frozen=True)
@@ -68,7 +70,8 @@ class BoxOutcome:
         object: Box id.
         error_xy: Distance of the box centre from its goal at the end, metres.
         error_yaw: Orientation error modulo the box symmetry at the end, radians.
-        at_goal: Whether both are within the goal tolerances.
+        at_goal: Whether both are within the goal tolerances, judged as the environment judges (from its goal
+            vectors, :func:`relopush_env.envs.goals.slots_at_goal`).
         n_pushes: Pushes of this box executed (all plans).
         contact_losses: Times the box left the bumper during its pushes.
         max_slip: Largest offset of the box across the bumper from the plan's attachment, metres.
@@ -117,11 +120,14 @@ class ExecutionReport:
     Attributes:
         scenario: Scenario name.
         planner: Planner of the executed plan.
-        success: Every box at its goal (DESIGN tolerances) at rest at the end.
+        success: Every box at its goal (DESIGN tolerances) at the end: the environment terminated the episode on
+            success.
         reason: Why the execution did not succeed (``""`` on success).
-        end: What ended it early (``""`` when every plan ran to its end): ``robot_wall``, ``jam`` (the env's
-            failure flags), ``time_limit`` (the env truncated), ``stalled`` (the tracker could not reach the end of
-            a segment), ``drift`` (boxes off and no replan left or possible).
+        end: What ended it: ``success`` (the environment terminated the episode: every box at its goal),
+            ``robot_wall``, ``jam`` (the env's failure flags), ``terminated`` (another termination, e.g. by a
+            wrapper), ``time_limit`` (the env truncated), ``stalled`` (the tracker could not reach the end of a
+            segment), ``drift`` (boxes off and no replan left or possible), ``""`` (none of these: a policy's
+            report while its episode goes on).
         boxes: Per box, in scenario order.
         steps: Every executed step, in order.
         replans: Every replan, in order.

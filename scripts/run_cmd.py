@@ -23,6 +23,9 @@ ANIMATION_SCALE = 80.0
 ANIMATION_FPS = 12.0
 #: Simulated seconds between frames at first (the recorder doubles it to stay within ANIMATION_MAX_FRAMES).
 ANIMATION_PERIOD_S = 0.25
+MAX_BOXES_HELP = (
+    "box slots of the environment's observation (default: 16, or the scenario's box count when it has more)"
+)
 #: Most frames of an animation (a boss-8 episode of about 270 s: one frame per simulated second, 12x speed).
 ANIMATION_MAX_FRAMES = 300
 
@@ -44,6 +47,7 @@ def register(sub: Any) -> None:
     e.add_argument("--seed", type=non_negative_int, default=0, metavar="N", help="seed of the episode (default 0)")
     e.add_argument("--no-replan", action="store_true", help="open loop: never replan")
     e.add_argument("--config", default="expert", metavar="NAME", help="expert settings: a name or YAML file")
+    e.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP)
     e.set_defaults(handler=run_execute)
 
     d = sub.add_parser(
@@ -59,6 +63,7 @@ def register(sub: Any) -> None:
     d.add_argument(
         "--time-limit", type=positive_float, metavar="S", help="planning budget in seconds (default: the planner's)"
     )
+    d.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP)
     d.set_defaults(handler=run_demo)
 
     b = sub.add_parser(
@@ -81,6 +86,7 @@ def register(sub: Any) -> None:
     b.add_argument("--seed", type=non_negative_int, default=0, metavar="N", help="seed of every episode (default 0)")
     b.add_argument("--no-replan", action="store_true", help="open loop: never replan")
     b.add_argument("--config", default="expert", metavar="NAME", help="expert settings: a name or YAML file")
+    b.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP + "; for every plan")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
     b.set_defaults(handler=run_execute_bench)
 
@@ -92,15 +98,31 @@ def _expert_config(args: argparse.Namespace) -> Any:
     return load_expert_config(args.config, **overrides)
 
 
-def _execute_recorded(scenario: Any, plan: Any, config: Any, seed: int, record: bool) -> tuple[Any, Any]:
+def _env_kwargs(scenario: Any, max_boxes: int | None) -> dict[str, Any]:
+    """Environment overrides of ``--max-boxes`` (none: the expert sizes the environment for the scenario).
+
+    Raises:
+        RelopushError: ``--max-boxes`` below the scenario's box count.
+    """
+    if max_boxes is None:
+        return {}
+    if max_boxes < len(scenario.objects):
+        raise RelopushError(f"--max-boxes {max_boxes}: {scenario.name} has {len(scenario.objects)} boxes")
+    return {"max_boxes": max_boxes}
+
+
+def _execute_recorded(
+    scenario: Any, plan: Any, config: Any, seed: int, record: bool, max_boxes: int | None = None
+) -> tuple[Any, Any]:
     """Execute, recording frames when asked; returns the report and the recorder (or None)."""
     from agents.expert import execute_plan, make_expert_env
     from agents.recording import FrameRecorder
 
+    env_kwargs = _env_kwargs(scenario, max_boxes)
     if not record:
-        return execute_plan(scenario, plan, config, seed=seed), None
+        return execute_plan(scenario, plan, config, seed=seed, env_kwargs=env_kwargs), None
     recorder = FrameRecorder(ANIMATION_PERIOD_S, ANIMATION_MAX_FRAMES)
-    env = make_expert_env("rgb_array", render_scale=ANIMATION_SCALE)
+    env = make_expert_env("rgb_array", sized_for=scenario, render_scale=ANIMATION_SCALE, **env_kwargs)
     try:
         report = execute_plan(scenario, plan, config, seed=seed, env=env, observer=recorder)
         recorder.finish(env)
@@ -126,7 +148,7 @@ def run_execute(args: argparse.Namespace) -> int:
     plan = load_plan(args.plan)
     if plan.scenario != scenario.name:
         print(f"note: the plan is for {plan.scenario!r}, the scenario is {scenario.name!r}")
-    report, recorder = _execute_recorded(scenario, plan, config, args.seed, bool(videos))
+    report, recorder = _execute_recorded(scenario, plan, config, args.seed, bool(videos), args.max_boxes)
     print(report.summary())
     for path in videos:
         print(f"wrote {save_animation(recorder.frames, path, ANIMATION_FPS)} ({len(recorder.frames)} frames)")
@@ -146,6 +168,7 @@ def run_demo(args: argparse.Namespace) -> int:
     out = Path(args.out)
     config = load_expert_config()
     scenario = load_scenario(args.scenario)
+    _env_kwargs(scenario, args.max_boxes)  # a bad --max-boxes is refused before planning
     print(f"planning {scenario.name} ({len(scenario.objects)} boxes) with {args.planner} ...", flush=True)
     plan = run_planner(scenario, args.planner, args.time_limit)
     m = plan.metrics
@@ -162,7 +185,7 @@ def run_demo(args: argparse.Namespace) -> int:
     print(f"wrote {save_plan(plan, out / 'plan.json')}")
     print(f"wrote {save_plan_picture(scenario, plan, out / 'plan.png')}")
     print("executing the plan in physics ...", flush=True)
-    report, recorder = _execute_recorded(scenario, plan, config, 0, True)
+    report, recorder = _execute_recorded(scenario, plan, config, 0, True, args.max_boxes)
     print(report.summary())
     gif = save_animation(recorder.frames, out / "episode.gif", ANIMATION_FPS)
     print(f"wrote {gif} ({len(recorder.frames)} frames, {recorder.period_s:g} s simulated per frame)")
@@ -183,7 +206,7 @@ def run_execute_bench(args: argparse.Namespace) -> int:
             bar.set_postfix_str(instance)
             bar.update(done - bar.n)
 
-        outcome = run_execution_bench(args.dir, config, args.seed, args.limit, progress, args.suite)
+        outcome = run_execution_bench(args.dir, config, args.seed, args.limit, progress, args.suite, args.max_boxes)
     ok = sum(1 for r in outcome.rows if r["success"] == "1")
     print(
         f"{outcome.ran} executed, {outcome.skipped} already done, {outcome.not_planned} without a plan;"

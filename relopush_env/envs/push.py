@@ -274,6 +274,7 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if len(scenario.objects) > self.config.max_boxes:
             raise ScenarioError(
                 f"{scenario.name}: {len(scenario.objects)} boxes do not fit in max_boxes={self.config.max_boxes}"
+                f" (make the environment with gym.make(..., max_boxes={len(scenario.objects)}) or more)"
             )
         if max(abs(v) for v in scenario.workspace.bounds) > POSITION_LIMIT:
             raise ScenarioError(

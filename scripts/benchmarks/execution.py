@@ -126,6 +126,7 @@ def run_execution_bench(
     limit: int | None = None,
     progress: Callable[[int, int, str], object] | None = None,
     suites: Sequence[str] | None = None,
+    max_boxes: int | None = None,
 ) -> ExecutionBenchOutcome:
     """Execute every successful plan of a planner benchmark folder and write the execution CSV and summary.
 
@@ -138,6 +139,8 @@ def run_execution_bench(
         progress: Called after each plan with (plans done in this call, plans to run in this call, instance).
         suites: The scenario targets the benchmark ran on, to find instances by name; default: each instance
             name as a target (``boss-8#3``: the published families).
+        max_boxes: Box slots of every episode's environment (default: sized for each scenario, at least 16); a
+            plan whose scenario has more boxes gets an error row.
 
     Raises:
         RelopushError: No results.csv in the folder, an execution CSV of another version, or a bad suite.
@@ -172,7 +175,8 @@ def run_execution_bench(
             try:
                 plan_ = load_plan(out / "plans" / plan_file_name(instance, planner))
                 scenario = known[instance] if instance in known else load_scenario(instance)
-                report = execute_plan(scenario, plan_, cfg, seed=seed)
+                env_kwargs = {"max_boxes": max_boxes} if max_boxes is not None else {}
+                report = execute_plan(scenario, plan_, cfg, seed=seed, env_kwargs=env_kwargs)
                 row = row_of(instance, planner, report)
             except Exception as exc:
                 row = _failure_row(instance, planner, f"error: {type(exc).__name__}: {exc}")
@@ -262,7 +266,8 @@ def execution_markdown(rows: Sequence[Row], planned: Sequence[Row], config: Expe
     lines = [
         "# Plans executed in physics",
         "",
-        f"Expert: {mode}. Success: every box within 0.03 m and 0.10 rad of its goal, at rest, at the end.",
+        f"Expert: {mode}. Success: the environment ended the episode with every box within 0.03 m and 0.10 rad of"
+        " its goal (the expert stops at that step).",
         "",
         "| family | planner | planned | executed ok | rate | mean err [mm] | max err [mm] | mean err [deg] |"
         " max stop err [mm] | replanned | mean replans | contact losses | nudged boxes | mean sim time [s] |"
@@ -285,8 +290,9 @@ def execution_markdown(rows: Sequence[Row], planned: Sequence[Row], config: Expe
     failed = [r for r in rows if r["success"] != "1"]
     lines += [
         "",
-        "Errors are final box errors of the successful executions (mean over the boxes of an execution, then over",
-        "executions; failed ones leave boxes metres from their goals and are listed below); *max stop err* is",
+        "Errors are final box errors of the successful executions, at the step that ended the episode (mean over",
+        "the boxes of an execution, then over executions; the last pushed box is still on the bumper then, inside",
+        "the tolerance; failed ones leave boxes metres from their goals and are listed below); *max stop err* is",
         "the largest distance of the robot from the final pose of a step (tracking); *nudged boxes* counts boxes",
         "moved more than 1 mm in a step that did not push them.",
         "",

@@ -1,9 +1,10 @@
 import imageio.v3 as iio
 import numpy as np
-from helpers import DATA
+from helpers import DATA, twenty_box_scenario
 
 from agents.recording import _mp4_plugin
 from planner.plans import Plan, TransitStep, load_plan, path_metrics, save_plan
+from relopush_env.scenario import save_scenario
 from scripts.cli import main
 
 STRAIGHT = str(DATA / "straight_push.json")
@@ -73,3 +74,17 @@ def test_execute_bench_command(tmp_path, capsys):
     assert (bench / "execution.csv").is_file()
     assert (bench / "execution.md").is_file()
     assert main(["execute-bench", str(tmp_path / "nothing"), "--no-progress"]) == 2
+
+
+def test_execute_sizes_the_environment_for_twenty_boxes(tmp_path, capsys):
+    scenario = str(save_scenario(twenty_box_scenario(), tmp_path / "twenty.json"))
+    plan = tmp_path / "plan.json"
+    assert main(["plan", scenario, "--out", str(plan)]) == 0
+    capsys.readouterr()
+    assert main(["execute", scenario, str(plan)]) == 0
+    assert "20/20 boxes at their goals" in capsys.readouterr().out
+    assert main(["execute", scenario, str(plan), "--max-boxes", "12"]) == 2
+    assert capsys.readouterr().err == "relopush: error: --max-boxes 12: twenty has 20 boxes\n"
+    assert main(["demo", "--scenario", scenario, "--max-boxes", "19", "--out", str(tmp_path / "d")]) == 2
+    assert "--max-boxes 19: twenty has 20 boxes" in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()

@@ -1,10 +1,11 @@
 import csv
 
 import pytest
-from helpers import DATA
+from helpers import DATA, twenty_box_scenario
 
 from agents.expert import load_expert_config
 from relopush_env.errors import RelopushError
+from relopush_env.scenario import save_scenario
 from scripts.benchmarks.execution import EXECUTION_COLUMNS, execution_files, run_execution_bench
 from scripts.benchmarks.planners import run_bench
 
@@ -65,3 +66,16 @@ def test_open_loop_files_and_a_missing_plan(bench_dir):
 def test_needs_a_bench_folder(tmp_path):
     with pytest.raises(RelopushError, match=r"no results\.csv"):
         run_execution_bench(tmp_path)
+
+
+def test_twenty_box_plans_are_executed(tmp_path):
+    suite = [str(save_scenario(twenty_box_scenario(), tmp_path / "twenty.json"))]
+    out = tmp_path / "bench"
+    run_bench(suite, ["boss"], out)
+    outcome = run_execution_bench(out, suites=suite)
+    (row,) = outcome.rows
+    assert (row["success"], row["n_boxes"], row["n_at_goal"], row["end"]) == ("1", "20", "20", "success")
+    (out / "execution.csv").unlink()
+    (row,) = run_execution_bench(out, suites=suite, max_boxes=16).rows
+    assert row["success"] == "0"
+    assert "20 boxes do not fit in max_boxes=16" in row["reason"]
