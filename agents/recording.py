@@ -3,8 +3,9 @@
 :class:`FrameRecorder` is an observer for :func:`agents.expert.execute_plan`: it keeps one frame every
 ``period_s`` of simulated time. An episode's length is not known in advance, so when more than ``max_frames``
 frames are kept it drops every other one and doubles the period: the frames stay evenly spaced in time and the
-memory bounded (``max_frames`` frames of ``H x W x 3`` bytes). :func:`save_animation` writes them as a GIF (Pillow,
-always available) or an MP4 (needs an ffmpeg backend for imageio: ``imageio-ffmpeg`` or ``av``), atomically.
+memory bounded (``max_frames`` frames of ``H x W x 3`` bytes). :func:`save_animation` writes them as a GIF (Pillow)
+or an MP4 (H.264 through imageio's ffmpeg plugin with the ffmpeg binary that the ``imageio-ffmpeg`` package
+bundles, so no system ffmpeg is needed), atomically.
 """
 
 from __future__ import annotations
@@ -83,33 +84,39 @@ def check_video_path(path: str | Path) -> Path:
     """The path, if its suffix is a known animation format and that format can be written here.
 
     Raises:
-        RelopushError: Unknown suffix, or ``.mp4`` without an ffmpeg backend for imageio.
+        RelopushError: Unknown suffix, or ``.mp4`` without the ``imageio-ffmpeg`` package.
     """
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in VIDEO_SUFFIXES:
         raise RelopushError(f"{p}: expected a {' or '.join(VIDEO_SUFFIXES)} file name")
-    if suffix == ".mp4" and _mp4_plugin() is None:
-        raise RelopushError(
-            f"{p}: writing MP4 needs an ffmpeg backend for imageio (pip install imageio-ffmpeg, or av); use --gif"
-        )
+    if suffix == ".mp4" and not mp4_available():
+        raise RelopushError(f"{p}: writing MP4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg)")
     return p
 
 
-def _mp4_plugin() -> str | None:
-    """The imageio plugin that writes MP4 here (``pyav`` or ``FFMPEG``), or None."""
-    if importlib.util.find_spec("av") is not None:
-        return "pyav"
-    if importlib.util.find_spec("imageio_ffmpeg") is not None:
-        return "FFMPEG"
-    return None
+def mp4_available() -> bool:
+    """Whether MP4 can be written here (the ``imageio-ffmpeg`` package, a dependency of relopush, is installed)."""
+    return importlib.util.find_spec("imageio_ffmpeg") is not None
+
+
+def even_frames(stack: np.ndarray) -> np.ndarray:
+    """Frames ``(N, H, W, 3)`` padded by repeating their last row and column to an even height and width.
+
+    H.264 in the yuv420p pixel format every player reads stores colour at half resolution, so both sizes must be
+    even; padding keeps every pixel instead of letting the writer rescale the picture.
+    """
+    _, h, w, _ = stack.shape
+    return np.pad(stack, ((0, 0), (0, h % 2), (0, w % 2), (0, 0)), mode="edge")
 
 
 def save_animation(frames: list[np.ndarray], path: str | Path, fps: float = 12.0) -> Path:
     """Write frames ``(H, W, 3)`` uint8 as a GIF or MP4 (by suffix), atomically. Returns the path written.
 
+    An MP4 has the frames padded to an even size (:func:`even_frames`), one video frame per frame at ``fps``.
+
     Raises:
-        RelopushError: No frames, unknown suffix, or MP4 without a backend (:func:`check_video_path`).
+        RelopushError: No frames, unknown suffix, or MP4 without ``imageio-ffmpeg`` (:func:`check_video_path`).
     """
     import imageio.v3 as iio
 
@@ -122,14 +129,12 @@ def save_animation(frames: list[np.ndarray], path: str | Path, fps: float = 12.0
     if p.suffix.lower() == ".gif":
         data = iio.imwrite("<bytes>", stack, extension=".gif", duration=round(1000.0 / fps), loop=0)
         return atomic_write_bytes(p, data)
-    plugin = _mp4_plugin()
-    assert plugin is not None  # check_video_path raised otherwise
     p.parent.mkdir(parents=True, exist_ok=True)
-    # The ffmpeg backends write to a file name: a temporary file in the same folder, renamed when complete.
+    # ffmpeg writes to a file name: a temporary file in the same folder, renamed when complete.
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".mp4", dir=p.parent)
     os.close(fd)
     try:
-        iio.imwrite(tmp, stack, plugin=plugin, fps=fps)
+        iio.imwrite(tmp, even_frames(stack), plugin="FFMPEG", fps=fps, macro_block_size=2)
         os.replace(tmp, p)
     finally:
         if os.path.exists(tmp):

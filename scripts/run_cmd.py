@@ -43,7 +43,7 @@ def register(sub: Any) -> None:
     e.add_argument("target", metavar="TARGET", help="the plan's scenario: " + TARGET_HELP)
     e.add_argument("plan", metavar="PLAN", help="a plan JSON file (relopush plan --out)")
     e.add_argument("--gif", metavar="FILE.gif", help="write an animation of the episode (GIF)")
-    e.add_argument("--mp4", metavar="FILE.mp4", help="write an animation of the episode (MP4; needs imageio-ffmpeg)")
+    e.add_argument("--mp4", metavar="FILE.mp4", help="write an animation of the episode (MP4, H.264)")
     e.add_argument("--seed", type=non_negative_int, default=0, metavar="N", help="seed of the episode (default 0)")
     e.add_argument("--no-replan", action="store_true", help="open loop: never replan")
     e.add_argument("--config", default="expert", metavar="NAME", help="expert settings: a name or YAML file")

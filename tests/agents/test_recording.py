@@ -1,10 +1,12 @@
 import imageio.v3 as iio
+import imageio_ffmpeg
 import numpy as np
 import pytest
 from helpers import data_scenario
 
+import agents.recording
 from agents.expert import make_expert_env
-from agents.recording import FrameRecorder, _mp4_plugin, check_video_path, save_animation
+from agents.recording import FrameRecorder, check_video_path, even_frames, save_animation
 from relopush_env.errors import RelopushError
 
 
@@ -53,6 +55,53 @@ def test_bad_video_names_and_missing_backend(tmp_path):
         check_video_path(tmp_path / "a.png")
     with pytest.raises(RelopushError, match="no frames"):
         save_animation([], tmp_path / "a.gif")
-    if _mp4_plugin() is None:
-        with pytest.raises(RelopushError, match="ffmpeg backend"):
-            check_video_path(tmp_path / "a.mp4")
+    assert check_video_path(tmp_path / "a.MP4") == tmp_path / "a.MP4"
+
+
+def test_mp4_without_imageio_ffmpeg_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setattr(agents.recording, "mp4_available", lambda: False)
+    with pytest.raises(RelopushError, match=r"needs the imageio-ffmpeg package \(pip install imageio-ffmpeg\)"):
+        save_animation([np.zeros((4, 4, 3), np.uint8)], tmp_path / "a.mp4")
+    assert list(tmp_path.iterdir()) == []
+
+
+def read_mp4(path):
+    """Frames and frame rate of an MP4, read with imageio-ffmpeg's bundled ffmpeg (independent of the writer)."""
+    gen = imageio_ffmpeg.read_frames(str(path))
+    try:
+        meta = next(gen)
+        w, h = meta["size"]
+        frames = [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in gen]
+    finally:
+        gen.close()
+    return frames, meta["fps"]
+
+
+def test_mp4_round_trip_without_a_system_ffmpeg(tmp_path, monkeypatch):
+    # No ffmpeg on PATH: the binary bundled with imageio-ffmpeg writes the file.
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    values = (0, 60, 120, 180, 240, 30, 200)
+    frames = [np.full((21, 31, 3), v, dtype=np.uint8) for v in values]
+    frames[3][:, 15:] = 10  # left half light, right half dark
+    path = save_animation(frames, tmp_path / "out" / "a.mp4", fps=10)
+    assert path == tmp_path / "out" / "a.mp4"
+    back, fps = read_mp4(path)
+    assert fps == pytest.approx(10.0)
+    assert len(back) == len(values)
+    assert back[0].shape == (22, 32, 3)  # padded to even sizes
+    for i, (frame, v) in enumerate(zip(back, values, strict=True)):
+        if i != 3:
+            assert abs(float(frame.mean()) - v) < 3.0
+    assert back[3][:, :14].mean() > 170
+    assert back[3][:, 17:].mean() < 20
+    assert sorted(p.name for p in path.parent.iterdir()) == ["a.mp4"]
+
+
+def test_even_frames_repeat_the_last_row_and_column():
+    stack = np.arange(2 * 3 * 5 * 3, dtype=np.uint8).reshape(2, 3, 5, 3)
+    even = even_frames(stack)
+    assert even.shape == (2, 4, 6, 3)
+    assert np.array_equal(even[:, :3, :5], stack)
+    assert np.array_equal(even[:, 3, :5], stack[:, 2])
+    assert np.array_equal(even[:, :3, 5], stack[:, :, 4])
+    assert even_frames(even).shape == even.shape

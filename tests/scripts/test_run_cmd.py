@@ -1,11 +1,14 @@
 import imageio.v3 as iio
+import imageio_ffmpeg
 import numpy as np
 from helpers import DATA, twenty_box_scenario
 
-from agents.recording import _mp4_plugin
+import agents.recording
 from planner.plans import Plan, TransitStep, load_plan, path_metrics, save_plan
-from relopush_env.scenario import save_scenario
+from relopush_env.render import render_frame
+from relopush_env.scenario import load_scenario, save_scenario
 from scripts.cli import main
+from scripts.run_cmd import ANIMATION_SCALE
 
 STRAIGHT = str(DATA / "straight_push.json")
 
@@ -32,7 +35,27 @@ def test_execute_prints_the_report_and_writes_a_gif(tmp_path, capsys):
     assert frames.shape[-1] in (3, 4)
 
 
-def test_execute_exit_codes(tmp_path, capsys):
+def test_execute_writes_an_mp4(tmp_path, capsys):
+    plan = plan_file(tmp_path)
+    capsys.readouterr()
+    mp4 = tmp_path / "ep.mp4"
+    assert main(["execute", STRAIGHT, str(plan), "--mp4", str(mp4)]) == 0
+    out = capsys.readouterr().out
+    n_frames = int(out.split(f"wrote {mp4} (")[1].split(" frames")[0])
+    assert n_frames > 10
+    gen = imageio_ffmpeg.read_frames(str(mp4))
+    try:
+        meta = next(gen)
+        assert sum(1 for _ in gen) == n_frames
+    finally:
+        gen.close()
+    # The environment's frames at the animation scale, padded to even sizes.
+    sc = load_scenario(STRAIGHT)
+    h, w, _ = render_frame(sc, sc.robot.pose, sc.box_poses(), scale=ANIMATION_SCALE).shape
+    assert tuple(meta["size"]) == (w + w % 2, h + h % 2)
+
+
+def test_execute_exit_codes(tmp_path, capsys, monkeypatch):
     plan = load_plan(plan_file(tmp_path))
     xs = np.linspace(0.5, -0.5, 21)
     into_wall = TransitStep(np.c_[xs, np.full_like(xs, 2.6), np.zeros_like(xs), -np.ones_like(xs)])
@@ -44,11 +67,11 @@ def test_execute_exit_codes(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
     assert main(["execute", STRAIGHT, str(bad_path), "--gif", str(tmp_path / "x.png")]) == 2
     assert "--gif: expected a .gif file name" in capsys.readouterr().err
-    if _mp4_plugin() is None:
-        assert main(["execute", STRAIGHT, str(bad_path), "--mp4", str(tmp_path / "x.mp4")]) == 2
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1
-        assert "ffmpeg backend" in err
+    monkeypatch.setattr(agents.recording, "mp4_available", lambda: False)
+    assert main(["execute", STRAIGHT, str(bad_path), "--mp4", str(tmp_path / "x.mp4")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "needs the imageio-ffmpeg package" in err
     assert main(["execute", STRAIGHT, str(bad_path), "--config", "nothere"]) == 2
 
 
