@@ -8,8 +8,9 @@ is the same expert as a policy: the caller steps the environment and asks it for
 * **Transits** are cut into gear segments at their cusps (:func:`agents.tracking.split_at_cusps`) and driven
   forward at ``speed_forward`` and in reverse at ``speed_reverse`` with the free steering limit, stopping at every
   cusp. **Pushes** are driven forward at ``speed_push`` with the steering limited to ``steer_limit_push`` (the
-  planner assumes radius >= ``r_push`` while pushing; DESIGN section 2). The tracker (:class:`PathTracker`) brakes
-  towards the end of every segment and stops on its final pose; the pose error there is reported per step.
+  planner assumes radius >= ``r_push`` while pushing; DESIGN section 2). The tracker
+  (:class:`~agents.tracking.PathTracker`) brakes towards the end of every segment and stops on its final pose; the
+  pose error there is reported per step.
 * **Pushes are watched**: the box pose in the robot frame is compared with the attachment the plan assumes (the
   box pose in the frame of the first push pose). An action after which the bumper no longer touches the box
   (the sim's bumper contacts) starts a *contact loss*; a box that slides more than ``slip_abort_xy`` across the
@@ -127,7 +128,7 @@ def make_expert_env(
         sized_for: A scenario the environment must hold: ``max_boxes`` is raised to its box count when the
             configuration's (16 by default) is smaller, unless ``max_boxes`` is given.
         **env_kwargs: Overrides of the environment configuration (e.g. ``sim={"bumper_friction": 0.3}``,
-            ``render_scale=60``, ``max_boxes=20``).
+            ``render_scale=60``, ``max_boxes=20``) and ``gymnasium.make``'s own (``max_episode_steps``).
 
     Raises:
         ConfigError: A bad override.
