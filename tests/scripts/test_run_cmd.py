@@ -1,10 +1,14 @@
 import imageio.v3 as iio
+import imageio_ffmpeg
 import numpy as np
-from helpers import DATA
+from helpers import DATA, twenty_box_scenario
 
-from agents.recording import _mp4_plugin
+import agents.recording
 from planner.plans import Plan, TransitStep, load_plan, path_metrics, save_plan
+from relopush_env.render import render_frame
+from relopush_env.scenario import load_scenario, save_scenario
 from scripts.cli import main
+from scripts.run_cmd import ANIMATION_SCALE
 
 STRAIGHT = str(DATA / "straight_push.json")
 
@@ -31,7 +35,27 @@ def test_execute_prints_the_report_and_writes_a_gif(tmp_path, capsys):
     assert frames.shape[-1] in (3, 4)
 
 
-def test_execute_exit_codes(tmp_path, capsys):
+def test_execute_writes_an_mp4(tmp_path, capsys):
+    plan = plan_file(tmp_path)
+    capsys.readouterr()
+    mp4 = tmp_path / "ep.mp4"
+    assert main(["execute", STRAIGHT, str(plan), "--mp4", str(mp4)]) == 0
+    out = capsys.readouterr().out
+    n_frames = int(out.split(f"wrote {mp4} (")[1].split(" frames")[0])
+    assert n_frames > 10
+    gen = imageio_ffmpeg.read_frames(str(mp4))
+    try:
+        meta = next(gen)
+        assert sum(1 for _ in gen) == n_frames
+    finally:
+        gen.close()
+    # The environment's frames at the animation scale, padded to even sizes.
+    sc = load_scenario(STRAIGHT)
+    h, w, _ = render_frame(sc, sc.robot.pose, sc.box_poses(), scale=ANIMATION_SCALE).shape
+    assert tuple(meta["size"]) == (w + w % 2, h + h % 2)
+
+
+def test_execute_exit_codes(tmp_path, capsys, monkeypatch):
     plan = load_plan(plan_file(tmp_path))
     xs = np.linspace(0.5, -0.5, 21)
     into_wall = TransitStep(np.c_[xs, np.full_like(xs, 2.6), np.zeros_like(xs), -np.ones_like(xs)])
@@ -43,11 +67,11 @@ def test_execute_exit_codes(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
     assert main(["execute", STRAIGHT, str(bad_path), "--gif", str(tmp_path / "x.png")]) == 2
     assert "--gif: expected a .gif file name" in capsys.readouterr().err
-    if _mp4_plugin() is None:
-        assert main(["execute", STRAIGHT, str(bad_path), "--mp4", str(tmp_path / "x.mp4")]) == 2
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1
-        assert "ffmpeg backend" in err
+    monkeypatch.setattr(agents.recording, "mp4_available", lambda: False)
+    assert main(["execute", STRAIGHT, str(bad_path), "--mp4", str(tmp_path / "x.mp4")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "needs the imageio-ffmpeg package" in err
     assert main(["execute", STRAIGHT, str(bad_path), "--config", "nothere"]) == 2
 
 
@@ -73,3 +97,17 @@ def test_execute_bench_command(tmp_path, capsys):
     assert (bench / "execution.csv").is_file()
     assert (bench / "execution.md").is_file()
     assert main(["execute-bench", str(tmp_path / "nothing"), "--no-progress"]) == 2
+
+
+def test_execute_sizes_the_environment_for_twenty_boxes(tmp_path, capsys):
+    scenario = str(save_scenario(twenty_box_scenario(), tmp_path / "twenty.json"))
+    plan = tmp_path / "plan.json"
+    assert main(["plan", scenario, "--out", str(plan)]) == 0
+    capsys.readouterr()
+    assert main(["execute", scenario, str(plan)]) == 0
+    assert "20/20 boxes at their goals" in capsys.readouterr().out
+    assert main(["execute", scenario, str(plan), "--max-boxes", "12"]) == 2
+    assert capsys.readouterr().err == "relopush: error: --max-boxes 12: twenty has 20 boxes\n"
+    assert main(["demo", "--scenario", scenario, "--max-boxes", "19", "--out", str(tmp_path / "d")]) == 2
+    assert "--max-boxes 19: twenty has 20 boxes" in capsys.readouterr().err
+    assert not (tmp_path / "d").exists()
