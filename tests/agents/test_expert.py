@@ -242,11 +242,11 @@ def test_failed_replan_mid_plan_carries_on_with_the_old_plan(monkeypatch):
     real = planner.baselines.plan
     calls = []
 
-    def first_fails(scenario, planner_name, time_limit_s=None, ordering=None):
+    def first_fails(scenario, planner_name, time_limit_s=None, **kwargs):
         calls.append(scenario.name)
         if len(calls) == 1:
             return failed_plan(scenario, "boss", "no plan (test)", 0.0)
-        return real(scenario, planner_name, time_limit_s, ordering)
+        return real(scenario, planner_name, time_limit_s, **kwargs)
 
     monkeypatch.setattr(planner.baselines, "plan", first_fails)
     report = execute_plan(sc, plan)
