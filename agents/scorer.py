@@ -375,7 +375,25 @@ def train_scorer(
         raise RelopushError(f"{traces}: no solved node to train on (the traces hold no successful plan)")
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
+    deterministic = torch.are_deterministic_algorithms_enabled()
     torch.use_deterministic_algorithms(True)
+    try:
+        return _train(torch, cfg, instances, train, valid, out, traces, progress, command)
+    finally:
+        torch.use_deterministic_algorithms(deterministic)
+
+
+def _train(
+    torch: Any,
+    cfg: ScorerConfig,
+    instances: Sequence[tuple[str, list[Example]]],
+    train: list[Example],
+    valid: list[Example],
+    out: Path,
+    traces: str | Path,
+    progress: Any,
+    command: str,
+) -> TrainResult:
     stats = _stats(train)
     model = build_model(cfg, stats)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
@@ -396,7 +414,7 @@ def train_scorer(
             opt.zero_grad()
             loss.backward()
             opt.step()
-            total += float(loss) * len(b["cost"])
+            total += float(loss.detach()) * len(b["cost"])
         metrics = evaluate_model(model, valid or train, stats.cost_mean, stats.cost_std)
         curve.append((epoch, total / len(train), metrics.box_top1))
         if progress is not None:
