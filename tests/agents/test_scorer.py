@@ -8,7 +8,7 @@ from helpers import assert_valid, data_scenario
 
 pytest.importorskip("torch")
 
-from agents.scorer import (  # noqa: E402
+from agents.scorer import (
     META,
     WEIGHTS,
     LearnedScorer,
@@ -19,9 +19,9 @@ from agents.scorer import (  # noqa: E402
     read_traces,
     train_scorer,
 )
-from planner import plan  # noqa: E402
-from planner.trace import SearchTrace  # noqa: E402
-from relopush_env.errors import RelopushError  # noqa: E402
+from planner import plan
+from planner.trace import SearchTrace
+from relopush_env.errors import RelopushError
 
 SCENES = ("nonmonotone", "blocker", "prerelocation", "goal_occupied", "two_straight", "straight_push")
 TINY = ScorerConfig(seed=3, width=16, heads=2, layers=1, epochs=3, batch_size=4, validation_fraction=0.34)
