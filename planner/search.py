@@ -152,7 +152,7 @@ class Search:
     def run(self) -> Plan:
         """Plan, within the configured time budget; never raises for an infeasible or timed-out instance."""
         t0 = time.perf_counter()
-        self._deadline = t0 + self.config.time_limit_s
+        self.start_clock(self.config.time_limit_s)
         name = self.config.name
         refused = refusal(self.scenario, name)
         if refused is not None:
@@ -236,6 +236,10 @@ class Search:
             known = not solo.builder.build(state, deadline=self.check_time).candidates
             self._hopeless_cache[key] = known
         return known
+
+    def start_clock(self, seconds: float) -> None:
+        """Start the time budget: from now on :meth:`check_time` raises once ``seconds`` have passed."""
+        self._deadline = time.perf_counter() + seconds
 
     def check_time(self) -> None:
         """Raise :class:`BudgetExceededError` when the budget is spent."""

@@ -1,7 +1,9 @@
 """relopush_env: the push world of relopush (geometry, scenarios, physics, rendering, Gymnasium envs).
 
 ``import relopush_env`` registers the ``relopush/...`` Gymnasium environments (string entry points: nothing
-heavy is imported until an environment is made) and imports no torch.
+heavy is imported until an environment is made) and imports no torch. ``relopush/Rearrange-v0`` is the planner
+seen as an environment: it lives above the planner (:mod:`agents.rearrange`) and is registered here by name only,
+so this package never imports the planner or the agents.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ def _register() -> None:
     envs = (
         ("relopush/Push-v0", "relopush_env.envs.push:PushEnv", 12000),
         ("relopush/PushOne-v0", "relopush_env.envs.push_one:PushOneEnv", 50),
+        ("relopush/Rearrange-v0", "agents.rearrange:RearrangeEnv", 64),
     )
     for env_id, entry_point, max_steps in envs:
         if env_id not in registry:

@@ -1,0 +1,405 @@
+"""``relopush/Rearrange-v0``: the planner's decision (which box next) as a Gymnasium environment (docs/design.md 6b).
+
+The environment is ReloPush-BOSS seen from its search: a state is a world state of the planner (where every box
+is, which are delivered, where the robot is), an action names the box to rearrange next, and the planner realises
+it with that box's cheapest candidate that works (prerelocation, blocking boxes cleared, every transit planned).
+
+## Spaces
+
+* **Action** ``Discrete(max_boxes)``: a *slot*. Slots hold the boxes still to deliver, ordered by the length of
+  their direct push (ascending, ties by box index), then the delivered boxes, then empty slots; ``info["slots"]``
+  names the box of each slot. :meth:`RearrangeEnv.action_masks` marks the slots whose box has a candidate that
+  realises (MaskablePPO's convention); an action outside the mask ends the episode as a failure.
+* **Observation** ``Dict``: ``boxes`` ``(max_boxes * F,)`` the per-box features of the planner's featuriser
+  (:func:`planner.features.box_features`, the features a learned scorer sees) slot after slot, zero in empty
+  slots (flat, as SB3 policies expect; :data:`planner.features.BOX_FEATURES` names the ``F`` columns of a slot);
+  ``valid`` ``(max_boxes,)`` 1 for a box; ``realisable`` ``(max_boxes,)`` the action mask.
+
+## Rewards and episode end
+
+A step costs ``length_scale * (pushing length + transit_weight * transit length)`` of the realised candidate;
+delivering the last box adds ``success_bonus`` and ends the episode (``info["is_success"]``); a state where boxes
+are left but none can be realised (a dead end of the search) costs ``dead_end_penalty`` and ends it. Episodes
+also end when a macro step cannot be planned within ``time_limit_s``.
+
+## Execution
+
+``execution="analytic"`` (default) applies the realised steps to the planner's world state. ``"physics"`` also
+executes them in ``relopush/Push-v0`` with the expert (:class:`agents.expert.ExpertPolicy`, open loop per macro
+step) and continues from the physical box poses; ``info["physics"]`` holds the steps and the contact losses.
+
+Every planner call is deterministic, and the options of a state (features, per-box realisations) are cached
+per (scenario, state): a fixed training pool revisits the same states, which then cost nothing.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from planner.baselines import resolve_planner
+from planner.context import PlanningContext
+from planner.features import BOX_FEATURES, BoxFeatures, box_features
+from planner.plans import Plan, PushStep, TransitStep, path_length, path_metrics
+from planner.search import BudgetExceededError, Realised, Search
+from planner.world import WorldState
+from relopush_env.config import check_fields, check_range, load_config
+from relopush_env.errors import ConfigError
+from relopush_env.scenario import Scenario, load_scenarios
+
+#: Bound of every feature in the observation space (the featuriser's values are far inside it).
+FEATURE_BOUND = 1e3
+
+
+@dataclass(frozen=True)
+class RearrangeConfig:
+    """Settings of ``relopush/Rearrange-v0`` (``configs/env/rearrange.yaml``); lengths in metres.
+
+    Attributes:
+        scenario: The instance pool: a scenario target (a family, ``family#a:b``, a file); an episode draws one
+            instance with the environment's generator (``reset(options={"scenario": ...})`` sets one).
+        max_boxes: Slots of the action and observation.
+        planner: The PT-graph planner whose candidates realise the choices (its configuration: prerelocation
+            mode, transit settings).
+        execution: ``analytic`` or ``physics`` (see the module docstring).
+        length_scale: Reward per metre driven.
+        transit_weight: Weight of a metre of transit relative to a metre of pushing.
+        success_bonus: Reward for delivering the last box.
+        dead_end_penalty: Cost of reaching a state where no box left can be realised.
+        time_limit_s: Planning budget of one state's options (building and realising every box), seconds.
+        cache_size: States whose options are kept.
+    """
+
+    scenario: str = "gen-train-6-8#0:64"
+    max_boxes: int = 16
+    planner: str = "boss"
+    execution: Literal["analytic", "physics"] = "analytic"
+    length_scale: float = 0.02
+    transit_weight: float = 0.5
+    success_bonus: float = 1.0
+    dead_end_penalty: float = 1.0
+    time_limit_s: float = 60.0
+    cache_size: int = 50_000
+
+    def __post_init__(self) -> None:
+        check_range("rearrange", "max_boxes", self.max_boxes, 1, integer=True)
+        check_range("rearrange", "cache_size", self.cache_size, 0, integer=True)
+        check_fields(self, "rearrange", ("length_scale", "transit_weight", "success_bonus", "dead_end_penalty"), 0.0)
+        check_range("rearrange", "time_limit_s", self.time_limit_s, 0.0, open_low=True)
+        if self.execution not in ("analytic", "physics"):
+            raise ConfigError(f"rearrange: execution must be analytic or physics, got {self.execution!r}")
+
+
+def load_rearrange_config(name_or_path: str = "rearrange", **overrides: Any) -> RearrangeConfig:
+    """Load a :class:`RearrangeConfig` from ``configs/env/<name>.yaml`` or a YAML file, with key overrides."""
+    return load_config(RearrangeConfig, "env", name_or_path, **overrides)
+
+
+@dataclass(frozen=True, eq=False)
+class Options:
+    """What the planner can do in one state.
+
+    Attributes:
+        features: The per-box features of the state.
+        slots: The box of each occupied slot (the slots after them are empty).
+        realised: Per box still to deliver, its cheapest candidate that realises, turned into steps (``None``:
+            none does).
+        costs: Per box with a realisation, the cost of that candidate (pushing length plus clearing estimates).
+        timed_out: Whether the budget ran out before every box was tried (the untried count as unrealisable).
+    """
+
+    features: BoxFeatures
+    slots: tuple[int, ...]
+    realised: Mapping[int, Realised | None]
+    costs: Mapping[int, float]
+    timed_out: bool
+
+    def mask(self) -> np.ndarray:
+        """Per slot, whether its box can be realised."""
+        return np.array([b >= 0 and self.realised.get(b) is not None for b in self.slots], dtype=bool)
+
+    def planner_choice(self) -> int | None:
+        """The slot ReloPush-BOSS would take first: the box of the cheapest candidate that realises (cost, then box).
+
+        The search tries every candidate in (cost, box) order and takes the first that realises; per box its
+        first one is the one kept here, so the first of all is the cheapest of these. ``None``: no box realises.
+        """
+        ranked = [(self.costs[b], b, slot) for slot, b in enumerate(self.slots) if b in self.costs]
+        return min(ranked)[2] if ranked else None
+
+
+class _Problem:
+    """One scenario's planning machinery, kept for every episode on it."""
+
+    def __init__(self, scenario: Scenario, planner: str) -> None:
+        self.scenario = scenario
+        self.context = PlanningContext.create(scenario, resolve_planner(planner))
+        self.search = Search(self.context)
+
+
+class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
+    """``relopush/Rearrange-v0``; see the module docstring for spaces, rewards and execution.
+
+    Args:
+        render_mode: ``rgb_array`` (the world state drawn) or ``None``.
+        **kwargs: Keys of :class:`RearrangeConfig` (override ``configs/env/rearrange.yaml``).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 2}  # noqa: RUF012
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        self.config = load_rearrange_config(**kwargs)
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"Rearrange-v0: render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.pool = load_scenarios(self.config.scenario)
+        too_big = [sc.name for sc in self.pool if len(sc.objects) > self.config.max_boxes]
+        if too_big:
+            raise ConfigError(
+                f"Rearrange-v0: {too_big[0]} has more boxes than max_boxes={self.config.max_boxes} "
+                f"(make the environment with gym.make(..., max_boxes=N) or more)"
+            )
+        n, f = self.config.max_boxes, len(BOX_FEATURES)
+        self.action_space = spaces.Discrete(n)
+        self.observation_space = spaces.Dict(  # type: ignore[assignment]
+            {
+                "boxes": spaces.Box(-FEATURE_BOUND, FEATURE_BOUND, (n * f,), np.float32),
+                "valid": spaces.Box(0.0, 1.0, (n,), np.float32),
+                "realisable": spaces.Box(0.0, 1.0, (n,), np.float32),
+            }
+        )
+        self._problems: dict[str, _Problem] = {}
+        self._cache: OrderedDict[tuple[str, bytes], Options] = OrderedDict()
+        self._problem: _Problem | None = None
+        self._state: WorldState | None = None
+        self._options: Options | None = None
+        self._depth = 0
+        self._physics: Any = None
+
+    # ----------------------------------------------------------------------------------------------- gym API
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Start an episode on an instance of the pool (or ``options["scenario"]``: a target or a scenario dict)."""
+        super().reset(seed=seed)
+        scenario = self._scenario_of(options)
+        key = f"{scenario.name}:{scenario.digest()}"
+        problem = self._problems.get(key)
+        if problem is None:
+            problem = self._problems[key] = _Problem(scenario, self.config.planner)
+        self._problem = problem
+        self._state = problem.context.problem.initial_state()
+        self._depth = 0
+        if self.config.execution == "physics":
+            self._start_physics(scenario)
+        self._options = self._options_of(self._state)
+        return self._observation(), self._info()
+
+    def step(self, action: np.int64 | int) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        """Rearrange the box of slot ``action`` with its cheapest candidate that realises."""
+        if self._problem is None or self._state is None or self._options is None:
+            raise gym.error.ResetNeeded("Rearrange-v0: call reset() before step()")
+        slot = int(action)
+        if not 0 <= slot < self.config.max_boxes:
+            raise ValueError(f"Rearrange-v0: action {action!r} is not a slot in 0..{self.config.max_boxes - 1}")
+        options = self._options
+        box = options.slots[slot] if slot < len(options.slots) else -1
+        realised = options.realised.get(box) if box >= 0 else None
+        if realised is None:
+            # Outside the mask: no candidate of that slot's box realises (or the slot is empty or delivered).
+            info = self._info(invalid_action=True)
+            return self._observation(), -self.config.dead_end_penalty, True, False, info
+        push = sum(path_length(s.path) for s in realised.steps if isinstance(s, PushStep))
+        transit = sum(path_length(s.path[:, :3]) for s in realised.steps if isinstance(s, TransitStep))
+        reward = -self.config.length_scale * (push + self.config.transit_weight * transit)
+        state = realised.state
+        physics: dict[str, Any] = {}
+        if self._physics is not None:
+            state, physics = self._execute(realised)
+        self._state = state
+        self._depth += 1
+        self._options = self._options_of(state)
+        success = state.done
+        dead_end = not success and not self._options.mask().any()
+        terminated = success or dead_end
+        if success:
+            reward += self.config.success_bonus
+        elif dead_end:
+            reward -= self.config.dead_end_penalty
+        info = self._info(box=box, push_length_m=push, transit_length_m=transit, dead_end=dead_end)
+        if physics:
+            info["physics"] = physics
+        return self._observation(), float(reward), terminated, False, info
+
+    def action_masks(self) -> np.ndarray:
+        """Per slot, whether its box has a candidate that realises (MaskablePPO calls this)."""
+        if self._options is None:
+            raise gym.error.ResetNeeded("Rearrange-v0: call reset() before action_masks()")
+        mask = np.zeros(self.config.max_boxes, dtype=bool)
+        m = self._options.mask()
+        mask[: len(m)] = m
+        return mask
+
+    def render(self) -> np.ndarray | None:
+        """The world state (``rgb_array``): workspace, goals, boxes, robot."""
+        if self.render_mode is None or self._problem is None or self._state is None:
+            return None
+        from relopush_env.render import render_frame
+
+        return render_frame(self._problem.scenario, self._state.robot, self._state.poses)
+
+    def close(self) -> None:
+        """Close the physics environment, if any."""
+        if self._physics is not None:
+            self._physics.env.close()
+            self._physics = None
+
+    # ----------------------------------------------------------------------------------------------- planning
+
+    def _scenario_of(self, options: dict[str, Any] | None) -> Scenario:
+        given = (options or {}).get("scenario")
+        if given is None:
+            return self.pool[int(self.np_random.integers(len(self.pool)))]
+        if isinstance(given, Scenario):
+            return given
+        if isinstance(given, Mapping):
+            return Scenario.from_dict(given, where="reset options: scenario")
+        found = load_scenarios(str(given))
+        if len(found) != 1:
+            raise ConfigError(f"reset options: scenario {given!r} names {len(found)} scenarios; select one with #i")
+        return found[0]
+
+    @property
+    def options(self) -> Options:
+        """What the planner can do in the current state (its slots, realisations and mask)."""
+        if self._options is None:
+            raise gym.error.ResetNeeded("Rearrange-v0: call reset() first")
+        return self._options
+
+    def _options_of(self, state: WorldState) -> Options:
+        assert self._problem is not None
+        problem = self._problem
+        key = (problem.scenario.digest(), state.key() + state.robot.tobytes())
+        found = self._cache.get(key)
+        if found is not None:
+            self._cache.move_to_end(key)
+            return found
+        found = _plan_options(problem, state, self._depth, self.config.time_limit_s)
+        if self.config.cache_size:
+            self._cache[key] = found
+            while len(self._cache) > self.config.cache_size:
+                self._cache.popitem(last=False)
+        return found
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        assert self._options is not None
+        n, f = self.config.max_boxes, len(BOX_FEATURES)
+        boxes = np.zeros((n, f), dtype=np.float32)
+        valid = np.zeros(n, dtype=np.float32)
+        values = self._options.features.values
+        for slot, box in enumerate(self._options.slots):
+            if box >= 0:
+                boxes[slot] = np.clip(values[box], -FEATURE_BOUND, FEATURE_BOUND)
+                valid[slot] = 1.0
+        realisable = self.action_masks().astype(np.float32)
+        return {"boxes": boxes.reshape(-1), "valid": valid, "realisable": realisable}
+
+    def _info(self, **extra: Any) -> dict[str, Any]:
+        assert self._problem is not None
+        assert self._state is not None
+        assert self._options is not None
+        ids = self._problem.scenario.ids
+        info: dict[str, Any] = {
+            "scenario": self._problem.scenario.name,
+            "slots": [ids[b] if b >= 0 else None for b in self._options.slots],
+            "boxes_left": len(self._state.undelivered),
+            "is_success": self._state.done,
+            "timed_out": self._options.timed_out,
+        }
+        if "box" in extra:
+            extra["box"] = ids[extra["box"]]
+        info.update(extra)
+        return info
+
+    # ----------------------------------------------------------------------------------------------- physics
+
+    def _start_physics(self, scenario: Scenario) -> None:
+        from agents.expert import ExpertPolicy, load_expert_config, make_expert_env
+
+        if self._physics is None:
+            env = make_expert_env(max_boxes=max(16, len(scenario.objects)))
+            config = replace(load_expert_config(), replan=False)
+            self._physics = _Physics(env, ExpertPolicy(env, config))
+        seed = int(self.np_random.integers(2**31))
+        self._physics.obs, _ = self._physics.env.reset(seed=seed, options={"scenario": scenario.to_dict()})
+
+    def _execute(self, realised: Realised) -> tuple[WorldState, dict[str, Any]]:
+        """Drive the realised steps in physics; the next state starts from the physical poses."""
+        assert self._physics is not None
+        assert self._problem is not None
+        assert self._state is not None
+        run = self._physics
+        steps = realised.steps
+        metrics = path_metrics(steps, 0, 0)
+        plan = Plan(self._problem.scenario.name, self._problem.search.config.name, True, None, 0.0, metrics, steps)
+        run.policy.reset(plan)
+        n = 0
+        ended = False
+        while not run.policy.finished and not ended:
+            action = run.policy.act(run.obs)
+            run.obs, _, terminated, truncated, _ = run.env.step(action)
+            n += 1
+            ended = terminated or truncated
+        report = run.policy.finish()
+        world = run.env.unwrapped.world
+        poses = world.box_poses()
+        poses.flags.writeable = False
+        robot = world.robot_pose
+        robot.flags.writeable = False
+        state = WorldState(poses, realised.state.delivered, robot)
+        return state, {"env_steps": n, "end": report.end, "contact_losses": report.contact_losses}
+
+
+@dataclass
+class _Physics:
+    env: Any
+    policy: Any
+    obs: Any = None
+
+
+def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s: float) -> Options:
+    """Build every box's candidates in ``state`` and realise each box's cheapest one that works."""
+    ctx = problem.context
+    search = problem.search
+    search.start_clock(time_limit_s)
+    node = ctx.builder.node(state)
+    approachable = np.array([ctx.builder.approachable(state, i) for i in range(ctx.problem.n)])
+    features = box_features(ctx.problem, state, ctx.checker, depth, approachable)
+    realised: dict[int, Realised | None] = {}
+    costs: dict[int, float] = {}
+    timed_out = False
+    try:
+        node.build_all()
+        if not node.graph().candidates:
+            node.thorough()
+        for box in node.boxes:
+            realised[box] = None
+            for cand in node.candidates(box):
+                outcome = search.realise(state, cand)
+                if not isinstance(outcome, str):
+                    realised[box] = outcome
+                    costs[box] = cand.cost
+                    break
+    except BudgetExceededError:
+        timed_out = True
+    direct = features.column("direct_length")
+    left = sorted(state.undelivered, key=lambda b: (direct[b], b))
+    done = [b for b in range(ctx.problem.n) if state.delivered[b]]
+    return Options(features, tuple(left + done), realised, costs, timed_out)
