@@ -8,6 +8,7 @@ list for a tuple field).
 
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import hashlib
 import json
@@ -239,6 +240,8 @@ def _type_name(tp: Any) -> str:
         return f"list of {len(args)} values ({', '.join(_type_name(a) for a in args)})"
     if tp is type(None):
         return "null"
+    if origin in (dict, collections.abc.Mapping):
+        return "mapping"
     return getattr(tp, "__name__", str(tp))
 
 
@@ -298,4 +301,9 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
         if not isinstance(value, Mapping):
             raise ConfigError(expected)
         return from_mapping(tp, value, where=where)  # type: ignore[arg-type]
+    if origin in (dict, collections.abc.Mapping):
+        if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+            raise ConfigError(expected)
+        value_type = get_args(tp)[1] if get_args(tp) else Any
+        return {k: _convert(v, value_type, f"{where}.{k}") for k, v in value.items()}
     raise TypeError(f"{where}: unsupported field type {tp!r}")

@@ -1,4 +1,4 @@
-"""``relopush traces`` and ``relopush train-scorer``: search traces at scale, and the learned scorer trained on them."""
+"""Learning commands: ``traces`` and ``train-scorer`` (learned scoring), ``train-rearrange`` (task-level RL)."""
 
 from __future__ import annotations
 
@@ -46,6 +46,21 @@ def register(sub: Any) -> None:
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(handler=run_train_scorer_cmd)
 
+    r = sub.add_parser(
+        "train-rearrange",
+        help="train MaskablePPO on relopush/Rearrange-v0 (the choice of the next box)",
+        description="Train sb3-contrib's MaskablePPO on relopush/Rearrange-v0, first cloning the planner's choices "
+        "on rollouts (bc_episodes), then PPO until total_steps or max_minutes; evaluate on instances never trained "
+        "on (eval_scenarios) beside the planner's choice and a random choice, and write DIR/model.zip, "
+        "DIR/curve.csv, DIR/curve.png and DIR/run.json.",
+    )
+    r.add_argument("--config", default="rearrange", metavar="YAML",
+                   help="training settings: a name of configs/train/ or a YAML file (default: rearrange)")  # fmt: skip
+    r.add_argument("--out", required=True, metavar="DIR", help="run folder to write")
+    r.add_argument("--total-steps", type=positive_int, metavar="N", help="override total_steps")
+    r.add_argument("--max-minutes", type=positive_float, metavar="M", help="override max_minutes")
+    r.set_defaults(handler=run_train_rearrange_cmd)
+
 
 def run_traces_cmd(args: argparse.Namespace) -> int:
     """Trace with a progress bar and print what was written."""
@@ -91,4 +106,31 @@ def run_train_scorer_cmd(args: argparse.Namespace) -> int:
         f"cost-to-go MAE {m.cost_mae_m:.2f} m (cheapest-candidate order: top-1 {m.first_choice_top1:.3f})"
     )
     print(f"wrote {result.out_dir}/scorer.pt, scorer.json, curve.png")
+    return 0
+
+
+def run_train_rearrange_cmd(args: argparse.Namespace) -> int:
+    """Train, printing each evaluation."""
+    from agents.task_policy import CurvePoint, load_rearrange_train_config, train_rearrange
+
+    overrides = {
+        k: v for k, v in (("total_steps", args.total_steps), ("max_minutes", args.max_minutes)) if v is not None
+    }
+    config = load_rearrange_train_config(args.config, **overrides)
+    command = "relopush " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train-rearrange"] else ""
+
+    def progress(point: CurvePoint) -> None:
+        e = point.evaluation
+        print(
+            f"  {point.steps:6d} steps, {point.minutes:6.1f} min: success {e.success_rate:.2f}, "
+            f"mean push {e.mean_push_m:.2f} m",
+            flush=True,
+        )
+
+    result = train_rearrange(args.out, config, progress, command)
+    print(
+        f"planner's choice: success {result.planner.success_rate:.2f}, mean push {result.planner.mean_push_m:.2f} m;"
+        f" random: success {result.random.success_rate:.2f}; {result.bc_pairs} cloned choices"
+    )
+    print(f"wrote {result.out_dir}/model.zip, curve.csv, curve.png, run.json")
     return 0

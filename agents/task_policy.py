@@ -1,0 +1,402 @@
+"""Task-level policies on ``relopush/Rearrange-v0``: MaskablePPO, warm-started by cloning the planner's choices.
+
+:func:`train_rearrange` (``relopush train-rearrange``) trains sb3-contrib's ``MaskablePPO`` on a pool of training
+instances. Its policy can first clone ReloPush-BOSS's own choice (the box of the cheapest candidate that
+realises, :meth:`agents.rearrange.Options.planner_choice`) on rollouts of the same environment, so that PPO starts
+from the planner's behaviour and improves on it with the reward (shorter drives, fewer dead ends). Progress is
+measured on evaluation instances the policy never trains on (``gen-eval-6-8`` by default): success rate and
+pushing length, against the planner's choice and a random choice among the realisable boxes, written as a curve.
+Deterministic for a seed; the run stops at ``total_steps`` or ``max_minutes``, whichever comes first.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.rearrange import RearrangeEnv
+from relopush_env.config import check_fields, check_range, load_config
+from relopush_env.errors import ConfigError, RelopushError
+from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.render import save_curves_picture
+from relopush_env.scenario import Scenario, load_scenarios
+
+#: Chooses a slot from an observation and the action mask.
+Chooser = Callable[[dict[str, np.ndarray], np.ndarray], int]
+
+
+@dataclass(frozen=True)
+class RearrangeTrainConfig:
+    """Settings of MaskablePPO on ``relopush/Rearrange-v0`` (``configs/train/rearrange.yaml``).
+
+    Attributes:
+        env_kwargs: Keyword arguments of the training environment (its instance pool, rewards).
+        eval_scenarios: Instances of the evaluations (a target; never trained on).
+        total_steps: Environment steps of PPO.
+        max_minutes: Wall-clock budget of the whole run (warm start included), minutes.
+        seed: Seed of the policy, the environment and the batch order.
+        n_steps: Steps per PPO rollout.
+        batch_size: Minibatch size.
+        n_epochs: PPO epochs per rollout.
+        learning_rate: Adam step size.
+        gamma: Discount factor.
+        ent_coef: Entropy bonus.
+        net_arch: Hidden widths of the policy and value networks.
+        bc_episodes: Episodes of the planner's choices cloned before PPO (0: no warm start).
+        bc_epochs: Passes over the cloned choices.
+        eval_every: PPO steps between evaluations.
+        threads: Torch CPU threads.
+    """
+
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    eval_scenarios: str = "gen-eval-6-8#0:50"
+    total_steps: int = 20_000
+    max_minutes: float = 120.0
+    seed: int = 0
+    n_steps: int = 256
+    batch_size: int = 64
+    n_epochs: int = 10
+    learning_rate: float = 3e-4
+    gamma: float = 0.99
+    ent_coef: float = 0.01
+    net_arch: tuple[int, ...] = (128, 128)
+    bc_episodes: int = 200
+    bc_epochs: int = 30
+    eval_every: int = 2_000
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        owner = "train-rearrange"
+        check_fields(self, owner, ("total_steps", "n_steps", "batch_size", "n_epochs", "eval_every", "threads"), 1,
+                     integer=True)  # fmt: skip
+        check_fields(self, owner, ("bc_episodes", "bc_epochs", "seed"), 0, integer=True)
+        check_fields(self, owner, ("max_minutes", "learning_rate"), 0.0, open_low=True)
+        check_range(owner, "gamma", self.gamma, 0.0, 1.0, open_low=True)
+        check_range(owner, "ent_coef", self.ent_coef, 0.0)
+        if not self.net_arch or min(self.net_arch) < 1:
+            raise ConfigError(f"{owner}: net_arch must list positive widths, got {list(self.net_arch)}")
+
+
+def load_rearrange_train_config(name_or_path: str | Path = "rearrange", **overrides: Any) -> RearrangeTrainConfig:
+    """Load a :class:`RearrangeTrainConfig` from ``configs/train/<name>.yaml`` or a YAML file."""
+    return load_config(RearrangeTrainConfig, "train", name_or_path, **overrides)
+
+
+def _require() -> tuple[Any, Any]:
+    try:
+        import torch
+        from sb3_contrib import MaskablePPO
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        raise RelopushError(f"MaskablePPO needs the 'rl' extra (pip install 'relopush[rl]'): {exc}") from None
+    return torch, MaskablePPO
+
+
+# --------------------------------------------------------------------------------------------------- choosers
+
+
+def planner_chooser(env: RearrangeEnv) -> Chooser:
+    """The planner's own choice in the environment's current state (the cheapest candidate that realises)."""
+
+    def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
+        slot = env.options.planner_choice()
+        return int(np.flatnonzero(mask)[0]) if slot is None else slot
+
+    return choose
+
+
+def random_chooser(seed: int) -> Chooser:
+    """A uniform choice among the realisable slots."""
+    rng = np.random.default_rng(seed)
+
+    def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
+        return int(rng.choice(np.flatnonzero(mask)))
+
+    return choose
+
+
+def model_chooser(model: Any) -> Chooser:
+    """A trained MaskablePPO model's deterministic choice."""
+
+    def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
+        action, _ = model.predict(obs, deterministic=True, action_masks=mask)
+        return int(action)
+
+    return choose
+
+
+def load_task_policy(path: str | Path) -> Any:
+    """A MaskablePPO model saved by :func:`train_rearrange` (its ``model.zip``, or the folder holding it)."""
+    _, MaskablePPO = _require()
+    p = Path(path)
+    zip_path = p / "model.zip" if p.is_dir() else p
+    if not zip_path.is_file():
+        raise RelopushError(f"{path}: no MaskablePPO model (expected model.zip)")
+    return MaskablePPO.load(str(zip_path), device="cpu")
+
+
+# --------------------------------------------------------------------------------------------------- evaluation
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One evaluation episode of a task-level policy.
+
+    Attributes:
+        instance: The scenario's name.
+        success: Every box delivered.
+        steps: Decisions taken.
+        push_length_m: Pushing length driven, metres.
+        transit_length_m: Transit length driven, metres.
+        decision_time_s: Time the policy took to choose, seconds (planning of the options excluded).
+        end: ``success``, ``dead_end``, ``invalid_action`` or ``timed_out``.
+    """
+
+    instance: str
+    success: bool
+    steps: int
+    push_length_m: float
+    transit_length_m: float
+    decision_time_s: float
+    end: str
+
+
+def run_episode(env: RearrangeEnv, choose: Chooser, scenario: Scenario, seed: int = 0) -> Episode:
+    """One episode of ``choose`` on ``scenario``."""
+    obs, info = env.reset(seed=seed, options={"scenario": scenario})
+    push = transit = decide = 0.0
+    steps = 0
+    end = ""
+    while True:
+        mask = env.action_masks()
+        if not mask.any():
+            end = "timed_out" if info["timed_out"] else "dead_end"
+            break
+        t0 = time.perf_counter()
+        slot = choose(obs, mask)
+        decide += time.perf_counter() - t0
+        obs, _, terminated, truncated, info = env.step(slot)
+        steps += 1
+        push += info.get("push_length_m", 0.0)
+        transit += info.get("transit_length_m", 0.0)
+        if terminated or truncated:
+            end = "success" if info["is_success"] else ("invalid_action" if info.get("invalid_action") else "dead_end")
+            break
+    return Episode(scenario.name, end == "success", steps, push, transit, decide, end)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Aggregates of evaluation episodes.
+
+    Attributes:
+        episodes: Number of episodes.
+        success_rate: Share of successes.
+        mean_push_m: Mean pushing length over successes, metres.
+        mean_transit_m: Mean transit length over successes, metres.
+    """
+
+    episodes: int
+    success_rate: float
+    mean_push_m: float
+    mean_transit_m: float
+
+    @classmethod
+    def of(cls, episodes: Sequence[Episode]) -> Evaluation:
+        """Aggregate episodes."""
+        ok = [e for e in episodes if e.success]
+        return cls(
+            len(episodes),
+            len(ok) / len(episodes) if episodes else math.nan,
+            _mean([e.push_length_m for e in ok]),
+            _mean([e.transit_length_m for e in ok]),
+        )
+
+
+def _mean(values: Sequence[float]) -> float:
+    return float(np.mean(values)) if values else math.nan
+
+
+def evaluate_chooser(env: RearrangeEnv, choose: Chooser, scenarios: Sequence[Scenario]) -> Evaluation:
+    """Success and lengths of ``choose`` on each scenario once."""
+    return Evaluation.of([run_episode(env, choose, sc, seed=i) for i, sc in enumerate(scenarios)])
+
+
+# --------------------------------------------------------------------------------------------------- training
+
+
+@dataclass(frozen=True)
+class CurvePoint:
+    """One evaluation during training.
+
+    Attributes:
+        steps: PPO environment steps so far.
+        minutes: Wall-clock minutes so far.
+        evaluation: The evaluation of the deterministic policy.
+    """
+
+    steps: int
+    minutes: float
+    evaluation: Evaluation
+
+
+@dataclass(frozen=True)
+class RearrangeTrainResult:
+    """What :func:`train_rearrange` wrote and measured.
+
+    Attributes:
+        out_dir: The folder (``model.zip``, ``curve.csv``, ``curve.png``, ``run.json``).
+        curve: The evaluations, the first one after the warm start.
+        planner: The planner's choice on the evaluation instances.
+        random: A random choice among the realisable boxes on them.
+        bc_pairs: Cloned (observation, choice) pairs.
+    """
+
+    out_dir: Path
+    curve: tuple[CurvePoint, ...]
+    planner: Evaluation
+    random: Evaluation
+    bc_pairs: int
+
+
+def _clone(model: Any, env: RearrangeEnv, config: RearrangeTrainConfig, torch: Any, deadline: float) -> int:
+    """Warm start: fit the policy to the planner's choices on rollouts of the training pool."""
+    obs_list: list[dict[str, np.ndarray]] = []
+    masks: list[np.ndarray] = []
+    actions: list[int] = []
+    choose = planner_chooser(env)
+    for episode in range(config.bc_episodes):
+        if time.perf_counter() > deadline:
+            break
+        obs, _ = env.reset(seed=config.seed + episode)
+        while True:
+            mask = env.action_masks()
+            if not mask.any():
+                break
+            slot = choose(obs, mask)
+            obs_list.append(obs)
+            masks.append(mask)
+            actions.append(slot)
+            obs, _, terminated, truncated, _ = env.step(slot)
+            if terminated or truncated:
+                break
+    if not actions:
+        return 0
+    policy = model.policy
+    keys = list(obs_list[0])
+    stacked = {k: torch.as_tensor(np.stack([o[k] for o in obs_list])) for k in keys}
+    mask_arr = np.stack(masks)
+    target = torch.as_tensor(np.array(actions))
+    opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
+    rng = np.random.default_rng(config.seed)
+    for _ in range(config.bc_epochs):
+        order = rng.permutation(len(actions))
+        for lo in range(0, len(order), config.batch_size):
+            idx = order[lo : lo + config.batch_size]
+            dist = policy.get_distribution({k: v[idx] for k, v in stacked.items()}, action_masks=mask_arr[idx])
+            loss = -dist.log_prob(target[idx]).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+    return len(actions)
+
+
+def train_rearrange(
+    out_dir: str | Path,
+    config: RearrangeTrainConfig | None = None,
+    progress: Callable[[CurvePoint], object] | None = None,
+    command: str = "",
+) -> RearrangeTrainResult:
+    """Train MaskablePPO on ``relopush/Rearrange-v0`` (see the module docstring) and write the run folder.
+
+    Raises:
+        RelopushError: Missing extra, a bad configuration, an output folder that cannot be written.
+    """
+    torch, MaskablePPO = _require()
+    cfg = config or load_rearrange_train_config()
+    out = prepare_dir(out_dir)
+    t0 = time.perf_counter()
+    deadline = t0 + 60.0 * cfg.max_minutes
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    env = RearrangeEnv(**dict(cfg.env_kwargs))
+    eval_env = RearrangeEnv(**{**dict(cfg.env_kwargs), "scenario": cfg.eval_scenarios})
+    eval_set = load_scenarios(cfg.eval_scenarios)
+    env.reset(seed=cfg.seed)
+    model = MaskablePPO(
+        "MultiInputPolicy",
+        env,
+        n_steps=cfg.n_steps,
+        batch_size=cfg.batch_size,
+        n_epochs=cfg.n_epochs,
+        learning_rate=cfg.learning_rate,
+        gamma=cfg.gamma,
+        ent_coef=cfg.ent_coef,
+        policy_kwargs={"net_arch": list(cfg.net_arch)},
+        seed=cfg.seed,
+        device="cpu",
+        verbose=0,
+    )
+    pairs = _clone(model, env, cfg, torch, deadline) if cfg.bc_episodes else 0
+    planner_eval = evaluate_chooser(eval_env, planner_chooser(eval_env), eval_set)
+    random_eval = evaluate_chooser(eval_env, random_chooser(cfg.seed), eval_set)
+    curve: list[CurvePoint] = []
+
+    def evaluate(steps: int) -> None:
+        point = CurvePoint(steps, (time.perf_counter() - t0) / 60.0,
+                           evaluate_chooser(eval_env, model_chooser(model), eval_set))  # fmt: skip
+        curve.append(point)
+        if progress is not None:
+            progress(point)
+
+    evaluate(0)
+    done = 0
+    while done < cfg.total_steps and time.perf_counter() < deadline:
+        chunk = min(cfg.eval_every, cfg.total_steps - done)
+        model.learn(chunk, reset_num_timesteps=False)
+        done += chunk
+        evaluate(done)
+    buffer = io.BytesIO()
+    model.save(buffer)
+    atomic_write_bytes(out / "model.zip", buffer.getvalue())
+    _write_curve(out, curve, planner_eval, random_eval)
+    run = {
+        "config": asdict(cfg),
+        "command": command,
+        "bc_pairs": pairs,
+        "planner": asdict(planner_eval),
+        "random": asdict(random_eval),
+        "curve": [{"steps": p.steps, "minutes": p.minutes, **asdict(p.evaluation)} for p in curve],
+        "minutes": (time.perf_counter() - t0) / 60.0,
+    }
+    atomic_write_text(out / "run.json", json.dumps(run, indent=1, default=list) + "\n")
+    return RearrangeTrainResult(out, tuple(curve), planner_eval, random_eval, pairs)
+
+
+def _write_curve(out: Path, curve: Sequence[CurvePoint], planner: Evaluation, random: Evaluation) -> None:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["steps", "minutes", "success_rate", "mean_push_m", "mean_transit_m"])
+    for p in curve:
+        e = p.evaluation
+        w.writerow([p.steps, f"{p.minutes:.2f}", f"{e.success_rate:.4f}", f"{e.mean_push_m:.3f}",
+                    f"{e.mean_transit_m:.3f}"])  # fmt: skip
+    atomic_write_text(out / "curve.csv", buf.getvalue())
+    steps = [p.steps for p in curve]
+    save_curves_picture(
+        {
+            "success rate": (steps, [p.evaluation.success_rate for p in curve]),
+            "mean push [m]": (steps, [p.evaluation.mean_push_m for p in curve]),
+        },
+        out / "curve.png",
+        "PPO steps (after the warm start)",
+        title=f"MaskablePPO; planner's choice {planner.success_rate:.2f}, random {random.success_rate:.2f}",
+    )

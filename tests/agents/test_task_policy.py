@@ -1,0 +1,72 @@
+"""MaskablePPO on relopush/Rearrange-v0: a tiny run writes a loadable policy; the choosers play valid episodes."""
+
+import json
+
+import pytest
+from helpers import DATA, data_scenario
+
+pytest.importorskip("sb3_contrib")
+
+from agents.rearrange import RearrangeEnv
+from agents.task_policy import (
+    evaluate_chooser,
+    load_rearrange_train_config,
+    load_task_policy,
+    model_chooser,
+    planner_chooser,
+    random_chooser,
+    run_episode,
+    train_rearrange,
+)
+from relopush_env.errors import ConfigError
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    cfg = load_rearrange_train_config(
+        "rearrange",
+        env_kwargs={"scenario": str(DATA / "blocker.json"), "max_boxes": 4},
+        eval_scenarios=str(DATA / "blocker.json"),
+        total_steps=64,
+        n_steps=32,
+        batch_size=16,
+        n_epochs=2,
+        bc_episodes=3,
+        bc_epochs=40,
+        eval_every=32,
+    )
+    return train_rearrange(tmp_path_factory.mktemp("run"), cfg, command="test")
+
+
+def test_a_tiny_run_writes_its_folder(run):
+    assert {p.name for p in run.out_dir.iterdir()} >= {"model.zip", "curve.csv", "curve.png", "run.json"}
+    meta = json.loads((run.out_dir / "run.json").read_text())
+    assert meta["command"] == "test"
+    assert [p["steps"] for p in meta["curve"]] == [0, 32, 64]
+    assert run.bc_pairs == 3 * 2  # three episodes of two choices
+    assert run.planner.success_rate == 1.0
+
+
+def test_cloning_the_planner_reproduces_its_choices(run):
+    model = load_task_policy(run.out_dir)
+    env = RearrangeEnv(scenario=str(DATA / "blocker.json"), max_boxes=4)
+    cloned = evaluate_chooser(env, model_chooser(model), [data_scenario("blocker")])
+    assert cloned.success_rate == 1.0
+    assert cloned.mean_push_m == pytest.approx(run.planner.mean_push_m)
+
+
+def test_choosers_play_whole_episodes():
+    env = RearrangeEnv(scenario=str(DATA / "nonmonotone.json"), max_boxes=4)
+    sc = data_scenario("nonmonotone")
+    greedy = run_episode(env, planner_chooser(env), sc)
+    assert (greedy.success, greedy.end, greedy.steps) == (False, "dead_end", 1)  # the cheaper box first shuts a out
+    outcomes = {run_episode(env, random_chooser(seed), sc).end for seed in range(6)}
+    assert outcomes <= {"success", "dead_end"}
+    assert "success" in outcomes
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ConfigError, match="gamma"):
+        load_rearrange_train_config("rearrange", gamma=0.0)
+    with pytest.raises(ConfigError, match="unknown key"):
+        load_rearrange_train_config("rearrange", epochs=3)
