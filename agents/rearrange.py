@@ -255,6 +255,10 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
 
         return render_frame(self._problem.scenario, self._state.robot, self._state.poses)
 
+    def physical_box_poses(self) -> np.ndarray | None:
+        """The box poses ``(n, 3)`` of the physics world (``execution="physics"``), else ``None``."""
+        return None if self._physics is None else np.asarray(self._physics.env.unwrapped.world.box_poses())
+
     def close(self) -> None:
         """Close the physics environment, if any."""
         if self._physics is not None:

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.config import PlannerConfig
 from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, candidate_features
 from planner.pt_graph import Candidate
 from planner.scoring import SearchNode
@@ -559,3 +560,12 @@ def load_scorer(path: str | None = None) -> LearnedScorer:
     torch = _torch()
     torch.set_num_threads(1)
     return LearnedScorer(load_model(path))
+
+
+def scorer_for(config: PlannerConfig, path: str | None = None) -> LearnedScorer | None:
+    """The scorer of a ``lazy: learned`` planner (the model folder ``path``, default the shipped one), else None.
+
+    Raises:
+        RelopushError: The model folder cannot be loaded, or torch is missing.
+    """
+    return load_scorer(path) if config.lazy == "learned" else None

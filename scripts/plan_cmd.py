@@ -66,19 +66,19 @@ def _order(plan: Any) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Plan, validate, summarise, write; 0 when a plan was found, 1 otherwise."""
+    from agents.scorer import scorer_for
     from planner.baselines import plan, resolve_planner
     from planner.plans import save_plan
     from planner.validate import validate_plan
     from relopush_env.files import check_output_file
     from relopush_env.scenario import load_scenario
-    from scripts.scorers import load_scorer_for
 
     scenario = load_scenario(args.target)
     config = resolve_planner(args.planner, args.time_limit)
     check_output_file(args.out)
     if args.png:
         check_output_file(args.png)
-    result = plan(scenario, config, scorer=load_scorer_for(config, args.scorer))
+    result = plan(scenario, config, scorer=scorer_for(config, args.scorer))
     written = [save_plan(result, args.out)]
     if args.png:
         from relopush_env.render import save_plan_picture

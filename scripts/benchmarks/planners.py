@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from agents.scorer import scorer_for
 from planner.baselines import plan, resolve_planner
 from planner.config import PlannerConfig
 from planner.plans import Plan, save_plan
@@ -27,7 +28,6 @@ from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
 from scripts.batch import Backend, Batch, run_batch
 from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, median, read_table, write_table
-from scripts.scorers import load_scorer_for
 
 #: Columns of results.csv: DESIGN section 3, then the validator's verdict and the identity of the inputs (digests
 #: of the scenario's content and of the planner configuration, so that a rerun resumes only identical runs).
@@ -119,7 +119,7 @@ def row_of(plan_: Plan, valid: bool | None) -> Row:
 def run_job(job: BenchJob) -> Row:
     """Plan, validate and keep one instance (a worker's task)."""
     config = job.config
-    scorer = load_scorer_for(config, job.scorer)
+    scorer = scorer_for(config, job.scorer)
     result = plan(job.scenario, config, scorer=scorer)
     valid = validate_plan(job.scenario, result).ok if result.success else None
     if job.plans_dir is not None:

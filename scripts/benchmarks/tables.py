@@ -23,11 +23,12 @@ Row = dict[str, str]
 
 
 def instance_order(row: Row) -> tuple[str, int, str, int, str]:
-    """Sort key of a row about an instance: family (``boss-8`` before ``boss-10``), index within it, planner."""
+    """Sort key of a row about an instance: family (``boss-8`` before ``boss-10``), index, planner or agent."""
     family, _, index = row["instance"].partition("#")
     stem = family.rstrip("0123456789")
     number = family[len(stem) :]
-    return stem, int(number) if number else -1, family, int(index) if index.isdigit() else -1, row.get("planner", "")
+    who = row.get("planner", row.get("agent", ""))
+    return stem, int(number) if number else -1, family, int(index) if index.isdigit() else -1, who
 
 
 def read_table(path: Path, columns: Sequence[str], what: str) -> list[Row]:

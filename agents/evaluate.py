@@ -1,0 +1,251 @@
+"""Planners and policies side by side on the same instances (``relopush evaluate``; docs/design.md 6b).
+
+An *agent* is named by a string:
+
+* a planner name or YAML file (``boss``, ``boss-learned``, ``relopush-b``, ...): the planner plans the instance;
+* ``maskable-ppo:PATH``: a task-level policy trained by ``relopush train-rearrange``, choosing the next box in
+  ``relopush/Rearrange-v0`` (the planner realises each choice);
+* ``planner-choice``: ReloPush-BOSS's own first choice at every state of ``Rearrange-v0`` (no backtracking);
+* ``random``: a uniform choice among the realisable boxes of ``Rearrange-v0``.
+
+Each (instance, agent) is one task of the batch runner and one row of ``evaluation.csv`` (success, reason,
+decision time, pushing/transit/total length, decisions; with ``physics`` also the executed success and final box
+errors, the plan or the macro steps driven by the expert in ``relopush/Push-v0``). Rows carry the digests of
+the scenario and of the agent's files, so a rerun resumes only identical work.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.scorer import scorer_for
+from planner.baselines import plan, resolve_planner
+from planner.validate import validate_plan
+from relopush_env.config import config_digest
+from relopush_env.errors import ConfigError
+from relopush_env.scenario import Scenario
+
+#: Columns of evaluation.csv.
+EVALUATION_COLUMNS = (
+    "instance",
+    "agent",
+    "success",
+    "reason",
+    "decision_time_s",
+    "push_length_m",
+    "transit_length_m",
+    "total_length_m",
+    "n_decisions",
+    "valid",
+    "executed",
+    "executed_success",
+    "n_at_goal",
+    "n_boxes",
+    "mean_error_xy_m",
+    "max_error_xy_m",
+    "wall_time_s",
+    "scenario_digest",
+    "agent_digest",
+)
+
+#: Agent kinds that choose boxes in relopush/Rearrange-v0.
+TASK_AGENTS = ("planner-choice", "random")
+
+
+@dataclass(frozen=True)
+class Agent:
+    """A parsed agent name.
+
+    Attributes:
+        name: As given (the ``agent`` column).
+        kind: ``planner``, ``maskable-ppo``, ``planner-choice`` or ``random``.
+        path: The model of a ``maskable-ppo`` agent; the planner name or file of a ``planner`` agent.
+    """
+
+    name: str
+    kind: str
+    path: str
+
+    @classmethod
+    def parse(cls, name: str) -> Agent:
+        """Parse ``boss``, ``maskable-ppo:PATH``, ``planner-choice`` or ``random``.
+
+        Raises:
+            ConfigError: An unknown planner or a missing model, named.
+        """
+        if name.startswith("maskable-ppo:"):
+            path = name.split(":", 1)[1]
+            if not Path(path).exists():
+                raise ConfigError(f"agent {name!r}: no model at {path}")
+            return cls(name, "maskable-ppo", path)
+        if name in TASK_AGENTS:
+            return cls(name, name, "")
+        resolve_planner(name)
+        return cls(name, "planner", name)
+
+    def digest(self) -> str:
+        """A short hash of what defines the agent (its planner configuration, or its model file)."""
+        if self.kind == "planner":
+            return config_digest(resolve_planner(self.path))
+        if self.kind == "maskable-ppo":
+            p = Path(self.path)
+            data = (p / "model.zip" if p.is_dir() else p).read_bytes()
+            return hashlib.sha256(data).hexdigest()[:16]
+        return self.kind
+
+
+@dataclass(frozen=True)
+class EvalJob:
+    """One (instance, agent) evaluation.
+
+    Attributes:
+        scenario: The instance.
+        agent: The agent.
+        physics: Also execute in physics.
+        scorer: The learned scorer of ``lazy: learned`` planners (``None``: the shipped one).
+    """
+
+    scenario: Scenario
+    agent: Agent
+    physics: bool
+    scorer: str | None = None
+
+    @property
+    def key(self) -> tuple[str, str]:
+        """The (instance, agent) key of the row."""
+        return self.scenario.name, self.agent.name
+
+    def digests(self) -> tuple[str, str]:
+        """The scenario's and the agent's digests (with the physics flag)."""
+        return self.scenario.digest(), self.agent.digest() + (":physics" if self.physics else "")
+
+
+def _row(job: EvalJob, **values: Any) -> dict[str, str]:
+    row = dict.fromkeys(EVALUATION_COLUMNS, "")
+    row["instance"], row["agent"] = job.key
+    row["scenario_digest"], row["agent_digest"] = job.digests()
+    for k, v in values.items():
+        if isinstance(v, bool):
+            row[k] = "1" if v else "0"
+        elif isinstance(v, float):
+            row[k] = "" if math.isnan(v) else f"{v:.4f}"
+        else:
+            row[k] = str(v)
+    return row
+
+
+def failure_row(job: EvalJob, reason: str) -> dict[str, str]:
+    """The row of a task that raised or whose worker died."""
+    return _row(job, success=False, reason=reason)
+
+
+def evaluate_job(job: EvalJob) -> dict[str, str]:
+    """Evaluate one agent on one instance (a worker's task)."""
+    if job.agent.kind == "planner":
+        return _planner_row(job)
+    return _task_row(job)
+
+
+def _planner_row(job: EvalJob) -> dict[str, str]:
+    t0 = time.perf_counter()
+    config = resolve_planner(job.agent.path)
+    result = plan(job.scenario, config, scorer=scorer_for(config, job.scorer))
+    m = result.metrics
+    values: dict[str, Any] = {
+        "success": result.success,
+        "reason": result.reason or "",
+        "decision_time_s": result.planning_time_s,
+        "n_decisions": m.n_expanded,
+        "n_boxes": len(job.scenario.objects),
+    }
+    if result.success:
+        values.update(
+            push_length_m=m.push_length_m,
+            transit_length_m=m.transit_length_m,
+            total_length_m=m.total_length_m,
+            valid=validate_plan(job.scenario, result).ok,
+        )
+        if job.physics:
+            from agents.expert import execute_plan
+
+            report = execute_plan(job.scenario, result)
+            errors = [b.error_xy for b in report.boxes]
+            values.update(
+                executed=True,
+                executed_success=report.success,
+                n_at_goal=sum(1 for b in report.boxes if b.at_goal),
+                mean_error_xy_m=float(np.mean(errors)),
+                max_error_xy_m=float(np.max(errors)),
+            )
+    values["wall_time_s"] = time.perf_counter() - t0
+    return _row(job, **values)
+
+
+def _outcome(scenario: Scenario, poses: np.ndarray) -> dict[str, Any]:
+    """Executed success and final errors of box poses in physics (the environment's tolerances)."""
+    at = scenario.with_state(poses).at_goals()
+    errors = np.hypot(*(poses[:, :2] - scenario.goal_poses()[:, :2]).T)
+    return {
+        "executed": True,
+        "executed_success": bool(at.all()),
+        "n_at_goal": int(at.sum()),
+        "mean_error_xy_m": float(errors.mean()),
+        "max_error_xy_m": float(errors.max()),
+    }
+
+
+@cache
+def _task_env(physics: bool) -> Any:
+    from agents.rearrange import RearrangeEnv
+
+    return RearrangeEnv(max_boxes=64, execution="physics" if physics else "analytic")
+
+
+@cache
+def _model(path: str) -> Any:
+    from agents.task_policy import load_task_policy
+
+    return load_task_policy(path)
+
+
+def _task_row(job: EvalJob) -> dict[str, str]:
+    from agents.task_policy import model_chooser, planner_chooser, random_chooser, run_episode
+
+    env = _task_env(job.physics)
+    kind = job.agent.kind
+    if kind == "maskable-ppo":
+        choose = model_chooser(_model(job.agent.path))
+    elif kind == "planner-choice":
+        choose = planner_chooser(env)
+    else:
+        choose = random_chooser(int(hashlib.sha256(job.scenario.name.encode()).hexdigest()[:8], 16))
+    t0 = time.perf_counter()
+    episode = run_episode(env, choose, job.scenario)
+    elapsed = time.perf_counter() - t0
+    values: dict[str, Any] = {
+        "success": episode.success,
+        "reason": "" if episode.success else episode.end,
+        # A learned or random choice takes the policy's time; the planner's own choice takes the whole planning.
+        "decision_time_s": elapsed if kind == "planner-choice" else episode.decision_time_s,
+        "n_decisions": episode.steps,
+        "n_boxes": len(job.scenario.objects),
+    }
+    if episode.success:
+        values.update(
+            push_length_m=episode.push_length_m,
+            transit_length_m=episode.transit_length_m,
+            total_length_m=episode.push_length_m + episode.transit_length_m,
+        )
+    poses = env.physical_box_poses()
+    if poses is not None:
+        values.update(_outcome(job.scenario, poses))
+    values["wall_time_s"] = elapsed
+    return _row(job, **values)
