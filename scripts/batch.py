@@ -25,7 +25,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from multiprocessing import get_context
-from typing import Generic, Literal, TypeVar
+from typing import Any, Generic, Literal, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -54,8 +54,8 @@ class Batch(Generic[T, R]):
     fail: Callable[[T, str], R]
 
 
-def _guarded(work: Callable[[T], R], task: T) -> tuple[bool, R | str]:
-    """Run one task in a worker; an exception becomes its one-line reason."""
+def run_guarded(work: Callable[[T], R], task: T) -> tuple[bool, R | str]:
+    """Run one task (in a worker, of any backend); an exception becomes its one-line reason."""
     try:
         return True, work(task)
     except Exception as exc:
@@ -63,7 +63,8 @@ def _guarded(work: Callable[[T], R], task: T) -> tuple[bool, R | str]:
         return False, f"error: {type(exc).__name__}: {exc} ({os.path.basename(where.filename)}:{where.lineno})"
 
 
-def _settle(batch: Batch[T, R], task: T, outcome: tuple[bool, R | str]) -> None:
+def settle(batch: Batch[T, R], task: T, outcome: tuple[bool, R | str]) -> None:
+    """Hand a task's outcome to the batch's ``finish`` (a failure through ``fail`` first), in the driver."""
     ok, value = outcome
     batch.finish(task, value if ok else batch.fail(task, str(value)))  # type: ignore[arg-type]
 
@@ -88,7 +89,7 @@ def run_batch(batch: Batch[T, R], jobs: int = 1, backend: Backend = "process", a
         return
     if jobs <= 1 or len(batch.tasks) <= 1:
         for task in batch.tasks:
-            _settle(batch, task, _guarded(batch.work, task))
+            settle(batch, task, run_guarded(batch.work, task))
         return
     _run_in_pool(batch, jobs)
 
@@ -103,9 +104,16 @@ def _run_in_pool(batch: Batch[T, R], jobs: int) -> None:
         pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=get_context("spawn"))
         running: dict[Future[tuple[bool, R | str]], int] = {}
         try:
-            for i in todo:
-                attempts[i] += 1
-                running[pool.submit(_guarded, batch.work, batch.tasks[i])] = i
+            submitted = 0
+            try:
+                for i in todo:
+                    attempts[i] += 1
+                    running[pool.submit(run_guarded, batch.work, batch.tasks[i])] = i
+                    submitted += 1
+            except BrokenProcessPool:
+                # A worker died while tasks were still being handed out: the rest were never submitted.
+                running[_broken()] = todo[submitted]
+                running.update({_broken(): j for j in todo[submitted + 1 :]})
             todo = []
             while running:
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
@@ -122,14 +130,21 @@ def _run_in_pool(batch: Batch[T, R], jobs: int) -> None:
                                 todo.append(j)
                             else:
                                 reason = f"error: the worker process died {ATTEMPTS} times running it"
-                                _settle(batch, batch.tasks[j], (False, reason))
+                                settle(batch, batch.tasks[j], (False, reason))
                         break
-                    _settle(batch, batch.tasks[i], outcome)
+                    settle(batch, batch.tasks[i], outcome)
         except BaseException:
             _stop(pool)
             raise
         pool.shutdown(wait=True)
         todo.sort()
+
+
+def _broken() -> Future[Any]:
+    """A future that failed as the tasks of a broken pool fail."""
+    fut: Future[Any] = Future()
+    fut.set_exception(BrokenProcessPool("a worker process died"))
+    return fut
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:

@@ -11,12 +11,13 @@ cancels every task in flight.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections import deque
 from typing import Any, TypeVar
 
 from relopush_env.errors import RelopushError
-from scripts.batch import Batch, _guarded, _settle
+from scripts.batch import Batch, run_guarded, settle
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -31,6 +32,16 @@ def _ray() -> Any:
     except ImportError:
         raise RelopushError("--backend ray needs the 'ray' extra: pip install 'relopush[ray]'") from None
     return ray
+
+
+def local_options() -> dict[str, Any]:
+    """``ray.init`` options of a local Ray: quiet, and workers that import the driver's code (its ``sys.path``)."""
+    return {
+        "include_dashboard": False,
+        "logging_level": "ERROR",
+        "log_to_driver": False,
+        "runtime_env": {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}},
+    }
 
 
 def run_on_ray(batch: Batch[T, R], jobs: int, address: str | None = None, timeout_s: float | None = None) -> None:
@@ -49,7 +60,7 @@ def run_on_ray(batch: Batch[T, R], jobs: int, address: str | None = None, timeou
             if target:
                 ray.init(address=target, logging_level="ERROR")
             else:
-                ray.init(num_cpus=max(1, jobs), include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+                ray.init(num_cpus=max(1, jobs), **local_options())
                 started = True
         except Exception as exc:
             raise RelopushError(f"ray: cannot start or join a cluster ({target or 'local'}): {exc}") from None
@@ -61,7 +72,7 @@ def run_on_ray(batch: Batch[T, R], jobs: int, address: str | None = None, timeou
 
 
 def _run(ray: Any, batch: Batch[T, R], timeout_s: float) -> None:
-    task_fn = ray.remote(num_cpus=1, max_retries=1, retry_exceptions=False)(_guarded)
+    task_fn = ray.remote(num_cpus=1, max_retries=1, retry_exceptions=False)(run_guarded)
     slots = max(1, int(ray.cluster_resources().get("CPU", 1)))
     queue = deque(range(len(batch.tasks)))
     flight: dict[Any, tuple[int, float]] = {}
@@ -77,13 +88,13 @@ def _run(ray: Any, batch: Batch[T, R], timeout_s: float) -> None:
                     outcome = ray.get(ref)
                 except ray.exceptions.RayError as exc:
                     outcome = (False, f"error: the Ray task failed twice: {type(exc).__name__}: {exc}".splitlines()[0])
-                _settle(batch, batch.tasks[i], outcome)
+                settle(batch, batch.tasks[i], outcome)
             now = time.monotonic()
             for ref, (i, t0) in list(flight.items()):
                 if now - t0 > timeout_s:
                     ray.cancel(ref, force=True)
                     del flight[ref]
-                    _settle(batch, batch.tasks[i], (False, f"error: timed out after {timeout_s:g} s on Ray"))
+                    settle(batch, batch.tasks[i], (False, f"error: timed out after {timeout_s:g} s on Ray"))
     except BaseException:
         for ref in flight:
             ray.cancel(ref, force=True)

@@ -1,0 +1,33 @@
+"""Module-level tasks for the batch runner tests (worker processes import them by name)."""
+
+import os
+import time
+from pathlib import Path
+
+
+def square(n: int) -> int:
+    return n * n
+
+
+def fail_on_three(n: int) -> int:
+    if n == 3:
+        raise ValueError("three is not allowed")
+    return n
+
+
+def die_once(marker: str) -> str:
+    """Kill the worker the first time (a marker file remembers), succeed the second."""
+    p = Path(marker)
+    if not p.exists():
+        p.write_text("died")
+        os._exit(13)
+    return "survived"
+
+
+def always_die(_: str) -> str:
+    os._exit(13)
+
+
+def slow(n: int) -> int:
+    time.sleep(0.5)
+    return n

@@ -1,0 +1,91 @@
+"""The batch runner: failures become rows, dead workers are retried, Ctrl-C keeps what finished, Ray agrees."""
+
+import signal
+import sys
+import threading
+
+import batch_tasks
+import pytest
+from helpers import DATA
+
+from relopush_env.errors import RelopushError
+from scripts.batch import Batch, run_batch
+from scripts.benchmarks.planners import run_bench
+
+VOLATILE = {"planning_time_s"}
+
+
+def collect(tasks, work, jobs, backend="process"):
+    got = {}
+    run_batch(Batch(tasks, work, got.__setitem__, lambda t, reason: f"failed: {reason}"), jobs, backend)
+    return got
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_every_task_ends_in_finish_and_exceptions_become_failures(jobs):
+    got = collect(list(range(6)), batch_tasks.fail_on_three, jobs)
+    assert set(got) == set(range(6))
+    assert got[3].startswith("failed: error: ValueError: three is not allowed")
+    assert [got[i] for i in (0, 1, 2, 4, 5)] == [0, 1, 2, 4, 5]
+
+
+def test_a_dead_worker_is_replaced_and_its_task_retried_once(tmp_path):
+    once = str(tmp_path / "once")
+    got = collect([once, "a", "b"], batch_tasks.die_once, 2)
+    assert got[once] == "survived"
+    always = collect(["x", "y"], batch_tasks.always_die, 2)
+    assert all(v == "failed: error: the worker process died 2 times running it" for v in always.values())
+
+
+def test_ctrl_c_cancels_what_has_not_started_and_keeps_what_finished():
+    got = {}
+    tasks = list(range(40))
+    timer = threading.Timer(1.5, signal.raise_signal, (signal.SIGINT,))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        run_batch(Batch(tasks, batch_tasks.slow, got.__setitem__, lambda t, r: r), 2)
+    timer.cancel()
+    assert 0 < len(got) < len(tasks)  # 40 tasks of 0.5 s on two workers take 10 s: most were cancelled
+    assert all(got[k] == k for k in got)
+
+
+def test_ray_without_the_extra_names_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(RelopushError, match=r"relopush\[ray\]"):
+        run_batch(Batch([1, 2], batch_tasks.square, lambda t, r: None, lambda t, r: r), 2, "ray")
+
+
+def _rows(outcome):
+    return sorted(tuple(sorted((k, v) for k, v in r.items() if k not in VOLATILE)) for r in outcome.rows)
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray = pytest.importorskip("ray")
+    from scripts.ray_backend import local_options
+
+    ray.init(num_cpus=2, **local_options())
+    yield ray
+    ray.shutdown()
+
+
+def test_ray_gives_the_rows_of_the_process_pool(local_ray, tmp_path):
+    suites = [str(DATA / "blocker.json"), str(DATA / "straight_push.json")]
+    pool = run_bench(suites, ["boss", "relopush"], tmp_path / "pool", jobs=2)
+    on_ray = run_bench(suites, ["boss", "relopush"], tmp_path / "ray", jobs=2, backend="ray")
+    assert len(on_ray.rows) == 4
+    assert _rows(pool) == _rows(on_ray)
+    assert sorted(p.name for p in (tmp_path / "ray" / "plans").iterdir()) == sorted(
+        p.name for p in (tmp_path / "pool" / "plans").iterdir()
+    )
+
+
+def test_ray_retries_a_dead_worker_once_and_turns_failures_into_rows(local_ray, tmp_path):
+    once = str(tmp_path / "once")
+    got = collect([once, "a"], batch_tasks.die_once, 2, "ray")
+    assert got == {once: "survived", "a": "survived"} or got[once] == "survived"
+    always = collect(["x"], batch_tasks.always_die, 2, "ray")
+    assert always["x"].startswith("failed: error: the Ray task failed twice")
+    raised = collect([3, 4], batch_tasks.fail_on_three, 2, "ray")
+    assert raised[3].startswith("failed: error: ValueError: three is not allowed")
+    assert raised[4] == 4
