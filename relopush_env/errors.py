@@ -17,3 +17,7 @@ class ConfigError(RelopushError, ValueError):
 
 class ScenarioError(RelopushError, ValueError):
     """A scenario is malformed or violates the scenario model (DESIGN section 3)."""
+
+
+class EnvArgumentError(RelopushError, ValueError):
+    """An argument of an environment call is malformed: an action, a goal vector, a reward's info."""

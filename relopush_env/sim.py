@@ -67,8 +67,29 @@ attachment prediction (measured: 2 mm and 0.001 rad).
 velocities) that converts to a :class:`~relopush_env.scenario.Scenario` (:meth:`PushWorld.to_scenario`) and is
 restored by rebuilding a world (:meth:`PushWorld.from_state`), never by pickling the space. A rebuilt world starts
 with cold solver caches (Pymunk warm-starts contacts and joints from the previous substep), so its continuation
-matches the original closely but not bit for bit. Within one world, and across worlds built from the same inputs,
-the simulation is deterministic.
+matches the original closely but not bit for bit; pickling or deep-copying a world does the same. Within one
+world, and across worlds built from the same inputs, the simulation is deterministic.
+
+**Speed.** A substep's cost is Chipmunk's solver, which runs ``iterations`` rounds over every contact and every
+floor-friction joint, and the Python around it. Two measures cut both without changing a bit of the results (the
+regression test ``tests/relopush_env/test_trajectory_hashes.py`` holds hashes of long runs recorded before them):
+
+* *Dormant boxes.* A box no contact has touched yet is exactly at rest: velocity +0, joint impulses +0, no contact
+  bias. Its two joints then compute zero impulses in every iteration and change nothing (the static body they
+  pull on has no mass, so it stays at +0 velocity too), and joints of different boxes touch disjoint bodies, so
+  their order in the solver does not matter either. Such a box's joints are taken out of the space while nothing
+  can reach it: at the start of every :meth:`PushWorld.drive`, every untouched box whose bounding disc is within
+  ``_NEAR`` of the disc the footprint can sweep in that command (rear-axle travel plus the footprint's reach), or
+  of a touched box, keeps or gets its joints; during the command each moving touched box is watched against its
+  distance to the dormant ones (its velocity times the substep plus ``_BIAS_STEP`` for the contact bias), and
+  the boxes it could reach in the next substep are woken first. Collision detection is unchanged, since the
+  shapes stay; a contact with a dormant box would be an internal error and raises. Removing a gear before its
+  pivot and adding a pivot before its gear keeps Chipmunk's constraint array a sequence of (pivot, gear) pairs.
+* *Direct Chipmunk calls.* The per-substep loop, the contact callbacks and the state reads call Pymunk's Chipmunk
+  bindings (``pymunk._chipmunk.lib``, one batched read of all bodies through ``pymunk.batch``) instead of the
+  property layer, with the same arguments in the same order; the corner test against the walls runs only when a
+  lower bound on the footprint's clearance (it moves at most ``|ds| + reach |dyaw|`` per substep) does not
+  decide it.
 """
 
 from __future__ import annotations
@@ -80,9 +101,12 @@ from typing import Any, Literal
 
 import numpy as np
 import pymunk
+import pymunk.batch
 from numpy.typing import ArrayLike
+from pymunk._chipmunk import ffi as _ffi
+from pymunk._chipmunk import lib as _cp
 
-from relopush_env.config import load_config
+from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
@@ -97,6 +121,21 @@ FloorModel = Literal["limit_surface", "decoupled"]
 StopReason = Literal["robot_wall", "jam"]
 #: Substeps of pose history kept for backing off after a jam.
 _HISTORY = 64
+#: Body data read by PushWorld.box_states.
+_BODY_FIELDS = (
+    pymunk.batch.BodyFields.ANGLE
+    | pymunk.batch.BodyFields.POSITION
+    | pymunk.batch.BodyFields.VELOCITY
+    | pymunk.batch.BodyFields.ANGULAR_VELOCITY
+)
+#: A bumper contact's normal is within 30 degrees of the heading.
+_COS_30 = math.cos(math.radians(30.0))
+#: Least gap between the bounding discs of a dormant box and of anything that may move, metres (module docstring,
+#: Speed).
+_NEAR = 0.05
+#: Bound on how far a box moves in one substep beyond its velocity times the substep (the contact bias that
+#: separates overlapping shapes moves a body by a small fraction of the overlap per substep), metres.
+_BIAS_STEP = 0.02
 
 
 @dataclass(frozen=True)
@@ -143,21 +182,13 @@ class SimConfig:
     rest_speed: float = 1e-4
 
     def __post_init__(self) -> None:
-        if not self.physics_hz >= 100.0:
-            raise ConfigError(f"sim: physics_hz must be >= 100, got {self.physics_hz!r}")
-        positive = ("box_mass", "gravity", "wall_thickness", "jam_depth", "max_penetration", "rest_speed")
-        for key in positive:
-            if not getattr(self, key) > 0.0:
-                raise ConfigError(f"sim: {key} must be > 0, got {getattr(self, key)!r}")
-        non_negative = ("floor_friction", "floor_torque_scale", "bumper_friction", "box_friction", "wall_friction",
-                        "collision_slop")  # fmt: skip
-        for key in non_negative:
-            if not getattr(self, key) >= 0.0:
-                raise ConfigError(f"sim: {key} must be >= 0, got {getattr(self, key)!r}")
-        if not 0.0 < self.collision_bias < 1.0:
-            raise ConfigError(f"sim: collision_bias must be in (0, 1), got {self.collision_bias!r}")
-        if self.iterations < 1:
-            raise ConfigError(f"sim: iterations must be >= 1, got {self.iterations!r}")
+        check_range("sim", "physics_hz", self.physics_hz, 100.0)
+        check_fields(self, "sim", ("box_mass", "gravity", "wall_thickness", "jam_depth", "max_penetration",
+                                   "rest_speed"), 0.0, open_low=True)  # fmt: skip
+        check_fields(self, "sim", ("floor_friction", "floor_torque_scale", "bumper_friction", "box_friction",
+                                   "wall_friction", "collision_slop"), 0.0)  # fmt: skip
+        check_range("sim", "collision_bias", self.collision_bias, 0.0, 1.0, open_low=True, open_high=True)
+        check_range("sim", "iterations", self.iterations, 1, integer=True)
         for key in ("jam_depth", "max_penetration"):
             if self.collision_slop >= getattr(self, key):
                 raise ConfigError(
@@ -267,11 +298,15 @@ class _Recorder:
     substep_touched: set[int] = field(default_factory=set)
     substep_wall: dict[int, float] = field(default_factory=dict)
     active: set[int] = field(default_factory=set)
+    #: A box whose joints were out of the solver was touched (a broken invariant; -1 when none).
+    dormant_touched: int = -1
 
     def start_substep(self) -> None:
         self.substep_depth = 0.0
-        self.substep_touched.clear()
-        self.substep_wall.clear()
+        if self.substep_touched:
+            self.substep_touched.clear()
+        if self.substep_wall:
+            self.substep_wall.clear()
 
     def squeezed(self, jam_depth: float) -> bool:
         """Whether a box the car touched in this substep is pressed into a wall deeper than ``jam_depth``."""
@@ -295,11 +330,6 @@ class _Recorder:
             tuple(sorted(self.box_box)),
             self.max_depth,
         )
-
-
-def _depth(arbiter: pymunk.Arbiter) -> float:
-    points = arbiter.contact_point_set.points
-    return max((-p.distance for p in points), default=0.0)
 
 
 class PushWorld:
@@ -337,6 +367,10 @@ class PushWorld:
         ws = scenario.workspace
         self._bounds = (ws.x_min, ws.y_min, ws.x_max, ws.y_max)
         self._robot_corners = tuple((float(x), float(y)) for x, y in self.spec.footprint.local_corners())
+        # Farthest footprint point from the rear axle (plus rounding slack): the footprint lies in this disc.
+        self._reach = max(math.hypot(x, y) for x, y in self._robot_corners) + 1e-9
+        self._bumper_face = self.spec.front_overhang - 0.01
+        self._limit_surface = cfg.floor_model == "limit_surface"
 
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
@@ -350,14 +384,21 @@ class PushWorld:
         self._add_walls()
         self._add_robot()
         self._boxes: list[pymunk.Body] = []
-        self._box_shapes: dict[pymunk.Shape, int] = {}
         self._pivots: list[pymunk.PivotJoint] = []
         self._gears: list[pymunk.GearJoint] = []
         self._f_max: list[float] = []
         self._tau_max: list[float] = []
         self._arm: list[float] = []
+        self._radius: list[float] = []
+        self._shape_index: dict[Any, int] = {}
         for i, box in enumerate(scenario.objects):
             self._add_box(i, box.pose, box.size)
+        # Boxes no contact has touched yet, at rest where the scenario put them (module docstring, Speed).
+        self._untouched = set(range(len(self._boxes)))
+        self._centre = [(float(b.pose.x), float(b.pose.y)) for b in scenario.objects]
+        self._dormant: set[int] = set()
+        self._budget: dict[int, tuple[float, float, float]] = {}
+        self._bind_chipmunk()
         self._install_callbacks()
 
     # ------------------------------------------------------------------ construction
@@ -411,64 +452,105 @@ class PushWorld:
             joint.max_force = limit
         self.space.add(body, shape, pivot, gear)
         self._boxes.append(body)
-        self._box_shapes[shape] = index
+        self._shape_index[shape._shape] = index
         self._pivots.append(pivot)
         self._gears.append(gear)
         self._f_max.append(f_max)
         self._tau_max.append(tau_max)
         self._arm.append(tau_max / f_max if f_max > 0.0 else 0.0)
+        # The box lies in the disc of its half diagonal about its centre, whatever its heading.
+        self._radius.append(0.5 * math.hypot(*size) + 1e-9)
         self._rec.active.add(index)
 
+    def _bind_chipmunk(self) -> None:
+        """Keep the Chipmunk handles the per-substep loop calls directly (module docstring, Speed)."""
+        self._cp_space = self.space._space
+        self._cp_robot = self._robot._body
+        self._cp_boxes = [b._body for b in self._boxes]
+        self._cp_pivots = [j._constraint for j in self._pivots]
+        self._cp_gears = [j._constraint for j in self._gears]
+        self._batch = pymunk.batch.Buffer()
+        self._shape_a = _ffi.new("cpShape *[1]")
+        self._shape_b = _ffi.new("cpShape *[1]")
+
     def _install_callbacks(self) -> None:
+        self.space.on_collision(ROBOT, BOX, pre_solve=self._robot_box)
+        self.space.on_collision(ROBOT, WALL, pre_solve=self._robot_wall)
+        self.space.on_collision(BOX, WALL, pre_solve=self._box_wall)
+        self.space.on_collision(BOX, BOX, pre_solve=self._box_box)
+
+    # ------------------------------------------------------------------ contact callbacks
+
+    def _touch(self, i: int) -> None:
+        """Record that box ``i`` is in contact in this substep."""
         rec = self._rec
-        shapes = self._box_shapes
-        cfg = self.config
-        robot = self._robot
-        fo = self.spec.front_overhang
+        rec.active.add(i)
+        if i in self._untouched:
+            self._untouched.discard(i)
+            if i in self._dormant:
+                rec.dormant_touched = i
 
-        def robot_box(arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
-            arbiter.friction = cfg.bumper_friction
-            i = shapes[arbiter.shapes[1]]
-            rec.substep_depth = max(rec.substep_depth, _depth(arbiter))
-            rec.substep_touched.add(i)
-            rec.active.add(i)
-            # Bumper contact: the contact normal (robot -> box) points forward and every contact point lies on
-            # the front face; anything else touches the sides, the rear or a front corner from the side.
-            c, s = math.cos(robot.angle), math.sin(robot.angle)
-            n = arbiter.normal
-            px, py = robot.position
-            on_face = all(
-                (pt.point_a.x - px) * c + (pt.point_a.y - py) * s > fo - 0.01 for pt in arbiter.contact_point_set.points
-            )
-            if on_face and n.x * c + n.y * s > math.cos(math.radians(30.0)):
-                rec.bumper_box.add(i)
-            else:
-                rec.body_box.add(i)
+    def _robot_box(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        arb = arbiter._arbiter
+        _cp.cpArbiterSetFriction(arb, self.config.bumper_friction)
+        _cp.cpArbiterGetShapes(arb, self._shape_a, self._shape_b)
+        i = self._shape_index[self._shape_b[0]]
+        points = _cp.cpArbiterGetContactPointSet(arb)
+        rec = self._rec
+        rec.substep_depth = max(rec.substep_depth, _depth(points))
+        rec.substep_touched.add(i)
+        self._touch(i)
+        # Bumper contact: the contact normal (robot -> box) points forward and every contact point lies on
+        # the front face; anything else touches the sides, the rear or a front corner from the side.
+        robot = self._cp_robot
+        yaw = _cp.cpBodyGetAngle(robot)
+        c, s = math.cos(yaw), math.sin(yaw)
+        origin = _cp.cpBodyGetPosition(robot)
+        px, py = origin.x, origin.y
+        n = points.normal
+        face = self._bumper_face
+        on_face = all(
+            (pt.pointA.x - px) * c + (pt.pointA.y - py) * s > face
+            for pt in (points.points[0], points.points[1])[: 1 if points.count == 1 else 2]
+        )
+        if on_face and n.x * c + n.y * s > _COS_30:
+            rec.bumper_box.add(i)
+        else:
+            rec.body_box.add(i)
 
-        def robot_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
-            rec.robot_wall = True
-            arbiter.process_collision = False
+    def _robot_wall(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        self._rec.robot_wall = True
+        _cp.cpArbiterSetProcessCollision(arbiter._arbiter, False)
 
-        def box_wall(arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
-            arbiter.friction = cfg.wall_friction
-            i = shapes[arbiter.shapes[0]]
-            depth = _depth(arbiter)
-            rec.substep_depth = max(rec.substep_depth, depth)
-            rec.substep_wall[i] = max(rec.substep_wall.get(i, 0.0), depth)
-            rec.box_wall.add(i)
-            rec.active.add(i)
+    def _box_wall(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        arb = arbiter._arbiter
+        _cp.cpArbiterSetFriction(arb, self.config.wall_friction)
+        _cp.cpArbiterGetShapes(arb, self._shape_a, self._shape_b)
+        i = self._shape_index[self._shape_a[0]]
+        depth = _depth(_cp.cpArbiterGetContactPointSet(arb))
+        rec = self._rec
+        rec.substep_depth = max(rec.substep_depth, depth)
+        rec.substep_wall[i] = max(rec.substep_wall.get(i, 0.0), depth)
+        rec.box_wall.add(i)
+        self._touch(i)
 
-        def box_box(arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
-            arbiter.friction = cfg.box_friction
-            i, j = shapes[arbiter.shapes[0]], shapes[arbiter.shapes[1]]
-            rec.substep_depth = max(rec.substep_depth, _depth(arbiter))
-            rec.box_box.add((min(i, j), max(i, j)))
-            rec.active.update((i, j))
+    def _box_box(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        arb = arbiter._arbiter
+        _cp.cpArbiterSetFriction(arb, self.config.box_friction)
+        _cp.cpArbiterGetShapes(arb, self._shape_a, self._shape_b)
+        i, j = self._shape_index[self._shape_a[0]], self._shape_index[self._shape_b[0]]
+        rec = self._rec
+        rec.substep_depth = max(rec.substep_depth, _depth(_cp.cpArbiterGetContactPointSet(arb)))
+        rec.box_box.add((min(i, j), max(i, j)))
+        self._touch(i)
+        self._touch(j)
 
-        self.space.on_collision(ROBOT, BOX, pre_solve=robot_box)
-        self.space.on_collision(ROBOT, WALL, pre_solve=robot_wall)
-        self.space.on_collision(BOX, WALL, pre_solve=box_wall)
-        self.space.on_collision(BOX, BOX, pre_solve=box_box)
+    # ------------------------------------------------------------------ copies
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Pickling (and deep copies) rebuild the world from a snapshot, like from_state: the Chipmunk space and
+        # its solver caches are not copied (module docstring, State).
+        return (_restore_world, (self.scenario, self.snapshot(), self.config))
 
     @classmethod
     def from_state(cls, scenario: Scenario, state: SimState, config: SimConfig | None = None) -> PushWorld:
@@ -485,9 +567,11 @@ class PushWorld:
         world._robot.position = (float(world._pose[0]), float(world._pose[1]))
         world._robot.angle = float(world._pose[2])
         world._twist = (float(state.robot_twist[0]), float(state.robot_twist[1]))
-        for body, vel in zip(world._boxes, np.asarray(state.box_velocities, dtype=float), strict=True):
+        for i, (body, vel) in enumerate(zip(world._boxes, np.asarray(state.box_velocities, dtype=float), strict=True)):
             body.velocity = (float(vel[0]), float(vel[1]))
             body.angular_velocity = float(vel[2])
+            if vel.any():
+                world._untouched.discard(i)
         world._time0 = float(state.time)
         return world
 
@@ -515,20 +599,23 @@ class PushWorld:
 
     def box_poses(self) -> FloatArray:
         """Box centre poses ``(n, 3)``, yaw wrapped to (-pi, pi]."""
-        out = np.empty((len(self._boxes), 3))
-        for k, b in enumerate(self._boxes):
-            x, y = b.position
-            out[k] = (x, y, b.angle)
-        out[:, 2] = wrap_angle(out[:, 2])
-        return out
+        return self.box_states()[0]
 
     def box_velocities(self) -> FloatArray:
         """Box velocities ``(n, 3)``: vx, vy (m/s), angular velocity (rad/s)."""
-        out = np.empty((len(self._boxes), 3))
-        for k, b in enumerate(self._boxes):
-            vx, vy = b.velocity
-            out[k] = (vx, vy, b.angular_velocity)
-        return out
+        return self.box_states()[1]
+
+    def box_states(self) -> tuple[FloatArray, FloatArray]:
+        """:meth:`box_poses` and :meth:`box_velocities` (read in one call to Chipmunk)."""
+        buffer = self._batch
+        buffer.clear()
+        pymunk.batch.get_space_bodies(self.space, _BODY_FIELDS, buffer)
+        # Records [angle, x, y, vx, vy, omega] in Chipmunk's order of the bodies: the robot, then the boxes.
+        rows = np.frombuffer(buffer.float_buf(), dtype=np.float64).reshape(-1, 6)[1 : 1 + len(self._boxes)]
+        poses = rows.take((1, 2, 0), axis=1)
+        if not all(-math.pi < yaw <= math.pi for yaw in rows[:, 0].tolist()):
+            poses[:, 2] = wrap_angle(poses[:, 2])  # which leaves wrapped angles as they are
+        return poses, rows[:, 3:].copy()
 
     def snapshot(self) -> SimState:
         """The current state as a :class:`SimState` (read-only arrays)."""
@@ -562,8 +649,11 @@ class PushWorld:
             The contacts, the stop reason if the car was stopped (``robot_wall``, ``jam``), the applied command.
 
         Raises:
-            ConfigError: ``duration`` is negative or not a whole number of substeps.
+            ConfigError: A value is not a finite number, or ``duration`` is negative or not a whole number of
+                substeps; the world is left unchanged.
         """
+        speed, steer, duration = (_finite(name, value) for name, value in
+                                  (("speed", speed), ("steer", steer), ("duration", duration)))  # fmt: skip
         n_float = duration * self.config.physics_hz
         n = round(n_float)
         if n < 0 or abs(n - n_float) > 1e-6:
@@ -579,98 +669,231 @@ class PushWorld:
         dyaw = kappa * ds
         rec = self._rec
         rec.clear()
-        body = self._robot
         history = self._history
+        robot = self._cp_robot
+        space = self._cp_space
+        set_velocity, set_spin = _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity
+        set_position, set_angle = _cp.cpBodySetPosition, _cp.cpBodySetAngle
+        step = _cp.cpSpaceStep
+        max_penetration, jam_depth = cfg.max_penetration, cfg.jam_depth
+        pose = (float(self._pose[0]), float(self._pose[1]), float(self._pose[2]))
+        if self._untouched:
+            self._plan_dormancy(pose, abs(ds) * n)
         stop: StopReason | None = None
         travelled = 0.0
+        moving = ds != 0.0
+        turning = abs(dyaw) >= 1e-9
+        spin = dyaw / dt
+        # sin and cos of the current heading: the arc of a substep needs those of its start and end heading, and
+        # the end heading (yaw + dyaw) is the next substep's start heading, bit for bit.
+        sin0 = math.sin(pose[2]) if moving and turning else 0.0
+        cos0 = math.cos(pose[2]) if moving and turning else 0.0
+        # A lower bound on the footprint's distance to the walls (the corners move at most |ds| + reach |dyaw|
+        # per substep); the exact corner test runs only when the bound does not decide (-1: unknown).
+        clearance = -1.0
+        per_substep = abs(ds) + self._reach * abs(dyaw) + 1e-12
+        robot_still = False
+        substeps = 0
         for _ in range(n):
-            prev = (float(self._pose[0]), float(self._pose[1]), float(self._pose[2]))
-            moving = stop is None and ds != 0.0
             if moving:
-                nxt = _arc(prev, ds, dyaw)
-                if not self._robot_inside(nxt):
-                    stop = "robot_wall"
-                    rec.robot_wall = True
-                    moving = False
+                x, y, yaw = pose
+                if turning:
+                    # The exact simple-car arc (scalar relopush_env.robot.simple_car_step), with the sine and
+                    # cosine of the start heading carried over.
+                    yaw1 = yaw + dyaw
+                    sin1, cos1 = math.sin(yaw1), math.cos(yaw1)
+                    nxt = (x + ds * (sin1 - sin0) / dyaw, y + ds * (cos0 - cos1) / dyaw, yaw1)
+                else:
+                    nxt = (x + ds * math.cos(yaw + 0.5 * dyaw), y + ds * math.sin(yaw + 0.5 * dyaw), yaw + dyaw)
+                if clearance > per_substep:
+                    clearance -= per_substep
+                else:
+                    clearance = self._wall_clearance(nxt)
+                    if clearance < 0.0:
+                        stop = "robot_wall"
+                        rec.robot_wall = True
+                        moving = False
             if moving:
-                body.velocity = ((nxt[0] - prev[0]) / dt, (nxt[1] - prev[1]) / dt)
-                body.angular_velocity = dyaw / dt
-            else:
-                body.velocity = (0.0, 0.0)
-                body.angular_velocity = 0.0
-            self._update_floor_friction()
-            rec.start_substep()
-            self.space.step(dt)
-            self._substeps += 1
-            rec.max_depth = max(rec.max_depth, rec.substep_depth)
-            if moving and (rec.substep_depth > cfg.max_penetration or rec.squeezed(cfg.jam_depth)):
+                set_velocity(robot, ((nxt[0] - pose[0]) / dt, (nxt[1] - pose[1]) / dt))
+                set_spin(robot, spin)
+            elif not robot_still:
+                # A kinematic body keeps its velocity: zero it once.
+                set_velocity(robot, (0.0, 0.0))
+                set_spin(robot, 0.0)
+                robot_still = True
+            if rec.active and (self._limit_surface or self._dormant):
+                self._update_floor_friction()
+            rec.substep_depth = 0.0
+            if rec.substep_touched:
+                rec.substep_touched.clear()
+            if rec.substep_wall:
+                rec.substep_wall.clear()
+            step(space, dt)
+            substeps += 1
+            if rec.dormant_touched >= 0:
+                raise RuntimeError(f"sim: internal error: box {rec.dormant_touched} was touched out of the solver")
+            depth = rec.substep_depth
+            if depth > rec.max_depth:
+                rec.max_depth = depth
+            if moving and (depth > max_penetration or (rec.substep_touched and rec.squeezed(jam_depth))):
                 # The car is squeezing a box (module docstring): back it off along its recent path far enough for
                 # the contact bias to push the box out, and stop.
                 stop = "jam"
-                back = rec.substep_depth + cfg.collision_slop
-                pose, gone = prev, 0.0
+                moving = False
+                back = depth + cfg.collision_slop
+                earlier, gone = pose, 0.0
                 while history and gone < back:
-                    earlier = history.pop()
-                    gone += math.hypot(pose[0] - earlier[0], pose[1] - earlier[1])
-                    pose = earlier
+                    before = history.pop()
+                    gone += math.hypot(earlier[0] - before[0], earlier[1] - before[1])
+                    earlier = before
                 travelled -= math.copysign(gone, ds)
-                self._pose[:] = pose
+                pose = earlier
+                if self._dormant:
+                    self._plan_dormancy(pose, 0.0)
             elif moving:
-                history.append(prev)
-                self._pose[:] = nxt
+                history.append(pose)
+                pose = nxt
                 travelled += ds
+                if turning:
+                    sin0, cos0 = sin1, cos1
             # Keep the body exactly on the simple-car pose (no drift from the chord-velocity integration).
-            body.position = (float(self._pose[0]), float(self._pose[1]))
-            body.angle = float(self._pose[2])
+            set_position(robot, (pose[0], pose[1]))
+            set_angle(robot, pose[2])
+        self._substeps += substeps
         self._twist = (v, v * kappa) if stop is None and n > 0 else (0.0, 0.0)
-        self._pose[2] = float(wrap_angle(self._pose[2]))
-        body.angle = float(self._pose[2])
+        yaw = pose[2]
+        if not -math.pi < yaw <= math.pi:
+            yaw = float(wrap_angle(yaw))
+            set_angle(robot, yaw)
+        self._pose[:] = (pose[0], pose[1], yaw)
         return DriveReport(rec.freeze(), stop, v, delta, travelled, n)
 
-    def _robot_inside(self, pose: tuple[float, float, float]) -> bool:
+    def _wall_clearance(self, pose: tuple[float, float, float]) -> float:
+        """Least distance of the footprint corners at ``pose`` to the workspace boundary, metres (negative outside).
+
+        Computed from the same corner coordinates as the inside test it replaces, so ``>= 0`` exactly when no
+        corner is beyond a wall.
+        """
         x0, y0, x1, y1 = self._bounds
+        x, y = pose[0], pose[1]
         c, s = math.cos(pose[2]), math.sin(pose[2])
+        least = math.inf
         for lx, ly in self._robot_corners:
-            x = pose[0] + c * lx - s * ly
-            y = pose[1] + s * lx + c * ly
-            if x < x0 or x > x1 or y < y0 or y > y1:
-                return False
-        return True
+            cx = x + c * lx - s * ly
+            cy = y + s * lx + c * ly
+            least = min(least, cx - x0, x1 - cx, cy - y0, y1 - cy)
+        return least
 
     def _update_floor_friction(self) -> None:
-        """Set the floor-friction limits of every box from its current twist (module docstring)."""
+        """Set the floor-friction limits of every box in motion from its twist (module docstring).
+
+        Also watches the moving boxes that could reach a dormant box.
+        """
         cfg = self.config
         rec = self._rec
-        if cfg.floor_model == "decoupled":
-            return
+        watch = bool(self._dormant)
+        limit_surface = self._limit_surface
+        rest_speed = cfg.rest_speed
+        set_limit = _cp.cpConstraintSetMaxForce
         still: list[int] = []
         for i in rec.active:
-            body = self._boxes[i]
-            vx, vy = body.velocity
-            w = body.angular_velocity
-            c = self._arm[i]
+            body = self._cp_boxes[i]
+            vel = _cp.cpBodyGetVelocity(body)
+            vx, vy = vel.x, vel.y
             v = math.hypot(vx, vy)
-            cw = c * abs(w)
+            if watch and i not in self._untouched:
+                self._watch(i, body, v)
+            if not limit_surface:
+                continue
+            w = _cp.cpBodyGetAngularVelocity(body)
+            cw = self._arm[i] * abs(w)
             norm = math.hypot(v, cw)
-            if v + cw < cfg.rest_speed:
-                self._pivots[i].max_force = self._f_max[i]
-                self._gears[i].max_force = self._tau_max[i]
+            if v + cw < rest_speed:
+                set_limit(self._cp_pivots[i], self._f_max[i])
+                set_limit(self._cp_gears[i], self._tau_max[i])
                 still.append(i)
             else:
-                self._pivots[i].max_force = self._f_max[i] * v / norm
-                self._gears[i].max_force = self._tau_max[i] * cw / norm
+                set_limit(self._cp_pivots[i], self._f_max[i] * v / norm)
+                set_limit(self._cp_gears[i], self._tau_max[i] * cw / norm)
         # A box at rest with full static limits stays so until a contact touches it (the callbacks re-activate it).
         for i in still:
             rec.active.discard(i)
 
+    # ------------------------------------------------------------------ dormant boxes (module docstring, Speed)
 
-def _arc(pose: tuple[float, float, float], ds: float, dyaw: float) -> tuple[float, float, float]:
-    """One exact simple-car arc step (scalar version of :func:`relopush_env.robot.simple_car_step`)."""
-    x, y, yaw = pose
-    if abs(dyaw) < 1e-9:
-        return x + ds * math.cos(yaw + 0.5 * dyaw), y + ds * math.sin(yaw + 0.5 * dyaw), yaw + dyaw
-    return (
-        x + ds * (math.sin(yaw + dyaw) - math.sin(yaw)) / dyaw,
-        y + ds * (math.cos(yaw) - math.cos(yaw + dyaw)) / dyaw,
-        yaw + dyaw,
-    )
+    def _plan_dormancy(self, pose: tuple[float, float, float], travel: float) -> None:
+        """Take out of the solver the joints of every untouched box nothing can reach in this command.
+
+        The joints of the other untouched boxes are put back.
+
+        Args:
+            pose: Rear-axle pose the car starts from.
+            travel: Distance the rear axle drives at most, metres (the footprint stays in the disc of radius
+                ``reach + travel`` about the start).
+        """
+        x, y = pose[0], pose[1]
+        reach = self._reach + travel + _NEAR
+        touched = [(i, p.x, p.y) for i in range(len(self._boxes)) if i not in self._untouched
+                   for p in (_cp.cpBodyGetPosition(self._cp_boxes[i]),)]  # fmt: skip
+        for d in sorted(self._untouched):
+            cx, cy = self._centre[d]
+            rd = self._radius[d]
+            near = math.hypot(cx - x, cy - y) <= reach + rd
+            if not near:
+                for i, bx, by in touched:
+                    if math.hypot(cx - bx, cy - by) - self._radius[i] - rd < _NEAR:
+                        near = True
+                        break
+            if near and d in self._dormant:
+                self._wake(d)
+            elif not near and d not in self._dormant:
+                self._dormant.add(d)
+                # Gear first, then pivot: Chipmunk moves the last constraint into a removed one's slot, so the
+                # array stays a sequence of (pivot, gear) pairs.
+                self.space.remove(self._gears[d], self._pivots[d])
+        self._budget.clear()
+
+    def _wake(self, d: int) -> None:
+        self._dormant.discard(d)
+        self.space.add(self._pivots[d], self._gears[d])
+
+    def _watch(self, i: int, body: Any, speed: float) -> None:
+        """Wake the dormant boxes a moving touched box could reach in the next substep."""
+        p = _cp.cpBodyGetPosition(body)
+        x, y = p.x, p.y
+        step = speed * self._dt + _BIAS_STEP
+        ref = self._budget.get(i)
+        if ref is not None and math.hypot(x - ref[0], y - ref[1]) + step < ref[2]:
+            return
+        # Its budget: the least gap to a dormant box, after waking those within the next substep's reach.
+        gap = math.inf
+        ri = self._radius[i]
+        for d in sorted(self._dormant):
+            cx, cy = self._centre[d]
+            g = math.hypot(cx - x, cy - y) - ri - self._radius[d]
+            if g < _NEAR + step:
+                self._wake(d)
+            else:
+                gap = min(gap, g)
+        self._budget[i] = (x, y, gap)
+
+
+def _restore_world(scenario: Scenario, state: SimState, config: SimConfig) -> PushWorld:
+    return PushWorld.from_state(scenario, state, config)
+
+
+def _finite(name: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not math.isfinite(number):
+        raise ConfigError(f"sim: drive {name} must be a finite number, got {value!r}")
+    return number
+
+
+def _depth(points: Any) -> float:
+    """Deepest penetration of a Chipmunk contact point set (one or two points), metres."""
+    if points.count == 1:
+        return float(-points.points[0].distance)
+    return float(max(-points.points[0].distance, -points.points[1].distance))

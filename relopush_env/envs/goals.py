@@ -5,7 +5,7 @@ A goal vector holds ``max_boxes`` slots of :data:`SLOT` values each: ``x, y`` (m
 repeats every pi/2; 2 for a rectangle, every pi). The encoding is continuous and identical for poses that differ by
 a symmetry of the box (DESIGN section 2). Slots beyond the scenario's boxes are all zeros in both the achieved and
 the desired goal, so they match trivially and ``k == 0`` marks them as padding: every function here works from the
-two goal arrays alone, as hindsight relabelling needs.
+two goal arrays alone, as hindsight relabelling needs (only the failure penalty also reads the steps' infos).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from relopush_env.errors import EnvArgumentError
 from relopush_env.geometry import FloatArray
 
 #: Values per box slot: x, y, cos(k theta), sin(k theta), k.
@@ -80,24 +81,61 @@ def slots_at_goal(
         tol_xy: Centre tolerance, m.
         tol_yaw: Orientation tolerance modulo the symmetry, rad; ``None`` ignores orientation.
     """
-    dxy, dyaw, _ = goal_errors(achieved_goal, desired_goal)
+    return at_goal_flags(goal_errors(achieved_goal, desired_goal), tol_xy, tol_yaw)
+
+
+def at_goal_flags(
+    errors: tuple[FloatArray, FloatArray, FloatArray], tol_xy: float, tol_yaw: float | None
+) -> FloatArray:
+    """:func:`slots_at_goal` from the :func:`goal_errors` of the goal vectors."""
+    dxy, dyaw, _ = errors
     ok = dxy <= tol_xy
     if tol_yaw is not None:
         ok &= dyaw <= tol_yaw
     return ok.astype(float)
 
 
-def failure_flags(info: Any, batch_shape: tuple[int, ...]) -> FloatArray:
-    """The ``failure`` entries of ``info`` as floats of ``batch_shape`` (0 where absent).
+def failure_flags(info: Any, batch_shape: tuple[int, ...], required: bool = False) -> FloatArray:
+    """The ``failure`` entries of ``info`` as floats of ``batch_shape``.
 
-    ``info`` is what :meth:`compute_reward` receives: one info mapping, an empty mapping (hindsight relabelling),
-    a mapping of arrays (vector envs), or a sequence / object array of mappings (Stable-Baselines3's replay buffer).
+    ``info`` is what :meth:`compute_reward` receives: one info mapping, a mapping of arrays (vector envs), or a
+    sequence / object array of mappings (Stable-Baselines3's replay buffer).
+
+    Args:
+        info: The infos.
+        batch_shape: Shape of the rewards.
+        required: Whether every info must hold ``failure`` (else a missing one counts as no failure).
+
+    Raises:
+        EnvArgumentError: With ``required``, an info without ``failure`` (an empty mapping, say), or a batch of
+            infos of another size.
     """
     if isinstance(info, Mapping):
-        value = info.get("failure", 0.0)
-        return np.broadcast_to(np.asarray(value, dtype=float), batch_shape).astype(float)
+        if "failure" not in info:
+            if required:
+                raise EnvArgumentError(_MISSING_FAILURE.format(f"got an info with keys {sorted(info)}"))
+            return np.zeros(batch_shape)
+        value = np.asarray(info["failure"], dtype=float)
+        try:
+            return np.broadcast_to(value, batch_shape).astype(float)
+        except ValueError:
+            raise EnvArgumentError(
+                f"compute_reward: info['failure'] of shape {value.shape} does not fit rewards of shape {batch_shape}"
+            ) from None
     if isinstance(info, np.ndarray | Sequence) and not isinstance(info, str | bytes):
         flat = np.asarray(info, dtype=object).reshape(-1)
+        if required and not all(isinstance(i, Mapping) and "failure" in i for i in flat):
+            raise EnvArgumentError(_MISSING_FAILURE.format("got a batch with an info without it"))
         values = [float(bool(i.get("failure", False))) if isinstance(i, Mapping) else 0.0 for i in flat]
+        if len(values) != math.prod(batch_shape):
+            raise EnvArgumentError(f"compute_reward: {len(values)} infos for rewards of shape {batch_shape}")
         return np.asarray(values, dtype=float).reshape(batch_shape)
+    if required:
+        raise EnvArgumentError(_MISSING_FAILURE.format(f"got {type(info).__name__}"))
     return np.zeros(batch_shape)
+
+
+_MISSING_FAILURE = (
+    "compute_reward: with a failure_penalty the reward needs info['failure'] of every step (pass the steps' infos,"
+    " as hindsight replay buffers do); {}"
+)

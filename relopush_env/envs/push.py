@@ -16,10 +16,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from relopush_env.config import from_mapping, read_yaml_mapping, resolve_config
-from relopush_env.envs.goals import SLOT, encode_goals, failure_flags, goal_errors, slots_at_goal
-from relopush_env.errors import ConfigError, ScenarioError
-from relopush_env.geometry import relative
+from relopush_env.config import check_fields, check_range, from_mapping, read_yaml_mapping, resolve_config
+from relopush_env.envs.goals import SLOT, at_goal_flags, encode_goals, failure_flags, goal_errors, symmetry_order
+from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
+from relopush_env.geometry import wrap_angle
 from relopush_env.scenario import (
     GOAL_TOL_XY,
     GOAL_TOL_YAW,
@@ -73,22 +73,15 @@ class EnvConfig:
     sim: SimConfig = field(default_factory=SimConfig)
 
     def __post_init__(self) -> None:
-        if not self.control_hz > 0.0:
-            raise ConfigError(f"env: control_hz must be > 0, got {self.control_hz!r}")
+        check_range("env", "control_hz", self.control_hz, 0.0, open_low=True)
         ratio = self.sim.physics_hz / self.control_hz
         if abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(f"env: control_hz {self.control_hz!r} must divide sim.physics_hz {self.sim.physics_hz!r}")
-        if self.max_boxes < 1:
-            raise ConfigError(f"env: max_boxes must be >= 1, got {self.max_boxes!r}")
-        if not self.goal_tol_xy > 0.0:
-            raise ConfigError(f"env: goal_tol_xy must be > 0, got {self.goal_tol_xy!r}")
-        if self.goal_tol_yaw is not None and not self.goal_tol_yaw > 0.0:
-            raise ConfigError(f"env: goal_tol_yaw must be > 0 or null, got {self.goal_tol_yaw!r}")
-        for key in ("dense_yaw_weight", "failure_penalty"):
-            if not getattr(self, key) >= 0.0:
-                raise ConfigError(f"env: {key} must be >= 0, got {getattr(self, key)!r}")
-        if not self.render_scale > 0.0:
-            raise ConfigError(f"env: render_scale must be > 0, got {self.render_scale!r}")
+        check_range("env", "max_boxes", self.max_boxes, 1, integer=True)
+        check_fields(self, "env", ("goal_tol_xy", "render_scale"), 0.0, open_low=True)
+        if self.goal_tol_yaw is not None:
+            check_range("env", "goal_tol_yaw", self.goal_tol_yaw, 0.0, open_low=True)
+        check_fields(self, "env", ("dense_yaw_weight", "failure_penalty"), 0.0)
 
 
 @dataclass(frozen=True)
@@ -249,6 +242,7 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             }
         )
         self._obs_high = obs_high
+        self._obs_low = -obs_high
         self._dt = 1.0 / cfg.control_hz
         self._pool = self._load_pool()
         self._world: PushWorld | None = None
@@ -323,11 +317,17 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return self.world.scenario
 
     def action_to_command(self, action: np.ndarray) -> tuple[float, float]:
-        """Speed (m/s) and steering angle (rad) of a normalised action (clipped to ``[-1, 1]``)."""
+        """Speed (m/s) and steering angle (rad) of a normalised action (clipped to ``[-1, 1]``).
+
+        Raises:
+            EnvArgumentError: The action is not two finite numbers (shape ``(2,)``).
+        """
+        a_speed, a_steer = _check_action(action)
         spec = self.world.spec
-        a = np.clip(np.asarray(action, dtype=float).reshape(2), -1.0, 1.0)
-        speed = float(a[0]) * (spec.speed_forward if a[0] >= 0.0 else spec.speed_reverse)
-        return speed, float(a[1]) * spec.steer_limit_free
+        a_speed = min(max(a_speed, -1.0), 1.0)
+        a_steer = min(max(a_steer, -1.0), 1.0)
+        speed = a_speed * (spec.speed_forward if a_speed >= 0.0 else spec.speed_reverse)
+        return speed, a_steer * spec.steer_limit_free
 
     def command_to_action(self, speed: float, steer: float) -> np.ndarray:
         """The normalised action of a speed (m/s) and steering angle (rad), clipped to the action space."""
@@ -353,25 +353,38 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             scenario = self._check_fit(self._draw_scenario())
         self._world = PushWorld(scenario, self.config.sim)
         self._symmetry = np.array([b.symmetry for b in scenario.objects])
+        self._order = symmetry_order(self._symmetry)
         self._goal_vector = encode_goals(scenario.goal_poses(), self._symmetry, self.config.max_boxes).astype(
             np.float32
         )
         self.last_report = None
         obs = self._observation()
-        info = self._info(obs, None)
+        info = self._info(None, self._at_goal(goal_errors(obs["achieved_goal"], obs["desired_goal"])))
         if self.render_mode == "human":
             self.render()
         return obs, info
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], SupportsFloat, bool, bool, dict[str, Any]]:
-        """Hold one action for ``1 / control_hz`` seconds (see the class docstring)."""
+        """Hold one action for ``1 / control_hz`` seconds (see the class docstring).
+
+        Raises:
+            EnvArgumentError: The action is not two finite numbers (shape ``(2,)``); the world is unchanged.
+        """
         world = self.world
         speed, steer = self.action_to_command(action)
         report = world.drive(speed, steer, self._dt)
         self.last_report = report
         obs = self._observation()
-        info = self._info(obs, report)
-        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        achieved, desired = obs["achieved_goal"], obs["desired_goal"]
+        # The goal errors are computed once for the info and the reward; a subclass that overrides
+        # compute_reward gets its own reward.
+        errors = goal_errors(achieved, desired)
+        at = self._at_goal(errors)
+        info = self._info(report, at)
+        if type(self).compute_reward is PushEnv.compute_reward:
+            reward = float(self._reward(errors, at, info))
+        else:
+            reward = float(self.compute_reward(achieved, desired, info))
         terminated = bool(info["is_success"]) or (bool(info["failure"]) and self.config.terminate_on_failure)
         if self.render_mode == "human":
             self.render()
@@ -383,22 +396,48 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         Args:
             achieved_goal: Achieved goal vectors.
             desired_goal: Desired goal vectors (same leading shape).
-            info: The step's info, ``{}``, or a batch of infos (only ``failure`` is read).
+            info: The step's info, a batch of infos (only ``failure`` is read), or ``{}`` when
+                ``failure_penalty`` is 0.
 
         Returns:
             Rewards of the leading shape (a 0-d array for one pair).
+
+        Raises:
+            EnvArgumentError: Goal vectors that are not ``5 * max_boxes`` long, or of different shapes; with a
+                ``failure_penalty``, an info without ``failure``.
         """
+        size = SLOT * self.config.max_boxes
+        for name, goal in (("achieved_goal", achieved_goal), ("desired_goal", desired_goal)):
+            shape = np.shape(goal)
+            if not shape or shape[-1] != size:
+                raise EnvArgumentError(
+                    f"compute_reward: {name} must end in a dimension of {size} (5 values for each of max_boxes="
+                    f"{self.config.max_boxes} slots), got shape {shape}"
+                )
+        if np.shape(achieved_goal) != np.shape(desired_goal):
+            raise EnvArgumentError(
+                f"compute_reward: achieved_goal and desired_goal must have the same shape, got"
+                f" {np.shape(achieved_goal)} and {np.shape(desired_goal)}"
+            )
+        errors = goal_errors(achieved_goal, desired_goal)
+        return self._reward(errors, self._at_goal(errors), info)
+
+    def _at_goal(self, errors: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        """Per slot 1.0 where the box is at its goal (:func:`~relopush_env.envs.goals.slots_at_goal`)."""
         cfg = self.config
-        dxy, dyaw, real = goal_errors(achieved_goal, desired_goal)
+        return at_goal_flags(errors, cfg.goal_tol_xy, cfg.goal_tol_yaw)
+
+    def _reward(self, errors: tuple[np.ndarray, np.ndarray, np.ndarray], at: np.ndarray, info: Any) -> np.ndarray:
+        cfg = self.config
+        dxy, dyaw, real = errors
         n_real = np.maximum(real.sum(axis=-1), 1.0)
         if cfg.reward_type == "sparse":
-            ok = slots_at_goal(achieved_goal, desired_goal, cfg.goal_tol_xy, cfg.goal_tol_yaw)
-            reward = -((1.0 - ok) * real).sum(axis=-1) / n_real
+            reward = -((1.0 - at) * real).sum(axis=-1) / n_real
         else:
             cost = dxy if cfg.goal_tol_yaw is None else dxy + cfg.dense_yaw_weight * dyaw
             reward = -(cost * real).sum(axis=-1) / n_real
         if cfg.failure_penalty:
-            reward = reward - cfg.failure_penalty * failure_flags(info, reward.shape)
+            reward = reward - cfg.failure_penalty * failure_flags(info, reward.shape, required=True)
         return np.asarray(reward, dtype=float)
 
     def render(self) -> np.ndarray | None:
@@ -428,32 +467,41 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     def _observation(self) -> dict[str, np.ndarray]:
         world = self.world
         n = world.n_boxes
+        m = self.config.max_boxes
         pose = world.robot_pose
         speed, yaw_rate = world.robot_twist
-        boxes = world.box_poses()
-        vel = world.box_velocities()
+        boxes, vel = world.box_states()
         ws = world.scenario.workspace
-        obs = np.zeros(ROBOT_OBS + BOX_OBS * self.config.max_boxes)
+        obs = np.zeros(ROBOT_OBS + BOX_OBS * m)
         obs[:ROBOT_OBS] = (pose[0], pose[1], math.cos(pose[2]), math.sin(pose[2]), speed, yaw_rate,
                            ws.x_min, ws.y_min, ws.x_max, ws.y_max)  # fmt: skip
-        achieved = encode_goals(boxes, self._symmetry, self.config.max_boxes)
-        slots = obs[ROBOT_OBS:].reshape(self.config.max_boxes, BOX_OBS)
-        enc = achieved.reshape(self.config.max_boxes, SLOT)
-        slots[:n, 0:4] = enc[:n, 0:4]
-        slots[:n, 4:6] = relative(pose, boxes)[:, :2]
+        # The goal encoding of encode_goals and the box centres in the robot frame of geometry.relative, with
+        # the same numpy operations (so the same bits) and less overhead.
+        achieved = np.zeros((m, SLOT))
+        k_yaw = self._order * boxes[:, 2]
+        achieved[:n, 0] = boxes[:, 0]
+        achieved[:n, 1] = boxes[:, 1]
+        achieved[:n, 2] = np.cos(k_yaw)
+        achieved[:n, 3] = np.sin(k_yaw)
+        achieved[:n, 4] = self._order
+        slots = obs[ROBOT_OBS:].reshape(m, BOX_OBS)
+        slots[:n, 0:4] = achieved[:n, 0:4]
+        slots[:n, 4:6] = _robot_frame(pose, boxes)
         slots[:n, 6:9] = vel
         slots[:n, 9] = 1.0
         # Clipping only guards the declared bounds (a box knocked faster than SPEED_LIMIT); positions always fit.
+        observation = obs.astype(np.float32)
+        np.maximum(observation, self._obs_low, out=observation)
+        np.minimum(observation, self._obs_high, out=observation)
         return {
-            "observation": np.clip(obs.astype(np.float32), -self._obs_high, self._obs_high),
-            "achieved_goal": achieved.astype(np.float32),
+            "observation": observation,
+            "achieved_goal": achieved.reshape(-1).astype(np.float32),
             "desired_goal": self._goal_vector.copy(),
         }
 
-    def _info(self, obs: dict[str, np.ndarray], report: DriveReport | None) -> dict[str, Any]:
-        cfg = self.config
-        at = slots_at_goal(obs["achieved_goal"], obs["desired_goal"], cfg.goal_tol_xy, cfg.goal_tol_yaw)
-        n = self.world.n_boxes
+    def _info(self, report: DriveReport | None, at: np.ndarray) -> dict[str, Any]:
+        world = self.world
+        n = world.n_boxes
         contacts = report.contacts if report is not None else None
         stop = report.stop if report is not None and report.stop is not None else ""
         return {
@@ -467,6 +515,44 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "box_wall": len(contacts.box_wall) if contacts else 0,
             "box_box": len(contacts.box_box) if contacts else 0,
             "robot_wall": bool(contacts.robot_wall) if contacts else False,
-            "scenario": self.world.scenario.name,
-            "time": self.world.time,
+            "scenario": world.scenario.name,
+            "time": world.time,
         }
+
+
+def _check_action(action: Any) -> tuple[float, float]:
+    """The two components of an action as floats.
+
+    Raises:
+        EnvArgumentError: Not of shape ``(2,)``, or a component that is not a finite number.
+    """
+    try:
+        a = np.asarray(action, dtype=float)
+    except (TypeError, ValueError):
+        raise EnvArgumentError(f"action must be two numbers (shape (2,)), got {action!r}") from None
+    if a.shape != (2,):
+        raise EnvArgumentError(f"action must have shape (2,) (speed, steering), got shape {a.shape}: {action!r}")
+    a_speed, a_steer = float(a[0]), float(a[1])
+    if not (math.isfinite(a_speed) and math.isfinite(a_steer)):
+        raise EnvArgumentError(f"action must be finite, got {action!r}")
+    return a_speed, a_steer
+
+
+def _robot_frame(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The points in the robot frame: ``relative(pose, points)[:, :2]`` of :mod:`relopush_env.geometry`.
+
+    The same operations on scalars, without the headings: numpy's sine and cosine and IEEE arithmetic give the
+    same bits.
+    """
+    x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
+    c, s = float(np.cos(yaw)), float(np.sin(yaw))
+    ix = -(c * x + s * y)
+    iy = s * x - c * y
+    iyaw = -yaw
+    if not -math.pi < iyaw <= math.pi:
+        iyaw = float(wrap_angle(iyaw))
+    c, s = float(np.cos(iyaw)), float(np.sin(iyaw))
+    out = np.empty((len(points), 2))
+    out[:, 0] = ix + c * points[:, 0] - s * points[:, 1]
+    out[:, 1] = iy + s * points[:, 0] + c * points[:, 1]
+    return out

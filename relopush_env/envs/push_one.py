@@ -13,6 +13,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from relopush_env.config import check_fields, check_range
 from relopush_env.envs.push import EnvConfig, PushEnv
 from relopush_env.errors import ConfigError, ScenarioError
 from relopush_env.geometry import Pose, outside_depth, rect_corners, rects_overlap, wrap_angle
@@ -59,18 +60,23 @@ class PushOneConfig(EnvConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        Workspace(*self.workspace)
-        if min(self.box_size) <= 0.0:
-            raise ConfigError(f"push_one: box_size must be > 0, got {list(self.box_size)}")
+        ws = Workspace(*self.workspace)
+        for i, side in enumerate(self.box_size):
+            check_range("push_one", f"box_size[{i}]", side, 0.0, open_low=True)
         for key in ("robot_gap", "goal_distance"):
             lo, hi = getattr(self, key)
             if not 0.0 <= lo <= hi:
                 raise ConfigError(f"push_one: {key} must be a range 0 <= low <= high, got {[lo, hi]}")
-        for key in ("wall_margin", "robot_offset", "robot_heading_noise", "goal_spread"):
-            if getattr(self, key) < 0.0:
-                raise ConfigError(f"push_one: {key} must be >= 0, got {getattr(self, key)!r}")
-        if self.max_attempts < 1:
-            raise ConfigError(f"push_one: max_attempts must be >= 1, got {self.max_attempts!r}")
+        check_fields(self, "push_one", ("wall_margin", "robot_offset", "robot_heading_noise", "goal_spread"), 0.0)
+        check_range("push_one", "max_attempts", self.max_attempts, 1, integer=True)
+        # The box centre is drawn at least wall_margin plus its half diagonal from every wall.
+        least = 2.0 * (self.wall_margin + 0.5 * math.hypot(*self.box_size))
+        if min(ws.x_max - ws.x_min, ws.y_max - ws.y_min) <= least:
+            raise ConfigError(
+                f"push_one: workspace {list(self.workspace)} is too small for box_size {list(self.box_size)} with"
+                f" wall_margin {self.wall_margin!r}: both sides must exceed 2 (wall_margin + half diagonal) ="
+                f" {least:.3f} m"
+            )
         load_robot_spec(self.robot_spec)
 
 
@@ -161,4 +167,7 @@ class PushOneEnv(PushEnv):
                     (Box("b1", Pose(*map(float, box)), (sx, sy)),),
                     (Goal("b1", Pose(*map(float, goal))),),
                 )
-        raise ScenarioError(f"push_one: no placement found in {cfg.max_attempts} draws; enlarge the workspace")
+        raise ScenarioError(
+            f"push_one: no placement of the box, the robot behind it and the goal found in {cfg.max_attempts} draws"
+            f" in workspace {list(cfg.workspace)}; enlarge the workspace or reduce wall_margin or goal_distance"
+        )

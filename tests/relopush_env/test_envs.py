@@ -15,7 +15,7 @@ import relopush_env.render as render
 from relopush_env.envs.goals import SLOT
 from relopush_env.envs.push import BOX_OBS, ROBOT_OBS, PushEnv, PushEnvConfig
 from relopush_env.envs.push_one import PushOneConfig
-from relopush_env.errors import ConfigError, ScenarioError
+from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
 from relopush_env.geometry import Pose, relative
 from relopush_env.robot import load_robot_spec
 from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace, load_scenario
@@ -189,8 +189,13 @@ def test_dense_reward_is_minus_the_mean_error_and_failure_penalty_comes_from_inf
     yaw = angle_diff_mod(sc.box_poses()[:, 2], sc.goal_poses()[:, 2], sym)
     expected = -(d + 0.1 * yaw).mean()
     ag, dg = obs["achieved_goal"], obs["desired_goal"]
-    assert env.compute_reward(ag, dg, {}) == pytest.approx(expected, abs=1e-5)
+    assert env.compute_reward(ag, dg, {"failure": False}) == pytest.approx(expected, abs=1e-5)
     assert env.compute_reward(ag, dg, {"failure": True}) == pytest.approx(expected - 2.0, abs=1e-5)
+    # With a penalty the infos are needed: an empty one would silently drop the penalty of a failed step.
+    with pytest.raises(EnvArgumentError, match=r"info\['failure'\]"):
+        env.compute_reward(ag, dg, {})
+    with pytest.raises(EnvArgumentError, match="without it"):
+        env.compute_reward(np.stack([ag, ag]), np.stack([dg, dg]), np.array([{"failure": True}, {}], dtype=object))
     infos = np.array([{"failure": True}, {"failure": False}], dtype=object)
     assert env.compute_reward(np.stack([ag, ag]), np.stack([dg, dg]), infos) == pytest.approx(
         [expected - 2.0, expected], abs=1e-5
@@ -458,3 +463,69 @@ def test_env_draws_only_from_its_own_generator(env_id):
             env.step(np.array([0.5, 0.3], dtype=np.float32))
     assert np.array_equal(np.random.get_state()[1], legacy)  # noqa: NPY002
     assert random.getstate() == stdlib
+
+
+# ------------------------------------------------------------------------------------------------ bad input, copies
+
+
+@pytest.mark.parametrize(
+    ("action", "match"),
+    [
+        (np.array([np.nan, 0.0], dtype=np.float32), "finite"),
+        (np.array([0.5, np.inf]), "finite"),
+        (np.zeros(3, dtype=np.float32), r"shape \(2,\).*got shape \(3,\)"),
+        (np.zeros((1, 2), dtype=np.float32), r"shape \(2,\).*got shape \(1, 2\)"),
+        ("fast", r"two numbers"),
+    ],
+)
+def test_bad_actions_are_refused_and_leave_the_world_unchanged(action, match):
+    env = gym.make("relopush/Push-v0", scenario="boss-8#0")
+    env.reset(seed=0)
+    env.step(np.array([1.0, 0.3], dtype=np.float32))
+    world = env.unwrapped.world
+    before = world.snapshot()
+    with pytest.raises(EnvArgumentError, match=match):
+        env.step(action)
+    after = world.snapshot()
+    assert after.time == before.time
+    assert np.array_equal(after.robot_pose, before.robot_pose)
+    assert np.array_equal(after.box_poses, before.box_poses)
+    obs, *_ = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert env.observation_space.contains(obs)
+
+
+def test_compute_reward_refuses_goal_vectors_of_the_wrong_length():
+    env = gym.make("relopush/Push-v0", scenario=TWO_BOXES, max_boxes=4).unwrapped
+    obs, _ = env.reset(seed=0)
+    ag, dg = obs["achieved_goal"], obs["desired_goal"]
+    with pytest.raises(EnvArgumentError, match="dimension of 20"):
+        env.compute_reward(ag[:10], dg[:10], {})
+    with pytest.raises(EnvArgumentError, match="same shape"):
+        env.compute_reward(np.stack([ag, ag]), dg, {})
+
+
+def test_push_one_refuses_a_workspace_too_small_for_its_box_and_robot():
+    with pytest.raises(ConfigError, match=r"workspace \[0.0, 0.0, 0.5, 0.5\] is too small"):
+        gym.make("relopush/PushOne-v0", workspace=[0.0, 0.0, 0.5, 0.5])
+    env = gym.make("relopush/PushOne-v0", workspace=[0.0, 0.0, 0.9, 0.9])
+    with pytest.raises(ScenarioError, match="no placement"):
+        env.reset(seed=0)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_env_pickles_after_a_reset_and_steps_on(env_id):
+    import copy
+    import pickle
+
+    env = gym.make(env_id)
+    env.reset(seed=3)
+    for _ in range(5):
+        env.step(np.array([0.8, 0.2], dtype=np.float32))
+    for twin in (pickle.loads(pickle.dumps(env)), copy.deepcopy(env)):
+        assert twin.unwrapped.scenario.name == env.unwrapped.scenario.name
+        assert np.array_equal(twin.unwrapped.world.robot_pose, env.unwrapped.world.robot_pose)
+        obs, *_ = twin.step(np.array([0.8, 0.2], dtype=np.float32))
+        assert twin.observation_space.contains(obs)
+    mine, *_ = env.step(np.array([0.8, 0.2], dtype=np.float32))
+    # The copy continues from the same state with cold solver caches: close, not bit for bit (relopush_env.sim).
+    assert np.allclose(obs["observation"], mine["observation"], atol=1e-3)

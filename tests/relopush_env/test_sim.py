@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import Pose, angle_diff_mod, outside_depth
+from relopush_env.geometry import Pose, angle_diff, angle_diff_mod, outside_depth
 from relopush_env.robot import load_robot_spec, simple_car_step
 from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace
 from relopush_env.sim import PushWorld, SimConfig, SimState, load_sim_config, mean_distance_from_centre
@@ -316,3 +316,129 @@ def test_same_commands_give_the_same_trajectory_bit_for_bit():
             trace.append(np.concatenate([world.robot_pose, world.box_poses().ravel(), world.box_velocities().ravel()]))
         runs.append(np.array(trace))
     assert np.array_equal(runs[0], runs[1])
+
+
+# ------------------------------------------------------------------------------------------------ bad input, copies
+
+
+@pytest.mark.parametrize(
+    ("speed", "steer", "duration", "name"),
+    [
+        (math.nan, 0.0, 0.1, "speed"),
+        (0.2, math.inf, 0.1, "steer"),
+        (0.2, 0.0, math.nan, "duration"),
+        ("x", 0, 0.1, "speed"),
+    ],
+)
+def test_drive_refuses_non_finite_values_and_leaves_the_world_unchanged(speed, steer, duration, name):
+    robot = (2.0, 3.0, 0.2)
+    world = PushWorld(scenario_with(robot, [box_on_bumper(robot)]))
+    world.drive(0.2, 0.1, CONTROL_DT)
+    before = world.snapshot()
+    with pytest.raises(ConfigError, match=f"drive {name} must be a finite number"):
+        world.drive(speed, steer, duration)
+    after = world.snapshot()
+    for field in dataclasses.fields(SimState):
+        assert np.array_equal(getattr(after, field.name), getattr(before, field.name)), field.name
+
+
+def test_world_pickles_and_copies_through_its_snapshot():
+    import copy
+    import pickle
+
+    robot = (2.0, 3.0, 0.0)
+    sc = scenario_with(robot, [box_on_bumper(robot), (4.0, 4.0, 0.3)])
+    world = PushWorld(sc)
+    for _ in range(5):
+        world.drive(0.3, 0.1, CONTROL_DT)
+    for twin in (pickle.loads(pickle.dumps(world)), copy.deepcopy(world)):
+        snap, again = world.snapshot(), twin.snapshot()
+        for field in dataclasses.fields(SimState):
+            assert np.array_equal(getattr(again, field.name), getattr(snap, field.name)), field.name
+        twin.drive(0.3, 0.0, 0.3)
+    world.drive(0.3, 0.0, 0.3)
+    assert np.allclose(twin.box_poses(), world.box_poses(), atol=1e-3)
+
+
+# ------------------------------------------------------------------------------------------------ dormant boxes
+
+
+def always_awake(monkeypatch):
+    """The oracle: every box keeps its joints in the solver (the simulation before dormant boxes)."""
+    monkeypatch.setattr(PushWorld, "_plan_dormancy", lambda self, pose, travel: None)
+
+
+def crowded_scenario(seed):
+    rng = np.random.default_rng(seed)
+    robot = (0.8, 1.0, 0.0)
+    boxes = [box_on_bumper(robot)]
+    while len(boxes) < 9:
+        b = (float(rng.uniform(0.4, 2.6)), float(rng.uniform(0.4, 2.6)), float(rng.uniform(-3, 3)))
+        if all(math.hypot(b[0] - o[0], b[1] - o[1]) > 0.24 for o in boxes) and math.hypot(b[0] - 0.8, b[1] - 1.0) > 0.6:
+            boxes.append(b)
+    return scenario_with(robot, boxes, (0.0, 0.0, 3.0, 3.0))
+
+
+def trace(world, commands):
+    out = []
+    for v, s in commands:
+        report = world.drive(v, s, CONTROL_DT)
+        state = world.snapshot()
+        out.append((state.robot_pose.tobytes(), state.box_poses.tobytes(), state.box_velocities.tobytes(),
+                    report.contacts, report.stop))  # fmt: skip
+    return out
+
+
+def seek_boxes(world, blocks, seed):
+    """Drive at one box after another (a closed loop that pushes boxes into boxes and walls); the commands."""
+    rng = np.random.default_rng(seed)
+    commands = []
+    for block in range(blocks):
+        target = int(rng.integers(world.n_boxes))
+        for _ in range(8):
+            p = world.robot_pose
+            b = world.box_poses()[target]
+            bearing = float(angle_diff(math.atan2(b[1] - p[1], b[0] - p[0]), p[2]))
+            back = block % 4 == 3
+            command = (-0.3 if back else 0.35, float(np.clip(2.0 * bearing, -0.28, 0.28)) * (-1 if back else 1))
+            commands.append(command)
+            world.drive(*command, CONTROL_DT)
+    return commands
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_dormant_boxes_change_no_bit_of_the_simulation(seed, monkeypatch):
+    sc = crowded_scenario(seed)
+    world = PushWorld(sc)
+    fewest = []
+    original = PushWorld.drive
+
+    def counting(self, *args):
+        report = original(self, *args)
+        fewest.append(len(self.space.constraints))
+        return report
+
+    monkeypatch.setattr(PushWorld, "drive", counting)
+    commands = seek_boxes(world, 30, seed)
+    monkeypatch.setattr(PushWorld, "drive", original)
+    touched = len(sc.objects) - len(world._untouched)
+    fast = trace(PushWorld(sc), commands)
+    always_awake(monkeypatch)
+    slow = trace(PushWorld(sc), commands)
+    assert min(fewest) <= 2 * len(sc.objects) - 8  # joints of several boxes were out of the solver ...
+    assert touched >= 3  # ... and the car pushed boxes around
+    assert any(r[3].box_box for r in fast)
+    assert fast == slow
+
+
+def test_a_dormant_box_is_woken_before_the_car_reaches_it():
+    robot = (1.0, 1.5, 0.0)
+    ahead = box_on_bumper(robot, gap=0.6)
+    world = PushWorld(scenario_with(robot, [ahead, far_box()]))
+    world.drive(0.0, 0.0, CONTROL_DT)
+    assert world._dormant == {0, 1}
+    reports = [world.drive(0.35, 0.0, CONTROL_DT) for _ in range(25)]
+    assert any(0 in r.contacts.bumper_box for r in reports)
+    assert 0 not in world._dormant
+    assert 1 in world._dormant
+    assert world.box_poses()[0, 0] > ahead[0] + 0.1
