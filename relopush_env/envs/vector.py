@@ -1,0 +1,295 @@
+"""Copies of a push environment stepped in parallel at a low cost per step (:class:`PushVectorEnv`).
+
+One step of ``relopush/Push-v0`` costs a fraction of a millisecond, about as much as one round trip to a worker
+process of ``gymnasium.vector.AsyncVectorEnv``, which also pickles every copy's info dictionary through a pipe and
+merges the infos key by key. :class:`PushVectorEnv` steps a share of the copies in the calling process while
+worker processes step the others, so the round trip overlaps with the caller's own work; actions, observations,
+rewards, flags and the numeric info entries travel through shared memory, and a worker's reply is a short message
+(the scenario names of copies it reset). It follows the Gymnasium vector API (next-step autoreset, infos as arrays
+with ``_key`` masks) and returns what :class:`gymnasium.vector.SyncVectorEnv` of the same copies returns, value for
+value.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import os
+import traceback
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from relopush_env.errors import ConfigError, EnvArgumentError
+
+#: Info entries of the push environments and their types; ``stop`` travels as an index into STOPS, ``scenario`` as
+#: a name sent when a copy resets.
+INFO_TYPES: dict[str, type] = {
+    "is_success": bool,
+    "failure": bool,
+    "stop": str,
+    "n_at_goal": int,
+    "n_boxes": int,
+    "bumper_box": int,
+    "body_box": int,
+    "box_wall": int,
+    "box_box": int,
+    "robot_wall": bool,
+    "scenario": str,
+    "time": float,
+}
+STOPS = ("", "robot_wall", "jam")
+_NUMERIC = tuple(k for k in INFO_TYPES if k != "scenario")
+_OBS_KEYS = ("observation", "achieved_goal", "desired_goal")
+
+
+class _Buffers:
+    """Numpy views of the shared arrays of all copies."""
+
+    def __init__(self, raw: dict[str, Any], num_envs: int, sizes: dict[str, int]) -> None:
+        self.actions = np.frombuffer(raw["actions"], dtype=np.float64).reshape(num_envs, 2)
+        self.obs = {k: np.frombuffer(raw[k], dtype=np.float32).reshape(num_envs, sizes[k]) for k in _OBS_KEYS}
+        self.rewards = np.frombuffer(raw["rewards"], dtype=np.float64)
+        self.flags = np.frombuffer(raw["flags"], dtype=np.uint8).reshape(num_envs, 2)
+        self.info = np.frombuffer(raw["info"], dtype=np.float64).reshape(num_envs, len(_NUMERIC))
+
+
+def _allocate(ctx: Any, num_envs: int, sizes: dict[str, int]) -> dict[str, Any]:
+    raw = {"actions": ctx.RawArray("d", num_envs * 2), "rewards": ctx.RawArray("d", num_envs),
+           "flags": ctx.RawArray("B", num_envs * 2), "info": ctx.RawArray("d", num_envs * len(_NUMERIC))}  # fmt: skip
+    for key in _OBS_KEYS:
+        raw[key] = ctx.RawArray("f", num_envs * sizes[key])
+    return raw
+
+
+class _Share:
+    """The copies of one process: steps them with next-step autoreset and writes their results to the buffers."""
+
+    def __init__(self, env_id: str, kwargs: dict[str, Any], indices: Sequence[int], buffers: _Buffers) -> None:
+        self.envs = [gym.make(env_id, **kwargs) for _ in indices]
+        self.indices = list(indices)
+        self.buffers = buffers
+        self.autoreset = [False] * len(self.envs)
+
+    def reset(self, seeds: Sequence[int | None], options: dict[str, Any] | None) -> dict[int, str]:
+        names = {}
+        for k, (i, env) in enumerate(zip(self.indices, self.envs, strict=True)):
+            obs, info = env.reset(seed=seeds[i], options=options)
+            self._write(i, obs, 0.0, False, False, info)
+            self.autoreset[k] = False
+            names[i] = info["scenario"]
+        return names
+
+    def step(self) -> dict[int, str]:
+        names = {}
+        b = self.buffers
+        for k, (i, env) in enumerate(zip(self.indices, self.envs, strict=True)):
+            if self.autoreset[k]:
+                obs, info = env.reset()
+                self._write(i, obs, 0.0, False, False, info)
+                self.autoreset[k] = False
+                names[i] = info["scenario"]
+            else:
+                obs, reward, terminated, truncated, info = env.step(b.actions[i])
+                self._write(i, obs, float(reward), bool(terminated), bool(truncated), info)
+                self.autoreset[k] = bool(terminated or truncated)
+        return names
+
+    def _write(self, i: int, obs: dict[str, np.ndarray], reward: float, term: bool, trunc: bool, info: Any) -> None:
+        b = self.buffers
+        for key in _OBS_KEYS:
+            b.obs[key][i] = obs[key]
+        b.rewards[i] = reward
+        b.flags[i] = (term, trunc)
+        if set(info) != set(INFO_TYPES):
+            raise EnvArgumentError(f"PushVectorEnv: info keys {sorted(info)} are not those of relopush envs")
+        b.info[i] = [STOPS.index(info[key]) if key == "stop" else info[key] for key in _NUMERIC]
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def _worker(env_id: str, kwargs: dict[str, Any], indices: list[int], raw: dict[str, Any], num_envs: int,
+            sizes: dict[str, int], conn: Any) -> None:  # fmt: skip
+    share = None
+    try:
+        share = _Share(env_id, kwargs, indices, _Buffers(raw, num_envs, sizes))
+        conn.send(("ok", None))
+        while True:
+            command, args = conn.recv()
+            if command == "step":
+                conn.send(("ok", share.step()))
+            elif command == "reset":
+                conn.send(("ok", share.reset(*args)))
+            else:
+                break
+    except (KeyboardInterrupt, EOFError):
+        pass
+    except Exception:  # every failure goes back to the caller, who raises it
+        conn.send(("error", traceback.format_exc()))
+    finally:
+        if share is not None:
+            share.close()
+        conn.close()
+
+
+class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
+    """``num_envs`` copies of a relopush environment, stepped in this process and in worker processes.
+
+    The copies are split into ``workers + 1`` contiguous shares; this process steps the first share while every
+    worker process steps one of the others (module docstring). Results are those of
+    ``gymnasium.vector.SyncVectorEnv`` of the same copies (next-step autoreset: the step after an episode's end
+    resets that copy, with reward 0 and both flags false).
+
+    Args:
+        env_id: A relopush environment id (``relopush/Push-v0``, ``relopush/PushOne-v0``).
+        num_envs: Number of copies.
+        workers: Worker processes (default: one fewer than the cores, at most ``num_envs - 1``; 0 steps every
+            copy in this process).
+        context: Multiprocessing start method (default: the platform's).
+        **kwargs: Keyword arguments of ``gymnasium.make`` for every copy (JSON-able, e.g. ``scenario="boss-8"``).
+
+    Raises:
+        ConfigError: ``num_envs`` below 1, or ``workers`` out of range.
+
+    Example:
+        >>> envs = PushVectorEnv("relopush/Push-v0", num_envs=4, scenario="boss-8")
+        >>> obs, infos = envs.reset(seed=0)
+        >>> obs, rewards, terminated, truncated, infos = envs.step(envs.action_space.sample())
+    """
+
+    def __init__(self, env_id: str = "relopush/Push-v0", num_envs: int = 2, workers: int | None = None,
+                 context: str | None = None, **kwargs: Any) -> None:  # fmt: skip
+        if not isinstance(num_envs, int) or num_envs < 1:
+            raise ConfigError(f"PushVectorEnv: num_envs must be an integer >= 1, got {num_envs!r}")
+        if workers is None:
+            workers = max(0, min(num_envs - 1, (os.cpu_count() or 1) - 1))
+        if not isinstance(workers, int) or not 0 <= workers < num_envs:
+            raise ConfigError(f"PushVectorEnv: workers must be an integer in [0, {num_envs - 1}], got {workers!r}")
+        probe = gym.make(env_id, **kwargs)
+        self.num_envs = num_envs
+        self.single_observation_space = probe.observation_space
+        self.single_action_space = probe.action_space
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.metadata = {**probe.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
+        self.spec = probe.spec
+        self.render_mode = None
+        probe.close()
+        sizes = {k: int(self.single_observation_space[k].shape[0]) for k in _OBS_KEYS}  # type: ignore[index]
+        ctx: Any = mp.get_context(context)
+        raw = _allocate(ctx, num_envs, sizes)
+        self._buffers = _Buffers(raw, num_envs, sizes)
+        shares = np.array_split(np.arange(num_envs), workers + 1)
+        self._pipes: list[Any] = []
+        self._processes: list[Any] = []
+        for indices in shares[1:]:
+            parent, child = ctx.Pipe()
+            process = ctx.Process(target=_worker, args=(env_id, kwargs, indices.tolist(), raw, num_envs, sizes, child),
+                                  daemon=True)  # fmt: skip
+            process.start()
+            child.close()
+            self._pipes.append(parent)
+            self._processes.append(process)
+        self._own = _Share(env_id, kwargs, shares[0].tolist(), self._buffers)
+        self._names = [""] * num_envs
+        self._closed = False
+        self._collect()
+
+    def reset(
+        self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Reset every copy (copy ``i`` gets ``seed + i`` for an integer seed)."""
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, int):
+            seeds = [seed + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise EnvArgumentError(f"PushVectorEnv.reset: {len(seeds)} seeds for {self.num_envs} copies")
+        if seed is not None:
+            self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seeds[0])
+        for pipe in self._pipes:
+            pipe.send(("reset", (seeds, options)))
+        self._names_from(self._own.reset(seeds, options))
+        self._collect()
+        return self._observations(), self._infos()
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every copy with its row of ``actions`` ``(num_envs, 2)``."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 2):
+            raise EnvArgumentError(f"PushVectorEnv.step: actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        self._buffers.actions[:] = a
+        for pipe in self._pipes:
+            pipe.send(("step", None))
+        self._names_from(self._own.step())
+        self._collect()
+        b = self._buffers
+        return (
+            self._observations(),
+            b.rewards.copy(),
+            b.flags[:, 0].astype(bool),
+            b.flags[:, 1].astype(bool),
+            self._infos(),
+        )
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Stop the worker processes and close every copy."""
+        if self._closed:
+            return
+        self._closed = True
+        for pipe in self._pipes:
+            with contextlib.suppress(BrokenPipeError, OSError):
+                pipe.send(("close", None))
+        for process in self._processes:
+            process.join(timeout=5)
+            if process.is_alive():
+                process.terminate()
+        for pipe in self._pipes:
+            pipe.close()
+        self._own.close()
+
+    # ------------------------------------------------------------------ internals
+
+    def _collect(self) -> None:
+        """Wait for every worker's reply; raise a worker's error."""
+        errors = []
+        for pipe in self._pipes:
+            status, payload = pipe.recv()
+            if status == "ok":
+                if payload:
+                    self._names_from(payload)
+            else:
+                errors.append(payload)
+        if errors:
+            self.close()
+            raise RuntimeError("PushVectorEnv: a worker failed:\n" + "\n".join(errors))
+
+    def _names_from(self, names: dict[int, str]) -> None:
+        for i, name in names.items():
+            self._names[i] = name
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        return {key: self._buffers.obs[key].copy() for key in _OBS_KEYS}
+
+    def _infos(self) -> dict[str, Any]:
+        values = self._buffers.info
+        every = np.ones(self.num_envs, dtype=bool)
+        infos: dict[str, Any] = {}
+        for j, key in enumerate(_NUMERIC):
+            column = values[:, j]
+            kind = INFO_TYPES[key]
+            infos[key] = np.array([STOPS[int(v)] for v in column], dtype=object) if kind is str else column.astype(kind)
+            infos["_" + key] = every.copy()
+        infos["scenario"] = np.array(self._names, dtype=object)
+        infos["_scenario"] = every.copy()
+        return infos

@@ -1,0 +1,67 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import relopush_env  # noqa: F401  (registers the environments)
+from relopush_env.envs.vector import PushVectorEnv
+from relopush_env.errors import ConfigError, EnvArgumentError
+
+
+def sync_copies(env_id, n, **kwargs):
+    return gym.vector.SyncVectorEnv([lambda: gym.make(env_id, **kwargs)] * n)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "workers"),
+    [("relopush/PushOne-v0", {}, 1), ("relopush/Push-v0", {"scenario": "boss-8", "max_episode_steps": 40}, 2)],
+)
+def test_results_equal_those_of_sync_vector_env(env_id, kwargs, workers):
+    n = 3
+    fast, slow = PushVectorEnv(env_id, n, workers=workers, **kwargs), sync_copies(env_id, n, **kwargs)
+    assert fast.observation_space == slow.observation_space
+    assert fast.action_space == slow.action_space
+    rng = np.random.default_rng(0)
+    ends = 0
+    try:
+        for fo, so in zip(fast.reset(seed=7), slow.reset(seed=7), strict=True):
+            assert_same(fo, so)
+        for t in range(150):
+            if t % 10 == 0:  # held for 1 s: the cars reach the walls
+                actions = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+            f, s = fast.step(actions), slow.step(actions)
+            for a, b in zip(f, s, strict=True):
+                assert_same(a, b)
+            ends += int(np.sum(f[2] | f[3]))
+    finally:
+        fast.close()
+        slow.close()
+    assert ends >= 3  # the comparison covered autoresets
+
+
+def assert_same(a, b):
+    if isinstance(a, dict):
+        assert set(a) == set(b)
+        for key in a:
+            assert_same(a[key], b[key])
+    else:
+        assert a.dtype == b.dtype, (a.dtype, b.dtype)
+        assert a.tolist() == b.tolist()
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ConfigError, match="num_envs"):
+        PushVectorEnv("relopush/PushOne-v0", 0)
+    with pytest.raises(ConfigError, match="workers"):
+        PushVectorEnv("relopush/PushOne-v0", 2, workers=2)
+    envs = PushVectorEnv("relopush/PushOne-v0", 2, workers=0)
+    envs.reset(seed=0)
+    with pytest.raises(EnvArgumentError, match=r"shape \(2, 2\)"):
+        envs.step(np.zeros(2))
+    envs.close()
+
+
+def test_a_worker_error_is_raised_in_the_caller():
+    envs = PushVectorEnv("relopush/PushOne-v0", 2, workers=1)
+    envs.reset(seed=0)
+    with pytest.raises(RuntimeError, match="a worker failed"):
+        envs.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
