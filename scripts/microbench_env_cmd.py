@@ -1,4 +1,4 @@
-"""``relopush microbench env``: environment steps per second with random actions (BENCHMARKS.md)."""
+"""``relopush microbench env``: environment steps per second (BENCHMARKS.md, Environment steps)."""
 
 from __future__ import annotations
 
@@ -7,21 +7,37 @@ from typing import Any
 
 from scripts.args import positive_int
 
+PUSHT_HINT = (
+    "gym-pusht: not measured (pass --pusht-python PATH, a Python with gym-pusht installed in its own environment,"
+    " e.g. python3 -m venv /work/venvs/pusht && /work/venvs/pusht/bin/pip install gym-pusht)"
+)
+
 
 def register(sub: Any) -> None:
     """Add the ``env`` micro-benchmark to the ``microbench`` sub-parsers."""
     p = sub.add_parser(
         "env",
-        help="relopush/Push-v0 steps per second with random actions (one process, and AsyncVectorEnv of 2)",
+        help="relopush/Push-v0 steps per second: random actions (one env, two vector copies), an expert episode,"
+        " and gym-pusht for comparison",
         description="Step relopush/Push-v0 with random actions for each box count (8, 10, 12, 13: BOSS family "
-        "instances drawn per reset; other counts: generated instances), first one environment in this process, "
-        "then an AsyncVectorEnv of two copies, and print steps per second. Episode ends reset inside the timing.",
+        "instances drawn per reset; other counts: generated instances), one environment in this process (best of "
+        "--repeat rounds), then two copies in AsyncVectorEnv and in PushVectorEnv; time an expert episode (a "
+        "ReloPush-BOSS plan executed by agents.expert.execute_plan); and, with --pusht-python, gym-pusht's "
+        "PushT-v0 (state observations) in that Python in the same run. Episode ends reset inside the timing.",
     )
     p.add_argument("--boxes", type=_counts, default=(1, 8, 13), metavar="N,N,..",
                    help="box counts, comma-separated (default 1,8,13)")  # fmt: skip
     p.add_argument("--steps", type=positive_int, default=2000, metavar="N",
                    help="steps per environment copy (default 2000)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of resets and actions (default 0)")
+    p.add_argument("--repeat", type=positive_int, default=3, metavar="R",
+                   help="rounds of the single-process measurements, best kept (default 3)")  # fmt: skip
+    p.add_argument("--no-vector", dest="vector", action="store_false", help="skip the two-copy vector envs")
+    p.add_argument("--expert", default="boss-8#0", metavar="TARGET",
+                   help="instance of the expert episode (default boss-8#0)")  # fmt: skip
+    p.add_argument("--no-expert", dest="expert", action="store_const", const=None, help="skip the expert episode")
+    p.add_argument("--pusht-python", default=None, metavar="PATH",
+                   help="a Python with gym-pusht (in its own environment: it pins Pymunk 6)")  # fmt: skip
     p.set_defaults(handler=run_env)
 
 
@@ -31,12 +47,50 @@ def _counts(text: str) -> tuple[int, ...]:
 
 def run_env(args: argparse.Namespace) -> int:
     """Run the benchmark and print its figures."""
-    from scripts.benchmarks.env import bench_env, machine_line
+    from scripts.benchmarks.env import (
+        Rate,
+        bench_expert,
+        load_average,
+        machine_line,
+        setting_for,
+        time_pusht,
+        time_single,
+        time_vector,
+    )
 
-    print(f"relopush/Push-v0, random actions, {args.steps} steps per copy, seed {args.seed}")
+    print(f"relopush/Push-v0, random actions, {args.steps} steps per copy, seed {args.seed}, best of {args.repeat}")
     print(f"machine: {machine_line()}")
-    print(f"  {'setting':<24} {'1 env steps/s':>14} {'resets':>7} {'async x2 steps/s':>17}")
+    load_start = load_average()
+    singles: dict[int, list[Rate]] = {n: [] for n in args.boxes}
+    pusht = []
+    for _ in range(args.repeat):
+        for n in args.boxes:
+            singles[n].append(time_single(n, args.steps, args.seed))
+        if args.pusht_python:
+            pusht.append(time_pusht(args.pusht_python, args.steps, args.seed))
+    print(f"  {'setting':<20} {'1 env steps/s':>13} {'per CPU s':>10} {'resets':>7} {'AsyncVectorEnv x2':>18}"
+          f" {'PushVectorEnv x2':>17}")  # fmt: skip
+    best = {}
     for n in args.boxes:
-        res = bench_env(n, args.steps, args.seed)
-        print(f"  {res.label:<24} {res.single_steps_per_s:14.0f} {res.single_resets:7d} {res.async2_steps_per_s:17.0f}")
+        label, _ = setting_for(n)
+        single = best[n] = max(singles[n], key=lambda r: r.wall)
+        vec = [time_vector(n, args.steps, args.seed, kind) for kind in ("async", "push")] if args.vector else []
+        cells = [f"{v.wall:>18.0f}" for v in vec[:1]] + [f"{v.wall:>17.0f}" for v in vec[1:]]
+        print(f"  {label:<20} {single.wall:13.0f} {single.cpu:10.0f} {single.resets:7d} {' '.join(cells)}".rstrip())
+    if args.expert:
+        ex = bench_expert(args.expert, args.seed)
+        outcome = "success" if ex.success else "failed"
+        print(f"expert: {ex.target}, ReloPush-BOSS plan (planned in {ex.plan_s:.1f} s, not timed) executed by"
+              f" agents.expert.execute_plan, replanning off: {ex.actions} steps ({outcome}), {ex.rate.wall:.0f}"
+              f" steps/s ({ex.rate.cpu:.0f} per CPU s)")  # fmt: skip
+    if pusht:
+        top = max(pusht, key=lambda p: p.rate.wall)
+        print(f"gym-pusht {top.versions['gym_pusht']} (gym_pusht/PushT-v0, state observations, pymunk"
+              f" {top.versions['pymunk']}), random actions: {top.rate.wall:.0f} steps/s ({top.rate.cpu:.0f} per CPU"
+              f" s), {top.rate.resets} resets")  # fmt: skip
+        ratios = ", ".join(f"{setting_for(n)[0]} {best[n].wall / top.rate.wall:.2f}x" for n in args.boxes)
+        print(f"Push-v0 / gym-pusht, steps/s: {ratios}")
+    else:
+        print(PUSHT_HINT)
+    print(f"load average (1 min): {load_start} at the start, {load_average()} at the end")
     return 0
