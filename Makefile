@@ -25,12 +25,13 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -m ''
 
-## bench: the micro-benchmarks recorded in BENCHMARKS.md (a few minutes; the planner and execution
+## bench: the micro-benchmarks recorded in BENCHMARKS.md (a few minutes; PUSHT_PYTHON=path/to/python of an
+## environment with gym-pusht adds it to the env benchmark; the planner and execution
 ## benchmarks are longer: see `make bench-planners` and BENCHMARKS.md)
 bench: $(STAMP)
 	$(BIN)/relopush microbench dubins --pairs 100000
 	$(BIN)/relopush microbench transit --instances 20 --queries-per-instance 10
-	$(BIN)/relopush microbench env --boxes 1,8,13 --steps 2000
+	$(BIN)/relopush microbench env --boxes 1,8,13 --steps 2000 $(if $(PUSHT_PYTHON),--pusht-python $(PUSHT_PYTHON))
 
 ## bench-planners: ReloPush-BOSS on every published BOSS instance, and all five planners on the first 20 of every
 ## family, the four others with 30 s each as in BENCHMARKS.md (about 2 hours on 2 cores; resumable: rerun to continue)

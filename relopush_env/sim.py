@@ -136,6 +136,8 @@ _NEAR = 0.05
 #: Bound on how far a box moves in one substep beyond its velocity times the substep (the contact bias that
 #: separates overlapping shapes moves a body by a small fraction of the overlap per substep), metres.
 _BIAS_STEP = 0.02
+#: Distance the car drives before the dormant boxes are planned again (when the last plan still holds), metres.
+_REPLAN = 0.1
 
 
 @dataclass(frozen=True)
@@ -398,6 +400,7 @@ class PushWorld:
         self._centre = [(float(b.pose.x), float(b.pose.y)) for b in scenario.objects]
         self._dormant: set[int] = set()
         self._budget: dict[int, tuple[float, float, float]] = {}
+        self._plan = (0.0, 0.0, -math.inf)  # no plan yet
         self._bind_chipmunk()
         self._install_callbacks()
 
@@ -677,7 +680,7 @@ class PushWorld:
         step = _cp.cpSpaceStep
         max_penetration, jam_depth = cfg.max_penetration, cfg.jam_depth
         pose = (float(self._pose[0]), float(self._pose[1]), float(self._pose[2]))
-        if self._untouched:
+        if self._untouched and not self._plan_holds(pose, abs(ds) * n):
             self._plan_dormancy(pose, abs(ds) * n)
         stop: StopReason | None = None
         travelled = 0.0
@@ -852,6 +855,19 @@ class PushWorld:
                 # array stays a sequence of (pivot, gear) pairs.
                 self.space.remove(self._gears[d], self._pivots[d])
         self._budget.clear()
+        # How far the car may drive from here before a dormant box could come within reach of it.
+        gap = min((math.hypot(self._centre[d][0] - x, self._centre[d][1] - y) - self._radius[d]
+                   for d in self._dormant), default=math.inf)  # fmt: skip
+        self._plan = (x, y, gap - self._reach - _NEAR)
+
+    def _plan_holds(self, pose: tuple[float, float, float], travel: float) -> bool:
+        """Whether the last dormancy plan still keeps every dormant box out of the car's reach in this command.
+
+        The plan is also redone after ``_REPLAN`` metres, to let boxes left behind fall dormant.
+        """
+        x0, y0, margin = self._plan
+        moved = math.hypot(pose[0] - x0, pose[1] - y0)
+        return moved < _REPLAN and moved + travel < margin
 
     def _wake(self, d: int) -> None:
         self._dormant.discard(d)

@@ -147,7 +147,8 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     ``a_speed * speed_forward`` for ``a_speed >= 0`` and ``a_speed * speed_reverse`` below (0.35 and 0.30 m/s for
     the MuSHR specification); the steering angle is ``a_steer * steer_limit_free`` (0.28 rad, turning radius
     1.01 m), positive to the left. Each action is held for ``1 / control_hz`` seconds (0.1 s). The map and its
-    inverse are :meth:`action_to_command` and :meth:`command_to_action`.
+    inverse are :meth:`action_to_command` and :meth:`command_to_action`. An action that is not two finite
+    numbers raises :class:`~relopush_env.errors.EnvArgumentError` and changes nothing.
 
     ## Observation Space
 
@@ -169,7 +170,9 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     ``achieved_goal`` and ``desired_goal`` alone (``info={}``), as hindsight relabelling needs. ``sparse``
     (default): minus the fraction of boxes not at their goal (0 when all are). ``dense``: minus the mean centre
     distance, minus ``dense_yaw_weight`` times the mean orientation error. A step with a failure (below) has
-    ``failure_penalty`` subtracted (default 0), read from ``info["failure"]``.
+    ``failure_penalty`` subtracted (default 0), read from ``info["failure"]``: with a penalty, ``compute_reward``
+    needs the steps' infos (one, a mapping of arrays, or a batch; an info without ``failure`` raises
+    :class:`~relopush_env.errors.EnvArgumentError` rather than silently dropping the penalty of a failed step).
 
     ## Starting State
 

@@ -62,3 +62,14 @@ def test_failure_flags_accept_every_info_form():
     batch = np.array([{"failure": False}, {"failure": True}, {}], dtype=object)
     assert failure_flags(batch, (3,)).tolist() == [0.0, 1.0, 0.0]
     assert failure_flags([{"failure": True}], (1,)).tolist() == [1.0]
+
+
+def test_required_failure_flags_refuse_infos_without_them():
+    from relopush_env.errors import EnvArgumentError
+
+    assert failure_flags({"failure": np.array([True, False])}, (2,), required=True).tolist() == [1.0, 0.0]
+    for info in ({}, [{"failure": True}, {}], np.array([{}], dtype=object), None):
+        with pytest.raises(EnvArgumentError, match=r"info\['failure'\]"):
+            failure_flags(info, (2,) if isinstance(info, list) else (1,), required=True)
+    with pytest.raises(EnvArgumentError, match="3 infos for rewards of shape"):
+        failure_flags([{"failure": True}] * 3, (2,))
