@@ -529,3 +529,30 @@ def test_env_pickles_after_a_reset_and_steps_on(env_id):
     mine, *_ = env.step(np.array([0.8, 0.2], dtype=np.float32))
     # The copy continues from the same state with cold solver caches: close, not bit for bit (relopush_env.sim).
     assert np.allclose(obs["observation"], mine["observation"], atol=1e-3)
+
+
+@pytest.mark.parametrize("reward_type", ["sparse", "dense"])
+def test_step_reward_is_compute_reward_of_the_step_bit_for_bit(reward_type):
+    # What hindsight relabelling relies on: compute_reward of the stored goals and infos gives the step's reward.
+    env = gym.make("relopush/Push-v0", terminate_on_failure=False, failure_penalty=0.5, reward_type=reward_type)
+    env.reset(seed=2, options={"scenario": wall_scenario()})
+    rng = np.random.default_rng(2)
+    failures = 0
+    # Into the east wall first, then random actions held for 1.5 s each.
+    actions = np.concatenate([np.tile([1.0, 0.0], (10, 1)), np.repeat(rng.uniform(-1, 1, (8, 2)), 15, axis=0)])
+    for action in actions:
+        obs, reward, _, _, info = env.step(action)
+        again = env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+        assert float(again) == reward
+        failures += info["failure"]
+    assert failures > 0
+
+
+def test_a_subclass_reward_is_the_step_reward():
+    class Shaped(PushEnv):
+        def compute_reward(self, achieved_goal, desired_goal, info):
+            return np.asarray(-7.0)
+
+    env = Shaped(scenario="boss-8#0")
+    env.reset(seed=0)
+    assert env.step(np.zeros(2, dtype=np.float32))[1] == -7.0
