@@ -120,21 +120,23 @@ def _worker(env_id: str, kwargs: dict[str, Any], indices: list[int], raw: dict[s
     try:
         share = _Share(env_id, kwargs, indices, _Buffers(raw, num_envs, sizes))
         conn.send(("ok", None))
+    except Exception:  # the caller raises it
+        conn.send(("error", traceback.format_exc()))
+        conn.close()
+        return
+    try:
         while True:
             command, args = conn.recv()
-            if command == "step":
-                conn.send(("ok", share.step()))
-            elif command == "reset":
-                conn.send(("ok", share.reset(*args)))
-            else:
+            if command == "close":
                 break
-    except (KeyboardInterrupt, EOFError):
+            try:
+                conn.send(("ok", share.step() if command == "step" else share.reset(*args)))
+            except Exception:  # a failed command goes back to the caller, who raises it; the copies stay
+                conn.send(("error", traceback.format_exc()))
+    except (KeyboardInterrupt, EOFError, OSError):
         pass
-    except Exception:  # every failure goes back to the caller, who raises it
-        conn.send(("error", traceback.format_exc()))
     finally:
-        if share is not None:
-            share.close()
+        share.close()
         conn.close()
 
 
@@ -188,6 +190,9 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         shares = np.array_split(np.arange(num_envs), workers + 1)
         self._pipes: list[Any] = []
         self._processes: list[Any] = []
+        self._own: _Share | None = None
+        self._names = [""] * num_envs
+        self._closed = False
         for indices in shares[1:]:
             parent, child = ctx.Pipe()
             process = ctx.Process(target=_worker, args=(env_id, kwargs, indices.tolist(), raw, num_envs, sizes, child),
@@ -196,10 +201,12 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
             child.close()
             self._pipes.append(parent)
             self._processes.append(process)
-        self._own = _Share(env_id, kwargs, shares[0].tolist(), self._buffers)
-        self._names = [""] * num_envs
-        self._closed = False
-        self._collect()
+        try:
+            self._own = _Share(env_id, kwargs, shares[0].tolist(), self._buffers)
+            self._collect()  # every worker has made its copies
+        except BaseException:
+            self.close_extras()
+            raise
 
     def reset(
         self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
@@ -217,8 +224,7 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seeds[0])
         for pipe in self._pipes:
             pipe.send(("reset", (seeds, options)))
-        self._names_from(self._own.reset(seeds, options))
-        self._collect()
+        self._run_own(self._share().reset, seeds, options)
         return self._observations(), self._infos()
 
     def step(
@@ -228,11 +234,13 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise EnvArgumentError(f"PushVectorEnv.step: actions must have shape ({self.num_envs}, 2), got {a.shape}")
+        bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+        if len(bad):
+            raise EnvArgumentError(f"PushVectorEnv.step: the action of copy {int(bad[0])} is not finite: {a[bad[0]]}")
         self._buffers.actions[:] = a
         for pipe in self._pipes:
             pipe.send(("step", None))
-        self._names_from(self._own.step())
-        self._collect()
+        self._run_own(self._share().step)
         b = self._buffers
         return (
             self._observations(),
@@ -256,11 +264,27 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
                 process.terminate()
         for pipe in self._pipes:
             pipe.close()
-        self._own.close()
+        if self._own is not None:
+            self._own.close()
 
     # ------------------------------------------------------------------ internals
 
-    def _collect(self) -> None:
+    def _share(self) -> _Share:
+        if self._closed or self._own is None:
+            raise gym.error.ClosedEnvironmentError("PushVectorEnv: the environment is closed")
+        return self._own
+
+    def _run_own(self, method: Any, *args: Any) -> None:
+        """Run this process's share while the workers run theirs; their replies are read even if it fails."""
+        try:
+            names = method(*args)
+        except BaseException:
+            self._collect(raise_errors=False)
+            raise
+        self._names_from(names)
+        self._collect()
+
+    def _collect(self, raise_errors: bool = True) -> None:
         """Wait for every worker's reply; raise a worker's error."""
         errors = []
         for pipe in self._pipes:
@@ -270,8 +294,7 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
                     self._names_from(payload)
             else:
                 errors.append(payload)
-        if errors:
-            self.close()
+        if errors and raise_errors:
             raise RuntimeError("PushVectorEnv: a worker failed:\n" + "\n".join(errors))
 
     def _names_from(self, names: dict[int, str]) -> None:

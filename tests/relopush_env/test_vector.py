@@ -60,8 +60,37 @@ def test_bad_arguments_are_refused():
     envs.close()
 
 
-def test_a_worker_error_is_raised_in_the_caller():
+def test_a_bad_action_is_refused_before_any_copy_steps():
     envs = PushVectorEnv("relopush/PushOne-v0", 2, workers=1)
     envs.reset(seed=0)
-    with pytest.raises(RuntimeError, match="a worker failed"):
+    with pytest.raises(EnvArgumentError, match="copy 1 is not finite"):
         envs.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
+    again, *_ = envs.step(np.zeros((2, 2)))
+    assert envs.observation_space.contains(again)
+    envs.close()
+
+
+def test_errors_of_the_caller_and_of_a_worker_are_raised_in_the_caller(monkeypatch):
+    from relopush_env.envs import vector
+    from relopush_env.errors import ScenarioError
+
+    envs = PushVectorEnv("relopush/PushOne-v0", 2, workers=1)
+    envs.reset(seed=0)
+    with pytest.raises(ScenarioError, match="no-such-family"):
+        envs.reset(options={"scenario": "no-such-family"})
+    envs.step(np.zeros((2, 2)))  # the workers' replies of the failed reset were read
+    envs.close()
+
+    def failing_step(self):
+        if 1 in self.indices:
+            raise ValueError("copy 1 broke")
+        return {}
+
+    monkeypatch.setattr(vector._Share, "step", failing_step)
+    envs = PushVectorEnv("relopush/PushOne-v0", 2, workers=1, context="fork")  # the worker inherits the patch
+    envs.reset(seed=0)
+    with pytest.raises(RuntimeError, match=r"(?s)a worker failed.*copy 1 broke"):
+        envs.step(np.zeros((2, 2)))
+    envs.close()
+    with pytest.raises(gym.error.ClosedEnvironmentError):
+        envs.step(np.zeros((2, 2)))
