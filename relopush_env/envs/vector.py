@@ -212,6 +212,7 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Reset every copy (copy ``i`` gets ``seed + i`` for an integer seed)."""
+        own = self._share()
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int):
@@ -224,13 +225,14 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seeds[0])
         for pipe in self._pipes:
             pipe.send(("reset", (seeds, options)))
-        self._run_own(self._share().reset, seeds, options)
+        self._run_own(own.reset, seeds, options)
         return self._observations(), self._infos()
 
     def step(
         self, actions: np.ndarray
     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every copy with its row of ``actions`` ``(num_envs, 2)``."""
+        own = self._share()
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != (self.num_envs, 2):
             raise EnvArgumentError(f"PushVectorEnv.step: actions must have shape ({self.num_envs}, 2), got {a.shape}")
@@ -240,7 +242,7 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         self._buffers.actions[:] = a
         for pipe in self._pipes:
             pipe.send(("step", None))
-        self._run_own(self._share().step)
+        self._run_own(own.step)
         b = self._buffers
         return (
             self._observations(),
