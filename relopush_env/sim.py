@@ -80,11 +80,14 @@ regression test ``tests/relopush_env/test_trajectory_hashes.py`` holds hashes of
   their order in the solver does not matter either. Such a box's joints are taken out of the space while nothing
   can reach it: at the start of every :meth:`PushWorld.drive`, every untouched box whose bounding disc is within
   ``_NEAR`` of the disc the footprint can sweep in that command (rear-axle travel plus the footprint's reach), or
-  of a touched box, keeps or gets its joints; during the command each moving touched box is watched against its
+  of a touched box, keeps or gets its joints (the plan is kept while the car stays clear of the dormant boxes,
+  and redone every ``_REPLAN`` of driving); during the command each moving touched box is watched against its
   distance to the dormant ones (its velocity times the substep plus ``_BIAS_STEP`` for the contact bias), and
   the boxes it could reach in the next substep are woken first. Collision detection is unchanged, since the
   shapes stay; a contact with a dormant box would be an internal error and raises. Removing a gear before its
   pivot and adding a pivot before its gear keeps Chipmunk's constraint array a sequence of (pivot, gear) pairs.
+  A box that has been touched keeps its joints: its joint impulses need not be exactly zero once it has come to
+  rest, and Pymunk does not expose them exactly.
 * *Direct Chipmunk calls.* The per-substep loop, the contact callbacks and the state reads call Pymunk's Chipmunk
   bindings (``pymunk._chipmunk.lib``, one batched read of all bodies through ``pymunk.batch``) instead of the
   property layer, with the same arguments in the same order; the corner test against the walls runs only when a

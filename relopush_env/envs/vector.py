@@ -24,7 +24,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from relopush_env.errors import ConfigError, EnvArgumentError
+from relopush_env.config import check_range
+from relopush_env.errors import EnvArgumentError
 
 #: Info entries of the push environments and their types; ``stop`` travels as an index into STOPS, ``scenario`` as
 #: a name sent when a copy resets.
@@ -167,12 +168,10 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
 
     def __init__(self, env_id: str = "relopush/Push-v0", num_envs: int = 2, workers: int | None = None,
                  context: str | None = None, **kwargs: Any) -> None:  # fmt: skip
-        if not isinstance(num_envs, int) or num_envs < 1:
-            raise ConfigError(f"PushVectorEnv: num_envs must be an integer >= 1, got {num_envs!r}")
+        check_range("PushVectorEnv", "num_envs", num_envs, 1, integer=True)
         if workers is None:
             workers = max(0, min(num_envs - 1, (os.cpu_count() or 1) - 1))
-        if not isinstance(workers, int) or not 0 <= workers < num_envs:
-            raise ConfigError(f"PushVectorEnv: workers must be an integer in [0, {num_envs - 1}], got {workers!r}")
+        check_range("PushVectorEnv", "workers", workers, 0, num_envs - 1, integer=True)
         probe = gym.make(env_id, **kwargs)
         self.num_envs = num_envs
         self.single_observation_space = probe.observation_space
