@@ -7,8 +7,10 @@ pose and twist, box poses and velocities, time) and the drive report (contacts b
 purpose re-records them (``python tests/relopush_env/test_trajectory_hashes.py`` prints the current ones) and says
 why in its commit.
 
-The hashes hold for the Pymunk (Chipmunk) build they were recorded with (``RECORDED_WITH``): another build may
-round differently, so the comparison is skipped there (the coverage of the runs is still checked).
+The hashes hold for the Pymunk (Chipmunk) build, the numpy version and the processor architecture they were
+recorded with (``RECORDED_WITH``): another build may round differently, so the comparison is skipped there (the
+coverage of the runs is still checked, and ``tests/relopush_env/test_sim.py`` compares the dormant-box solver with
+the plain one on any machine).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import platform
 from dataclasses import dataclass, field
 from importlib.metadata import version
 from typing import Any
@@ -31,8 +34,8 @@ from relopush_env.robot import load_robot_spec
 from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace
 
 SPEC = load_robot_spec("mushr")
-#: The Pymunk version the hashes were recorded with.
-RECORDED_WITH = "7.4.0"
+#: The Pymunk and numpy versions and the processor architecture the hashes were recorded with.
+RECORDED_WITH = {"pymunk": "7.4.0", "numpy": "2.4.6", "machine": "x86_64"}
 
 
 @dataclass
@@ -235,8 +238,9 @@ def test_runs_cover_resets_wall_stops_jams_and_pushing(results):
 
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_trajectory_hash_matches_the_recorded_one(results, name):
-    if version("pymunk") != RECORDED_WITH:
-        pytest.skip(f"hashes recorded with pymunk {RECORDED_WITH}, this is {version('pymunk')}")
+    here = {"pymunk": version("pymunk"), "numpy": version("numpy"), "machine": platform.machine()}
+    if here != RECORDED_WITH:
+        pytest.skip(f"hashes recorded with {RECORDED_WITH}, this is {here}")
     assert results[name][0] == RECORDED[name]
 
 
