@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from relopush_env.errors import RelopushError
-from scripts.args import non_negative_int, positive_float, positive_int
+from scripts.args import add_batch_arguments, check_batch_arguments, non_negative_int, positive_float, positive_int
 from scripts.plan_cmd import PLANNER_HELP
 from scripts.scenario_cmd import TARGET_HELP
 
@@ -87,7 +87,7 @@ def register(sub: Any) -> None:
     b.add_argument("--no-replan", action="store_true", help="open loop: never replan")
     b.add_argument("--config", default="expert", metavar="NAME", help="expert settings: a name or YAML file")
     b.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP + "; for every plan")
-    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_batch_arguments(b)
     b.set_defaults(handler=run_execute_bench)
 
 
@@ -198,6 +198,7 @@ def run_execute_bench(args: argparse.Namespace) -> int:
 
     from scripts.benchmarks.execution import run_execution_bench
 
+    check_batch_arguments(args)
     config = _expert_config(args)
     with tqdm(desc="execute", unit="plan", disable=args.no_progress) as bar:
 
@@ -206,7 +207,10 @@ def run_execute_bench(args: argparse.Namespace) -> int:
             bar.set_postfix_str(instance)
             bar.update(done - bar.n)
 
-        outcome = run_execution_bench(args.dir, config, args.seed, args.limit, progress, args.suite, args.max_boxes)
+        outcome = run_execution_bench(
+            args.dir, config, args.seed, args.limit, progress, args.suite, args.max_boxes, args.jobs, args.backend,
+            args.address,
+        )  # fmt: skip
     ok = sum(1 for r in outcome.rows if r["success"] == "1")
     print(
         f"{outcome.ran} executed, {outcome.skipped} already done, {outcome.not_planned} without a plan;"

@@ -20,7 +20,8 @@ from agents.expert import ExecutionReport, ExpertConfig, execute_plan, load_expe
 from planner.plans import load_plan
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive
-from relopush_env.scenario import load_scenario
+from relopush_env.scenario import Scenario, load_scenario
+from scripts.batch import Backend, Batch, run_batch
 from scripts.benchmarks.planners import expand_suites, family_of, plan_file_name, read_results
 from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, read_table, write_table
 
@@ -119,6 +120,38 @@ class ExecutionBenchOutcome:
     summary_path: Path
 
 
+@dataclass(frozen=True)
+class ExecutionJob:
+    """One kept plan to execute.
+
+    Attributes:
+        instance: The instance's name.
+        planner: The planner's name.
+        plan_file: The plan JSON.
+        scenario: The scenario (found by the suites), or ``None`` to load it by name.
+        config: Expert settings.
+        seed: Seed of the episode's reset.
+        max_boxes: Box slots of the environment (``None``: sized for the scenario).
+    """
+
+    instance: str
+    planner: str
+    plan_file: Path
+    scenario: Scenario | None
+    config: ExpertConfig
+    seed: int
+    max_boxes: int | None
+
+
+def execute_job(job: ExecutionJob) -> Row:
+    """Execute one kept plan in physics (a worker's task)."""
+    plan_ = load_plan(job.plan_file)
+    scenario = job.scenario if job.scenario is not None else load_scenario(job.instance)
+    env_kwargs = {"max_boxes": job.max_boxes} if job.max_boxes is not None else {}
+    report = execute_plan(scenario, plan_, job.config, seed=job.seed, env_kwargs=env_kwargs)
+    return row_of(job.instance, job.planner, report)
+
+
 def run_execution_bench(
     out_dir: str | Path,
     config: ExpertConfig | None = None,
@@ -127,6 +160,9 @@ def run_execution_bench(
     progress: Callable[[int, int, str], object] | None = None,
     suites: Sequence[str] | None = None,
     max_boxes: int | None = None,
+    jobs: int = 1,
+    backend: Backend = "process",
+    address: str | None = None,
 ) -> ExecutionBenchOutcome:
     """Execute every successful plan of a planner benchmark folder and write the execution CSV and summary.
 
@@ -141,6 +177,9 @@ def run_execution_bench(
             name as a target (``boss-8#3``: the published families).
         max_boxes: Box slots of every episode's environment (default: sized for each scenario, at least 16); a
             plan whose scenario has more boxes gets an error row.
+        jobs: Executions at a time (worker processes, or the CPUs of a local Ray).
+        backend: ``process`` or ``ray`` (see :mod:`scripts.batch`).
+        address: Ray cluster address (``ray`` backend).
 
     Raises:
         RelopushError: No results.csv in the folder, an execution CSV of another version, or a bad suite.
@@ -165,25 +204,33 @@ def run_execution_bench(
             planned = kept
         rows = {(r["instance"], r["planner"]): r for r in read_execution(csv_path)}
         todo = [
-            r
+            ExecutionJob(
+                r["instance"],
+                r["planner"],
+                out / "plans" / plan_file_name(r["instance"], r["planner"]),
+                known.get(r["instance"]),
+                cfg,
+                seed,
+                max_boxes,
+            )
             for r in sorted(planned, key=instance_order)
             if r["success"] == "1" and (r["instance"], r["planner"]) not in rows
         ]
         n_ok = sum(1 for r in planned if r["success"] == "1")
-        for i, r in enumerate(todo):
-            instance, planner = r["instance"], r["planner"]
-            try:
-                plan_ = load_plan(out / "plans" / plan_file_name(instance, planner))
-                scenario = known[instance] if instance in known else load_scenario(instance)
-                env_kwargs = {"max_boxes": max_boxes} if max_boxes is not None else {}
-                report = execute_plan(scenario, plan_, cfg, seed=seed, env_kwargs=env_kwargs)
-                row = row_of(instance, planner, report)
-            except Exception as exc:
-                row = _failure_row(instance, planner, f"error: {type(exc).__name__}: {exc}")
-            rows[(instance, planner)] = row
+        finished = 0
+
+        def done(job: ExecutionJob, row: Row) -> None:
+            nonlocal finished
+            rows[(job.instance, job.planner)] = row
             write_execution(csv_path, rows.values())
+            finished += 1
             if progress is not None:
-                progress(i + 1, len(todo), instance)
+                progress(finished, len(todo), job.instance)
+
+        def failed(job: ExecutionJob, reason: str) -> Row:
+            return _failure_row(job.instance, job.planner, reason)
+
+        run_batch(Batch(todo, execute_job, done, failed), jobs, backend, address)
         all_rows = tuple(sorted(rows.values(), key=instance_order))
         atomic_write_text(md_path, execution_markdown(all_rows, planned, cfg))
         return ExecutionBenchOutcome(all_rows, len(todo), n_ok - len(todo), len(planned) - n_ok, csv_path, md_path)
