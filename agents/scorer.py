@@ -43,8 +43,8 @@ from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_di
 from relopush_env.geometry import FloatArray
 from relopush_env.render import save_curves_picture
 
-#: File names of a saved model folder.
-WEIGHTS, META = "scorer.pt", "scorer.json"
+#: File names of a saved model folder: weights, record, the validation nodes its metrics were measured on.
+WEIGHTS, META, VALIDATION = "scorer.pt", "scorer.json", "validation.npz"
 #: Version of the saved-model format.
 MODEL_VERSION = 1
 
@@ -151,6 +151,48 @@ def examples_of(trace: SearchTrace) -> list[Example]:
             )
         )
     return out
+
+
+def save_examples(path: Path, examples: Sequence[Example]) -> None:
+    """Write examples to a compressed ``.npz`` (concatenated rows with offsets), atomically."""
+    box_counts = np.array([len(e.boxes) for e in examples], dtype=np.int64)
+    cand_counts = np.array([len(e.candidates) for e in examples], dtype=np.int64)
+    buffer = io.BytesIO()
+    np.savez_compressed(
+        buffer,
+        box_counts=box_counts,
+        cand_counts=cand_counts,
+        boxes=np.concatenate([e.boxes for e in examples]),
+        choosable=np.concatenate([e.choosable for e in examples]),
+        candidates=np.concatenate([e.candidates for e in examples]),
+        candidate_box=np.concatenate([e.candidate_box for e in examples]),
+        targets=np.array([[e.box_target, e.candidate_target] for e in examples], dtype=np.int64),
+        cost_to_go=np.array([e.cost_to_go for e in examples]),
+    )
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_examples(path: Path) -> list[Example]:
+    """Read examples written by :func:`save_examples`."""
+    with np.load(path) as d:
+        b_end = np.cumsum(d["box_counts"])
+        c_end = np.cumsum(d["cand_counts"])
+        out = []
+        for i, (targets, cost) in enumerate(zip(d["targets"], d["cost_to_go"], strict=True)):
+            b = slice(int(b_end[i] - d["box_counts"][i]), int(b_end[i]))
+            c = slice(int(c_end[i] - d["cand_counts"][i]), int(c_end[i]))
+            out.append(
+                Example(
+                    d["boxes"][b],
+                    d["choosable"][b],
+                    d["candidates"][c],
+                    d["candidate_box"][c],
+                    int(targets[0]),
+                    int(targets[1]),
+                    float(cost),
+                )
+            )
+        return out
 
 
 def read_traces(folder: str | Path) -> list[tuple[str, list[Example]]]:
@@ -442,6 +484,8 @@ def _train(
     buffer = io.BytesIO()
     torch.save(model.state_dict(), buffer)
     atomic_write_bytes(out / WEIGHTS, buffer.getvalue())
+    if valid:
+        save_examples(out / VALIDATION, valid)
     atomic_write_text(out / META, json.dumps(meta, indent=1) + "\n")
     epochs = [c[0] for c in curve]
     save_curves_picture(
@@ -479,6 +523,18 @@ class SavedModel:
     def metrics(self) -> Metrics:
         """The validation metrics recorded when the model was trained."""
         return Metrics(**self.meta["metrics"])
+
+    def evaluate_validation(self) -> Metrics:
+        """The metrics measured again on the validation nodes saved with the model (they must equal the record).
+
+        Raises:
+            RelopushError: The model was saved without validation nodes.
+        """
+        path = self.path / VALIDATION
+        if not path.is_file():
+            raise RelopushError(f"{self.path}: no {VALIDATION} (trained without a validation split)")
+        stats = self.meta["stats"]
+        return evaluate_model(self.model, load_examples(path), stats["cost_mean"], stats["cost_std"])
 
 
 def load_model(path: str | Path | None = None) -> SavedModel:

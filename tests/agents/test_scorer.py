@@ -13,7 +13,6 @@ from agents.scorer import (
     WEIGHTS,
     LearnedScorer,
     ScorerConfig,
-    evaluate_model,
     examples_of,
     load_model,
     read_traces,
@@ -80,14 +79,11 @@ def test_training_is_deterministic_for_a_seed(traces, model_dir, tmp_path):
     assert a.meta["metrics"] == b.meta["metrics"]
 
 
-def test_the_saved_model_reproduces_its_recorded_metrics(traces, model_dir):
+def test_the_saved_model_reproduces_its_recorded_metrics(model_dir):
     saved = load_model(model_dir)
-    stats = saved.meta["stats"]
-    names = set(saved.meta["data"]["instances"])
-    held = [e for name, ex in read_traces(traces) if name in names for e in ex]
-    assert held
-    every = evaluate_model(saved.model, held, stats["cost_mean"], stats["cost_std"])
-    assert every.nodes == len(held)
+    again = saved.evaluate_validation()
+    assert again.nodes == saved.meta["data"]["validation_nodes"] > 0
+    assert again == saved.metrics
 
 
 def test_a_learned_scorer_plans_valid_rearrangements(model_dir):
