@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from planner.motion.push_pose import SIDES, push_heading
 from planner.pushing import Push, PushBatch, PushChecker, make_pushes
 from planner.world import Problem, WorldState
+from relopush_env.config import check_fields
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import BoolArray, rect_corners, rects_overlap
 
@@ -38,14 +39,13 @@ class BlockerConfig:
     keep_out_clearance: float = 0.05
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.step <= self.max_distance:
-            raise ConfigError(f"blocker.step must be in (0, max_distance], got {self.step!r}")
-        if not 0.0 <= self.min_clear_distance <= self.max_distance:
-            raise ConfigError(
-                f"blocker.min_clear_distance must be in [0, max_distance], got {self.min_clear_distance!r}"
-            )
-        if self.keep_out_clearance < 0.0:
-            raise ConfigError(f"blocker.keep_out_clearance must be >= 0, got {self.keep_out_clearance!r}")
+        check_fields(self, "blocker", ("step", "max_distance"), 0.0, open_low=True)
+        check_fields(self, "blocker", ("min_clear_distance", "keep_out_clearance"), 0.0)
+        for key in ("step", "min_clear_distance"):
+            if getattr(self, key) > self.max_distance:
+                raise ConfigError(
+                    f"blocker: {key} must be <= max_distance ({self.max_distance:g}), got {getattr(self, key)!r}"
+                )
 
 
 def straight_pushes(problem: Problem, state: WorldState, box: int, distances: ArrayLike) -> PushBatch:

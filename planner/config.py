@@ -9,15 +9,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 from planner.blocking import BlockerConfig
 from planner.motion.collision import CollisionConfig
 from planner.motion.transit import TransitConfig
-from planner.prerelocation import PRERELOCATION_MODES, PrerelocationConfig, PrerelocationMode
+from planner.prerelocation import PrerelocationConfig
 from planner.pt_graph import GraphConfig
-from relopush_env.config import available_configs, load_config
-from relopush_env.errors import ConfigError
+from relopush_env.config import available_configs, check_choice, check_range, load_config
 
 SearchMode = Literal["dfs", "greedy"]
 MotionModel = Literal["pt_graph", "hybrid_astar"]
@@ -34,7 +33,6 @@ class PlannerConfig:
         name: Planner name written into plans and results.
         search: ``dfs`` (cost-ordered depth-first search with backtracking) or ``greedy`` (first feasible
             candidate at each depth, no backtracking).
-        prerelocation: Prerelocation mode: ``none``, ``straight``, ``optimized`` or ``seeded`` (DESIGN 5.5).
         motion: ``pt_graph`` (Dubins pushes over the PT-graph) or ``hybrid_astar`` (MP-only: every push planned
             by hybrid A* at ``r_push``, forward only, no graph).
         time_limit_s: Planning time budget, seconds (120 in the published experiments).
@@ -42,32 +40,29 @@ class PlannerConfig:
             unreachable promoted (doubled at every restart; 0: one plain DFS pass). See ``Search``.
         collision: Swept-check settings of pushes.
         graph: PT-graph settings.
-        prerelocations: Prerelocation search settings.
+        prerelocation: Prerelocation mode (``none``, ``straight``, ``optimized`` or ``seeded``, DESIGN 5.5) and
+            search settings.
         blockers: Blocking-box relocation settings.
         transit: Transit (robot without a box) planner settings.
     """
 
     name: str
     search: SearchMode = "dfs"
-    prerelocation: PrerelocationMode = "seeded"
     motion: MotionModel = "pt_graph"
     time_limit_s: float = 120.0
     restart_backtracks: int = 16
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
-    prerelocations: PrerelocationConfig = field(default_factory=PrerelocationConfig)
+    prerelocation: PrerelocationConfig = field(default_factory=PrerelocationConfig)
     blockers: BlockerConfig = field(default_factory=BlockerConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
 
     def __post_init__(self) -> None:
-        if not self.time_limit_s > 0.0:
-            raise ConfigError(f"planner {self.name!r}: time_limit_s must be > 0, got {self.time_limit_s!r}")
-        if self.restart_backtracks < 0:
-            raise ConfigError(
-                f"planner {self.name!r}: restart_backtracks must be >= 0, got {self.restart_backtracks!r}"
-            )
-        if self.prerelocation not in PRERELOCATION_MODES:
-            raise ConfigError(f"planner {self.name!r}: unknown prerelocation mode {self.prerelocation!r}")
+        owner = f"planner {self.name!r}"
+        check_choice(owner, "search", self.search, get_args(SearchMode))
+        check_choice(owner, "motion", self.motion, get_args(MotionModel))
+        check_range(owner, "time_limit_s", self.time_limit_s, 0.0, open_low=True)
+        check_range(owner, "restart_backtracks", self.restart_backtracks, 0, integer=True)
 
 
 def load_planner_config(name_or_path: str | Path, **overrides: object) -> PlannerConfig:

@@ -5,8 +5,8 @@ lower index), and the first box that can be pushed to its goal is. A push is pla
 hybrid A* with the robot and the box on its bumper as one footprint (the body extended to the box's far face), at
 the pushing radius ``r_push``, forward only (Dubins shots instead of Reeds-Shepp), from a contact pose of one of the
 box's sides to the contact pose at its goal with one of the arrival headings; the (side, arrival) pairs are tried in
-order of their obstacle-free Dubins length, at most ``mp_tries`` of them per box. The robot reaches each contact pose
-with an ordinary transit.
+order of their obstacle-free Dubins length, at most :data:`MP_TRIES` of them per box (a module constant, not a
+setting). The robot reaches each contact pose with an ordinary transit.
 """
 
 from __future__ import annotations

@@ -9,9 +9,10 @@ A :class:`Plan` is a sequence of steps executed in order from the scenario's rob
   ``[x, y, yaw]`` from first contact to the end of the push, and the box rides rigidly on the bumper from
   ``object_start`` to ``object_end``.
 
-Consecutive samples are at most 0.05 m apart. Paths are float64 arrays made read-only, so a plan can be shared
-without copies. Plans are checked against a scenario by :func:`planner.validate.validate_plan`; this module only
-checks their form (types, shapes, finite numbers), raising :class:`PlanError` naming the field.
+Consecutive samples are at most ``relopush_env.geometry.MAX_SAMPLE_SPACING`` (0.05 m) apart. Paths are float64
+arrays made read-only, so a plan can be shared without copies. Plans are checked against a scenario by
+:func:`planner.validate.validate_plan`; this module only checks their form (types, shapes, finite numbers), raising
+:class:`PlanError` naming the field.
 """
 
 from __future__ import annotations
@@ -36,9 +37,6 @@ if TYPE_CHECKING:
 PushRole = Literal["delivery", "prerelocation", "relocation"]
 #: The push roles of DESIGN section 3, in the order plans and pictures list them.
 PUSH_ROLES: tuple[PushRole, ...] = get_args(PushRole)
-
-#: Largest distance between consecutive samples of any path, metres (DESIGN section 3).
-MAX_SAMPLE_SPACING = 0.05
 
 
 class PlanError(RelopushError, ValueError):

@@ -32,12 +32,12 @@ import networkx as nx
 import numpy as np
 
 from planner.blocking import BlockerConfig, clear_estimate
-from planner.motion.push_pose import HALF_PI, arrival_headings
+from planner.motion.push_pose import arrival_headings
 from planner.prerelocation import Prerelocation, PrerelocationPlanner
 from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
 from planner.world import Problem, WorldState
-from relopush_env.errors import ConfigError
-from relopush_env.geometry import BoolArray, FloatArray
+from relopush_env.config import check_range
+from relopush_env.geometry import HALF_PI, BoolArray, FloatArray
 
 Vertex = tuple[str, int, int]
 CandidateKind = Literal["direct", "via", "prerelocation"]
@@ -66,10 +66,9 @@ class GraphConfig:
     approach_room: float = 0.4
 
     def __post_init__(self) -> None:
-        if self.max_blockers < 0:
-            raise ConfigError(f"graph.max_blockers must be >= 0, got {self.max_blockers!r}")
-        if self.candidates_per_box < 1:
-            raise ConfigError(f"graph.candidates_per_box must be >= 1, got {self.candidates_per_box!r}")
+        check_range("graph", "max_blockers", self.max_blockers, 0, integer=True)
+        check_range("graph", "candidates_per_box", self.candidates_per_box, 1, integer=True)
+        check_range("graph", "approach_room", self.approach_room, 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,15 +147,15 @@ class PTGraphBuilder:
         problem: Problem,
         checker: PushChecker,
         prerelocations: PrerelocationPlanner,
-        graph: GraphConfig,
-        blockers: BlockerConfig,
+        graph_config: GraphConfig,
+        blocker_config: BlockerConfig,
     ) -> None:
         """Bind the shared caches and settings."""
         self.problem = problem
         self.checker = checker
         self.prerelocations = prerelocations
-        self.graph = graph
-        self.blockers = blockers
+        self.graph_config = graph_config
+        self.blocker_config = blocker_config
         self._clear: dict[tuple[bytes, int], float] = {}
         self._approach: dict[tuple[bytes, int], BoolArray] = {}
         self._prereloc: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
@@ -197,7 +196,7 @@ class PTGraphBuilder:
         for i in und:
             for k in range(4):
                 add(i, k, i, state.poses[i], -1, p.goals[i])
-            if not self.graph.via_boxes:
+            if not self.graph_config.via_boxes:
                 continue
             for j in und:
                 if j == i or not np.allclose(p.sizes[i], p.sizes[j]):
@@ -215,7 +214,9 @@ class PTGraphBuilder:
         key = (state.poses.tobytes(), box)
         ok = self._approach.get(key)
         if ok is None:
-            ok = state.approachable(self.problem, box, self.graph.approach_room, self.checker.config.robot_clearance)
+            ok = state.approachable(
+                self.problem, box, self.graph_config.approach_room, self.checker.config.robot_clearance
+            )
             self._approach[key] = ok
         return ok
 
@@ -224,7 +225,7 @@ class PTGraphBuilder:
         key = (state.poses.tobytes(), box)
         c = self._clear.get(key)
         if c is None:
-            c = clear_estimate(self.problem, state, box, self.checker, self.blockers)
+            c = clear_estimate(self.problem, state, box, self.checker, self.blocker_config)
             self._clear[key] = c
         return c
 
@@ -279,7 +280,7 @@ class PTGraphBuilder:
         long = rows.pushes.long_path()
         delivered = np.array(state.delivered)
         n_hits = res.hits.sum(axis=1)
-        usable = ~res.wall & (n_hits <= self.graph.max_blockers) & ~(res.hits & delivered[None, :]).any(axis=1)
+        usable = ~res.wall & (n_hits <= self.graph_config.max_blockers) & ~(res.hits & delivered[None, :]).any(axis=1)
         # A box's own first push needs an approachable side; pushes continuing through another box's place do not.
         approach = {i: self.approachable(state, i) for i in und}
         own_start = np.array([u[1] == b for u, b in zip(rows.source, rows.pushes.box.tolist(), strict=True)])
@@ -312,12 +313,12 @@ class PTGraphBuilder:
             if deadline is not None:
                 deadline()
             direct = best_direct.get(i)
-            if direct is not None and (direct[1] or not self.graph.prerelocate_loops):
+            if direct is not None and (direct[1] or not self.graph_config.prerelocate_loops):
                 continue
             self._add_prerelocations(state, graphs[i], i, self.prerelocations_of(state, i))
 
         per_box = {i: self._candidates(graphs[i], i) for i in und}
-        if not any(per_box.values()) and self.prerelocations.mode != "none":
+        if not any(per_box.values()) and self.prerelocations.config.mode != "none":
             # A dead end sends the search back, which costs far more than a thorough look for prerelocations.
             for i in und:
                 if deadline is not None:
@@ -366,7 +367,7 @@ class PTGraphBuilder:
             cost = g.edges[u, z]["weight"] + g.edges[z, t]["weight"]
             out.append(self._chain(g, box, float(cost), [u, z, t]))
         out.sort(key=lambda c: c.cost)
-        return out[: self.graph.candidates_per_box]
+        return out[: self.graph_config.candidates_per_box]
 
     def _chain(self, g: nx.DiGraph, box: int, cost: float, path: list[Vertex]) -> Candidate:
         edges = [g.edges[u, v] for u, v in itertools.pairwise(path)]

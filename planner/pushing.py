@@ -32,7 +32,7 @@ from planner.motion.collision import (
 from planner.motion.dubins import IntArray, is_long_path, sample_path, shortest
 from planner.motion.push_pose import box_from_robot, contact_pose, robot_behind
 from planner.world import Problem
-from relopush_env.geometry import BoolArray, FloatArray
+from relopush_env.geometry import MAX_SAMPLE_SPACING, BoolArray, FloatArray
 
 #: Sample spacing of the coarse wall pre-check, metres.
 COARSE_STEP = 0.25
@@ -68,11 +68,11 @@ class Push:
     radius: float
     offset: float
 
-    def robot_path(self, step: float = 0.05) -> FloatArray:
+    def robot_path(self, step: float = MAX_SAMPLE_SPACING) -> FloatArray:
         """Rear-axle poses ``(M, 3)`` at spacing <= ``step`` metres, exactly from contact to the end pose."""
         return sample_path(self.robot_start, self.word, self.params, self.radius, step, goal=self.robot_end)
 
-    def box_path(self, step: float = 0.05) -> FloatArray:
+    def box_path(self, step: float = MAX_SAMPLE_SPACING) -> FloatArray:
         """Box poses ``(M, 3)`` along the push (rigid on the bumper)."""
         return box_from_robot(self.robot_path(step), self.side, self.offset)
 
@@ -235,7 +235,6 @@ class PushChecker:
         self.problem = problem
         self.config = config
         self._cache: dict[bytes, _Entry] = {}
-        self.n_swept = 0
 
     def _attachments(self, batch: PushBatch) -> tuple[Attached, Attached]:
         return push_attachments(self.problem.spec, self.problem.sizes[batch.box], batch.side, self.config)
@@ -256,7 +255,6 @@ class PushChecker:
             fine = sweep(poses, pid, len(sub), tuple(a.take(keep) for a in attached), obstacles, bounds, wall_clearance)
             wall[keep] = fine.wall
             hits[keep] = fine.hits
-        self.n_swept += len(keep)
         return SweepResult(wall, hits)
 
     def check(self, batch: PushBatch, poses: ArrayLike, ignore: ArrayLike) -> SweepResult:

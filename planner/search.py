@@ -24,14 +24,14 @@ import numpy as np
 
 from planner.blocking import find_relocations
 from planner.config import PlannerConfig
-from planner.motion.push_pose import HALF_PI, box_from_robot
+from planner.motion.push_pose import box_from_robot
 from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
 from planner.prerelocation import PrerelocationPlanner
 from planner.pt_graph import Candidate, PTGraphBuilder
 from planner.pushing import Push, PushChecker, batch_of
 from planner.transit_cache import Approach, TransitCache
 from planner.world import Problem, WorldState
-from relopush_env.geometry import FloatArray, Pose, rect_corners, wrap_angle
+from relopush_env.geometry import HALF_PI, FloatArray, Pose, rect_corners, wrap_angle
 from relopush_env.scenario import Scenario
 
 #: Reorders the candidates of a search node: ``ordering(state, candidates) -> candidates`` (same objects).
@@ -77,9 +77,7 @@ class Search:
         self.problem = Problem.from_scenario(scenario)
         self.checker = PushChecker(self.problem, config.collision)
         self.transits = TransitCache(self.problem, config.transit)
-        self.prerelocations = PrerelocationPlanner(
-            self.problem, self.checker, self.transits, config.prerelocation, config.prerelocations
-        )
+        self.prerelocations = PrerelocationPlanner(self.problem, self.checker, self.transits, config.prerelocation)
         self.builder = PTGraphBuilder(self.problem, self.checker, self.prerelocations, config.graph, config.blockers)
         self.n_expanded = 0
         self.n_backtracks = 0

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.motion.transit import MAX_SAMPLE_STEP, TransitConfig, TransitResult, TransitWorld, plan_transit
+from planner.motion.transit import TransitConfig, TransitResult, TransitWorld, plan_transit
 from planner.pushing import Push
 from planner.world import Problem, WorldState
-from relopush_env.geometry import FloatArray
+from relopush_env.geometry import MAX_SAMPLE_SPACING, FloatArray
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,7 +34,7 @@ class Approach:
     n_expanded: int
 
 
-def straight_run(start: FloatArray, contact: FloatArray, step: float = MAX_SAMPLE_STEP) -> FloatArray:
+def straight_run(start: FloatArray, contact: FloatArray, step: float = MAX_SAMPLE_SPACING) -> FloatArray:
     """The straight forward run from a pre-push pose into contact, rows ``[x, y, yaw, +1]`` after ``start``.
 
     Sampled at most ``step`` metres apart (the Plan contract): the pre-push gap is 1 cm for the MuSHR spec but

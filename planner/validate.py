@@ -28,17 +28,17 @@ Lengths are recomputed from the same quantities: the arc joining two samples has
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from planner.plans import MAX_SAMPLE_SPACING, Plan, PlanMetrics, PushStep
-from relopush_env.config import from_mapping, read_yaml_mapping
-from relopush_env.errors import ConfigError
+from planner.plans import Plan, PlanMetrics, PushStep
+from relopush_env.config import check_fields, check_range, from_mapping, read_yaml_mapping
 from relopush_env.geometry import (
+    HALF_PI,
+    MAX_SAMPLE_SPACING,
     BoolArray,
     FloatArray,
     angle_diff,
@@ -57,7 +57,7 @@ RULES: dict[str, str] = {
     "scenario-name": "the plan names this scenario",
     "reason": "a failed plan gives a reason; a successful plan gives none",
     "continuity": "each step starts where the previous ended (the first at the scenario's robot pose)",
-    "spacing": "consecutive samples at most 0.05 m apart",
+    "spacing": f"consecutive samples at most {MAX_SAMPLE_SPACING:g} m apart",
     "sideways": "no sideways motion: the chord between samples points along the heading",
     "radius": "turning radius at least r_free in transit and r_push while pushing",
     "direction": "transit motion agrees with the dir flag of the sample reached",
@@ -142,14 +142,10 @@ class ValidationTolerances:
     length_abs_m: float = 1e-9
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0.0:
-                raise ConfigError(f"validation tolerances: {name} must be a finite number >= 0, got {v!r}")
-        if not self.max_spacing_m > 0.0:
-            raise ConfigError(f"validation tolerances: max_spacing_m must be > 0, got {self.max_spacing_m!r}")
-        if not self.radius_rel < 1.0:
-            raise ConfigError(f"validation tolerances: radius_rel must be < 1, got {self.radius_rel!r}")
+        owner = "validation tolerances"
+        check_fields(self, owner, tuple(self.__dataclass_fields__), 0.0)
+        check_range(owner, "max_spacing_m", self.max_spacing_m, 0.0, open_low=True)
+        check_range(owner, "radius_rel", self.radius_rel, 0.0, 1.0, open_high=True)
 
 
 def load_tolerances(path: str | Path) -> ValidationTolerances:
@@ -405,7 +401,7 @@ class _Replay:
             )
 
         # Contact pose of side k: heading psi_k = theta + k pi/2, rear axle contact_offset(h_k) behind the centre.
-        psi = box[2] + 0.5 * math.pi * np.arange(4)
+        psi = box[2] + HALF_PI * np.arange(4)
         off = np.array([self.spec.contact_offset(0.5 * float(self.sizes[j][side % 2])) for side in range(4)])
         contact = np.stack([box[0] - off * np.cos(psi), box[1] - off * np.sin(psi), psi], axis=-1)
         err_xy = np.hypot(poses[0, 0] - contact[:, 0], poses[0, 1] - contact[:, 1])

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from planner.motion.collision import Obstacles, footprints_free
 from planner.motion.push_pose import robot_behind
-from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
+from relopush_env.geometry import HALF_PI, BoolArray, Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
 from relopush_env.scenario import Scenario, at_goal
 
@@ -148,7 +148,7 @@ class WorldState:
             clearance: Gap from the other boxes and the walls, metres.
         """
         sides = np.arange(4)
-        heading = self.poses[box, 2] + sides * 0.5 * np.pi
+        heading = self.poses[box, 2] + sides * HALF_PI
         offsets = problem.prepush_offset(np.full(4, box), sides)
         backs = np.linspace(0.0, room, 3) if room > 0.0 else np.zeros(1)
         poses = robot_behind(self.poses[box], heading[:, None], offsets[:, None] + backs[None, :])

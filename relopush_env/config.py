@@ -12,7 +12,7 @@ import dataclasses
 import math
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
@@ -88,6 +88,20 @@ def check_fields(
     for name in fields:
         check_range(owner, name, getattr(config, name), low, high, open_low=open_low, open_high=open_high,
                     integer=integer)  # fmt: skip
+
+
+def check_choice(owner: str, field: str, value: Any, choices: Sequence[object]) -> None:
+    """Check that one configuration value is one of a few choices, in the error format of :func:`check_range`.
+
+    For settings typed as a ``Literal``: the YAML loader checks those already, a dataclass built in Python does
+    not.
+
+    Raises:
+        ConfigError: ``"<owner>: <field> must be one of <choices>, got <value>"``, e.g. ``prerelocation: mode
+            must be one of none, straight, optimized, seeded, got 'sideways'``.
+    """
+    if isinstance(value, bool) or value not in tuple(choices):
+        raise ConfigError(f"{owner}: {field} must be one of {', '.join(str(c) for c in choices)}, got {value!r}")
 
 
 def config_dir(kind: str) -> Path:

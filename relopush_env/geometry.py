@@ -17,6 +17,11 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 TWO_PI = 2.0 * np.pi
+#: A quarter turn, radians: the step between the push headings of a box's four sides (DESIGN section 2).
+HALF_PI = 0.5 * np.pi
+#: Largest distance between consecutive samples of any plan path, metres: the Plan contract of DESIGN section 3,
+#: which every path sampler and the validator share.
+MAX_SAMPLE_SPACING = 0.05
 
 
 class Pose(NamedTuple):

@@ -1,4 +1,4 @@
-"""All drawing of the project: scenario pictures (matplotlib) for the command line and documentation.
+"""All drawing of the project: scenario and plan pictures, episode frames, curves and benchmark charts.
 
 The only module that draws (style guide): other modules hand it data. Matplotlib runs on the Agg backend, so
 no display is needed.

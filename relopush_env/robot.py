@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from relopush_env.config import load_config
+from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import FloatArray, Rect, wrap_angle
+from relopush_env.geometry import HALF_PI, FloatArray, Rect, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -54,20 +54,18 @@ class RobotSpec:
     speed_reverse: float = 0.30
 
     def __post_init__(self) -> None:
-        positive = ("wheelbase", "width", "rear_overhang", "front_overhang", "nominal_box_half",
-                    "speed_push", "speed_forward", "speed_reverse")  # fmt: skip
-        for key in positive:
-            value = getattr(self, key)
-            if not value > 0.0:
-                raise ConfigError(f"robot {self.name!r}: {key} must be > 0, got {value!r}")
-        for key in ("steer_limit_free", "steer_limit_push"):
-            value = getattr(self, key)
-            if not 0.0 < value < math.pi / 2:
-                raise ConfigError(f"robot {self.name!r}: {key} must be in (0, pi/2) rad, got {value!r}")
+        owner = f"robot {self.name!r}"
+        check_fields(self, owner, ("wheelbase", "width", "rear_overhang", "front_overhang", "nominal_box_half",
+                                   "speed_push", "speed_forward", "speed_reverse"), 0.0, open_low=True)  # fmt: skip
+        # Steering limits in radians, below a quarter turn (the turning radius L / tan(delta) stays positive).
+        check_fields(self, owner, ("steer_limit_free", "steer_limit_push"), 0.0, HALF_PI, open_low=True,
+                     open_high=True)  # fmt: skip
+        check_range(owner, "prepush_distance", self.prepush_distance, 0.0)
         if self.prepush_distance < self.front_overhang + self.nominal_box_half:
             raise ConfigError(
-                f"robot {self.name!r}: prepush_distance {self.prepush_distance!r} is inside the box: it must be"
-                f" >= front_overhang + nominal_box_half = {self.front_overhang + self.nominal_box_half:.4f}"
+                f"{owner}: prepush_distance must be >= front_overhang + nominal_box_half ="
+                f" {self.front_overhang + self.nominal_box_half:.4f} (else the pre-push pose is inside the box),"
+                f" got {self.prepush_distance!r}"
             )
 
     @property

@@ -25,15 +25,17 @@ from dataclasses import dataclass, field, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 import yaml
 from numpy.typing import ArrayLike
 
+from relopush_env.config import check_choice, check_fields, check_range
 from relopush_env.errors import ConfigError, ScenarioError
 from relopush_env.files import atomic_write_text
 from relopush_env.geometry import (
+    HALF_PI,
     BoolArray,
     Bounds,
     FloatArray,
@@ -192,7 +194,7 @@ class Box:
     @property
     def symmetry(self) -> float:
         """Rotation that maps the box onto itself: pi/2 for a square, pi for a rectangle, radians."""
-        return 0.5 * math.pi if self.is_square else math.pi
+        return HALF_PI if self.is_square else math.pi
 
     def half_extent(self, side: int) -> float:
         """Half extent of the box along the push direction of ``side`` (0..3), metres."""
@@ -201,7 +203,7 @@ class Box:
     def push_heading(self, side: int, theta: float | None = None) -> float:
         """Push direction of ``side`` for the box at heading ``theta`` (default: its pose), radians."""
         th = self.pose.yaw if theta is None else theta
-        return float(wrap_angle(th + side * 0.5 * math.pi))
+        return float(wrap_angle(th + side * HALF_PI))
 
     def corners(self, pose: ArrayLike | None = None) -> FloatArray:
         """Corners ``(..., 4, 2)`` of the box at ``pose`` (default: its own pose)."""
@@ -440,7 +442,7 @@ class Scenario:
 def at_goal(
     poses: ArrayLike,
     goal_poses: ArrayLike,
-    symmetry: ArrayLike = 0.5 * math.pi,
+    symmetry: ArrayLike = HALF_PI,
     tol_xy: float = GOAL_TOL_XY,
     tol_yaw: float = GOAL_TOL_YAW,
 ) -> BoolArray:
@@ -803,15 +805,11 @@ class GeneratorConfig:
     max_attempts: int = 2000
 
     def __post_init__(self) -> None:
-        if self.n_boxes < 1:
-            raise ConfigError(f"generator: n_boxes must be >= 1, got {self.n_boxes!r}")
-        for key in ("clearance", "wall_margin", "wall_band", "robot_clearance"):
-            if getattr(self, key) < 0.0:
-                raise ConfigError(f"generator: {key} must be >= 0, got {getattr(self, key)!r}")
-        if min(self.box_size) <= 0.0:
-            raise ConfigError(f"generator: box_size must be > 0, got {list(self.box_size)}")
-        if self.max_attempts < 1:
-            raise ConfigError(f"generator: max_attempts must be >= 1, got {self.max_attempts!r}")
+        check_fields(self, "generator", ("n_boxes", "max_attempts"), 1, integer=True)
+        check_fields(self, "generator", ("clearance", "wall_margin", "wall_band", "robot_clearance"), 0.0)
+        for i, size in enumerate(self.box_size):
+            check_range("generator", f"box_size[{i}]", size, 0.0, open_low=True)
+        check_choice("generator", "goals", self.goals, get_args(GoalPlacement))
         Workspace(*self.workspace)
 
 

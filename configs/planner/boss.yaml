@@ -1,8 +1,8 @@
 # ReloPush-BOSS (RA-L 2026), our default planner (DESIGN 5.8): cost-ordered DFS with backtracking, prerelocations
 # found by optimisation seeded from Dubins path classification (goal-line seeds and a coarse (x, y, phi) grid),
-# plus the cheapest straight slide of each box (prerelocations.straight_candidates: 1), which ReloPush would take.
+# plus the cheapest straight slide of each box (prerelocation.straight_candidates: 1), which ReloPush would take.
 name: boss
 search: dfs
-prerelocation: seeded
+prerelocation: {mode: seeded}
 motion: pt_graph
 time_limit_s: 120.0

@@ -2,6 +2,6 @@
 # prerelocation.
 name: mp-only
 search: greedy
-prerelocation: none
+prerelocation: {mode: none}
 motion: hybrid_astar
 time_limit_s: 120.0

@@ -1,6 +1,6 @@
 # Ablation ReloPush-B: ReloPush with depth-first search and backtracking.
 name: relopush-b
 search: dfs
-prerelocation: straight
+prerelocation: {mode: straight}
 motion: pt_graph
 time_limit_s: 120.0

@@ -22,8 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.motion.dubins import IntArray, poses_at
-from relopush_env.errors import ConfigError
-from relopush_env.geometry import BoolArray, Bounds, FloatArray, Rect, overlap_depth, rect_corners
+from relopush_env.config import check_fields, check_range
+from relopush_env.geometry import MAX_SAMPLE_SPACING, BoolArray, Bounds, FloatArray, Rect, overlap_depth, rect_corners
 from relopush_env.robot import RobotSpec
 
 #: Penetration below this depth (metres) is rounding, not contact (touching faces are allowed).
@@ -49,13 +49,9 @@ class CollisionConfig:
     chunk: int = 512
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.sample_step <= 0.05:
-            raise ConfigError(f"collision.sample_step must be in (0, 0.05] m, got {self.sample_step!r}")
-        for key in ("box_clearance", "robot_clearance", "wall_clearance"):
-            if getattr(self, key) < 0.0:
-                raise ConfigError(f"collision.{key} must be >= 0 m, got {getattr(self, key)!r}")
-        if self.chunk < 1:
-            raise ConfigError(f"collision.chunk must be >= 1, got {self.chunk!r}")
+        check_range("collision", "sample_step", self.sample_step, 0.0, MAX_SAMPLE_SPACING, open_low=True)
+        check_fields(self, "collision", ("box_clearance", "robot_clearance", "wall_clearance"), 0.0)
+        check_range("collision", "chunk", self.chunk, 1, integer=True)
 
 
 @dataclass(frozen=True, eq=False)

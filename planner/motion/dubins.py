@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from relopush_env.geometry import BoolArray, FloatArray, Pose, wrap_angle
+from relopush_env.geometry import HALF_PI, MAX_SAMPLE_SPACING, BoolArray, FloatArray, Pose, wrap_angle
 
 IntArray = NDArray[np.int64]
 
@@ -44,7 +44,6 @@ SEGMENT_TURNS: NDArray[np.float64] = np.array(
 )
 
 _TWO_PI = 2.0 * math.pi
-_HALF_PI = 0.5 * math.pi
 #: Arcs within this many radians of a full turn are no turn: rounding of ``theta - alpha``, amplified by the square
 #: root where turning circles touch (straight of length ~sqrt(eps)), must not add a loop (OMPL uses 1e-7 too).
 _ARC_SNAP = 1e-7
@@ -458,7 +457,7 @@ def is_long_path(q0: ArrayLike, q1: ArrayLike, radius: float) -> BoolArray:
 
 def _quadrant(angle: FloatArray) -> IntArray:
     """Quadrant 1..4 of angles in [0, 2 pi]: [0, pi/2], (pi/2, pi], (pi, 3 pi/2], (3 pi/2, 2 pi]."""
-    return np.clip(np.ceil(angle / _HALF_PI), 1, 4).astype(np.int64)
+    return np.clip(np.ceil(angle / HALF_PI), 1, 4).astype(np.int64)
 
 
 def _table_words(f: _NormalForm, w: _Words) -> tuple[IntArray, IntArray]:
@@ -715,7 +714,7 @@ class DubinsPath:
         e = poses_at(np.asarray(self.start, dtype=float), self.word, np.asarray(self.params), self.radius, float(s))
         return Pose(float(e[0]), float(e[1]), float(e[2]))
 
-    def sample(self, step: float = 0.05) -> FloatArray:
+    def sample(self, step: float = MAX_SAMPLE_SPACING) -> FloatArray:
         """Poses ``(M, 3)`` at spacing at most ``step`` metres, first the start, last the end (or the goal)."""
         return sample_path(self.start, self.word, self.params, self.radius, step, self.goal)
 

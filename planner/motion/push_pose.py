@@ -15,9 +15,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from relopush_env.geometry import FloatArray, wrap_angle
+from relopush_env.geometry import HALF_PI, FloatArray, wrap_angle
 
-HALF_PI = 0.5 * math.pi
 #: Pushing sides of a box.
 SIDES = (0, 1, 2, 3)
 

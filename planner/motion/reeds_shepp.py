@@ -28,14 +28,13 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from relopush_env.geometry import BoolArray, FloatArray, wrap_angle
+from relopush_env.geometry import HALF_PI, MAX_SAMPLE_SPACING, BoolArray, FloatArray, wrap_angle
 
 IntArray = NDArray[np.int64]
 
 SegmentKind = Literal["L", "S", "R"]
 _KIND: dict[str, SegmentKind] = {"L": "L", "S": "S", "R": "R"}
 
-_HALF_PI = 0.5 * math.pi
 #: Tolerance (normalised units) of the sign conditions of the formulas: a segment of -1e-10 counts as zero.
 _ZERO = 1e-10
 #: Largest distance (metres plus radians) between where a path's segments end and its goal.
@@ -91,7 +90,7 @@ class ReedsSheppPath:
         dirs = [s.direction for s in self.segments]
         return sum(1 for a, b in itertools.pairwise(dirs) if a != b)
 
-    def sample(self, step: float = 0.05) -> FloatArray:
+    def sample(self, step: float = MAX_SAMPLE_SPACING) -> FloatArray:
         """Poses along the path at most ``step`` apart (arc length), with a direction flag.
 
         Args:
@@ -248,28 +247,28 @@ def _formulas(xs: FloatArray, ys: FloatArray, ps: FloatArray) -> list[tuple[list
     ok = (rho >= 0.0) & (rho <= 1.0)
     if ok.any():
         u = -np.arccos(np.clip(rho, 0.0, 1.0))
-        ok &= u >= -_HALF_PI
+        ok &= u >= -HALF_PI
         t, v = _tau_omega(u, u, x4b, y4b, p4)
         out.append(([t, u, u, v], ok & (t >= -_ZERO) & (v >= -_ZERO), t - 2.0 * u + v))
     else:
         out.append(_invalid(ok, 4))
 
-    quarter = np.full_like(ps, -_HALF_PI)
+    quarter = np.full_like(ps, -HALF_PI)
 
     # 8.9 L+R-S-L-
     ok = ra >= 2.0
     r = np.sqrt(np.maximum(ra * ra - 4.0, 0.0))
     u = 2.0 - r
     t = _wrap(ta + np.arctan2(r, -2.0))
-    v = _wrap(ps - _HALF_PI - t)
-    out.append(([t, quarter, u, v], ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t + _HALF_PI - u - v))
+    v = _wrap(ps - HALF_PI - t)
+    out.append(([t, quarter, u, v], ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t + HALF_PI - u - v))
 
     # 8.10 L+R-S-R-: polar coordinates of (-yb, xb), i.e. the b offset turned by +pi/2.
     ok = rb >= 2.0
-    t = _wrap(tb + _HALF_PI)
+    t = _wrap(tb + HALF_PI)
     u = 2.0 - rb
-    v = _wrap(t + _HALF_PI - ps)
-    out.append(([t, quarter, u, v], ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t + _HALF_PI - u - v))
+    v = _wrap(t + HALF_PI - ps)
+    out.append(([t, quarter, u, v], ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t + HALF_PI - u - v))
 
     # 8.11 L+R-S-L-R+
     u = 4.0 - np.sqrt(np.maximum(rb24 - 4.0, 0.0))

@@ -23,11 +23,20 @@ import numpy as np
 
 from planner.motion.collision import Obstacles, footprints_free
 from planner.motion.reeds_shepp import reeds_shepp_batch, sample_batch
+from relopush_env.config import check_fields, check_range
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import BoolArray, Bounds, FloatArray, Rect, compose, overlap_depth
+from relopush_env.geometry import (
+    HALF_PI,
+    MAX_SAMPLE_SPACING,
+    BoolArray,
+    Bounds,
+    FloatArray,
+    Rect,
+    compose,
+    overlap_depth,
+)
 from relopush_env.robot import RobotSpec
 
-HALF_PI = 0.5 * math.pi
 #: Sample spacing of the library's first, cheap collision pass, metres.
 COARSE_STEP = 0.05
 #: A query checks every this many samples of all manoeuvres first, then the survivors in full.
@@ -62,15 +71,14 @@ class RegraspConfig:
     sample_step: float = 0.02
 
     def __post_init__(self) -> None:
-        if not self.radii or min(self.radii) <= 0.0:
-            raise ConfigError(f"regrasp.radii must be positive distances, got {list(self.radii)}")
-        for key in ("bearings", "headings", "n_shortest"):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"regrasp.{key} must be >= 1, got {getattr(self, key)!r}")
-        if self.n_compact < 0 or self.clearance < 0.0 or self.contact_zone < 0.0:
-            raise ConfigError("regrasp: n_compact, clearance and contact_zone must be >= 0")
-        if not 0.0 < self.sample_step <= 0.05:
-            raise ConfigError(f"regrasp.sample_step must be in (0, 0.05] m, got {self.sample_step!r}")
+        if not self.radii:
+            raise ConfigError("regrasp: radii must be a non-empty list of distances, got []")
+        for i, radius in enumerate(self.radii):
+            check_range("regrasp", f"radii[{i}]", radius, 0.0, open_low=True)
+        check_fields(self, "regrasp", ("bearings", "headings", "n_shortest"), 1, integer=True)
+        check_range("regrasp", "n_compact", self.n_compact, 0, integer=True)
+        check_fields(self, "regrasp", ("clearance", "contact_zone"), 0.0)
+        check_range("regrasp", "sample_step", self.sample_step, 0.0, MAX_SAMPLE_SPACING, open_low=True)
 
 
 @dataclass(frozen=True, eq=False)

@@ -48,12 +48,10 @@ from planner.motion.dubins import poses_at
 from planner.motion.dubins import shortest as dubins_shortest
 from planner.motion.dubins import shortest_length as dubins_length
 from planner.motion.reeds_shepp import IntArray, ReedsSheppBatch, reeds_shepp_batch, reeds_shepp_lengths, sample_batch
+from relopush_env.config import check_fields, check_range
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import BoolArray, Bounds, FloatArray, wrap_angle
+from relopush_env.geometry import MAX_SAMPLE_SPACING, BoolArray, Bounds, FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
-
-#: Largest spacing of path samples allowed by the Plan contract (DESIGN section 3), metres.
-MAX_SAMPLE_STEP = 0.05
 
 
 @dataclass(frozen=True)
@@ -129,52 +127,35 @@ class TransitConfig:
     reverse: bool = True
 
     def __post_init__(self) -> None:
-        positive = ("resolution", "primitive_length", "sample_step", "time_limit_s", "cspace_resolution",
-                    "heuristic_resolution", "waypoint_spacing", "waypoint_radius")  # fmt: skip
-        for key in positive:
-            value = getattr(self, key)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
-                raise ConfigError(f"transit config: {key} must be a finite number > 0, got {value!r}")
-        nonneg = ("short_primitive_length", "switch_penalty", "analytic_near", "clearance", "contact_zone",
-                  "penetration_tol")  # fmt: skip
-        for key in nonneg:
-            value = getattr(self, key)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
-                raise ConfigError(f"transit config: {key} must be a finite number >= 0, got {value!r}")
-        for key in ("reverse_penalty", "heuristic_weight"):
-            value = getattr(self, key)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 1.0):
-                raise ConfigError(f"transit config: {key} must be a finite number >= 1, got {value!r}")
-        if not isinstance(self.reverse, bool):
-            raise ConfigError(f"transit config: reverse must be true or false, got {self.reverse!r}")
-        if not isinstance(self.waypoint_shots, bool):
-            raise ConfigError(f"transit config: waypoint_shots must be true or false, got {self.waypoint_shots!r}")
-        for key in ("heading_bins", "analytic_period", "max_expansions", "cspace_heading_bins", "waypoint_headings",
-                    "waypoint_checks"):  # fmt: skip
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"transit config: {key} must be an integer >= 1, got {value!r}")
-        if not isinstance(self.approach_turns, bool):
-            raise ConfigError(f"transit config: approach_turns must be true or false, got {self.approach_turns!r}")
-        if isinstance(self.steering_samples, bool) or not isinstance(self.steering_samples, int):
-            raise ConfigError(f"transit config: steering_samples must be an integer, got {self.steering_samples!r}")
-        if self.steering_samples < 1 or self.steering_samples % 2 == 0:
-            raise ConfigError(f"transit config: steering_samples must be odd and >= 1, got {self.steering_samples}")
-        if self.sample_step > MAX_SAMPLE_STEP:
-            raise ConfigError(f"transit config: sample_step must be <= {MAX_SAMPLE_STEP} m, got {self.sample_step!r}")
+        owner = "transit"
+        check_fields(self, owner, ("resolution", "primitive_length", "time_limit_s", "cspace_resolution",
+                                   "heuristic_resolution", "waypoint_spacing", "waypoint_radius"), 0.0,
+                     open_low=True)  # fmt: skip
+        check_range(owner, "sample_step", self.sample_step, 0.0, MAX_SAMPLE_SPACING, open_low=True)
+        check_fields(self, owner, ("short_primitive_length", "switch_penalty", "analytic_near", "clearance",
+                                   "contact_zone", "penetration_tol"), 0.0)  # fmt: skip
+        check_fields(self, owner, ("reverse_penalty", "heuristic_weight"), 1.0)
+        check_fields(self, owner, ("heading_bins", "analytic_period", "max_expansions", "cspace_heading_bins",
+                                   "waypoint_headings", "waypoint_checks", "steering_samples"), 1,
+                     integer=True)  # fmt: skip
+        for key in ("reverse", "waypoint_shots", "approach_turns"):
+            if not isinstance(getattr(self, key), bool):
+                raise ConfigError(f"{owner}: {key} must be true or false, got {getattr(self, key)!r}")
+        if self.steering_samples % 2 == 0:
+            raise ConfigError(f"{owner}: steering_samples must be odd, got {self.steering_samples!r}")
         if self.primitive_length <= math.sqrt(2.0) * self.resolution:
             raise ConfigError(
-                f"transit config: primitive_length ({self.primitive_length!r} m) must exceed the cell diagonal "
-                f"sqrt(2) * resolution = {math.sqrt(2.0) * self.resolution:.4f} m"
+                f"{owner}: primitive_length must exceed the cell diagonal sqrt(2) * resolution ="
+                f" {math.sqrt(2.0) * self.resolution:.4f} m, got {self.primitive_length!r}"
             )
         if self.short_primitive_length >= self.primitive_length:
             raise ConfigError(
-                f"transit config: short_primitive_length ({self.short_primitive_length!r} m) must be shorter than "
-                f"primitive_length ({self.primitive_length!r} m), or 0"
+                f"{owner}: short_primitive_length must be 0 or shorter than primitive_length"
+                f" ({self.primitive_length!r} m), got {self.short_primitive_length!r}"
             )
         lengths = tuple(self.approach_lengths)
-        if any(not (isinstance(a, int | float) and math.isfinite(a) and a > 0.0) for a in lengths):
-            raise ConfigError(f"transit config: approach_lengths must be finite numbers > 0, got {lengths!r}")
+        for i, a in enumerate(lengths):
+            check_range(owner, f"approach_lengths[{i}]", a, 0.0, open_low=True)
         object.__setattr__(self, "approach_lengths", tuple(float(a) for a in lengths))
 
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from planner.motion.push_pose import robot_behind
 from planner.motion.transit import TransitConfig, TransitWorld, plan_transit
-from relopush_env.geometry import rect_corners
+from relopush_env.geometry import HALF_PI, rect_corners
 from relopush_env.scenario import load_scenarios
 from scripts.benchmarks.tables import machine_line
 
@@ -126,14 +126,14 @@ def bench_transit(
             if delivered >= 0:
                 side = int(rng.integers(4))
                 offset = spec.contact_offset(0.5 * sizes[delivered, side % 2])
-                start = robot_behind(goals[delivered], goals[delivered, 2] + side * 0.5 * np.pi, offset)
+                start = robot_behind(goals[delivered], goals[delivered, 2] + side * HALF_PI, offset)
             else:
                 start = np.asarray(sc.robot.pose, dtype=float)
             others = [j for j in range(n) if j != delivered]
             j = others[int(rng.integers(len(others)))]
             side_j = int(rng.integers(4))
             offset_j = spec.prepush_offset(0.5 * sizes[j, side_j % 2])
-            goal = robot_behind(starts[j], starts[j, 2] + side_j * 0.5 * np.pi, offset_j)
+            goal = robot_behind(starts[j], starts[j, 2] + side_j * HALF_PI, offset_j)
             world = worlds.get(delivered)
             if world is None:
                 poses = starts.copy()

@@ -7,7 +7,7 @@ from helpers import data_scenario
 from planner.motion.collision import CollisionConfig, Obstacles, push_attachments, sample_flat, sweep
 from planner.motion.dubins import is_long_path, shortest
 from planner.motion.transit import TransitConfig
-from planner.prerelocation import PrerelocationConfig, PrerelocationPlanner, _Objective
+from planner.prerelocation import PrerelocationConfig, PrerelocationPlanner
 from planner.pushing import PushChecker, batch_of
 from planner.transit_cache import TransitCache
 from planner.world import Problem
@@ -19,7 +19,7 @@ def _planner(scenario, mode, **cfg):
     problem = Problem.from_scenario(scenario)
     checker = PushChecker(problem, CollisionConfig())
     transits = TransitCache(problem, TransitConfig())
-    return problem, PrerelocationPlanner(problem, checker, transits, mode, PrerelocationConfig(**cfg))
+    return problem, PrerelocationPlanner(problem, checker, transits, PrerelocationConfig(mode=mode, **cfg))
 
 
 def _independent_free(problem, state, pushes, box):
@@ -90,12 +90,12 @@ def test_objective_equals_leg_lengths_on_valid_grid_points():
     sc = data_scenario("straight_push")
     problem, planner = _planner(sc, "seeded")
     state = problem.initial_state()
-    opts = planner._seeded_options(state, 0)
+    opts = planner.options.seeded(state, 0)
     assert len(opts.z) > 100
     exact = 0
     for i in range(0, len(opts.z), len(opts.z) // 100):
         k, m, q = (int(v) for v in (opts.k[i], opts.m[i], opts.q[i]))
-        value = _Objective.build(planner, state, 0, k, m, q)(opts.z[i])
+        value = planner.refiner.objective(state, 0, k, m, q)(opts.z[i])
         # Penalties only add; with nothing to overlap, only the circle cover near the walls can add.
         assert value >= opts.cost[i] - 1e-9
         exact += abs(value - opts.cost[i]) < 1e-9
@@ -110,7 +110,7 @@ def test_long_path_leg_test_is_stricter():
         for push in (pre.first, pre.final):
             assert bool(is_long_path(push.robot_start, push.robot_end, problem.spec.r_push))
     _, loose = _planner(sc, "seeded")
-    assert len(loose._seeded_options(state, 0).z) >= len(strict._seeded_options(state, 0).z)
+    assert len(loose.options.seeded(state, 0)) >= len(strict.options.seeded(state, 0))
 
 
 def test_mode_none_finds_nothing_and_bad_config_is_named():

@@ -5,10 +5,10 @@ import pytest
 
 from planner.motion.collision import CollisionConfig
 from planner.motion.dubins import shortest_length
-from planner.motion.push_pose import HALF_PI, arrival_headings, contact_pose
+from planner.motion.push_pose import arrival_headings, contact_pose
 from planner.pushing import PushChecker, batch_of, make_pushes
 from planner.world import Problem
-from relopush_env.geometry import angle_diff, angle_diff_mod, compose, relative
+from relopush_env.geometry import HALF_PI, angle_diff, angle_diff_mod, compose, relative
 from relopush_env.scenario import load_scenario
 
 

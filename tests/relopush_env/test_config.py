@@ -112,6 +112,16 @@ def test_check_range_names_field_value_and_range(kwargs, value, message):
         check_range("c", "f", value, **kwargs)
 
 
+def test_check_choice_names_field_choices_and_value():
+    from relopush_env.config import check_choice
+
+    check_choice("c", "f", "b", ("a", "b"))
+    with pytest.raises(ConfigError, match=r"^c: f must be one of a, b, got 'x'$"):
+        check_choice("c", "f", "x", ("a", "b"))
+    with pytest.raises(ConfigError, match=r"^c: f must be one of 0, 1, got True$"):
+        check_choice("c", "f", True, (0, 1))
+
+
 def test_check_range_accepts_the_bounds_it_includes():
     from relopush_env.config import check_range
 

@@ -30,11 +30,15 @@ def test_icra_spec_values():
 def test_spec_rejects_bad_values():
     base = load_robot_spec("mushr")
     kwargs = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    with pytest.raises(ConfigError, match="wheelbase"):
+    with pytest.raises(ConfigError, match=r"^robot 'mushr': wheelbase must be a number > 0, got 0\.0$"):
         RobotSpec(**{**kwargs, "wheelbase": 0.0})
-    with pytest.raises(ConfigError, match="steer_limit_push"):
+    with pytest.raises(
+        ConfigError, match=r"^robot 'mushr': steer_limit_push must be a number in \(0, 1.5708\), got 2.0"
+    ):
         RobotSpec(**{**kwargs, "steer_limit_push": 2.0})
-    with pytest.raises(ConfigError, match="prepush_distance"):
+    with pytest.raises(ConfigError, match=r"^robot 'mushr': speed_reverse must be a number > 0, got nan"):
+        RobotSpec(**{**kwargs, "speed_reverse": float("nan")})
+    with pytest.raises(ConfigError, match=r"^robot 'mushr': prepush_distance must be >= front_overhang \+ nominal_box"):
         RobotSpec(**{**kwargs, "prepush_distance": 0.3})
 
 

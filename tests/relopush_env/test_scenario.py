@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from relopush_env.errors import ScenarioError
+from relopush_env.errors import ConfigError, ScenarioError
 from relopush_env.geometry import rects_overlap
 from relopush_env.scenario import (
     BOSS_WORKSPACE,
@@ -235,3 +235,20 @@ def test_generator_fixed_robot_pose():
     cfg = GeneratorConfig(n_boxes=3, robot_pose=(0.5, 0.4, 0.0))
     sc = generate_scenario(np.random.default_rng(1), cfg)
     assert sc.robot.pose == (0.5, 0.4, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"n_boxes": 0}, "generator: n_boxes must be an integer >= 1, got 0"),
+        ({"n_boxes": 2.0}, "generator: n_boxes must be an integer >= 1, got 2.0"),
+        ({"clearance": -0.1}, "generator: clearance must be a number >= 0, got -0.1"),
+        ({"box_size": (0.15, 0.0)}, "generator: box_size[1] must be a number > 0, got 0.0"),
+        ({"goals": "corners"}, "generator: goals must be one of walls, inside, mixed, got 'corners'"),
+        ({"max_attempts": 0}, "generator: max_attempts must be an integer >= 1, got 0"),
+    ],
+)
+def test_generator_config_names_field_range_and_value(kwargs, message):
+    with pytest.raises(ConfigError) as info:
+        GeneratorConfig(**kwargs)
+    assert str(info.value) == message
