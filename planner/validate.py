@@ -63,6 +63,7 @@ RULES: dict[str, str] = {
     "direction": "transit motion agrees with the dir flag of the sample reached",
     "push-reverse": "forward only while pushing",
     "push-object": "the pushed object exists",
+    "push-degenerate": "a push moves: at least two samples and a length above still_m",
     "push-start": "object_start is the object's current pose",
     "push-contact": "the first push pose is a contact pose of the object at its current pose",
     "push-rigid": "object_end is the pose the box rides to rigidly on the bumper",
@@ -112,7 +113,7 @@ class ValidationTolerances:
         sideways_m: Sideways displacement allowed beyond the kinematic bound (module docstring), metres per pair.
         radius_rel: Relative shortfall of the implied turning radius allowed below ``r`` (1e-3: 0.1%).
         still_m: Motion along the heading below this counts as standing still (no direction), metres; also the
-            in-place turn allowed, as ``still_m / r`` radians.
+            in-place turn allowed, as ``still_m / r`` radians, and the length a push step must exceed.
         contact_m: Position error allowed between the first push pose and the contact pose, metres.
         contact_rad: Heading error allowed there, radians.
         pose_m: Position error allowed in ``object_start`` and ``object_end``, metres.
@@ -586,6 +587,17 @@ def validate_plan(scenario: Scenario, plan: Plan, tolerances: ValidationToleranc
         previous = poses[-1]
         if isinstance(step, PushStep):
             out += _kinematic_violations(i, poses, mv, spec.r_push, "r_push", tol)
+            length = float(mv.length.sum())
+            if len(poses) < 2 or length <= tol.still_m:
+                out.append(
+                    Violation(
+                        i,
+                        None,
+                        "push-degenerate",
+                        f"push of {step.object!r} ({step.role}) has {len(poses)} sample(s) and length {length:.6g} m:"
+                        f" a push has at least two samples and moves more than {tol.still_m:g} m",
+                    )
+                )
             if step.object not in world.index:
                 out.append(
                     Violation(i, None, "push-object", f"no object {step.object!r} (objects: {', '.join(world.ids)})")

@@ -38,7 +38,7 @@ from relopush_env.geometry import (
 from relopush_env.robot import RobotSpec
 
 #: Sample spacing of the library's first, cheap collision pass, metres.
-COARSE_STEP = 0.05
+COARSE_STEP = MAX_SAMPLE_SPACING
 #: A query checks every this many samples of all manoeuvres first, then the survivors in full.
 QUERY_STRIDE = 4
 #: Survivors checked in full per batch (the first free one ends the query).
@@ -226,10 +226,13 @@ def find_regrasp(
         clearance: Gap from the other boxes and the walls, metres.
 
     Returns:
-        World rows ``(M, 4)`` ``[x, y, yaw, dir]`` from the contact pose to the pre-push pose, or ``None``.
+        World rows ``(M, 4)`` ``[x, y, yaw, dir]`` from the contact pose to the pre-push pose, or ``None`` (none
+        is free here, or the library has none to that face: around a long thin box every candidate may hit it).
     """
     paths = library.paths[m % 4]
     K, M = paths.shape[:2]
+    if K == 0:
+        return None
     # Every QUERY_STRIDE-th row first (a subset of the samples: a hit there is a hit of the path), then every
     # row of the survivors in order, a few at a time: the answer is the first wholly free manoeuvre either way.
     coarse = paths[:, ::QUERY_STRIDE, :3]

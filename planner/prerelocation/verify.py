@@ -4,6 +4,13 @@ The cost ranking of :mod:`.options` only looks at footprints at the intermediate
 pushes (:func:`planner.pushing.make_pushes`) and pass the exact swept checks of the shared
 :class:`~planner.pushing.PushChecker`: the first leg must be free; the final leg may hit up to ``max_blockers``
 undelivered boxes (typically one standing on the goal), which the search then clears first (DESIGN 5.6).
+
+Both legs must also move the box (:data:`MIN_PUSH_LENGTH`). An intermediate pose on the goal (a grid point can
+be one) makes the final push empty: the first push alone is then the delivery, the direct push the PT-graph
+holds already (DESIGN 5.4, the same Dubins path under the same checks), so the option is no prerelocation; the
+same holds for an intermediate pose where the box stands (an empty first push, the optimiser's uninformed
+start). Kept, either would take the place of a real prerelocation among the candidates and become a push step
+of a single sample.
 """
 
 from __future__ import annotations
@@ -14,6 +21,9 @@ from planner.prerelocation.candidates import Options
 from planner.pushing import PushBatch, PushChecker, concat_pushes, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.geometry import HALF_PI, BoolArray, wrap_angle
+
+#: Shortest push that moves the box, metres: a shorter leg is empty (its path would be a single sample).
+MIN_PUSH_LENGTH = 1e-6
 
 
 class Verifier:
@@ -40,7 +50,7 @@ class Verifier:
         return first, final
 
     def check(self, state: WorldState, box: int, opts: Options) -> tuple[BoolArray, list[tuple[int, ...]]]:
-        """Exact swept checks of both legs of option rows.
+        """Exact swept checks of both legs of option rows, and that both move the box.
 
         Returns:
             Which rows pass, and per row the boxes its final leg needs cleared.
@@ -54,6 +64,7 @@ class Verifier:
         movable = ~np.array(state.delivered)
         hits = res.hits[n:]
         blockable = ~res.wall[n:] & (hits.sum(axis=1) <= self.max_blockers) & ~(hits & ~movable).any(axis=1)
-        ok = res.free()[:n] & blockable
+        moves = (first.lengths >= MIN_PUSH_LENGTH) & (final.lengths >= MIN_PUSH_LENGTH)
+        ok = res.free()[:n] & blockable & moves
         blockers = [tuple(int(j) for j in np.flatnonzero(hits[i])) for i in range(n)]
         return np.asarray(ok), blockers

@@ -78,12 +78,19 @@ def test_seeded_is_cheaper_than_straight_here():
     assert seeded.find(state, 0)[0].cost < straight.find(state, 0)[0].cost
 
 
-def test_refinement_never_makes_it_worse():
+def test_refinement_finds_cheaper_poses_off_the_seeds():
     sc = data_scenario("prerelocation")
-    problem, coarse = _planner(sc, "seeded", n_refine=0)
-    _, refined = _planner(sc, "seeded", n_refine=3)
+    problem, coarse = _planner(sc, "seeded", n_refine=0, straight_candidates=0)
+    _, refined = _planner(sc, "seeded", n_refine=3, straight_candidates=0)
     state = problem.initial_state()
-    assert refined.find(state, 0)[0].cost <= coarse.find(state, 0)[0].cost + 1e-12
+    rough, fine = coarse.find(state, 0), refined.find(state, 0)
+    # Here Nelder-Mead more than halves the pushing length of the best grid point (2.85 m -> 1.35 m).
+    assert fine[0].cost < 0.6 * rough[0].cost
+    # The refined poses are none of the seeds: the optimiser moved off the grid and the goal lines.
+    seeds = refined.options.seeded(state, 0).z
+    for pre in fine:
+        assert np.abs(seeds[:, :2] - pre.first.box_end[:2]).max(axis=1).min() > 1e-3
+        assert _independent_free(problem, state, [pre.first, pre.final], 0).all()
 
 
 def test_objective_equals_leg_lengths_on_valid_grid_points():
@@ -161,3 +168,173 @@ def test_seeded_mode_also_offers_a_straight_slide():
     assert sum(straight(p) for p in found) == sum(straight(p) for p in own) + 1
     with pytest.raises(ConfigError, match="straight_candidates"):
         PrerelocationConfig(straight_candidates=-1)
+
+
+# --------------------------------------------------------------------------------------------------- optimized
+
+
+def test_optimized_mode_moves_the_box_from_the_uninformed_start():
+    sc = data_scenario("optimized")
+    problem, planner = _planner(sc, "optimized")
+    state = problem.initial_state()
+    (pre,) = planner.find(state, 0)
+    assert _independent_free(problem, state, [pre.first, pre.final], 0).all()
+    start = state.poses[0]
+    # Nelder-Mead left the start (its simplex spans 1 m), and the point it found is no straight slide of the box.
+    assert np.hypot(*(pre.first.box_end[:2] - start[:2])) > 1.0
+    t, _, q = pre.first.params
+    assert max(abs(t), abs(q)) > 0.1
+    # The optimiser improved on the start for the same choices (k, m, q).
+    z = np.array([pre.first.box_end[0], pre.first.box_end[1], pre.first.robot_end[2]])
+    k = pre.first.side
+    m = round((pre.final.robot_start[2] - pre.first.robot_end[2]) / (math.pi / 2)) % 4
+    q = round((pre.final.robot_end[2] - problem.goals[0, 2]) / (math.pi / 2)) % 4
+    z0 = np.array([start[0], start[1], start[2] + k * math.pi / 2])
+    objective = planner.refiner.objective(state, 0, k, m, q)
+    assert objective(z) < objective(z0) - 1.0
+
+
+def test_optimized_planner_plans_its_prerelocation():
+    from helpers import assert_valid
+
+    from planner.baselines import plan
+
+    sc = data_scenario("optimized")
+    result = plan(sc, "relopush-bo", time_limit_s=60)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    assert [s.role for s in result.steps if s.kind == "push"] == ["prerelocation", "delivery"]
+    # Its own prerelocation, not the seeded one (boss pushes 1.86 m here) nor a straight slide (relopush 2.01 m).
+    assert result.metrics.push_length_m == pytest.approx(4.623, abs=1e-3)
+
+
+# --------------------------------------------------------------------------------------------------- reuse
+
+
+def _counting_find(monkeypatch):
+    calls = []
+    find = PrerelocationPlanner.find
+
+    def counted(self, state, box, thorough=False):
+        calls.append(box)
+        return find(self, state, box, thorough)
+
+    monkeypatch.setattr(PrerelocationPlanner, "find", counted)
+    return calls
+
+
+@pytest.mark.parametrize("reuse", [False, True])
+def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, reuse):
+    from dataclasses import replace
+
+    from helpers import assert_valid
+
+    from planner.baselines import resolve_planner
+    from planner.search import Search
+
+    sc = data_scenario("prerelocation_pair")
+    config = resolve_planner("boss")
+    config = replace(config, prerelocation=replace(config.prerelocation, reuse=reuse))
+    calls = _counting_find(monkeypatch)
+    result = Search(sc, config).run()
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    # b2 is delivered first; b1 stands where it stood, so with reuse its prerelocations are not searched again.
+    assert [(s.object, s.role) for s in result.steps if s.kind == "push"] == [
+        ("b2", "delivery"), ("b1", "prerelocation"), ("b1", "delivery")]  # fmt: skip
+    assert calls == ([0] if reuse else [0, 0])
+    plain = Search(sc, resolve_planner("boss")).run()
+    assert result.to_dict()["steps"] == plain.to_dict()["steps"]
+
+
+def test_reuse_keeps_the_prerelocations_whose_pushes_stay_free(monkeypatch):
+    from dataclasses import replace
+
+    from planner.baselines import resolve_planner
+    from planner.search import Search
+
+    sc = data_scenario("prerelocation_pair")
+    config = resolve_planner("boss")
+    search = Search(sc, replace(config, prerelocation=replace(config.prerelocation, reuse=True)))
+    builder, state = search.builder, search.problem.initial_state()
+    calls = _counting_find(monkeypatch)
+    first = builder.prerelocations_of(state, 0)
+    assert len(first) == 3
+    assert calls == [0]
+    # b2 moves away from every push: the same objects come back without a search.
+    away = state.moved(1, (3.5, 1.0, 0.0), state.robot)
+    assert builder.prerelocations_of(away, 0) == first
+    assert calls == [0]
+    # b2 moves onto the second one's final push (70% along, where its re-approach stays free, so that only the
+    # swept check of the pushes drops it); the others are kept (their re-approaches checked again, so they may
+    # come back with another manoeuvre, but with the same pushes).
+    path = first[1].final.box_path()
+    at = path[int(0.7 * (len(path) - 1))]
+    onto = state.moved(1, (at[0], at[1], 0.0), state.robot)
+    assert search.prerelocations.refresh(onto, 0, first[1]) is not None
+    kept = builder.prerelocations_of(onto, 0)
+    assert [k.first for k in kept] == [first[0].first, first[2].first]
+    assert calls == [0]
+
+
+def test_refresh_replaces_a_blocked_reapproach_with_a_free_manoeuvre():
+    from relopush_env.geometry import overlap_depth, rect_corners
+
+    sc = data_scenario("prerelocation_pair")
+    problem, planner = _planner(sc, "seeded")
+    state = problem.initial_state()
+    pre = planner.find(state, 0)[0]
+    assert pre.regrasp
+    assert pre.reapproach is not None
+    assert planner.refresh(state, 0, pre) is pre
+    # b2 now stands on the middle of the re-approach (not on the pushes, which are the caller's to check).
+    mid = pre.reapproach[len(pre.reapproach) // 2, :2]
+    moved = state.moved(1, (mid[0], mid[1], 0.0), state.robot)
+    box = rect_corners(np.array([mid[0], mid[1], 0.0]), 0.15, 0.15)[None]
+    assert overlap_depth(problem.spec.footprint.corners(pre.reapproach[:, :3]), box).max() > 0.1
+    new = planner.refresh(moved, 0, pre)
+    assert new is not None
+    assert new is not pre
+    assert new.first is pre.first
+    assert new.final is pre.final
+    assert overlap_depth(problem.spec.footprint.corners(new.reapproach[:, :3]), box).max() < 0.0
+    assert np.allclose(new.reapproach[0, :3], pre.first.robot_end)
+    assert np.allclose(new.reapproach[-1, :3], pre.reapproach[-1, :3])
+
+
+# --------------------------------------------------------------------------------------------------- degenerate
+
+
+def test_no_prerelocation_ends_on_the_goal_or_starts_where_the_box_stands():
+    # The goal (1.2, 2.7, 0) is a point of the seeded grid: the first push onto it used to be kept as a
+    # "prerelocation" with an empty final push, beside the direct push that is the same Dubins path.
+    sc = data_scenario("goal_on_grid")
+    for mode in ("seeded", "optimized", "straight"):
+        problem, planner = _planner(sc, mode)
+        for pre in planner.find(problem.initial_state(), 0):
+            assert min(pre.first.length, pre.final.length) > 1e-3, mode
+    problem, planner = _planner(sc, "seeded")
+    grid = planner.options.grid_points()
+    assert (np.abs(grid - problem.goals[0]).max(axis=1) < 1e-12).any()
+
+
+def test_a_prerelocation_candidate_is_two_real_pushes():
+    from helpers import assert_valid
+
+    from planner.baselines import resolve_planner
+    from planner.search import Search
+
+    sc = data_scenario("goal_on_grid")
+
+    def prerelocations_first(state, candidates):
+        return sorted(candidates, key=lambda c: c.kind != "prerelocation")
+
+    search = Search(sc, resolve_planner("boss"), prerelocations_first)
+    for cand in search.builder.build(search.problem.initial_state()).candidates:
+        assert all(push.length > 1e-3 for leg in cand.legs for push in leg.pushes)
+    result = search.run()
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    pushes = [s for s in result.steps if s.kind == "push"]
+    assert [s.role for s in pushes] == ["prerelocation", "delivery"]
+    assert all(len(s.path) >= 2 for s in pushes)

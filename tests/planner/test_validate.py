@@ -535,6 +535,32 @@ def test_prerelocation_must_be_followed_by_a_delivery():
     assert report.violations[0].step == 1
 
 
+def test_a_prerelocation_onto_the_goal_then_an_empty_delivery_is_degenerate():
+    # The plan a grid point on the goal used to give: the "prerelocation" already delivers the box, and the
+    # "delivery" after it is one sample where the robot stands.
+    approach = straight((0.5, 1.0, 0.0), 0.65, 13)
+    first = straight(approach[-1], 1.0, 20)
+    steps = [transit(approach), push("b1", "prerelocation", first, (1.6, 1.0, 0.0)),
+             push("b1", "delivery", first[-1:], (2.6, 1.0, 0.0))]  # fmt: skip
+    rules, report = fired(one_box(), plan_of("one", steps))
+    assert rules == {"push-degenerate"}
+    (v,) = report.violations
+    assert v.step == 2
+    assert "push of 'b1' (delivery) has 1 sample(s) and length 0 m" in v.message
+    # The same delivery as one push is valid.
+    one_leg = [transit(approach), push("b1", "delivery", first, (1.6, 1.0, 0.0))]
+    assert validate_plan(one_box(), plan_of("one", one_leg)).ok
+
+
+def test_a_push_of_two_samples_that_does_not_move_is_degenerate():
+    plan = one_box_plan()
+    still = np.repeat(plan.steps[1].path[-1:], 2, axis=0)
+    steps = [*plan.steps, push("b1", "delivery", still, plan.steps[1].object_end)]
+    rules, report = fired(one_box(), plan_of("one", steps))
+    assert rules == {"push-degenerate"}
+    assert report.violations[0].step == 2
+
+
 def test_the_world_carries_the_pushed_box():
     # After the prerelocation the box is at x 2.1: a delivery claiming it still starts at 1.6 is wrong.
     plan = prerelocation_plan()

@@ -110,3 +110,17 @@ def test_find_regrasp_is_the_first_wholly_free_manoeuvre(library):
         else:
             assert found is not None
             assert np.allclose(found[:, :3], expected)
+
+
+def test_a_face_without_manoeuvres_gives_none():
+    # The 1.6 x 0.1 m walls of tests/data/nonmonotone.json pushed along their long side: no manoeuvre of the
+    # library gets round to the opposite face without hitting the box (it used to fail reshaping an empty array).
+    contact = SPEC.contact_offset(0.8)
+    thin = library_for(SPEC, (1.6, 0.1), contact, contact + SPEC.prepush_gap, RegraspConfig())
+    assert len(thin.paths[2]) == 0
+    frame = np.array([2.0, 2.6, 0.0])
+    assert find_regrasp(thin, frame, 2, Obstacles.empty(), BOUNDS, SPEC, 0.01) is None
+    for m in (1, 3):
+        path = find_regrasp(thin, frame, m, Obstacles.empty(), BOUNDS, SPEC, 0.01)
+        assert path is not None
+        _check_kinematics(path, SPEC.r_free)
