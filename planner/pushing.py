@@ -235,6 +235,8 @@ class PushChecker:
         self.problem = problem
         self.config = config
         self._cache: dict[bytes, _Entry] = {}
+        #: Pushes swept at full resolution so far (what the cache saves shows here).
+        self.n_swept = 0
 
     def _attachments(self, batch: PushBatch) -> tuple[Attached, Attached]:
         return push_attachments(self.problem.spec, self.problem.sizes[batch.box], batch.side, self.config)
@@ -255,6 +257,7 @@ class PushChecker:
             fine = sweep(poses, pid, len(sub), tuple(a.take(keep) for a in attached), obstacles, bounds, wall_clearance)
             wall[keep] = fine.wall
             hits[keep] = fine.hits
+        self.n_swept += len(keep)
         return SweepResult(wall, hits)
 
     def check(self, batch: PushBatch, poses: ArrayLike, ignore: ArrayLike) -> SweepResult:
