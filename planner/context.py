@@ -46,7 +46,7 @@ class PlanningContext:
         problem = Problem.from_scenario(scenario)
         checker = PushChecker(problem, config.collision)
         transits = TransitCache(problem, config.transit)
-        prerelocations = PrerelocationPlanner(problem, checker, transits, config.prerelocation, config.prerelocations)
+        prerelocations = PrerelocationPlanner(problem, checker, transits, config.prerelocation)
         builder = PTGraphBuilder(problem, checker, prerelocations, config.graph, config.blockers)
         return cls(problem, config, checker, transits, prerelocations, builder)
 

@@ -31,7 +31,7 @@ from planner.blocking import find_relocations
 from planner.config import PlannerConfig
 from planner.context import PlanningContext
 from planner.features import box_features, candidate_features
-from planner.motion.push_pose import HALF_PI, box_from_robot
+from planner.motion.push_pose import box_from_robot
 from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_length, path_metrics, refusal
 from planner.pt_graph import Candidate, NodeGraph
 from planner.pushing import Push, batch_of
@@ -40,7 +40,7 @@ from planner.trace import CandidateRecord, NodeRecord, Outcome
 from planner.transit_cache import Approach
 from planner.world import WorldState
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import FloatArray, Pose, rect_corners, wrap_angle
+from relopush_env.geometry import HALF_PI, FloatArray, Pose, rect_corners, wrap_angle
 from relopush_env.scenario import Scenario
 
 #: Receives the record of every expanded node when a search ends, in expansion order.

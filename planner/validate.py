@@ -28,17 +28,17 @@ Lengths are recomputed from the same quantities: the arc joining two samples has
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from planner.plans import MAX_SAMPLE_SPACING, Plan, PlanMetrics, PushStep
-from relopush_env.config import from_mapping, read_yaml_mapping
-from relopush_env.errors import ConfigError
+from planner.plans import Plan, PlanMetrics, PushStep
+from relopush_env.config import check_fields, check_range, from_mapping, read_yaml_mapping
 from relopush_env.geometry import (
+    HALF_PI,
+    MAX_SAMPLE_SPACING,
     BoolArray,
     FloatArray,
     angle_diff,
@@ -57,12 +57,13 @@ RULES: dict[str, str] = {
     "scenario-name": "the plan names this scenario",
     "reason": "a failed plan gives a reason; a successful plan gives none",
     "continuity": "each step starts where the previous ended (the first at the scenario's robot pose)",
-    "spacing": "consecutive samples at most 0.05 m apart",
+    "spacing": f"consecutive samples at most {MAX_SAMPLE_SPACING:g} m apart",
     "sideways": "no sideways motion: the chord between samples points along the heading",
     "radius": "turning radius at least r_free in transit and r_push while pushing",
     "direction": "transit motion agrees with the dir flag of the sample reached",
     "push-reverse": "forward only while pushing",
     "push-object": "the pushed object exists",
+    "push-degenerate": "a push moves: at least two samples and a length above still_m",
     "push-start": "object_start is the object's current pose",
     "push-contact": "the first push pose is a contact pose of the object at its current pose",
     "push-rigid": "object_end is the pose the box rides to rigidly on the bumper",
@@ -112,7 +113,7 @@ class ValidationTolerances:
         sideways_m: Sideways displacement allowed beyond the kinematic bound (module docstring), metres per pair.
         radius_rel: Relative shortfall of the implied turning radius allowed below ``r`` (1e-3: 0.1%).
         still_m: Motion along the heading below this counts as standing still (no direction), metres; also the
-            in-place turn allowed, as ``still_m / r`` radians.
+            in-place turn allowed, as ``still_m / r`` radians, and the length a push step must exceed.
         contact_m: Position error allowed between the first push pose and the contact pose, metres.
         contact_rad: Heading error allowed there, radians.
         pose_m: Position error allowed in ``object_start`` and ``object_end``, metres.
@@ -142,14 +143,10 @@ class ValidationTolerances:
     length_abs_m: float = 1e-9
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0.0:
-                raise ConfigError(f"validation tolerances: {name} must be a finite number >= 0, got {v!r}")
-        if not self.max_spacing_m > 0.0:
-            raise ConfigError(f"validation tolerances: max_spacing_m must be > 0, got {self.max_spacing_m!r}")
-        if not self.radius_rel < 1.0:
-            raise ConfigError(f"validation tolerances: radius_rel must be < 1, got {self.radius_rel!r}")
+        owner = "validation tolerances"
+        check_fields(self, owner, tuple(self.__dataclass_fields__), 0.0)
+        check_range(owner, "max_spacing_m", self.max_spacing_m, 0.0, open_low=True)
+        check_range(owner, "radius_rel", self.radius_rel, 0.0, 1.0, open_high=True)
 
 
 def load_tolerances(path: str | Path) -> ValidationTolerances:
@@ -405,7 +402,7 @@ class _Replay:
             )
 
         # Contact pose of side k: heading psi_k = theta + k pi/2, rear axle contact_offset(h_k) behind the centre.
-        psi = box[2] + 0.5 * math.pi * np.arange(4)
+        psi = box[2] + HALF_PI * np.arange(4)
         off = np.array([self.spec.contact_offset(0.5 * float(self.sizes[j][side % 2])) for side in range(4)])
         contact = np.stack([box[0] - off * np.cos(psi), box[1] - off * np.sin(psi), psi], axis=-1)
         err_xy = np.hypot(poses[0, 0] - contact[:, 0], poses[0, 1] - contact[:, 1])
@@ -590,6 +587,17 @@ def validate_plan(scenario: Scenario, plan: Plan, tolerances: ValidationToleranc
         previous = poses[-1]
         if isinstance(step, PushStep):
             out += _kinematic_violations(i, poses, mv, spec.r_push, "r_push", tol)
+            length = float(mv.length.sum())
+            if len(poses) < 2 or length <= tol.still_m:
+                out.append(
+                    Violation(
+                        i,
+                        None,
+                        "push-degenerate",
+                        f"push of {step.object!r} ({step.role}) has {len(poses)} sample(s) and length {length:.6g} m:"
+                        f" a push has at least two samples and moves more than {tol.still_m:g} m",
+                    )
+                )
             if step.object not in world.index:
                 out.append(
                     Violation(i, None, "push-object", f"no object {step.object!r} (objects: {', '.join(world.ids)})")

@@ -3,7 +3,7 @@
 # same plans as boss; the non-learned baseline of boss-learned.
 name: boss-lazy
 search: dfs
-prerelocation: seeded
+prerelocation: {mode: seeded}
 motion: pt_graph
 time_limit_s: 120.0
 lazy: bounds

@@ -3,7 +3,7 @@
 # Needs a scorer: the command line loads the shipped model (agents/data/scorer) unless --scorer names another.
 name: boss-learned
 search: dfs
-prerelocation: seeded
+prerelocation: {mode: seeded}
 motion: pt_graph
 time_limit_s: 120.0
 lazy: learned
