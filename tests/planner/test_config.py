@@ -14,8 +14,8 @@ from relopush_env.config import from_mapping
 from relopush_env.errors import ConfigError
 
 #: The mode of each shipped planner (DESIGN 5.8).
-MODES = {"boss": "seeded", "relopush": "straight", "relopush-b": "straight", "relopush-bo": "optimized",
-         "mp-only": "none"}  # fmt: skip
+MODES = {"boss": "seeded", "boss-lazy": "seeded", "boss-learned": "seeded", "relopush": "straight",
+         "relopush-b": "straight", "relopush-bo": "optimized", "mp-only": "none"}  # fmt: skip
 
 
 @pytest.mark.parametrize("name", PLANNER_NAMES)
@@ -101,3 +101,11 @@ def test_bad_values_are_refused_naming_owner_field_range_and_value(build, messag
     with pytest.raises(ConfigError) as info:
         build()
     assert str(info.value).startswith(message), str(info.value)
+
+
+def test_lazy_planners_differ_from_boss_only_in_their_laziness():
+    from dataclasses import replace
+
+    boss = load_planner_config("boss")
+    assert replace(load_planner_config("boss-lazy"), name="boss", lazy="off") == boss
+    assert replace(load_planner_config("boss-learned"), name="boss", lazy="off") == boss
