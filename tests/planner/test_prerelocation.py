@@ -236,14 +236,14 @@ def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, r
     config = resolve_planner("boss")
     config = replace(config, prerelocation=replace(config.prerelocation, reuse=reuse))
     calls = _counting_find(monkeypatch)
-    result = Search(sc, config).run()
+    result = Search.create(sc, config).run()
     assert result.success, result.reason
     assert_valid(sc, result)
     # b2 is delivered first; b1 stands where it stood, so with reuse its prerelocations are not searched again.
     assert [(s.object, s.role) for s in result.steps if s.kind == "push"] == [
         ("b2", "delivery"), ("b1", "prerelocation"), ("b1", "delivery")]  # fmt: skip
     assert calls == ([0] if reuse else [0, 0])
-    plain = Search(sc, resolve_planner("boss")).run()
+    plain = Search.create(sc, resolve_planner("boss")).run()
     assert result.to_dict()["steps"] == plain.to_dict()["steps"]
 
 
@@ -255,7 +255,7 @@ def test_reuse_keeps_the_prerelocations_whose_pushes_stay_free(monkeypatch):
 
     sc = data_scenario("prerelocation_pair")
     config = resolve_planner("boss")
-    search = Search(sc, replace(config, prerelocation=replace(config.prerelocation, reuse=True)))
+    search = Search.create(sc, replace(config, prerelocation=replace(config.prerelocation, reuse=True)))
     builder, state = search.builder, search.problem.initial_state()
     calls = _counting_find(monkeypatch)
     first = builder.prerelocations_of(state, 0)
@@ -271,7 +271,7 @@ def test_reuse_keeps_the_prerelocations_whose_pushes_stay_free(monkeypatch):
     path = first[1].final.box_path()
     at = path[int(0.7 * (len(path) - 1))]
     onto = state.moved(1, (at[0], at[1], 0.0), state.robot)
-    assert search.prerelocations.refresh(onto, 0, first[1]) is not None
+    assert search.context.prerelocations.refresh(onto, 0, first[1]) is not None
     kept = builder.prerelocations_of(onto, 0)
     assert [k.first for k in kept] == [first[0].first, first[2].first]
     assert calls == [0]
@@ -326,10 +326,14 @@ def test_a_prerelocation_candidate_is_two_real_pushes():
 
     sc = data_scenario("goal_on_grid")
 
-    def prerelocations_first(state, candidates):
-        return sorted(candidates, key=lambda c: c.kind != "prerelocation")
+    class PrerelocationsFirst:
+        def score_boxes(self, node):
+            return [0.0] * len(node.boxes_left)
 
-    search = Search(sc, resolve_planner("boss"), prerelocations_first)
+        def score_candidates(self, node, candidates):
+            return [(c.kind != "prerelocation") * 1000.0 + c.cost for c in candidates]
+
+    search = Search.create(sc, resolve_planner("boss"), PrerelocationsFirst())
     for cand in search.builder.build(search.problem.initial_state()).candidates:
         assert all(push.length > 1e-3 for leg in cand.legs for push in leg.pushes)
     result = search.run()

@@ -2,7 +2,6 @@
 
 import signal
 import sys
-import threading
 
 import batch_tasks
 import pytest
@@ -38,15 +37,21 @@ def test_a_dead_worker_is_replaced_and_its_task_retried_once(tmp_path):
 
 
 def test_ctrl_c_cancels_what_has_not_started_and_keeps_what_finished():
+    import multiprocessing
+
     got = {}
     tasks = list(range(40))
-    timer = threading.Timer(1.5, signal.raise_signal, (signal.SIGINT,))
-    timer.start()
+
+    def finish(task, result):
+        got[task] = result
+        if len(got) == 2:  # Ctrl-C arrives while the driver holds two results and the workers run others
+            signal.raise_signal(signal.SIGINT)
+
     with pytest.raises(KeyboardInterrupt):
-        run_batch(Batch(tasks, batch_tasks.slow, got.__setitem__, lambda t, r: r), 2)
-    timer.cancel()
-    assert 0 < len(got) < len(tasks)  # 40 tasks of 0.5 s on two workers take 10 s: most were cancelled
+        run_batch(Batch(tasks, batch_tasks.slow, finish, lambda t, r: r), 2)
+    assert len(got) == 2  # every result handed over before the interrupt is kept; nothing after it ran on
     assert all(got[k] == k for k in got)
+    assert multiprocessing.active_children() == []  # the workers were terminated, not waited for
 
 
 def test_ray_without_the_extra_names_it(monkeypatch):
