@@ -58,6 +58,7 @@ class ScorerConfig:
         width: Embedding width.
         heads: Attention heads.
         layers: Self-attention layers.
+        dropout: Dropout rate inside the attention layers and the heads during training.
         epochs: Passes over the training nodes.
         batch_size: Nodes per gradient step.
         learning_rate: Adam step size.
@@ -72,6 +73,7 @@ class ScorerConfig:
     width: int = 64
     heads: int = 4
     layers: int = 2
+    dropout: float = 0.1
     epochs: int = 30
     batch_size: int = 64
     learning_rate: float = 1e-3
@@ -87,6 +89,7 @@ class ScorerConfig:
         check_range("scorer", "learning_rate", self.learning_rate, 0.0, open_low=True)
         check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight"), 0.0)
         check_range("scorer", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
+        check_range("scorer", "dropout", self.dropout, 0.0, 1.0, open_high=True)
         if self.width % self.heads:
             raise ConfigError(f"scorer: width ({self.width}) must be a multiple of heads ({self.heads})")
 
@@ -247,12 +250,15 @@ def build_model(config: ScorerConfig, stats: _Stats) -> Any:
             self.register_buffer("box_std", torch.tensor(stats.box_std, dtype=torch.float32))
             self.register_buffer("cand_mean", torch.tensor(stats.cand_mean, dtype=torch.float32))
             self.register_buffer("cand_std", torch.tensor(stats.cand_std, dtype=torch.float32))
-            self.embed = nn.Sequential(nn.Linear(len(BOX_FEATURES), d), nn.ReLU(), nn.Linear(d, d))
-            layer = nn.TransformerEncoderLayer(d, config.heads, 2 * d, dropout=0.0, batch_first=True, norm_first=True)
+            p = config.dropout
+            self.embed = nn.Sequential(nn.Linear(len(BOX_FEATURES), d), nn.ReLU(), nn.Dropout(p), nn.Linear(d, d))
+            layer = nn.TransformerEncoderLayer(d, config.heads, 2 * d, dropout=p, batch_first=True, norm_first=True)
             self.encoder = nn.TransformerEncoder(layer, config.layers, enable_nested_tensor=False)
-            self.box_head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, 1))
-            self.cand_head = nn.Sequential(nn.Linear(len(CANDIDATE_FEATURES) + d, d), nn.ReLU(), nn.Linear(d, 1))
-            self.cost_head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, d), nn.ReLU(), nn.Linear(d, 1))
+            self.box_head = nn.Sequential(nn.LayerNorm(d), nn.Dropout(p), nn.Linear(d, 1))
+            self.cand_head = nn.Sequential(
+                nn.Linear(len(CANDIDATE_FEATURES) + d, d), nn.ReLU(), nn.Dropout(p), nn.Linear(d, 1)
+            )
+            self.cost_head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, d), nn.ReLU(), nn.Dropout(p), nn.Linear(d, 1))
 
         def encode(self, boxes: Any, valid: Any) -> Any:
             x = self.embed((boxes - self.box_mean) / self.box_std)
