@@ -12,10 +12,10 @@ import sys
 from collections.abc import Sequence
 
 from relopush_env.errors import RelopushError
-from scripts import learning_cmd, microbench_cmd, plan_cmd, run_cmd, scenario_cmd, validate_cmd
+from scripts import demos_cmd, learning_cmd, microbench_cmd, plan_cmd, run_cmd, scenario_cmd, validate_cmd
 
 #: Modules that contribute sub-commands, in the order ``--help`` lists them.
-COMMANDS = (scenario_cmd, plan_cmd, validate_cmd, run_cmd, learning_cmd, microbench_cmd)
+COMMANDS = (scenario_cmd, plan_cmd, validate_cmd, run_cmd, learning_cmd, demos_cmd, microbench_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,904 @@
+"""Expert demonstrations as Minari datasets (DESIGN 6b): the planner-driven expert recorded step by step.
+
+Each episode is one reset of ``relopush/Push-v0`` (a scenario of a suite) or ``relopush/PushOne-v0`` (the
+environment's own random placement of a seed), driven by :class:`agents.expert.ExpertPolicy` along a planner plan
+until the episode terminates, truncates, or the expert's execution ends. Every step is kept exactly as ``step``
+returned it:
+
+* ``observations``: the Dict observation, one entry more than actions (the reset's first);
+* ``actions`` float32 ``(T, 2)``, ``rewards``, ``terminations``, ``truncations``;
+* ``infos``, fixed-shape arrays of ``T + 1`` entries aligned with the observations (Minari's convention: entry 0
+  belongs to the reset): ``is_success`` (the environment's flag), and what the action that led to the
+  observation was for: ``plan`` (0: the episode's plan, k: the k-th replan), ``step`` (its plan step index) and
+  ``role`` (an index into :data:`ROLES`); all three are -1 at entry 0.
+
+Per episode the dataset also keeps the reset (``seed``; ``options`` = ``{"scenario": TARGET}`` for Push-v0, a
+target string naming the instance; none for PushOne, whose placement comes from the seed), and in its episode
+metadata the instance name, the scenario and the plan (JSON strings; DESIGN section 3), the scenario the planner
+was given (PushOne: the episode's with the goal orientation of the easiest push), and the outcome. Replaying the
+actions from that reset in ``dataset.recover_environment()`` reproduces every observation bit for bit.
+
+**PushOne** (:class:`PushOneExpertConfig`): the goal is a position, so the planner gets the goal orientation of the
+shortest direct push (:func:`easiest_goal_yaw`), a transit search tuned for short manoeuvres and a tracker with
+brisk speed ramps, so that the expert finishes within the 50-step limit (README has its success rate). Training
+seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds (``agents.rl`` evaluates from
+1,000,000 and 2,000,000) and are refused.
+
+**Atomic and resumable** (:func:`record_demos`): every finished episode is written to ``DIR/episodes/`` (an
+``.npz`` of its arrays and a ``.json`` of its metadata, atomically) and listed in ``DIR/index.csv``; a rerun skips
+what is there. Only when every episode of the run is recorded is the Minari dataset built, in a temporary folder
+that is then renamed to ``DIR/minari`` (the ``MINARI_DATASETS_PATH`` of :func:`load_demos`), so an interrupted run
+never leaves a half-written dataset. Storage: Minari's HDF5 format (``h5py``, the ``rl`` extra); Minari's
+``DataCollector`` is not used (it needs jax): the episodes go in as ``EpisodeBuffer`` objects through
+``minari.create_dataset_from_buffers`` with the environment's registered spec.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+import warnings
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.execution import ExpertConfig, Role, load_expert_config
+from planner.motion.dubins import shortest_length
+from planner.motion.push_pose import HALF_PI, contact_pose
+from planner.motion.transit import TransitConfig
+from planner.plans import Plan
+from relopush_env.config import check_range, config_digest, load_config
+from relopush_env.errors import ConfigError, RelopushError
+from relopush_env.files import atomic_write_bytes, atomic_write_text, exclusive, prepare_dir
+from relopush_env.geometry import Pose, wrap_angle
+from relopush_env.scenario import Goal, Scenario
+
+#: What an action was for, by the code stored in ``infos["role"]``.
+ROLES: tuple[Role, ...] = ("transit", "delivery", "prerelocation", "relocation", "retreat", "return", "settle")
+#: The code of "no action" (the reset's entry of ``plan``, ``step`` and ``role``).
+NO_ACTION = -1
+#: Environments demonstrations are recorded in.
+DEMO_ENVS = ("relopush/Push-v0", "relopush/PushOne-v0")
+#: Seeds of PushOne episodes from here on are kept for evaluation (agents.rl evaluates from 1,000,000).
+EVAL_SEEDS_FROM = 1_000_000
+#: Namespace of the dataset ids.
+NAMESPACE = "relopush"
+#: Folder of ``DIR`` holding the Minari datasets (their ``MINARI_DATASETS_PATH``).
+MINARI_DIR = "minari"
+#: Columns of index.csv.
+INDEX_COLUMNS = (
+    "key",
+    "instance",
+    "seed",
+    "recorded",
+    "success",
+    "end",
+    "steps",
+    "return",
+    "planning_time_s",
+    "reason",
+    "task_digest",
+)
+#: Version of the episode file format.
+EPISODE_VERSION = 1
+
+
+# --------------------------------------------------------------------------------------------------- PushOne
+
+
+@dataclass(frozen=True)
+class PushOneExpertConfig:
+    """How the planner-driven expert solves ``relopush/PushOne-v0`` (``configs/agents/push_one_expert.yaml``).
+
+    Attributes:
+        planner: Planner of the episode's plan (a name of DESIGN 5.8 or a YAML file).
+        time_limit_s: Planning budget of the plan, seconds.
+        yaw_samples: Goal orientations tried, evenly over the box symmetry, for the shortest push.
+        transit: Transit planner settings of the plan (they replace the planner's).
+        expert: Expert settings (tracking, drift checks, replanning).
+    """
+
+    planner: str = "boss"
+    time_limit_s: float = 10.0
+    yaw_samples: int = 90
+    transit: TransitConfig = field(default_factory=TransitConfig)
+    expert: ExpertConfig = field(default_factory=ExpertConfig)
+
+    def __post_init__(self) -> None:
+        check_range("push_one_expert", "time_limit_s", self.time_limit_s, 0.0, open_low=True)
+        check_range("push_one_expert", "yaw_samples", self.yaw_samples, 1, integer=True)
+
+
+def load_push_one_expert_config(name_or_path: str | Path = "push_one_expert", **overrides: Any) -> PushOneExpertConfig:
+    """Load a :class:`PushOneExpertConfig` from ``configs/agents/<name>.yaml`` or a YAML file.
+
+    Raises:
+        ConfigError: Missing file, unknown key, or a bad value (named).
+    """
+    return load_config(PushOneExpertConfig, "agents", name_or_path, **overrides)
+
+
+def easiest_goal_yaw(scenario: Scenario, samples: int = 90) -> float:
+    """The goal orientation (radians) of the shortest direct push of a one-box scenario's box to its goal.
+
+    The robot pushes the face it stands behind (the side whose push heading is closest to its heading): among
+    ``samples`` goal orientations over the box symmetry and the faces the robot may end on, the one whose Dubins
+    push at ``r_push`` from the contact pose to the box at the goal is shortest (DESIGN section 2: the box turns
+    with the robot, so its final heading is the robot's minus the side's quarter turns).
+
+    Raises:
+        ScenarioError: The scenario has not exactly one box.
+    """
+    from relopush_env.errors import ScenarioError
+
+    if len(scenario.objects) != 1:
+        raise ScenarioError(
+            f"{scenario.name}: the easiest goal orientation is for one box, not {len(scenario.objects)}"
+        )
+    spec = scenario.robot_spec
+    box = np.asarray(scenario.objects[0].pose, dtype=float)
+    goal = np.asarray(scenario.goals[0].pose, dtype=float)
+    robot = np.asarray(scenario.robot.pose, dtype=float)
+    symmetry = scenario.objects[0].symmetry
+    psi = box[2] + np.arange(4) * HALF_PI
+    side = int(np.argmin(np.abs(wrap_angle(psi - robot[2]))))
+    size = scenario.objects[0].size
+    offset = spec.contact_offset(0.5 * size[side % 2])
+    start = contact_pose(box, side, offset)
+    yaws = np.arange(samples) * (symmetry / samples)
+    # Final robot headings that leave the box at each yaw, for every face it may end on.
+    headings = yaws[:, None] + side * HALF_PI + np.arange(round(2.0 * math.pi / symmetry))[None, :] * symmetry
+    ends = np.stack([goal[0] - offset * np.cos(headings), goal[1] - offset * np.sin(headings), headings], axis=-1)
+    lengths = shortest_length(start, ends, spec.r_push)
+    best = int(np.argmin(lengths.min(axis=1)))
+    return float(wrap_angle(yaws[best]))
+
+
+def push_one_planning_scenario(scenario: Scenario, samples: int = 90) -> Scenario:
+    """The one-box scenario with its goal orientation set to :func:`easiest_goal_yaw` (what the planner gets)."""
+    goal = scenario.goals[0]
+    yaw = easiest_goal_yaw(scenario, samples)
+    return replace(scenario, goals=(Goal(goal.object, Pose(goal.pose[0], goal.pose[1], yaw)),))
+
+
+# --------------------------------------------------------------------------------------------------- episodes
+
+
+@dataclass(frozen=True)
+class DemoTask:
+    """One episode to record.
+
+    Attributes:
+        key: File stem of the episode (``DIR/episodes/<key>.npz``) and its row key.
+        env_id: The environment.
+        env_kwargs: Keyword arguments of ``gymnasium.make`` (JSON-able).
+        seed: Seed of the reset.
+        target: The reset's ``options["scenario"]`` (Push-v0), or ``None`` (PushOne: the seed's placement).
+        instance: Name of the instance.
+        scenario_digest: Digest of the scenario (Push-v0), or ``""``.
+        expert: Expert settings.
+        planner: Planner of the episode's plan.
+        time_limit_s: Its planning budget, seconds (``None``: the planner's).
+        push_one: PushOne settings (PushOne only).
+    """
+
+    key: str
+    env_id: str
+    env_kwargs: Mapping[str, Any]
+    seed: int
+    target: str | None
+    instance: str
+    scenario_digest: str
+    expert: ExpertConfig
+    planner: str
+    time_limit_s: float | None
+    push_one: PushOneExpertConfig | None = None
+
+    @property
+    def options(self) -> dict[str, Any] | None:
+        """The reset's options."""
+        return {"scenario": self.target} if self.target is not None else None
+
+    def digest(self) -> str:
+        """What makes the episode: environment, reset, scenario content, expert and planner settings."""
+        content = {
+            "version": EPISODE_VERSION,
+            "env_id": self.env_id,
+            "env_kwargs": dict(self.env_kwargs),
+            "seed": self.seed,
+            "target": self.target,
+            "scenario": self.scenario_digest,
+            "expert": config_digest(self.expert),
+            "planner": self.planner,
+            "time_limit_s": self.time_limit_s,
+            "push_one": config_digest(self.push_one) if self.push_one is not None else None,
+        }
+        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Episode:
+    """A recorded episode (see the module docstring for the arrays).
+
+    Attributes:
+        observations: Per observation key, ``(T + 1, ...)`` float32.
+        actions: ``(T, 2)`` float32.
+        rewards: ``(T,)`` float64.
+        terminations: ``(T,)`` bool.
+        truncations: ``(T,)`` bool.
+        infos: ``is_success`` (bool), ``plan``, ``step``, ``role`` (int32), each ``(T + 1,)``.
+        meta: JSON-able metadata: seed, options, instance, scenario, planning scenario, plan, outcome.
+    """
+
+    observations: dict[str, np.ndarray]
+    actions: np.ndarray
+    rewards: np.ndarray
+    terminations: np.ndarray
+    truncations: np.ndarray
+    infos: dict[str, np.ndarray]
+    meta: dict[str, Any]
+
+    @property
+    def n_steps(self) -> int:
+        """Number of actions."""
+        return len(self.actions)
+
+    @property
+    def success(self) -> bool:
+        """Whether the last step reported ``is_success``."""
+        return bool(self.infos["is_success"][-1])
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """What a worker returns: the episode, or why there is none, and the planning time."""
+
+    episode: Episode | None
+    reason: str
+    planning_time_s: float
+
+
+def make_demo_env(env_id: str, env_kwargs: Mapping[str, Any]) -> gym.Env[Any, Any]:
+    """The environment of a demonstration task (``gymnasium.make`` with its registered spec)."""
+    import relopush_env  # noqa: F401  (registers the environments)
+
+    return gym.make(env_id, **dict(env_kwargs))
+
+
+def _plan(task: DemoTask, scenario: Scenario) -> tuple[Scenario, Plan]:
+    """The scenario the planner is given, and its plan."""
+    from planner.baselines import plan as run_planner
+    from planner.baselines import resolve_planner
+
+    if task.push_one is not None:
+        cfg = task.push_one
+        target = push_one_planning_scenario(scenario, cfg.yaw_samples)
+        planner = replace(resolve_planner(cfg.planner, cfg.time_limit_s), transit=cfg.transit)
+        return target, run_planner(target, planner)
+    return scenario, run_planner(scenario, task.planner, task.time_limit_s)
+
+
+def record_episode(task: DemoTask) -> EpisodeResult:
+    """Plan and record one episode of the expert (a worker's task; it writes nothing).
+
+    Raises:
+        RelopushError: The environment is not a push environment.
+    """
+    from agents.expert import ExpertPolicy
+
+    env = make_demo_env(task.env_id, task.env_kwargs)
+    try:
+        obs, info = env.reset(seed=task.seed, options=task.options)
+        scenario = env.unwrapped.scenario  # type: ignore[attr-defined]
+        t0 = time.perf_counter()
+        planning, plan = _plan(task, scenario)
+        planning_time = time.perf_counter() - t0
+        if not plan.success:
+            return EpisodeResult(None, f"planning failed: {plan.reason}", planning_time)
+        expert = ExpertPolicy(env, task.expert, plan=plan)
+        observations = [obs]
+        actions: list[np.ndarray] = []
+        rewards: list[float] = []
+        terminations: list[bool] = []
+        truncations: list[bool] = []
+        success = [bool(info["is_success"])]
+        labels = [(NO_ACTION, NO_ACTION, NO_ACTION)]
+        while True:
+            action = expert.act(obs)
+            command = expert.command
+            if expert.finished or command is None:
+                break
+            obs, reward, terminated, truncated, info = env.step(action)
+            observations.append(obs)
+            actions.append(np.asarray(action, dtype=np.float32))
+            rewards.append(float(reward))
+            terminations.append(bool(terminated))
+            truncations.append(bool(truncated))
+            success.append(bool(info["is_success"]))
+            labels.append((command.plan, command.step, ROLES.index(command.role)))
+            if terminated or truncated:
+                break
+        report = expert.finish()
+    finally:
+        env.close()
+    label = np.asarray(labels, dtype=np.int32).reshape(-1, 3)
+    episode = Episode(
+        observations={k: np.stack([o[k] for o in observations]) for k in observations[0]},
+        actions=np.stack(actions) if actions else np.zeros((0, 2), dtype=np.float32),
+        rewards=np.asarray(rewards, dtype=np.float64),
+        terminations=np.asarray(terminations, dtype=bool),
+        truncations=np.asarray(truncations, dtype=bool),
+        infos={
+            "is_success": np.asarray(success, dtype=bool),
+            "plan": label[:, 0],
+            "step": label[:, 1],
+            "role": label[:, 2],
+        },
+        meta={
+            "version": EPISODE_VERSION,
+            "key": task.key,
+            "instance": task.instance,
+            "env_id": task.env_id,
+            "env_kwargs": dict(task.env_kwargs),
+            "seed": task.seed,
+            "options": task.options,
+            "scenario": scenario.to_dict(),
+            "planning_scenario": planning.to_dict(),
+            "plan": plan.to_dict(),
+            "success": bool(success[-1]),
+            "end": report.end,
+            "reason": report.reason,
+            "n_replans": len(report.replans),
+            "planning_time_s": planning_time,
+            "task_digest": task.digest(),
+        },
+    )
+    return EpisodeResult(episode, "", planning_time)
+
+
+def _failed(task: DemoTask, reason: str) -> EpisodeResult:
+    return EpisodeResult(None, reason, 0.0)
+
+
+def episode_files(folder: Path, key: str) -> tuple[Path, Path]:
+    """The array file and the metadata file of an episode."""
+    return folder / f"{key}.npz", folder / f"{key}.json"
+
+
+def save_episode(folder: Path, episode: Episode) -> None:
+    """Write an episode's arrays (``.npz``) and then its metadata (``.json``), each atomically."""
+    arrays = {f"observations/{k}": v for k, v in episode.observations.items()}
+    arrays |= {f"infos/{k}": v for k, v in episode.infos.items()}
+    arrays |= {"actions": episode.actions, "rewards": episode.rewards, "terminations": episode.terminations,
+               "truncations": episode.truncations}  # fmt: skip
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]
+    npz, meta = episode_files(folder, str(episode.meta["key"]))
+    atomic_write_bytes(npz, buf.getvalue())
+    atomic_write_text(meta, json.dumps(episode.meta) + "\n")
+
+
+def load_episode(folder: Path, key: str) -> Episode:
+    """Read an episode written by :func:`save_episode`.
+
+    Raises:
+        RelopushError: A missing or unreadable file.
+    """
+    npz, meta_path = episode_files(folder, key)
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        with np.load(npz) as data:
+            arrays = {k: data[k] for k in data.files}
+    except (OSError, ValueError) as exc:
+        raise RelopushError(f"{npz}: cannot read the episode ({exc}); delete it and rerun to record it again") from None
+    return Episode(
+        observations={k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith("observations/")},
+        actions=arrays["actions"],
+        rewards=arrays["rewards"],
+        terminations=arrays["terminations"],
+        truncations=arrays["truncations"],
+        infos={k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith("infos/")},
+        meta=meta,
+    )
+
+
+# --------------------------------------------------------------------------------------------------- tasks
+
+
+def _file_key(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
+def reset_target(scenario: Scenario, suite: str) -> str:
+    """A target string that loads exactly this scenario again (the reset option of its episode).
+
+    A family instance is named by its target (``boss-8#3``, ``gen-train#12``); a scenario of a file by the file's
+    absolute path (with the instance number of a legacy ``.txt`` file).
+
+    Raises:
+        RelopushError: No target found that loads the same scenario.
+    """
+    from relopush_env.scenario import load_scenarios
+
+    base = suite.split("#", 1)[0]
+    candidates = [scenario.name]
+    if Path(base).suffix.lower() in (".json", ".yaml", ".yml", ".txt"):
+        path = str(Path(base).resolve())
+        number = scenario.name.rsplit("#", 1)[1] if "#" in scenario.name else ""
+        candidates.append(f"{path}#{number}" if number else path)
+    for target in candidates:
+        try:
+            found = load_scenarios(target)
+        except RelopushError:
+            continue
+        if len(found) == 1 and found[0].digest() == scenario.digest():
+            return target
+    raise RelopushError(f"{suite}: no target loads scenario {scenario.name!r} again (tried {', '.join(candidates)})")
+
+
+def push_tasks(
+    suites: Sequence[str],
+    limit: int | None = None,
+    expert: ExpertConfig | None = None,
+    time_limit_s: float | None = None,
+    max_boxes: int | None = None,
+) -> list[DemoTask]:
+    """Tasks of ``relopush/Push-v0``: one episode per instance of the suites (seed 0; the scenario by target).
+
+    The environment holds the largest room of the suites (``max_boxes`` at least 16, the environment's default),
+    so that every episode has the same observation space.
+
+    Raises:
+        RelopushError: An unknown suite, an empty selection, two scenarios of one name, or ``max_boxes`` too small.
+    """
+    from relopush_env.scenario import load_scenarios
+
+    cfg = expert or load_expert_config()
+    picked: list[tuple[Scenario, str]] = []
+    seen: dict[str, str] = {}
+    for suite in suites:
+        found = load_scenarios(suite)
+        for sc in found[:limit] if limit is not None else found:
+            if seen.setdefault(sc.name, sc.digest()) != sc.digest():
+                raise RelopushError(f"{suite}: two different scenarios are both named {sc.name!r}; rename one")
+            if all(sc.name != other.name for other, _ in picked):
+                picked.append((sc, reset_target(sc, suite)))
+    if not picked:
+        raise RelopushError(f"the suites {' '.join(suites)} name no instance")
+    most = max(len(sc.objects) for sc, _ in picked)
+    boxes = max(16, most) if max_boxes is None else max_boxes
+    if boxes < most:
+        raise RelopushError(f"max_boxes {boxes} is too small for the suites' largest room ({most} boxes)")
+    kwargs = {"scenario": None, "max_boxes": boxes}
+    return [
+        DemoTask(
+            _file_key(sc.name),
+            "relopush/Push-v0",
+            kwargs,
+            0,
+            target,
+            sc.name,
+            sc.digest(),
+            cfg,
+            cfg.planner,
+            time_limit_s,
+        )
+        for sc, target in picked
+    ]
+
+
+def push_one_tasks(episodes: int, first_seed: int = 0, config: PushOneExpertConfig | None = None) -> list[DemoTask]:
+    """Tasks of ``relopush/PushOne-v0``: episodes on seeds ``first_seed, first_seed + 1, ...``.
+
+    Raises:
+        RelopushError: No episode, or seeds reaching the evaluation seeds (:data:`EVAL_SEEDS_FROM`).
+    """
+    if episodes < 1:
+        raise RelopushError(f"episodes must be >= 1, got {episodes}")
+    if first_seed < 0:
+        raise RelopushError(f"seeds must be >= 0, got {first_seed}")
+    last = first_seed + episodes - 1
+    if last >= EVAL_SEEDS_FROM:
+        raise RelopushError(
+            f"seeds {first_seed}..{last}: seeds from {EVAL_SEEDS_FROM:,} on are kept for evaluation; record "
+            "demonstrations from lower seeds"
+        )
+    cfg = config or load_push_one_expert_config()
+    return [
+        DemoTask(
+            f"seed-{seed:07d}",
+            "relopush/PushOne-v0",
+            {},
+            seed,
+            None,
+            f"push-one@{seed}",
+            "",
+            cfg.expert,
+            cfg.planner,
+            cfg.time_limit_s,
+            cfg,
+        )
+        for seed in range(first_seed, last + 1)
+    ]
+
+
+# --------------------------------------------------------------------------------------------------- runs
+
+
+@dataclass(frozen=True)
+class DemosOutcome:
+    """What a demonstrations run did.
+
+    Attributes:
+        recorded: Episodes recorded in this call.
+        skipped: Episodes recorded before.
+        failed: Tasks without an episode (planning failed, or an error).
+        episodes: Episodes in the dataset.
+        steps: Steps in the dataset.
+        successes: Episodes of the dataset that ended at the goal.
+        dataset_id: The Minari dataset id (``None`` when no dataset was built).
+        dataset_dir: The dataset's folder.
+        out_dir: The output folder.
+    """
+
+    recorded: int
+    skipped: int
+    failed: int
+    episodes: int
+    steps: int
+    successes: int
+    dataset_id: str | None
+    dataset_dir: Path | None
+    out_dir: Path
+
+
+def default_dataset_id(env_id: str) -> str:
+    """``relopush/<env>-expert-v0``: ``relopush/push-expert-v0``, ``relopush/push-one-expert-v0``."""
+    name = env_id.split("/", 1)[-1].rsplit("-v", 1)[0]
+    slug = "".join("-" + c.lower() if c.isupper() and i else c.lower() for i, c in enumerate(name))
+    return f"{NAMESPACE}/{slug}-expert-v0"
+
+
+def check_dataset_id(dataset_id: str) -> str:
+    """The id, if Minari accepts it and it has a namespace and a version (``namespace/name-vN``).
+
+    Raises:
+        RelopushError: Naming the id and the expected form.
+    """
+    from minari.dataset.minari_dataset import parse_dataset_id
+
+    try:
+        namespace, _, version = parse_dataset_id(dataset_id)
+    except (ValueError, TypeError):
+        namespace, version = None, None
+    if namespace is None or version is None or "/" in namespace:
+        raise RelopushError(f"dataset id {dataset_id!r}: expected namespace/name-vN, e.g. {NAMESPACE}/my-demos-v0")
+    return dataset_id
+
+
+def _row(task: DemoTask, result: EpisodeResult) -> dict[str, str]:
+    ep = result.episode
+    return {
+        "key": task.key,
+        "instance": task.instance,
+        "seed": str(task.seed),
+        "recorded": "1" if ep is not None else "0",
+        "success": "1" if ep is not None and ep.success else "0",
+        "end": str(ep.meta["end"]) if ep is not None else "",
+        "steps": str(ep.n_steps) if ep is not None else "0",
+        "return": f"{float(ep.rewards.sum()):.3f}" if ep is not None else "",
+        "planning_time_s": f"{result.planning_time_s:.3f}",
+        "reason": result.reason if ep is None else str(ep.meta["reason"]),
+        "task_digest": task.digest(),
+    }
+
+
+def record_demos(
+    tasks: Sequence[DemoTask],
+    out_dir: str | Path,
+    dataset_id: str | None = None,
+    jobs: int = 1,
+    progress: Callable[[int, int], object] | None = None,
+    backend: Any = "process",
+    address: str | None = None,
+) -> DemosOutcome:
+    """Record the episodes of ``tasks`` (resumably) and build their Minari dataset (module docstring).
+
+    Args:
+        tasks: Episodes to record (:func:`push_tasks`, :func:`push_one_tasks`), all of one environment.
+        out_dir: Output folder (created; reused to resume).
+        dataset_id: Minari dataset id (default :func:`default_dataset_id`).
+        jobs: Episodes at a time.
+        progress: Called with (episodes finished, episodes to record) as episodes end.
+        backend: ``process`` or ``ray`` (:mod:`scripts.batch`).
+        address: Ray cluster address.
+
+    Raises:
+        RelopushError: Tasks of several environments, a bad dataset id, an output folder that cannot be written,
+            a folder recorded with other settings, or another run writing the folder.
+        KeyboardInterrupt: After keeping every finished episode (a rerun resumes); no dataset is built.
+    """
+    from scripts.batch import Batch, run_batch
+    from scripts.benchmarks.tables import read_table, write_table
+
+    if not tasks:
+        raise RelopushError("no episode to record")
+    envs = {t.env_id for t in tasks}
+    if len(envs) != 1:
+        raise RelopushError(f"one environment per dataset, got {sorted(envs)}")
+    env_id = tasks[0].env_id
+    ds_id = check_dataset_id(dataset_id or default_dataset_id(env_id))
+    out = prepare_dir(out_dir)
+    folder = prepare_dir(out / "episodes")
+    index = out / "index.csv"
+    with exclusive(index):
+        rows = {r["key"]: r for r in read_table(index, INDEX_COLUMNS, "demonstrations index")}
+        todo = []
+        for task in tasks:
+            old = rows.get(task.key)
+            npz, meta = episode_files(folder, task.key)
+            if old is None or (old["recorded"] == "1" and not (npz.is_file() and meta.is_file())):
+                todo.append(task)
+            elif old["task_digest"] != task.digest():
+                raise RelopushError(
+                    f"{index}: episode {task.key} was recorded with other settings (environment, scenario, expert "
+                    "or planner); use another folder"
+                )
+        finished = 0
+
+        def done(task: DemoTask, result: EpisodeResult) -> None:
+            nonlocal finished
+            if result.episode is not None:
+                save_episode(folder, result.episode)
+            rows[task.key] = _row(task, result)
+            write_table(index, rows.values(), INDEX_COLUMNS)
+            finished += 1
+            if progress is not None:
+                progress(finished, len(todo))
+
+        run_batch(Batch(todo, record_episode, done, _failed), jobs, backend, address)
+        keys = [t.key for t in tasks if rows[t.key]["recorded"] == "1"]
+        failed = len(tasks) - len(keys)
+        if not keys:
+            return DemosOutcome(len(todo), len(tasks) - len(todo), failed, 0, 0, 0, None, None, out)
+        dataset = build_dataset(out, ds_id, env_id, dict(tasks[0].env_kwargs), keys)
+        steps = sum(int(rows[k]["steps"]) for k in keys)
+        successes = sum(rows[k]["success"] == "1" for k in keys)
+        return DemosOutcome(len(todo), len(tasks) - len(todo), failed, len(keys), steps, successes, ds_id, dataset,
+                            out)  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------------- Minari
+
+
+@contextlib.contextmanager
+def datasets_path(path: str | Path) -> Iterator[Path]:
+    """Point Minari at ``path`` (``MINARI_DATASETS_PATH``) for the ``with`` block, then restore the variable.
+
+    Minari reads the variable at every call, and never writes under ``~/.minari`` while it points elsewhere.
+    """
+    old = os.environ.get("MINARI_DATASETS_PATH")
+    os.environ["MINARI_DATASETS_PATH"] = str(Path(path).resolve())
+    try:
+        yield Path(path)
+    finally:
+        if old is None:
+            os.environ.pop("MINARI_DATASETS_PATH", None)
+        else:
+            os.environ["MINARI_DATASETS_PATH"] = old
+
+
+#: Episodes handed to Minari at a time while building (bounds the memory of large Push-v0 episodes).
+_BUILD_CHUNK = 32
+
+
+def _buffer(episode_id: int, episode: Episode) -> Any:
+    from minari.data_collector import EpisodeBuffer
+
+    meta = episode.meta
+    return EpisodeBuffer(
+        id=episode_id,
+        seed=int(meta["seed"]),
+        options=meta["options"],
+        observations=episode.observations,
+        actions=episode.actions,
+        rewards=episode.rewards,
+        terminations=episode.terminations,
+        truncations=episode.truncations,
+        infos=episode.infos,
+    )
+
+
+def _episode_metadata(episode: Episode) -> dict[str, Any]:
+    """Per-episode metadata beyond the reset (JSON strings for the structured parts)."""
+    meta = episode.meta
+    return {
+        "instance": str(meta["instance"]),
+        "scenario": json.dumps(meta["scenario"]),
+        "planning_scenario": json.dumps(meta["planning_scenario"]),
+        "plan": json.dumps(meta["plan"]),
+        "success": bool(meta["success"]),
+        "end": str(meta["end"]),
+        "n_replans": int(meta["n_replans"]),
+    }
+
+
+def build_dataset(
+    out_dir: Path, dataset_id: str, env_id: str, env_kwargs: Mapping[str, Any], keys: Sequence[str]
+) -> Path:
+    """Build the Minari dataset of the recorded episodes ``keys`` and put it in place as ``DIR/minari``.
+
+    The dataset is written into a temporary folder of ``out_dir`` and renamed into place when complete (an
+    existing ``DIR/minari`` is replaced; a crash in between leaves either the old or the new one).
+
+    Returns:
+        The dataset's folder (``DIR/minari/<namespace>/<name>-vN``).
+    """
+    import minari
+
+    folder = out_dir / "episodes"
+    final = out_dir / MINARI_DIR
+    build = Path(tempfile.mkdtemp(prefix=".minari-build-", dir=out_dir))
+    try:
+        with datasets_path(build):
+            env = make_demo_env(env_id, env_kwargs)
+            try:
+                dataset = None
+                for lo in range(0, len(keys), _BUILD_CHUNK):
+                    episodes = [load_episode(folder, k) for k in keys[lo : lo + _BUILD_CHUNK]]
+                    buffers = [_buffer(lo + i, ep) for i, ep in enumerate(episodes)]
+                    if dataset is None:
+                        with warnings.catch_warnings():
+                            # No e-mail address to publish: the dataset names its package and module instead.
+                            warnings.filterwarnings("ignore", message="`author_email` is set to None")
+                            dataset = minari.create_dataset_from_buffers(
+                                dataset_id,
+                                buffers,
+                                env=env,
+                                eval_env=env,
+                                algorithm_name="relopush expert: planner plans tracked in physics (agents.expert)",
+                                author="relopush",
+                                code_permalink="agents/demos.py of the relopush package",
+                                description=_description(env_id),
+                                data_format="hdf5",
+                            )
+                    else:
+                        dataset.update_dataset_from_buffer(buffers)
+                    dataset.storage.update_episode_metadata(
+                        [_episode_metadata(ep) for ep in episodes], range(lo, lo + len(episodes))
+                    )
+            finally:
+                env.close()
+        trash = out_dir / f".minari-old-{os.getpid()}"
+        if final.exists():
+            os.replace(final, trash)
+        os.replace(build, final)
+        shutil.rmtree(trash, ignore_errors=True)
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
+    return final.joinpath(*dataset_id.split("/"))
+
+
+def _description(env_id: str) -> str:
+    return (
+        f"Expert demonstrations of {env_id} by relopush's planner-driven expert. infos (T + 1 entries, entry 0 for "
+        "the reset): is_success; plan, step and role of the action that led to the observation (-1 at the reset; "
+        f"roles: {', '.join(f'{i} {r}' for i, r in enumerate(ROLES))}). Episode metadata: instance, scenario, "
+        "planning_scenario and plan (JSON), success, end, n_replans."
+    )
+
+
+def find_dataset(out_dir: str | Path) -> tuple[Path, str]:
+    """The Minari folder of a demonstrations folder and the id of the dataset in it.
+
+    Raises:
+        RelopushError: No dataset there (the run did not finish), or several.
+    """
+    root = Path(out_dir) / MINARI_DIR
+    found = sorted(p.parent.parent for p in root.glob("*/*/data/metadata.json")) if root.is_dir() else []
+    if not found:
+        raise RelopushError(f"{out_dir}: no demonstrations dataset (run 'relopush demos --out {out_dir}' to the end)")
+    if len(found) > 1:
+        raise RelopushError(f"{out_dir}: several datasets in {root}: {', '.join(p.name for p in found)}")
+    return root, "/".join(found[0].relative_to(root).parts)
+
+
+def load_demos(out_dir: str | Path) -> Any:
+    """The Minari dataset of a demonstrations folder (``relopush demos --out DIR``).
+
+    Same as ``minari.load_dataset(dataset_id)`` with ``MINARI_DATASETS_PATH=DIR/minari``.
+
+    Raises:
+        RelopushError: No dataset there.
+    """
+    import minari
+
+    root, dataset_id = find_dataset(out_dir)
+    with datasets_path(root):
+        return minari.load_dataset(dataset_id)
+
+
+def episode_metadata(dataset: Any, episode_id: int) -> dict[str, Any]:
+    """The metadata of one episode of a demonstrations dataset, with the JSON parts parsed.
+
+    Keys: ``seed``, ``options`` (absent for PushOne), ``instance``, ``scenario``, ``planning_scenario``, ``plan``
+    (mappings of DESIGN section 3), ``success``, ``end``, ``n_replans``, ``total_steps``.
+    """
+    meta = dict(next(iter(dataset.storage.get_episode_metadata([episode_id]))))
+    for key in ("scenario", "planning_scenario", "plan"):
+        if key in meta:
+            meta[key] = json.loads(str(meta[key]))
+    for key in ("success",):
+        if key in meta:
+            meta[key] = bool(meta[key])
+    return meta
+
+
+def replay_episode(dataset: Any, episode: Any, env: gym.Env[Any, Any] | None = None) -> int:
+    """Replay an episode's actions from its recorded reset; returns the index of the first observation that differs.
+
+    Returns ``-1`` when every observation (the reset's and every step's) is reproduced bit for bit.
+
+    Args:
+        dataset: A demonstrations dataset.
+        episode: One of its episodes (``dataset.iterate_episodes()``).
+        env: The environment to replay in (default: ``dataset.recover_environment()``).
+    """
+    meta = episode_metadata(dataset, int(episode.id))
+    own = env is None
+    the_env = dataset.recover_environment() if env is None else env
+    try:
+        obs, _ = the_env.reset(seed=int(meta["seed"]), options=meta.get("options"))
+        for t in range(len(episode.actions) + 1):
+            if t:
+                obs, *_ = the_env.step(episode.actions[t - 1])
+            for key, values in episode.observations.items():
+                if not np.array_equal(obs[key], values[t]) or obs[key].dtype != values.dtype:
+                    return t
+        return -1
+    finally:
+        if own:
+            the_env.close()
+
+
+def check_env_id(env_id: str) -> str:
+    """The id, if demonstrations can be recorded in it.
+
+    Raises:
+        ConfigError: Another environment.
+    """
+    if env_id not in DEMO_ENVS:
+        raise ConfigError(f"demonstrations: --env must be one of {', '.join(DEMO_ENVS)}, got {env_id!r}")
+    return env_id
+
+
+__all__ = [
+    "DEMO_ENVS",
+    "EVAL_SEEDS_FROM",
+    "ROLES",
+    "DemoTask",
+    "DemosOutcome",
+    "Episode",
+    "PushOneExpertConfig",
+    "build_dataset",
+    "easiest_goal_yaw",
+    "episode_metadata",
+    "load_demos",
+    "load_push_one_expert_config",
+    "push_one_planning_scenario",
+    "push_one_tasks",
+    "push_tasks",
+    "record_demos",
+    "replay_episode",
+]
