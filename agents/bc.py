@@ -41,8 +41,8 @@ from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_di
 
 #: File names of a behaviour-cloning model folder.
 MODEL, META, CURVE_CSV, CURVE_PNG = "model.zip", "bc.json", "curve.csv", "curve.png"
-#: Actions are clipped this far inside [-1, 1] before ``atanh`` (the expert drives at full speed and steering).
-ACTION_EDGE = 1e-3
+#: Actions are clipped this far inside [-1, 1] before ``atanh`` (the expert often drives at full speed or steering).
+ACTION_EDGE = 5e-3
 
 
 @dataclass(frozen=True)
@@ -57,6 +57,7 @@ class BcConfig:
         batch_size: Steps per gradient step.
         learning_rate: Adam step size.
         weight_decay: Adam (L2) weight decay.
+        presquash_weight: Weight of the pre-squash regression (module docstring).
         std_weight: Weight of the log standard deviation's likelihood loss (0: the standard deviation stays as
             initialised).
         successful_only: Train on the episodes the expert completed only.
@@ -78,6 +79,7 @@ class BcConfig:
     batch_size: int = 256
     learning_rate: float = 1e-3
     weight_decay: float = 0.0
+    presquash_weight: float = 0.1
     std_weight: float = 0.01
     successful_only: bool = True
     validation_fraction: float = 0.1
@@ -94,7 +96,7 @@ class BcConfig:
                      integer=True)  # fmt: skip
         check_fields(self, "bc", ("seed", "eval_every", "curve_seed", "eval_seed", "learning_starts"), 0, integer=True)
         check_range("bc", "learning_rate", self.learning_rate, 0.0, open_low=True)
-        check_fields(self, "bc", ("weight_decay", "std_weight"), 0.0)
+        check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight"), 0.0)
         check_range("bc", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
         if not self.net_arch or min(self.net_arch) < 1:
             raise ConfigError(f"bc: net_arch must list positive widths, got {list(self.net_arch)}")
@@ -250,16 +252,21 @@ def sac_config(config: BcConfig, env_id: str, env_kwargs: dict[str, Any]) -> Sac
                         seed=config.seed, learning_starts=config.learning_starts, threads=config.threads)  # fmt: skip
 
 
-def actor_losses(torch: Any, actor: Any, obs: dict[str, Any], actions: Any, std_weight: float) -> tuple[Any, Any]:
-    """The action regression loss and the log standard deviation's likelihood loss of a batch (module docstring)."""
+def actor_losses(torch: Any, actor: Any, obs: dict[str, Any], actions: Any) -> tuple[Any, Any, Any]:
+    """The losses of a batch (module docstring): action MSE, pre-squash MSE, log standard deviation likelihood.
+
+    Returns:
+        The mean squared error of ``tanh(mu)`` against the actions, that of ``mu`` against ``atanh`` of the actions
+        (clipped :data:`ACTION_EDGE` inside the bounds), and the Gaussian negative log-likelihood of the
+        pre-squash actions around the detached mean (per step, summed over action dimensions).
+    """
     mean, log_std, _ = actor.get_action_dist_params(obs)
     mse = torch.nn.functional.mse_loss(torch.tanh(mean), actions)
-    if std_weight == 0.0:
-        return mse, torch.zeros((), dtype=mse.dtype)
     pre = torch.atanh(actions.clamp(-1.0 + ACTION_EDGE, 1.0 - ACTION_EDGE))
+    pre_mse = torch.nn.functional.mse_loss(mean, pre)
     z = (pre - mean.detach()) * torch.exp(-log_std)
     nll = (0.5 * z * z + log_std).sum(dim=-1).mean()
-    return mse, nll
+    return mse, pre_mse, nll
 
 
 def _tensors(torch: Any, steps: Steps, index: np.ndarray | None = None) -> tuple[dict[str, Any], Any]:
@@ -356,8 +363,8 @@ def _train(
         total = 0.0
         for lo in range(0, n, cfg.batch_size):
             obs, act = _tensors(torch, demos.train, order[lo : lo + cfg.batch_size])
-            mse, nll = actor_losses(torch, actor, obs, act, cfg.std_weight)
-            loss = mse + cfg.std_weight * nll
+            mse, pre_mse, nll = actor_losses(torch, actor, obs, act)
+            loss = mse + cfg.presquash_weight * pre_mse + cfg.std_weight * nll
             opt.zero_grad()
             loss.backward()
             opt.step()

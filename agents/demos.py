@@ -61,7 +61,7 @@ from planner.plans import Plan
 from relopush_env.config import check_range, config_digest, load_config
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, exclusive, prepare_dir
-from relopush_env.geometry import Pose, wrap_angle
+from relopush_env.geometry import Pose, outside_depth, wrap_angle
 from relopush_env.scenario import Goal, Scenario
 
 #: What an action was for, by the code stored in ``infos["role"]``.
@@ -104,7 +104,8 @@ class PushOneExpertConfig:
     Attributes:
         planner: Planner of the episode's plan (a name of DESIGN 5.8 or a YAML file).
         time_limit_s: Planning budget of the plan, seconds.
-        yaw_samples: Goal orientations tried, evenly over the box symmetry, for the shortest push.
+        yaw_samples: Goal orientations scored, evenly over the box symmetry, for the shortest push.
+        yaw_tries: Orientations given to the planner at most, easiest first, until it finds a plan.
         transit: Transit planner settings of the plan (they replace the planner's).
         expert: Expert settings (tracking, drift checks, replanning).
     """
@@ -112,12 +113,14 @@ class PushOneExpertConfig:
     planner: str = "boss"
     time_limit_s: float = 10.0
     yaw_samples: int = 90
+    yaw_tries: int = 4
     transit: TransitConfig = field(default_factory=TransitConfig)
     expert: ExpertConfig = field(default_factory=ExpertConfig)
 
     def __post_init__(self) -> None:
         check_range("push_one_expert", "time_limit_s", self.time_limit_s, 0.0, open_low=True)
         check_range("push_one_expert", "yaw_samples", self.yaw_samples, 1, integer=True)
+        check_range("push_one_expert", "yaw_tries", self.yaw_tries, 1, integer=True)
 
 
 def load_push_one_expert_config(name_or_path: str | Path = "push_one_expert", **overrides: Any) -> PushOneExpertConfig:
@@ -129,13 +132,15 @@ def load_push_one_expert_config(name_or_path: str | Path = "push_one_expert", **
     return load_config(PushOneExpertConfig, "agents", name_or_path, **overrides)
 
 
-def easiest_goal_yaw(scenario: Scenario, samples: int = 90) -> float:
-    """The goal orientation (radians) of the shortest direct push of a one-box scenario's box to its goal.
+def goal_yaws(scenario: Scenario, samples: int = 90) -> list[float]:
+    """Goal orientations (radians) of a one-box scenario, easiest push first (:func:`easiest_goal_yaw`).
 
-    The robot pushes the face it stands behind (the side whose push heading is closest to its heading): among
-    ``samples`` goal orientations over the box symmetry and the faces the robot may end on, the one whose Dubins
-    push at ``r_push`` from the contact pose to the box at the goal is shortest (DESIGN section 2: the box turns
-    with the robot, so its final heading is the robot's minus the side's quarter turns).
+    Each of ``samples`` orientations over the box symmetry is scored by its shortest Dubins push at ``r_push``
+    from the contact pose of the face the robot stands behind (the side whose push heading is closest to its
+    heading) to a robot pose that leaves the box at the goal with that orientation, over the faces the robot may
+    end on (DESIGN section 2: the box turns with the robot, so its final heading is the robot's minus the side's
+    quarter turns). Orientations whose every such end pose puts the robot's footprint outside the workspace come
+    last (the planner would refuse them). Ties keep the lower orientation.
 
     Raises:
         ScenarioError: The scenario has not exactly one box.
@@ -151,24 +156,29 @@ def easiest_goal_yaw(scenario: Scenario, samples: int = 90) -> float:
     goal = np.asarray(scenario.goals[0].pose, dtype=float)
     robot = np.asarray(scenario.robot.pose, dtype=float)
     symmetry = scenario.objects[0].symmetry
-    psi = box[2] + np.arange(4) * HALF_PI
-    side = int(np.argmin(np.abs(wrap_angle(psi - robot[2]))))
-    size = scenario.objects[0].size
-    offset = spec.contact_offset(0.5 * size[side % 2])
+    side = int(np.argmin(np.abs(wrap_angle(box[2] + np.arange(4) * HALF_PI - robot[2]))))
+    offset = spec.contact_offset(0.5 * scenario.objects[0].size[side % 2])
     start = contact_pose(box, side, offset)
     yaws = np.arange(samples) * (symmetry / samples)
-    # Final robot headings that leave the box at each yaw, for every face it may end on.
-    headings = yaws[:, None] + side * HALF_PI + np.arange(round(2.0 * math.pi / symmetry))[None, :] * symmetry
+    # Final robot headings that leave the box at each orientation, for every face it may end on.
+    faces = np.arange(round(2.0 * math.pi / symmetry))[None, :] * symmetry
+    headings = yaws[:, None] + side * HALF_PI + faces
     ends = np.stack([goal[0] - offset * np.cos(headings), goal[1] - offset * np.sin(headings), headings], axis=-1)
     lengths = shortest_length(start, ends, spec.r_push)
-    best = int(np.argmin(lengths.min(axis=1)))
-    return float(wrap_angle(yaws[best]))
+    inside = outside_depth(spec.footprint.corners(ends), scenario.workspace.bounds) <= 0.0
+    best = np.where(inside, lengths, np.inf).min(axis=1)
+    order = np.lexsort((np.arange(samples), lengths.min(axis=1), best))
+    return [float(wrap_angle(yaws[i])) for i in order]
 
 
-def push_one_planning_scenario(scenario: Scenario, samples: int = 90) -> Scenario:
-    """The one-box scenario with its goal orientation set to :func:`easiest_goal_yaw` (what the planner gets)."""
+def easiest_goal_yaw(scenario: Scenario, samples: int = 90) -> float:
+    """The goal orientation (radians) of the shortest direct push of a one-box scenario's box (:func:`goal_yaws`)."""
+    return goal_yaws(scenario, samples)[0]
+
+
+def push_one_planning_scenario(scenario: Scenario, yaw: float) -> Scenario:
+    """The one-box scenario with goal orientation ``yaw`` (radians): what the planner gets for PushOne."""
     goal = scenario.goals[0]
-    yaw = easiest_goal_yaw(scenario, samples)
     return replace(scenario, goals=(Goal(goal.object, Pose(goal.pose[0], goal.pose[1], yaw)),))
 
 
@@ -283,9 +293,15 @@ def _plan(task: DemoTask, scenario: Scenario) -> tuple[Scenario, Plan]:
 
     if task.push_one is not None:
         cfg = task.push_one
-        target = push_one_planning_scenario(scenario, cfg.yaw_samples)
         planner = replace(resolve_planner(cfg.planner, cfg.time_limit_s), transit=cfg.transit)
-        return target, run_planner(target, planner)
+        # The easiest orientations first; the next one when the planner finds no way (a goal by a wall).
+        tried: list[tuple[Scenario, Plan]] = []
+        for yaw in goal_yaws(scenario, cfg.yaw_samples)[: cfg.yaw_tries]:
+            target = push_one_planning_scenario(scenario, yaw)
+            tried.append((target, run_planner(target, planner)))
+            if tried[-1][1].success:
+                break
+        return tried[-1]
     return scenario, run_planner(scenario, task.planner, task.time_limit_s)
 
 
@@ -894,6 +910,7 @@ __all__ = [
     "build_dataset",
     "easiest_goal_yaw",
     "episode_metadata",
+    "goal_yaws",
     "load_demos",
     "load_push_one_expert_config",
     "push_one_planning_scenario",

@@ -4,7 +4,8 @@
 # cloning" has the success rates of these settings).
 planner: boss               # planner of the episode's plan (DESIGN 5.8)
 time_limit_s: 10.0          # s planning budget (one box: a few hundredths of a second)
-yaw_samples: 90             # goal orientations tried over the box symmetry for the shortest push
+yaw_samples: 90             # goal orientations scored over the box symmetry for the shortest push
+yaw_tries: 4                # orientations given to the planner at most, easiest first, until it finds a plan
 transit:                    # planner.motion.transit.TransitConfig of the plan (the rest: its defaults)
   waypoint_shots: false     # the hybrid A* search: waypoint shots make long reverse-then-forward loops here
   approach_lengths: [0.1]   # m: a short forward run into the pre-push pose

@@ -21,6 +21,7 @@ from agents.demos import (
     ROLES,
     easiest_goal_yaw,
     episode_metadata,
+    goal_yaws,
     load_demos,
     load_push_one_expert_config,
     push_one_tasks,
@@ -144,7 +145,8 @@ def test_each_episode_keeps_its_instance_scenario_and_a_valid_plan(push_one_dir)
         # The planner got the episode's scenario with only the goal orientation changed (PushOne's goal is a point).
         assert planning.objects == scenario.objects and planning.robot == scenario.robot
         assert planning.goals[0].pose[:2] == scenario.goals[0].pose[:2]
-        assert planning.goals[0].pose[2] == easiest_goal_yaw(scenario, load_push_one_expert_config().yaw_samples)
+        config = load_push_one_expert_config()
+        assert planning.goals[0].pose[2] in goal_yaws(scenario, config.yaw_samples)[: config.yaw_tries]
         # The episode starts where the scenario does.
         np.testing.assert_allclose(episode.observations["observation"][0, :2], scenario.robot.pose[:2], atol=1e-6)
 
@@ -170,6 +172,15 @@ def test_the_easiest_goal_orientation_of_a_goal_straight_ahead_is_the_box_not_tu
 def test_a_goal_off_to_the_left_turns_the_box_left():
     yaw = easiest_goal_yaw(one_box((2.3, 2.25)), 360)
     assert 0.05 < yaw < 0.9
+
+
+def test_orientations_that_put_the_robot_outside_the_room_come_last():
+    # The straight push would end with the robot's rear (1.85 - 0.12 m) beyond a wall at x = 1.8: the easiest
+    # orientation is then one whose push ends with the robot turned away from that wall.
+    sc = replace(one_box((2.3, 2.0)), workspace=Workspace(1.8, 0.0, 4.0, 4.0))
+    ranked = goal_yaws(sc, 8)
+    assert sorted(ranked) == sorted(goal_yaws(one_box((2.3, 2.0)), 8))
+    assert goal_yaws(one_box((2.3, 2.0)), 8)[0] == 0.0 and ranked[0] != 0.0
 
 
 def test_a_rerun_skips_recorded_episodes_and_extends_the_dataset(push_one_dir):
