@@ -1,4 +1,4 @@
-"""Behaviour cloning: a deterministic SB3 SAC actor fitted to the expert's actions, saved as a model SAC can train on."""
+"""Behaviour cloning: an SB3 SAC actor fitted to the expert's actions, deterministic, saved as a model SAC trains on."""
 
 import json
 
@@ -57,10 +57,12 @@ def test_training_writes_a_model_its_curve_and_its_figures(trained):
     meta = json.loads((out / META).read_text())
     assert meta["env_id"] == "relopush/PushOne-v0"
     assert meta["command"] == "test"
-    assert meta["evaluation"]["episodes"] == 2 and meta["evaluation"]["seed"] == TINY.eval_seed
+    assert meta["evaluation"]["episodes"] == 2
+    assert meta["evaluation"]["seed"] == TINY.eval_seed
     assert meta["data"]["train_steps"] + meta["data"]["validation_steps"] == trained.n_steps
     assert [c[0] for c in trained.curve] == [1, 2]
-    assert not np.isnan(trained.curve[0][3]) and np.isnan(trained.curve[1][3])  # the last epoch: the final eval
+    assert not np.isnan(trained.curve[0][3])
+    assert np.isnan(trained.curve[1][3])
     assert (out / CURVE_CSV).read_text().splitlines()[0] == "epoch,train_mse,validation_mse,success_rate"
 
 
@@ -68,7 +70,8 @@ def test_training_is_deterministic(demos, trained, tmp_path):
     again = train_bc(demos, tmp_path, TINY)
     assert again.curve == trained.curve
     a, b = actor_state(load_bc_model(trained.out_dir)), actor_state(load_bc_model(again.out_dir))
-    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert a.keys() == b.keys()
+    assert all(torch.equal(a[k], b[k]) for k in a)
     other = train_bc(demos, tmp_path / "seed", BcConfig(**{**TINY.__dict__, "seed": 1}))
     assert other.curve != trained.curve
 
@@ -90,7 +93,8 @@ def test_sac_keeps_training_the_saved_model(trained):
     from stable_baselines3 import SAC
 
     model = load_bc_model(trained.out_dir)
-    assert isinstance(model, SAC) and model.learning_starts == TINY.learning_starts
+    assert isinstance(model, SAC)
+    assert model.learning_starts == TINY.learning_starts
     before = actor_state(model)
     model.learn(total_timesteps=TINY.learning_starts + 20)
     assert model.num_timesteps == TINY.learning_starts + 20
@@ -143,5 +147,6 @@ def test_the_command_line_trains_and_reports(demos, tmp_path, capsys):
     assert main(["train-bc", "--dataset", str(demos), "--config", str(config), "--out", str(tmp_path / "m"),
                  "--no-progress"]) == 0  # fmt: skip
     out = capsys.readouterr().out
-    assert "held-out success" in out and (tmp_path / "m" / MODEL).is_file()
+    assert "held-out success" in out
+    assert (tmp_path / "m" / MODEL).is_file()
     assert main(["train-bc", "--dataset", str(tmp_path / "none"), "--out", str(tmp_path / "n"), "--no-progress"]) == 2

@@ -55,7 +55,7 @@ def push_dir(tmp_path_factory):
 
 
 def replay_independently(dataset, episode):
-    """The brief's check, written out without agents.demos: the recorded reset and actions, observation by observation."""
+    """The dataset check without agents.demos: the recorded reset, then the actions, observation by observation."""
     meta = next(iter(dataset.storage.get_episode_metadata([episode.id])))
     env = dataset.recover_environment()
     try:
@@ -119,9 +119,11 @@ def test_steps_are_what_the_environment_returned(push_one_dir):
         assert all(v.shape == (n + 1,) for v in episode.infos.values())
         assert episode.infos["plan"][0] == episode.infos["step"][0] == episode.infos["role"][0] == NO_ACTION
         roles = {ROLES[r] for r in episode.infos["role"][1:]}
-        assert roles <= {"transit", "delivery", "retreat", "settle", "return"} and "delivery" in roles
+        assert roles <= {"transit", "delivery", "retreat", "settle", "return"}
+        assert "delivery" in roles
         # Nothing after the end: only the last step may end the episode.
-        assert not episode.terminations[:-1].any() and not episode.truncations[:-1].any()
+        assert not episode.terminations[:-1].any()
+        assert not episode.truncations[:-1].any()
         ended = bool(episode.terminations[-1] or episode.truncations[-1])
         assert meta["success"] == bool(episode.infos["is_success"][-1]) == bool(episode.terminations[-1])
         assert ended or meta["end"] in ("drift", "stalled", "")
@@ -143,7 +145,8 @@ def test_each_episode_keeps_its_instance_scenario_and_a_valid_plan(push_one_dir)
         plan = Plan.from_dict(meta["plan"])
         assert_valid(planning, plan)
         # The planner got the episode's scenario with only the goal orientation changed (PushOne's goal is a point).
-        assert planning.objects == scenario.objects and planning.robot == scenario.robot
+        assert planning.objects == scenario.objects
+        assert planning.robot == scenario.robot
         assert planning.goals[0].pose[:2] == scenario.goals[0].pose[:2]
         config = load_push_one_expert_config()
         assert planning.goals[0].pose[2] in goal_yaws(scenario, config.yaw_samples)[: config.yaw_tries]
@@ -180,7 +183,8 @@ def test_orientations_that_put_the_robot_outside_the_room_come_last():
     sc = replace(one_box((2.3, 2.0)), workspace=Workspace(1.8, 0.0, 4.0, 4.0))
     ranked = goal_yaws(sc, 8)
     assert sorted(ranked) == sorted(goal_yaws(one_box((2.3, 2.0)), 8))
-    assert goal_yaws(one_box((2.3, 2.0)), 8)[0] == 0.0 and ranked[0] != 0.0
+    assert goal_yaws(one_box((2.3, 2.0)), 8)[0] == 0.0
+    assert ranked[0] != 0.0
 
 
 def test_a_rerun_skips_recorded_episodes_and_extends_the_dataset(push_one_dir):
@@ -235,7 +239,8 @@ def test_bad_command_lines_are_one_line_errors(tmp_path, capsys):
     for extra in cases:
         assert main(["demos", *extra, "--out", str(tmp_path / "x"), "--no-progress"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and err[0].startswith("relopush: error: "), err
+        assert len(err) == 1, err
+        assert err[0].startswith("relopush: error: "), err
     assert not (tmp_path / "x" / "index.csv").exists()
 
 
