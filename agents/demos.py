@@ -24,13 +24,14 @@ brisk speed ramps, so that the expert finishes within the 50-step limit (README 
 seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds (``agents.rl`` evaluates from
 1,000,000 and 2,000,000) and are refused.
 
-**Atomic and resumable** (:func:`record_demos`): every finished episode is written to ``DIR/episodes/`` (an
-``.npz`` of its arrays and a ``.json`` of its metadata, atomically) and listed in ``DIR/index.csv``; a rerun skips
-what is there. Only when every episode of the run is recorded is the Minari dataset built, in a temporary folder
-that is then renamed to ``DIR/minari`` (the ``MINARI_DATASETS_PATH`` of :func:`load_demos`), so an interrupted run
-never leaves a half-written dataset. Storage: Minari's HDF5 format (``h5py``, the ``rl`` extra); Minari's
-``DataCollector`` is not used (it needs jax): the episodes go in as ``EpisodeBuffer`` objects through
-``minari.create_dataset_from_buffers`` with the environment's registered spec.
+**Atomic and resumable** (``relopush demos``, :mod:`scripts.demos`): every finished episode is written to
+``DIR/episodes/`` (an ``.npz`` of its arrays and a ``.json`` of its metadata, atomically) and listed in
+``DIR/index.csv``; a rerun skips what is there. Only when every episode of the run is recorded is the Minari
+dataset built (:func:`build_dataset`), in a temporary folder then renamed to ``DIR/minari`` (the
+``MINARI_DATASETS_PATH`` of :func:`load_demos`), so an interrupted run never leaves a half-written dataset.
+Storage: Minari's HDF5 format (``h5py``, the ``rl`` extra); Minari's ``DataCollector`` is not used (it needs
+jax): the episodes go in as ``EpisodeBuffer`` objects through ``minari.create_dataset_from_buffers`` with the
+environment's registered spec.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ import shutil
 import tempfile
 import time
 import warnings
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -60,7 +61,7 @@ from planner.motion.transit import TransitConfig
 from planner.plans import Plan
 from relopush_env.config import check_range, config_digest, load_config
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, exclusive, prepare_dir
+from relopush_env.files import atomic_write_bytes, atomic_write_text
 from relopush_env.geometry import Pose, outside_depth, wrap_angle
 from relopush_env.scenario import Goal, Scenario
 
@@ -76,20 +77,6 @@ EVAL_SEEDS_FROM = 1_000_000
 NAMESPACE = "relopush"
 #: Folder of ``DIR`` holding the Minari datasets (their ``MINARI_DATASETS_PATH``).
 MINARI_DIR = "minari"
-#: Columns of index.csv.
-INDEX_COLUMNS = (
-    "key",
-    "instance",
-    "seed",
-    "recorded",
-    "success",
-    "end",
-    "steps",
-    "return",
-    "planning_time_s",
-    "reason",
-    "task_digest",
-)
 #: Version of the episode file format.
 EPISODE_VERSION = 1
 
@@ -383,10 +370,6 @@ def record_episode(task: DemoTask) -> EpisodeResult:
     return EpisodeResult(episode, "", planning_time)
 
 
-def _failed(task: DemoTask, reason: str) -> EpisodeResult:
-    return EpisodeResult(None, reason, 0.0)
-
-
 def episode_files(folder: Path, key: str) -> tuple[Path, Path]:
     """The array file and the metadata file of an episode."""
     return folder / f"{key}.npz", folder / f"{key}.json"
@@ -552,33 +535,6 @@ def push_one_tasks(episodes: int, first_seed: int = 0, config: PushOneExpertConf
 # --------------------------------------------------------------------------------------------------- runs
 
 
-@dataclass(frozen=True)
-class DemosOutcome:
-    """What a demonstrations run did.
-
-    Attributes:
-        recorded: Episodes recorded in this call.
-        skipped: Episodes recorded before.
-        failed: Tasks without an episode (planning failed, or an error).
-        episodes: Episodes in the dataset.
-        steps: Steps in the dataset.
-        successes: Episodes of the dataset that ended at the goal.
-        dataset_id: The Minari dataset id (``None`` when no dataset was built).
-        dataset_dir: The dataset's folder.
-        out_dir: The output folder.
-    """
-
-    recorded: int
-    skipped: int
-    failed: int
-    episodes: int
-    steps: int
-    successes: int
-    dataset_id: str | None
-    dataset_dir: Path | None
-    out_dir: Path
-
-
 def default_dataset_id(env_id: str) -> str:
     """``relopush/<env>-expert-v0``: ``relopush/push-expert-v0``, ``relopush/push-one-expert-v0``."""
     name = env_id.split("/", 1)[-1].rsplit("-v", 1)[0]
@@ -601,98 +557,6 @@ def check_dataset_id(dataset_id: str) -> str:
     if namespace is None or version is None or "/" in namespace:
         raise RelopushError(f"dataset id {dataset_id!r}: expected namespace/name-vN, e.g. {NAMESPACE}/my-demos-v0")
     return dataset_id
-
-
-def _row(task: DemoTask, result: EpisodeResult) -> dict[str, str]:
-    ep = result.episode
-    return {
-        "key": task.key,
-        "instance": task.instance,
-        "seed": str(task.seed),
-        "recorded": "1" if ep is not None else "0",
-        "success": "1" if ep is not None and ep.success else "0",
-        "end": str(ep.meta["end"]) if ep is not None else "",
-        "steps": str(ep.n_steps) if ep is not None else "0",
-        "return": f"{float(ep.rewards.sum()):.3f}" if ep is not None else "",
-        "planning_time_s": f"{result.planning_time_s:.3f}",
-        "reason": result.reason if ep is None else str(ep.meta["reason"]),
-        "task_digest": task.digest(),
-    }
-
-
-def record_demos(
-    tasks: Sequence[DemoTask],
-    out_dir: str | Path,
-    dataset_id: str | None = None,
-    jobs: int = 1,
-    progress: Callable[[int, int], object] | None = None,
-    backend: Any = "process",
-    address: str | None = None,
-) -> DemosOutcome:
-    """Record the episodes of ``tasks`` (resumably) and build their Minari dataset (module docstring).
-
-    Args:
-        tasks: Episodes to record (:func:`push_tasks`, :func:`push_one_tasks`), all of one environment.
-        out_dir: Output folder (created; reused to resume).
-        dataset_id: Minari dataset id (default :func:`default_dataset_id`).
-        jobs: Episodes at a time.
-        progress: Called with (episodes finished, episodes to record) as episodes end.
-        backend: ``process`` or ``ray`` (:mod:`scripts.batch`).
-        address: Ray cluster address.
-
-    Raises:
-        RelopushError: Tasks of several environments, a bad dataset id, an output folder that cannot be written,
-            a folder recorded with other settings, or another run writing the folder.
-        KeyboardInterrupt: After keeping every finished episode (a rerun resumes); no dataset is built.
-    """
-    from scripts.batch import Batch, run_batch
-    from scripts.benchmarks.tables import read_table, write_table
-
-    if not tasks:
-        raise RelopushError("no episode to record")
-    envs = {t.env_id for t in tasks}
-    if len(envs) != 1:
-        raise RelopushError(f"one environment per dataset, got {sorted(envs)}")
-    env_id = tasks[0].env_id
-    ds_id = check_dataset_id(dataset_id or default_dataset_id(env_id))
-    out = prepare_dir(out_dir)
-    folder = prepare_dir(out / "episodes")
-    index = out / "index.csv"
-    with exclusive(index):
-        rows = {r["key"]: r for r in read_table(index, INDEX_COLUMNS, "demonstrations index")}
-        todo = []
-        for task in tasks:
-            old = rows.get(task.key)
-            npz, meta = episode_files(folder, task.key)
-            if old is None or (old["recorded"] == "1" and not (npz.is_file() and meta.is_file())):
-                todo.append(task)
-            elif old["task_digest"] != task.digest():
-                raise RelopushError(
-                    f"{index}: episode {task.key} was recorded with other settings (environment, scenario, expert "
-                    "or planner); use another folder"
-                )
-        finished = 0
-
-        def done(task: DemoTask, result: EpisodeResult) -> None:
-            nonlocal finished
-            if result.episode is not None:
-                save_episode(folder, result.episode)
-            rows[task.key] = _row(task, result)
-            write_table(index, rows.values(), INDEX_COLUMNS)
-            finished += 1
-            if progress is not None:
-                progress(finished, len(todo))
-
-        run_batch(Batch(todo, record_episode, done, _failed), jobs, backend, address)
-        keys = [t.key for t in tasks if rows[t.key]["recorded"] == "1"]
-        failed = len(tasks) - len(keys)
-        if not keys:
-            return DemosOutcome(len(todo), len(tasks) - len(todo), failed, 0, 0, 0, None, None, out)
-        dataset = build_dataset(out, ds_id, env_id, dict(tasks[0].env_kwargs), keys)
-        steps = sum(int(rows[k]["steps"]) for k in keys)
-        successes = sum(rows[k]["success"] == "1" for k in keys)
-        return DemosOutcome(len(todo), len(tasks) - len(todo), failed, len(keys), steps, successes, ds_id, dataset,
-                            out)  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------------- Minari
@@ -904,10 +768,11 @@ __all__ = [
     "EVAL_SEEDS_FROM",
     "ROLES",
     "DemoTask",
-    "DemosOutcome",
     "Episode",
     "PushOneExpertConfig",
     "build_dataset",
+    "check_dataset_id",
+    "default_dataset_id",
     "easiest_goal_yaw",
     "episode_metadata",
     "goal_yaws",
@@ -916,6 +781,6 @@ __all__ = [
     "push_one_planning_scenario",
     "push_one_tasks",
     "push_tasks",
-    "record_demos",
+    "record_episode",
     "replay_episode",
 ]

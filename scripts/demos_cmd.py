@@ -65,15 +65,10 @@ def run_demos_cmd(args: argparse.Namespace) -> int:
     """Record with a progress bar and print what the dataset holds."""
     from tqdm import tqdm
 
-    from agents.demos import (
-        check_env_id,
-        load_push_one_expert_config,
-        push_one_tasks,
-        push_tasks,
-        record_demos,
-    )
+    from agents.demos import check_env_id, load_push_one_expert_config, push_one_tasks, push_tasks
     from agents.execution import load_expert_config
     from relopush_env.errors import RelopushError
+    from scripts.demos import record_demos
 
     check_batch_arguments(args)
     env_id = check_env_id(args.env)

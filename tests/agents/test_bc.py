@@ -24,9 +24,10 @@ from agents.bc import (
     read_demonstrations,
     train_bc,
 )
-from agents.demos import push_one_tasks, record_demos
+from agents.demos import push_one_tasks
 from relopush_env.errors import ConfigError, RelopushError
 from scripts.cli import main
+from scripts.demos import record_demos
 
 TINY = BcConfig(net_arch=(16, 16), epochs=2, batch_size=32, eval_every=1, curve_episodes=1, eval_episodes=2,
                 validation_fraction=0.34, learning_starts=60)  # fmt: skip

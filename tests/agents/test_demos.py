@@ -26,7 +26,6 @@ from agents.demos import (
     load_push_one_expert_config,
     push_one_tasks,
     push_tasks,
-    record_demos,
     replay_episode,
 )
 from planner.plans import Plan
@@ -34,6 +33,7 @@ from relopush_env.errors import RelopushError
 from relopush_env.geometry import Pose, angle_diff_mod
 from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace
 from scripts.cli import main
+from scripts.demos import record_demos
 
 EPISODES = 3
 
