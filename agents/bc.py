@@ -11,7 +11,10 @@ folder (:mod:`agents.demos`), by default of the episodes the expert completed:
   ``atanh(a)`` around the (detached) mean, weighted by ``std_weight``, so that the stochastic policy SAC starts
   from spreads about as far as the clone's errors.
 
-Episodes are split into training and validation episodes; the success rate of the deterministic policy is
+Steps where the expert brakes to a stop are left out (``min_speed``): the expert stops at the end of every path
+segment and starts again, and a policy of the observation alone cannot tell the stop from the start (trained on
+both it learns their average and stalls; README has the figures). Episodes are split into training and validation
+episodes; the success rate of the deterministic policy is
 measured every ``eval_every`` epochs on ``curve_episodes`` seeds from ``curve_seed`` and at the end on
 ``eval_episodes`` held-out seeds from ``eval_seed`` (:func:`agents.rl.evaluate_success`; demonstrations of
 ``relopush/PushOne-v0`` come from seeds below 1,000,000, see :data:`agents.demos.EVAL_SEEDS_FROM`). Training is
@@ -61,6 +64,9 @@ class BcConfig:
         std_weight: Weight of the log standard deviation's likelihood loss (0: the standard deviation stays as
             initialised).
         successful_only: Train on the episodes the expert completed only.
+        min_speed: Steps whose expert speed action ``|a[0]|`` is below this are left out: the expert brakes to a
+            stop at the end of every path segment and starts again, and a policy of the observation alone cannot
+            tell the stop from the start (it learns their average, nothing, and stalls there); 0 keeps every step.
         validation_fraction: Share of the episodes held out for the validation loss (split by episode).
         eval_every: Epochs between success-rate evaluations of the curve (0: none before the end).
         curve_episodes: Episodes of each curve evaluation (seeds ``curve_seed``, ``curve_seed + 1``, ...).
@@ -75,15 +81,16 @@ class BcConfig:
     seed: int = 0
     net_arch: tuple[int, ...] = (256, 256)
     egocentric: bool = True
-    epochs: int = 60
+    epochs: int = 150
     batch_size: int = 256
     learning_rate: float = 1e-3
     weight_decay: float = 0.0
     presquash_weight: float = 0.1
     std_weight: float = 0.01
     successful_only: bool = True
+    min_speed: float = 0.3
     validation_fraction: float = 0.1
-    eval_every: int = 10
+    eval_every: int = 50
     curve_episodes: int = 50
     curve_seed: int = 1_000_000
     eval_episodes: int = 500
@@ -96,7 +103,7 @@ class BcConfig:
                      integer=True)  # fmt: skip
         check_fields(self, "bc", ("seed", "eval_every", "curve_seed", "eval_seed", "learning_starts"), 0, integer=True)
         check_range("bc", "learning_rate", self.learning_rate, 0.0, open_low=True)
-        check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight"), 0.0)
+        check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight", "min_speed"), 0.0)
         check_range("bc", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
         if not self.net_arch or min(self.net_arch) < 1:
             raise ConfigError(f"bc: net_arch must list positive widths, got {list(self.net_arch)}")
@@ -197,8 +204,10 @@ def read_demonstrations(folder: str | Path, config: BcConfig) -> Demonstrations:
         if (config.successful_only and not meta.get("success")) or len(episode.actions) == 0:
             skipped += 1
             continue
-        obs = {k: np.asarray(v[:-1], dtype=np.float32) for k, v in episode.observations.items()}
-        kept.append((obs, np.asarray(episode.actions, dtype=np.float32)))
+        actions = np.asarray(episode.actions, dtype=np.float32)
+        moving = np.abs(actions[:, 0]) >= config.min_speed
+        obs = {k: np.asarray(v[:-1], dtype=np.float32)[moving] for k, v in episode.observations.items()}
+        kept.append((obs, actions[moving]))
     if not kept:
         raise RelopushError(f"{folder}: no episode to train on ({skipped} left out: not completed by the expert)")
     order = np.random.default_rng(config.seed).permutation(len(kept))

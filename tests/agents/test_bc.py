@@ -129,6 +129,16 @@ def test_the_std_loss_is_the_gaussian_likelihood_of_the_pre_squash_action():
     assert float(nll) == pytest.approx(float((0.5 * z * z + log_std.numpy()).sum()), rel=1e-6)
 
 
+def test_the_stops_between_segments_are_left_out(demos):
+    every = read_demonstrations(demos, BcConfig(min_speed=0.0, validation_fraction=0.0))
+    moving = read_demonstrations(demos, BcConfig(min_speed=0.2, validation_fraction=0.0))
+    keep = np.abs(every.train.actions[:, 0]) >= 0.2
+    assert 0 < keep.sum() < len(keep)
+    np.testing.assert_array_equal(moving.train.actions, every.train.actions[keep])
+    for key, values in every.train.observations.items():
+        np.testing.assert_array_equal(moving.train.observations[key], values[keep])
+
+
 def test_episodes_on_evaluation_seeds_are_refused(demos, tmp_path):
     with pytest.raises(RelopushError, match="evaluation seed"):
         train_bc(demos, tmp_path, BcConfig(**{**TINY.__dict__, "curve_seed": 1}))
