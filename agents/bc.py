@@ -88,7 +88,7 @@ class BcConfig:
     presquash_weight: float = 0.1
     std_weight: float = 0.01
     successful_only: bool = True
-    min_speed: float = 0.3
+    min_speed: float = 0.4
     validation_fraction: float = 0.1
     eval_every: int = 50
     curve_episodes: int = 50

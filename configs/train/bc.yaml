@@ -10,7 +10,7 @@ weight_decay: 0.0
 presquash_weight: 0.1       # regression of the pre-squash mean on atanh(action): reaches full speed and steering
 std_weight: 0.01            # likelihood loss of the actor's log standard deviation (what SAC starts from)
 successful_only: true       # train on the episodes the expert completed
-min_speed: 0.3              # steps of the expert braking to a stop (|speed action| below this) left out
+min_speed: 0.4              # steps of the expert braking to a stop (|speed action| below this) left out
 validation_fraction: 0.1    # episodes held out for the validation loss
 eval_every: 50              # epochs between success-rate evaluations of the curve (0: only the final one)
 curve_episodes: 50          # episodes per curve evaluation, seeds curve_seed, curve_seed + 1, ...
