@@ -56,13 +56,13 @@ import numpy as np
 
 from agents.execution import ExpertConfig, Role, load_expert_config
 from planner.motion.dubins import shortest_length
-from planner.motion.push_pose import HALF_PI, contact_pose
+from planner.motion.push_pose import contact_pose
 from planner.motion.transit import TransitConfig
 from planner.plans import Plan
 from relopush_env.config import check_range, config_digest, load_config
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.files import atomic_write_bytes, atomic_write_text
-from relopush_env.geometry import Pose, outside_depth, wrap_angle
+from relopush_env.geometry import HALF_PI, Pose, outside_depth, wrap_angle
 from relopush_env.scenario import Goal, Scenario
 
 #: What an action was for, by the code stored in ``infos["role"]``.
