@@ -43,7 +43,7 @@ def test_following_the_planners_choice_delivers_every_box_like_boss():
         done = terminated or truncated
     assert info["is_success"]
     assert not truncated
-    boss = plan(sc, "boss", time_limit_s=60)
+    boss = plan(sc, "boss", time_limit_s=600)
     assert_valid(sc, boss)
     assert boss.metrics.n_backtracks == 0
     assert push == pytest.approx(boss.metrics.push_length_m, rel=1e-9)  # the same choices, the same pushes

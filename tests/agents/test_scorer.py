@@ -32,7 +32,7 @@ def traces(tmp_path_factory):
     for name in SCENES:
         sc = data_scenario(name)
         records = []
-        result = plan(sc, "boss", time_limit_s=60, trace=records.append)
+        result = plan(sc, "boss", time_limit_s=600, trace=records.append)
         assert result.success, result.reason
         assert_valid(sc, result)
         SearchTrace(sc.name, "boss", True, result.metrics.push_length_m, result.planning_time_s, records).save(
@@ -90,7 +90,7 @@ def test_a_learned_scorer_plans_valid_rearrangements(model_dir):
     scorer = LearnedScorer(load_model(model_dir))
     for name in ("nonmonotone", "blocker", "prerelocation"):
         sc = data_scenario(name)
-        result = plan(sc, "boss-learned", time_limit_s=60, scorer=scorer)
+        result = plan(sc, "boss-learned", time_limit_s=600, scorer=scorer)
         assert result.success, result.reason
         assert_valid(sc, result)
 

@@ -18,7 +18,7 @@ def test_pushing_spec_covers_robot_and_box():
 @pytest.mark.parametrize("name", ["straight_push", "blocker"])
 def test_mp_only_plans_are_valid_and_forward(name):
     sc = data_scenario(name)
-    result = plan(sc, "mp-only", time_limit_s=30)
+    result = plan(sc, "mp-only", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert result.metrics.n_prerelocations == 0

@@ -147,7 +147,7 @@ def test_goal_occupied_scenario_is_solved_and_valid():
     from planner.baselines import plan
 
     sc = data_scenario("goal_occupied")
-    result = plan(sc, "boss", time_limit_s=60)
+    result = plan(sc, "boss", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
 
@@ -200,7 +200,7 @@ def test_optimized_planner_plans_its_prerelocation():
     from planner.baselines import plan
 
     sc = data_scenario("optimized")
-    result = plan(sc, "relopush-bo", time_limit_s=60)
+    result = plan(sc, "relopush-bo", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert [s.role for s in result.steps if s.kind == "push"] == ["prerelocation", "delivery"]

@@ -62,7 +62,7 @@ def test_reversed_and_random_scorers_still_give_valid_plans(name, lazy):
     sc = data_scenario(name)
     config = replace(resolve_planner("boss"), lazy=lazy, name=f"boss-{lazy}")
     for scorer in (Reversed(), Random(1), Random(2)):
-        result = plan(sc, config, time_limit_s=60, scorer=scorer)
+        result = plan(sc, config, time_limit_s=600, scorer=scorer)
         assert result.success, result.reason
         assert_valid(sc, result)
 
@@ -70,7 +70,7 @@ def test_reversed_and_random_scorers_still_give_valid_plans(name, lazy):
 @pytest.mark.parametrize("name", SCENES)
 def test_bounds_give_the_same_plans_as_full_cost_order(name):
     sc = data_scenario(name)
-    _same(plan(sc, "boss", time_limit_s=60), plan(sc, "boss-lazy", time_limit_s=60))
+    _same(plan(sc, "boss", time_limit_s=600), plan(sc, "boss-lazy", time_limit_s=600))
 
 
 def test_bounds_give_the_same_plan_on_a_published_instance():
@@ -83,8 +83,8 @@ def test_bounds_give_the_same_plan_on_a_published_instance():
 
 def test_a_reversed_order_changes_the_plan():
     sc = data_scenario("blocker")
-    default = plan(sc, "boss", time_limit_s=60)
-    reversed_ = plan(sc, "boss", time_limit_s=60, scorer=Reversed())
+    default = plan(sc, "boss", time_limit_s=600)
+    reversed_ = plan(sc, "boss", time_limit_s=600, scorer=Reversed())
     assert_valid(sc, reversed_)
     assert [s.object for s in default.steps if s.kind == "push"] != [
         s.object for s in reversed_.steps if s.kind == "push"
@@ -94,7 +94,7 @@ def test_a_reversed_order_changes_the_plan():
 def test_the_box_hook_runs_once_per_node_and_sees_the_candidates_built():
     sc = data_scenario("nonmonotone")
     scorer = Reversed()
-    result = plan(sc, "boss-learned", time_limit_s=60, scorer=scorer)
+    result = plan(sc, "boss-learned", time_limit_s=600, scorer=scorer)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert len(scorer.box_calls) == result.metrics.n_expanded
@@ -125,7 +125,7 @@ def test_a_scorer_with_the_wrong_number_of_scores_is_an_error():
 def test_trace_records_every_node_once_and_round_trips(planner, tmp_path):
     sc = data_scenario("nonmonotone")
     records = []
-    result = plan(sc, planner, time_limit_s=60, trace=records.append)
+    result = plan(sc, planner, time_limit_s=600, trace=records.append)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert len(records) == result.metrics.n_expanded

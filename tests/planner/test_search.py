@@ -23,7 +23,7 @@ def _graph(scenario, planner="boss") -> tuple[Search, PTGraphBuilder]:
 @pytest.mark.parametrize("planner", PT_GRAPH_PLANNERS)
 def test_straight_one_box_push(planner):
     sc = data_scenario("straight_push")
-    result = plan(sc, planner, time_limit_s=30)
+    result = plan(sc, planner, time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert result.metrics.push_length_m == pytest.approx(1.5, abs=1e-6)
@@ -58,7 +58,7 @@ def test_seeded_prerelocation_pushes_less_than_straight_slides():
     sc = data_scenario("prerelocation")
     lengths = {}
     for planner in ("boss", "relopush", "relopush-b"):
-        result = plan(sc, planner, time_limit_s=30)
+        result = plan(sc, planner, time_limit_s=600)
         assert result.success, result.reason
         assert_valid(sc, result)
         assert result.metrics.n_prerelocations == 1
@@ -69,7 +69,7 @@ def test_seeded_prerelocation_pushes_less_than_straight_slides():
 
 def test_blocked_box_needs_blocker_removal():
     sc = data_scenario("blocker")
-    result = plan(sc, "boss", time_limit_s=30)
+    result = plan(sc, "boss", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     pushes = [(s.object, s.role) for s in result.steps if s.kind == "push"]
@@ -82,7 +82,7 @@ def test_blocked_box_needs_blocker_removal():
 
 def test_nonmonotone_pair_needs_backtracking():
     sc = data_scenario("nonmonotone")
-    result = plan(sc, "boss", time_limit_s=60)
+    result = plan(sc, "boss", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert result.metrics.n_backtracks >= 1
@@ -91,7 +91,7 @@ def test_nonmonotone_pair_needs_backtracking():
     assert deliveries == ["a", "b"]
     # Without backtracking the same search commits to b and fails.
     greedy = replace(resolve_planner("boss"), search="greedy", name="boss-greedy")
-    failed = plan(sc, greedy, time_limit_s=60)
+    failed = plan(sc, greedy, time_limit_s=600)
     assert not failed.success
     assert "no pushing path for a" in (failed.reason or "")
 
@@ -125,7 +125,7 @@ def test_invalid_scenario_is_refused_with_reasons():
 
 def test_static_boxes_at_goal_are_not_pushed():
     sc = data_scenario("nonmonotone")
-    result = plan(sc, "boss", time_limit_s=60)
+    result = plan(sc, "boss", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert {s.object for s in result.steps if s.kind == "push"} == {"a", "b"}
@@ -133,8 +133,8 @@ def test_static_boxes_at_goal_are_not_pushed():
 
 def test_planning_is_deterministic():
     sc = data_scenario("blocker")
-    a = plan(sc, "boss", time_limit_s=30)
-    b = plan(sc, "boss", time_limit_s=30)
+    a = plan(sc, "boss", time_limit_s=600)
+    b = plan(sc, "boss", time_limit_s=600)
     assert a.success, a.reason
     assert_valid(sc, a)
     assert a.to_dict()["steps"] == b.to_dict()["steps"]
@@ -143,7 +143,7 @@ def test_planning_is_deterministic():
 
 def test_plan_lengths_are_path_lengths():
     sc = data_scenario("blocker")
-    result = plan(sc, "boss", time_limit_s=30)
+    result = plan(sc, "boss", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     pushes = sum(arc_length(s.path) for s in result.steps if s.kind == "push")

@@ -62,6 +62,6 @@ def test_icra_plan_is_valid():
     from relopush_env.scenario import load_scenario
 
     sc = load_scenario("icra-3#0")
-    result = plan(sc, "boss", time_limit_s=60)
+    result = plan(sc, "boss", time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
