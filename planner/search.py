@@ -262,7 +262,7 @@ class Search:
         self.check_time()
         self.n_expanded += 1
         lazy = self.config.lazy
-        node = self.builder.node(state, deadline=self.check_time, edges=lazy != "learned")
+        node = self.builder.node(state, deadline=self.check_time)
         view = self._view(node, depth)
         record = self._record(state, depth, view, len(steps))
         # A node in bounds mode first asks whether some box has no candidate even alone (cached per pose): such a
@@ -386,7 +386,10 @@ class Search:
         assert view is not None
         ranks = checked_scores(scorer.score_boxes(view), len(node.boxes), "box")
         order = [node.boxes[i] for i in np.argsort(ranks, kind="stable")]
-        groups = waves(order, self.config.learned_top_k)
+        # A box that needs no prerelocation search is cheap to build (its direct and via edges are checked
+        # already): every such box is in the first wave; the scorer decides which expensive boxes join it.
+        expensive = [b for b in order if node.needs_prerelocation(b)]
+        groups = {b: 0 for b in node.boxes} | waves(expensive, self.config.learned_top_k)
 
         def dead_end(box: int, candidates: Sequence[Candidate]) -> None:
             if not candidates and self._hopeless(box, node.state.poses[box]):
