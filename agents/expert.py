@@ -59,6 +59,7 @@ from agents.reports import BoxOutcome, EndReason, ExecutionReport, Replan, StepO
 from planner.plans import Plan, PushStep
 from relopush_env.envs.push import EnvConfig, PushEnv, PushEnvConfig, load_env_config
 from relopush_env.errors import ConfigError, RelopushError
+from relopush_env.geometry import wrap_angle
 from relopush_env.scenario import Scenario
 from relopush_env.sim import PushWorld
 
@@ -77,6 +78,7 @@ __all__ = [
     "execute_plan",
     "load_expert_config",
     "make_expert_env",
+    "plan_mismatch",
 ]
 
 #: Called after ``reset`` and after every action with the environment (e.g. to record frames).
@@ -162,6 +164,47 @@ def _check_plan(scenario: Scenario, plan: Plan) -> None:
     for i, step in enumerate(plan.steps):
         if isinstance(step, PushStep) and step.object not in ids:
             raise RelopushError(f"plan step {i} pushes {step.object!r}, which scenario {scenario.name!r} does not have")
+
+
+def plan_mismatch(scenario: Scenario, plan: Plan, tol_m: float = 1e-3, tol_rad: float = 1e-3) -> str | None:
+    """Why a plan looks made for another scenario, or ``None`` when it fits this one.
+
+    A plan fits when it names the scenario, its first step starts at the scenario's robot pose, and its first push
+    finds its box where the scenario puts it (nothing has moved the box before the first push). A plan of
+    another instance, even one named like this scenario, fails the pose checks; a plan of this instance saved
+    under another name fails only the first. (Executing such a plan drives the robot along paths planned among
+    other boxes: the command line refuses it unless forced.)
+
+    Args:
+        scenario: The scenario to execute in.
+        plan: The plan.
+        tol_m: Position tolerance of the pose checks, metres.
+        tol_rad: Heading tolerance of the pose checks, radians.
+    """
+    if plan.scenario != scenario.name:
+        return f"the plan is for scenario {plan.scenario!r}, not {scenario.name!r}"
+    if not plan.steps:
+        return None
+    start = plan.steps[0].poses[0]
+    robot = np.asarray(scenario.robot.pose)
+    if np.hypot(*(start[:2] - robot[:2])) > tol_m or abs(float(wrap_angle(start[2] - robot[2]))) > tol_rad:
+        return (
+            f"the plan starts the robot at ({start[0]:.3f}, {start[1]:.3f}, {start[2]:.3f}), but {scenario.name!r}"
+            f" starts it at ({robot[0]:.3f}, {robot[1]:.3f}, {robot[2]:.3f})"
+        )
+    first = next((s for s in plan.steps if isinstance(s, PushStep)), None)
+    if first is None:
+        return None
+    if first.object not in scenario.ids:
+        return f"the plan pushes {first.object!r}, which {scenario.name!r} does not have"
+    box = np.asarray(scenario.box(first.object).pose)
+    claim = np.asarray(first.object_start)
+    if np.hypot(*(claim[:2] - box[:2])) > tol_m or abs(float(wrap_angle(claim[2] - box[2]))) > tol_rad:
+        return (
+            f"the plan's first push finds {first.object!r} at ({claim[0]:.3f}, {claim[1]:.3f}, {claim[2]:.3f}),"
+            f" but {scenario.name!r} has it at ({box[0]:.3f}, {box[1]:.3f}, {box[2]:.3f})"
+        )
+    return None
 
 
 def execute_plan(

@@ -21,7 +21,7 @@ import numpy as np
 
 from relopush_env.envs.push import PushEnv
 from relopush_env.errors import RelopushError
-from relopush_env.files import atomic_write_bytes
+from relopush_env.files import OutputError, atomic_write_bytes, check_output_file, describe_os_error
 
 #: Animation formats by file suffix.
 VIDEO_SUFFIXES = (".gif", ".mp4")
@@ -129,13 +129,20 @@ def save_animation(frames: list[np.ndarray], path: str | Path, fps: float = 12.0
     if p.suffix.lower() == ".gif":
         data = iio.imwrite("<bytes>", stack, extension=".gif", duration=round(1000.0 / fps), loop=0)
         return atomic_write_bytes(p, data)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    # ffmpeg writes to a file name: a temporary file in the same folder, renamed when complete.
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".mp4", dir=p.parent)
+    # The rename below must not replace a symbolic link, a FIFO or a device either (as atomic_write_bytes).
+    check_output_file(p)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        # ffmpeg writes to a file name: a temporary file in the same folder, renamed when complete.
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".mp4", dir=p.parent)
+    except OSError as exc:
+        raise OutputError(f"{p}: cannot write: {describe_os_error(exc)}") from None
     os.close(fd)
     try:
         iio.imwrite(tmp, even_frames(stack), plugin="FFMPEG", fps=fps, macro_block_size=2)
         os.replace(tmp, p)
+    except OSError as exc:
+        raise OutputError(f"{p}: cannot write: {describe_os_error(exc)}") from None
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)

@@ -29,6 +29,9 @@ from numpy.typing import ArrayLike
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text
 from relopush_env.geometry import FloatArray, Pose, wrap_angle
+from relopush_env.reading import parse_json, read_text
+from relopush_env.scenario import MAX_MAGNITUDE as SCENARIO_MAX_MAGNITUDE
+from relopush_env.scenario import check_name
 
 if TYPE_CHECKING:
     from relopush_env.scenario import Scenario
@@ -39,6 +42,8 @@ PUSH_ROLES: tuple[PushRole, ...] = get_args(PushRole)
 
 #: Largest distance between consecutive samples of any path, metres (DESIGN section 3).
 MAX_SAMPLE_SPACING = 0.05
+#: Largest magnitude of a coordinate or angle in a plan (the scenario's bound, ``relopush_env.scenario``).
+MAX_MAGNITUDE = SCENARIO_MAX_MAGNITUDE
 
 
 class PlanError(RelopushError, ValueError):
@@ -52,22 +57,27 @@ def _path_array(path: ArrayLike, columns: int, what: str) -> FloatArray:
     """A read-only float64 copy of ``path`` with shape ``(M, columns)``, ``M >= 1``, all finite."""
     try:
         a = np.array(path, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise PlanError(f"{what}: expected an array of shape (M, {columns}) of numbers: {exc}") from None
     if a.ndim != 2 or a.shape[1] != columns or a.shape[0] < 1:
         raise PlanError(f"{what}: expected shape (M, {columns}) with M >= 1, got {a.shape}")
-    bad = np.argwhere(~np.isfinite(a))
+    bad = np.argwhere(~(np.abs(a) <= MAX_MAGNITUDE))
     if len(bad):
         i, j = (int(v) for v in bad[0])
-        raise PlanError(f"{what}[{i}][{j}]: expected a finite number, got {a[i, j]!r}")
+        raise PlanError(
+            f"{what}[{i}][{j}]: expected a finite number of magnitude at most {MAX_MAGNITUDE:g}, got {a[i, j]!r}"
+        )
     a.setflags(write=False)
     return a
 
 
 def _finite_pose(value: ArrayLike, what: str) -> Pose:
-    p = np.asarray(value, dtype=np.float64)
-    if p.shape != (3,) or not np.isfinite(p).all():
-        raise PlanError(f"{what}: expected a finite pose [x, y, theta], got {value!r}")
+    try:
+        p = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise PlanError(f"{what}: expected a finite pose [x, y, theta], got {_show(value)}") from None
+    if p.shape != (3,) or not (np.abs(p) <= MAX_MAGNITUDE).all():
+        raise PlanError(f"{what}: expected a finite pose [x, y, theta], got {_show(value)}")
     return Pose(float(p[0]), float(p[1]), float(p[2]))
 
 
@@ -380,7 +390,10 @@ _PUSH_KEYS = ("kind", "object", "role", "path", "object_start", "object_end")
 
 
 def _show(value: Any) -> str:
-    text = repr(value)
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):  # nested too deeply; an integer of too many digits
+        return f"a {type(value).__name__} too large to show"
     return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
 
 
@@ -389,7 +402,7 @@ def _mapping(value: Any, what: str, keys: Sequence[str]) -> Mapping[str, Any]:
         raise PlanError(f"{what}: expected a mapping, got {_show(value)}")
     for key in value:
         if key not in keys:
-            raise PlanError(f"{what}: unknown key {key!r} (known keys: {', '.join(keys)})")
+            raise PlanError(f"{what}: unknown key {_show(key).partition(' ')[2]} (known keys: {', '.join(keys)})")
     for key in keys:
         if key not in value:
             raise PlanError(f"{what}: missing key {key!r}")
@@ -397,21 +410,38 @@ def _mapping(value: Any, what: str, keys: Sequence[str]) -> Mapping[str, Any]:
 
 
 def _string(value: Any, what: str) -> str:
-    if not isinstance(value, str) or not value:
-        raise PlanError(f"{what}: expected a non-empty string, got {_show(value)}")
-    return value
+    try:
+        return check_name(value, what)
+    except RelopushError as exc:
+        raise PlanError(str(exc)) from None
 
 
 def _is_number(v: Any) -> bool:
     return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool | np.bool_)
 
 
+def _finite(value: Any) -> bool:
+    """Whether a number is finite (an integer beyond the float range is not)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _number(value: Any, what: str) -> float:
     if not _is_number(value):
         raise PlanError(f"{what}: expected a number, got {_show(value)}")
+    if not _finite(value):
+        raise PlanError(f"{what}: expected a finite number, got {_show(value)}")
+    return float(value)
+
+
+def _coordinate(value: Any, what: str) -> float:
+    if not _is_number(value) or not _finite(value):
+        raise PlanError(f"{what}: expected a finite number, got {_show(value)}")
     v = float(value)
-    if not math.isfinite(v):
-        raise PlanError(f"{what}: expected a finite number, got {value!r}")
+    if abs(v) > MAX_MAGNITUDE:
+        raise PlanError(f"{what}: expected a number of magnitude at most {MAX_MAGNITUDE:g}, got {_show(value)}")
     return v
 
 
@@ -425,15 +455,14 @@ def _rows(value: Any, columns: int, names: str, what: str) -> FloatArray:
         if not isinstance(row, list | tuple) or len(row) != columns:
             raise PlanError(f"{what}[{j}]: expected a list of {columns} numbers [{names}], got {_show(row)}")
         for c, v in enumerate(row):
-            if not _is_number(v) or not math.isfinite(v):
-                raise PlanError(f"{what}[{j}][{c}]: expected a finite number, got {_show(v)}")
+            _coordinate(v, f"{what}[{j}][{c}]")
     return np.array(value, dtype=np.float64)
 
 
 def _pose_field(value: Any, what: str) -> Pose:
     if not isinstance(value, list | tuple) or len(value) != 3:
         raise PlanError(f"{what}: expected a pose [x, y, theta], got {_show(value)}")
-    x, y, th = (_number(v, f"{what}[{c}]") for c, v in enumerate(value))
+    x, y, th = (_coordinate(v, f"{what}[{c}]") for c, v in enumerate(value))
     return Pose(x, y, th)
 
 
@@ -507,18 +536,9 @@ def load_plan(path: str | Path) -> Plan:
     """Read a plan JSON file.
 
     Raises:
-        PlanError: One line: missing or unreadable file, invalid JSON (with line and column), or a bad field
-            (named, e.g. ``plan.json: steps[3].path[17]: ...``).
+        PlanError: One line: missing or unreadable file, not UTF-8, invalid JSON (with line and column), nesting
+            too deep, or a bad field (named, e.g. ``plan.json: steps[3].path[17]: ...``).
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise PlanError(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise PlanError(f"{p}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PlanError(f"{p}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
+    data = parse_json(read_text(p, PlanError), str(p), PlanError)
     return Plan.from_dict(data, where=str(p))

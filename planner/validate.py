@@ -56,6 +56,7 @@ from relopush_env.scenario import Scenario
 RULES: dict[str, str] = {
     "scenario-name": "the plan names this scenario",
     "reason": "a failed plan gives a reason; a successful plan gives none",
+    "failed-steps": "a failed plan carries no steps (a plan that reports failure is no solution)",
     "continuity": "each step starts where the previous ended (the first at the scenario's robot pose)",
     "spacing": "consecutive samples at most 0.05 m apart",
     "sideways": "no sideways motion: the chord between samples points along the heading",
@@ -535,8 +536,9 @@ def _close(claimed: float, actual: float, tol: ValidationTolerances) -> bool:
 def validate_plan(scenario: Scenario, plan: Plan, tolerances: ValidationTolerances | None = None) -> ValidationReport:
     """Check a plan against the contract of DESIGN section 3 in a scenario.
 
-    A failed plan (``success`` false) is checked for form only: it names the scenario and gives a reason. A
-    successful plan is replayed from the scenario's start: every rule of :data:`RULES` is checked at every sample.
+    A failed plan (``success`` false) is checked for form only: it names the scenario, gives a reason and carries
+    no steps (``failed-steps``: steps under a failure would pass for a solution wherever only the verdict is read).
+    A successful plan is replayed from the scenario's start: every rule of :data:`RULES` is checked at every sample.
 
     Args:
         scenario: The scenario the plan claims to solve.
@@ -577,6 +579,8 @@ def validate_plan(scenario: Scenario, plan: Plan, tolerances: ValidationToleranc
     if not plan.success:
         if not plan.reason:
             out.append(Violation(None, None, "reason", "a failed plan must give a reason"))
+        if plan.steps:
+            out.append(Violation(None, None, "failed-steps", f"a failed plan carries no steps, got {len(plan.steps)}"))
         return report()
     if plan.reason is not None:
         out.append(Violation(None, None, "reason", f"a successful plan gives no reason, got {plan.reason!r}"))

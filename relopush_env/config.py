@@ -20,12 +20,13 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 
-import yaml
-
 from relopush_env.errors import ConfigError
+from relopush_env.reading import parse_yaml, read_text
 
 T = TypeVar("T")
 
+#: Largest magnitude of an integer value (NumPy's int64 holds it).
+MAX_INT = 2**63 - 1
 #: Configuration kinds, each a folder of ``configs/``.
 CONFIG_KINDS = ("robot", "planner", "env", "train", "agents", "families")
 
@@ -68,7 +69,10 @@ def check_range(
         expected = f"a finite {kind[2:].lstrip()}" if not integer else kind
     ok = not isinstance(value, bool) and isinstance(value, int if integer else int | float)
     if ok:
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:  # an integer beyond the float range
+            v = math.inf
         ok = math.isfinite(v)
         ok = ok and (low is None or (v > low if open_low else v >= low))
         ok = ok and (high is None or (v < high if open_high else v <= high))
@@ -123,22 +127,13 @@ def resolve_config(kind: str, name_or_path: str | Path) -> Path:
 
 
 def read_yaml_mapping(path: Path) -> dict[str, Any]:
-    """Read a YAML file whose top level is a mapping.
+    """Read a YAML file whose top level is a mapping (:func:`relopush_env.reading.parse_yaml`: ``1e9`` is a number).
 
     Raises:
-        ConfigError: Unreadable file, YAML syntax error, or a top level that is not a mapping.
+        ConfigError: One line naming the file: unreadable, not UTF-8, a YAML syntax error, nesting too deep, or a
+            top level that is not a mapping.
     """
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path}:{where}: invalid YAML: {problem}") from None
+    data = parse_yaml(read_text(path, ConfigError), str(path), ConfigError)
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -201,9 +196,8 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "<mapping>"
         kwargs[name] = _convert(data[name], hints[name], f"{where}: key {name!r}")
     try:
         return cls(**kwargs)
-    except ConfigError:
-        raise
     except (TypeError, ValueError) as exc:
+        # The class's own checks (``__post_init__``) name the field; this names the file it came from.
         raise ConfigError(f"{where}: {exc}") from None
 
 
@@ -276,13 +270,19 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
         raise ConfigError(expected)
     if tp is int:
         if isinstance(value, int) and not isinstance(value, bool):
+            if not -MAX_INT <= value <= MAX_INT:
+                raise ConfigError(f"{where}: expected an integer of magnitude below 2**63, got {_describe(value)}")
             return value
         raise ConfigError(expected)
     if tp is float:
         if isinstance(value, int | float) and not isinstance(value, bool):
-            if not math.isfinite(value):
-                raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-            return float(value)
+            try:
+                v = float(value)
+            except OverflowError:
+                v = math.inf
+            if not math.isfinite(v):
+                raise ConfigError(f"{where}: expected a finite number, got {_describe(value)}")
+            return v
         raise ConfigError(expected)
     if tp is str:
         if isinstance(value, str):

@@ -20,7 +20,7 @@ import numpy as np
 
 from relopush_env.config import available_configs, check_range, load_config
 from relopush_env.errors import ConfigError, ScenarioError
-from relopush_env.scenario import GeneratorConfig, GoalPlacement, Scenario, generate_scenario
+from relopush_env.scenario import GeneratorConfig, GoalPlacement, Scenario, generate_scenario, select_indices
 
 Purpose = Literal["training", "evaluation"]
 
@@ -98,14 +98,20 @@ class FamilyConfig:
         raise ScenarioError(f"{self.name}#{index}: no placement in {MAX_DRAWS} draws ({last})")
 
     def instances(self, selection: slice | int | None = None) -> list[Scenario]:
-        """The instances a selection names (all, one index, or a slice of indices)."""
+        """The instances a selection names (all, one index, or a slice of indices; indices count from 0).
+
+        Raises:
+            ScenarioError: A negative index, an index beyond the family, or a slice that names no instance
+                (:func:`relopush_env.scenario.select_indices`).
+        """
         if selection is None:
-            indices: range | list[int] = range(self.size)
+            target = self.name
         elif isinstance(selection, int):
-            indices = [selection]
+            target = f"{self.name}#{selection}"
         else:
-            indices = range(self.size)[selection]
-        return [self.instance(i) for i in indices]
+            start, stop = ("" if v is None else v for v in (selection.start, selection.stop))
+            target = f"{self.name}#{start}:{stop}"
+        return [self.instance(i) for i in select_indices(selection, self.size, target)]
 
 
 def family_names() -> tuple[str, ...]:

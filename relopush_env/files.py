@@ -1,4 +1,10 @@
-"""Atomic file output: a reader never sees a half-written file, and an interrupted write loses nothing."""
+"""Atomic file output: a reader never sees a half-written file, and an interrupted write loses nothing.
+
+Outputs are checked before any work (:func:`check_output_file`, :func:`prepare_dir`) and written through a
+temporary file and a rename (:func:`atomic_write_bytes`) that never replaces a symbolic link, a FIFO or a device.
+Every failure of the file system (permission denied, a read-only folder, a full disk) is an :class:`OutputError`:
+one line naming the path and the reason.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +15,15 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from relopush_env.errors import RelopushError
+
+
+class OutputError(RelopushError, OSError):
+    """An output cannot be written: ``"<path>: <reason>"`` (also an ``OSError``, which is what it reports)."""
+
+
+def describe_os_error(exc: OSError) -> str:
+    """The reason of an ``OSError`` in words (``Permission denied``, ``No space left on device``)."""
+    return exc.strerror or str(exc) or type(exc).__name__
 
 
 def check_output_file(path: str | Path) -> Path:
@@ -50,7 +65,7 @@ def prepare_dir(path: str | Path) -> Path:
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise RelopushError(f"{p}: cannot create the folder: {exc.strerror or exc}") from None
+        raise OutputError(f"{p}: cannot create the folder: {describe_os_error(exc)}") from None
     if not os.access(p, os.W_OK | os.X_OK):
         raise RelopushError(f"{p}: the folder is not writable")
     return p
@@ -63,8 +78,17 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 
     Raises:
         RelopushError: The target is not a regular file (see :func:`check_output_file`).
+        OutputError: The file system refused (permission, read-only folder, full disk); nothing was replaced.
     """
     p = check_output_file(path)
+    try:
+        _write_replace(p, data)
+    except OSError as exc:
+        raise OutputError(f"{p}: cannot write: {describe_os_error(exc)}") from None
+    return p
+
+
+def _write_replace(p: Path, data: bytes) -> None:
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:
@@ -81,7 +105,6 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
-    return p
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
@@ -98,12 +121,17 @@ def exclusive(path: str | Path) -> Iterator[None]:
 
     Raises:
         RelopushError: Another process holds the lock.
+        OutputError: The lock file cannot be created.
     """
     import fcntl
 
     target = Path(path)
     lock = target.with_name(target.name + ".lock")
-    with open(lock, "a", encoding="utf-8") as fh:
+    try:
+        fh = open(lock, "a", encoding="utf-8")  # noqa: SIM115 -- closed by the with statement below
+    except OSError as exc:
+        raise OutputError(f"{lock}: cannot create the lock file: {describe_os_error(exc)}") from None
+    with fh:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

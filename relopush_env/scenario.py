@@ -47,6 +47,7 @@ from relopush_env.geometry import (
     rects_overlap,
     wrap_angle,
 )
+from relopush_env.reading import parse_json, parse_yaml, read_text
 from relopush_env.robot import RobotSpec, load_robot_spec
 
 #: Default goal tolerances for physics execution (DESIGN section 2); planner plans are exact.
@@ -59,13 +60,33 @@ OVERLAP_EPS = 1e-9
 
 # --------------------------------------------------------------------------------------------------- parsing helpers
 
+#: Largest magnitude of any number of a scenario (coordinates, sizes, angles): far beyond any room, and small
+#: enough that the geometry's squares and sums stay exact to well below a micrometre.
+MAX_MAGNITUDE = 1e6
+#: Longest side of a workspace, metres (the planner's grids and the environment's observations are sized by it).
+MAX_WORKSPACE_SIDE = 1000.0
+
+
+def _show(value: Any) -> str:
+    """``repr`` of a value cut to 40 characters, for messages."""
+    try:
+        text = repr(value)
+    except (RecursionError, ValueError):  # nested too deeply; an integer of too many digits
+        return f"a {type(value).__name__} too large to show"
+    return text if len(text) <= 40 else text[:37] + "..."
+
 
 def _check_finite(value: Any, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ScenarioError(f"{what}: expected a number, got {value!r}")
-    v = float(value)
+        raise ScenarioError(f"{what}: expected a number, got {_show(value)}")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond the float range
+        v = math.inf
     if not math.isfinite(v):
-        raise ScenarioError(f"{what}: expected a finite number, got {value!r}")
+        raise ScenarioError(f"{what}: expected a finite number, got {_show(value)}")
+    if abs(v) > MAX_MAGNITUDE:
+        raise ScenarioError(f"{what}: expected a number of magnitude at most {MAX_MAGNITUDE:g}, got {_show(value)}")
     return v
 
 
@@ -75,9 +96,9 @@ def _number(value: Any, what: str) -> float:
 
 def _numbers(value: Any, n: int, what: str) -> tuple[float, ...]:
     if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence | np.ndarray):
-        raise ScenarioError(f"{what}: expected a list of {n} numbers, got {value!r}")
+        raise ScenarioError(f"{what}: expected a list of {n} numbers, got {_show(value)}")
     if len(value) != n:
-        raise ScenarioError(f"{what}: expected a list of {n} numbers, got {len(value)}: {list(value)!r}")
+        raise ScenarioError(f"{what}: expected a list of {n} numbers, got {len(value)}: {_show(list(value))}")
     return tuple(_check_finite(v, f"{what}[{i}]") for i, v in enumerate(value))
 
 
@@ -86,25 +107,39 @@ def _pose(value: Any, what: str) -> Pose:
     return Pose(x, y, yaw)
 
 
-def _string(value: Any, what: str) -> str:
-    if not isinstance(value, str) or not value:
-        raise ScenarioError(f"{what}: expected a non-empty string, got {value!r}")
+def check_name(value: Any, what: str) -> str:
+    """An id or a name: a non-blank string of printable characters without surrounding spaces.
+
+    Ids appear in messages, tables and file names; control characters, blank ids and ids that differ only by
+    spaces would make those ambiguous.
+
+    Raises:
+        ScenarioError: ``"<what>: expected ..., got <value>"``.
+    """
+    if not isinstance(value, str) or not value.strip() or value != value.strip() or not value.isprintable():
+        raise ScenarioError(
+            f"{what}: expected a non-blank name of printable characters without surrounding spaces, got {_show(value)}"
+        )
     return value
+
+
+def _string(value: Any, what: str) -> str:
+    return check_name(value, what)
 
 
 def _sequence(value: Any, what: str) -> Sequence[Any]:
     if not isinstance(value, list | tuple):
-        raise ScenarioError(f"{what}: expected a list, got {type(value).__name__} {value!r:.40}")
+        raise ScenarioError(f"{what}: expected a list, got {type(value).__name__} {_show(value)}")
     return value
 
 
 def _mapping(value: Any, what: str, required: Sequence[str], optional: Sequence[str] = ()) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        raise ScenarioError(f"{what}: expected a mapping, got {type(value).__name__} {value!r:.40}")
+        raise ScenarioError(f"{what}: expected a mapping, got {type(value).__name__} {_show(value)}")
     for key in value:
         if key not in required and key not in optional:
             known = ", ".join([*required, *optional])
-            raise ScenarioError(f"{what}: unknown key {key!r} (known keys: {known})")
+            raise ScenarioError(f"{what}: unknown key {_show(key)} (known keys: {known})")
     for key in required:
         if key not in value:
             raise ScenarioError(f"{what}: missing key {key!r}")
@@ -126,10 +161,15 @@ class Workspace:
     def __post_init__(self) -> None:
         for key in ("x_min", "y_min", "x_max", "y_max"):
             _check_finite(getattr(self, key), f"workspace.{key}")
-        if not self.x_max > self.x_min:
-            raise ScenarioError(f"workspace: x_max ({self.x_max!r}) must exceed x_min ({self.x_min!r})")
-        if not self.y_max > self.y_min:
-            raise ScenarioError(f"workspace: y_max ({self.y_max!r}) must exceed y_min ({self.y_min!r})")
+        for lo, hi in (("x_min", "x_max"), ("y_min", "y_max")):
+            a, b = getattr(self, lo), getattr(self, hi)
+            if not b > a:
+                raise ScenarioError(f"workspace.{hi}: {hi} ({b!r}) must exceed {lo} ({a!r})")
+            if b - a > MAX_WORKSPACE_SIDE:
+                raise ScenarioError(
+                    f"workspace.{hi}: the workspace is {b - a:g} m from {lo} to {hi}; at most {MAX_WORKSPACE_SIDE:g} m"
+                    " is supported"
+                )
 
     @property
     def bounds(self) -> Bounds:
@@ -156,8 +196,8 @@ class RobotStart:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "pose", _pose(self.pose, "robot.pose"))
-        if not isinstance(self.spec, str) or not self.spec:
-            raise ScenarioError(f"robot.spec: expected a robot configuration name, got {self.spec!r}")
+        if not isinstance(self.spec, str) or not self.spec.strip() or not self.spec.isprintable():
+            raise ScenarioError(f"robot.spec: expected a robot configuration name or file, got {_show(self.spec)}")
 
 
 @dataclass(frozen=True)
@@ -172,8 +212,7 @@ class Box:
     size: tuple[float, float] = DEFAULT_BOX_SIZE
 
     def __post_init__(self) -> None:
-        if not isinstance(self.id, str) or not self.id:
-            raise ScenarioError(f"object id: expected a non-empty string, got {self.id!r}")
+        check_name(self.id, "object id")
         object.__setattr__(self, "pose", _pose(self.pose, f"object {self.id!r} pose"))
         size = _numbers(self.size, 2, f"object {self.id!r} size")
         if not (size[0] > 0.0 and size[1] > 0.0):
@@ -222,8 +261,7 @@ class Goal:
     pose: Pose
 
     def __post_init__(self) -> None:
-        if not isinstance(self.object, str) or not self.object:
-            raise ScenarioError(f"goal object: expected an object id, got {self.object!r}")
+        check_name(self.object, "goal object")
         object.__setattr__(self, "pose", _pose(self.pose, f"goal of {self.object!r} pose"))
 
 
@@ -247,8 +285,7 @@ class Scenario:
     _goal_index: dict[str, int] = field(init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str):
-            raise ScenarioError(f"name: expected a string, got {self.name!r}")
+        check_name(self.name, "name")
         objects = tuple(self.objects)
         goals = tuple(self.goals)
         if not objects:
@@ -296,8 +333,15 @@ class Scenario:
 
     @cached_property
     def robot_spec(self) -> RobotSpec:
-        """The loaded robot specification named by ``robot.spec``."""
-        return load_robot_spec(self.robot.spec)
+        """The loaded robot specification named by ``robot.spec``.
+
+        Raises:
+            ConfigError: No such configuration, or a malformed one; the message names the scenario and the field.
+        """
+        try:
+            return load_robot_spec(self.robot.spec)
+        except ConfigError as exc:
+            raise ConfigError(f"{self.name}: robot.spec: {exc}") from None
 
     def box_poses(self) -> FloatArray:
         """Box poses ``(n, 3)`` in object order."""
@@ -355,7 +399,7 @@ class Scenario:
         try:
             spec = self.robot_spec
         except ConfigError as exc:
-            return (*out, f"robot.spec: {exc}")
+            return (*out, str(exc).removeprefix(f"{self.name}: "))
         robot = spec.footprint.corners(np.asarray(self.robot.pose))
         depth_r = float(outside_depth(robot, bounds))
         if depth_r > OVERLAP_EPS:
@@ -404,12 +448,16 @@ class Scenario:
         """
         d = _mapping(data, where, required=("workspace", "robot", "objects", "goals"), optional=("name",))
         ws = _mapping(d["workspace"], f"{where}: workspace", required=("x_min", "y_min", "x_max", "y_max"))
-        workspace = Workspace(**{k: _number(ws[k], f"{where}: workspace.{k}") for k in ws})
+        bounds = {k: _number(ws[k], f"{where}: workspace.{k}") for k in ws}
         rb = _mapping(d["robot"], f"{where}: robot", required=("pose",), optional=("spec",))
-        robot = RobotStart(
-            _pose(rb["pose"], f"{where}: robot.pose"),
-            _string(rb.get("spec", "mushr"), f"{where}: robot.spec"),
-        )
+        pose = _pose(rb["pose"], f"{where}: robot.pose")
+        spec = rb.get("spec", "mushr")
+        if not isinstance(spec, str) or not spec.strip() or not spec.isprintable():
+            raise ScenarioError(f"{where}: robot.spec: expected a robot configuration name or file, got {_show(spec)}")
+        try:
+            load_robot_spec(spec)
+        except ConfigError as exc:
+            raise ScenarioError(f"{where}: robot.spec: {exc}") from None
         objects = []
         for i, o in enumerate(_sequence(d["objects"], f"{where}: objects")):
             om = _mapping(o, f"{where}: objects[{i}]", required=("id", "pose"), optional=("size",))
@@ -428,8 +476,9 @@ class Scenario:
                 )
             )
         name = _string(d.get("name", Path(where).stem), f"{where}: name")
+        # The model's own checks (workspace extents, ids, one goal per object) name the field; this names the file.
         try:
-            return cls(name, workspace, robot, tuple(objects), tuple(goals))
+            return cls(name, Workspace(**bounds), RobotStart(pose, spec), tuple(objects), tuple(goals))
         except ScenarioError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
 
@@ -556,7 +605,7 @@ def parse_legacy_line(
     for part in parts:
         key, sep, rest = part.partition(":")
         if not sep:
-            raise ScenarioError(f"{name}: section {part[:30]!r} has no 'name:' prefix")
+            raise ScenarioError(f"{name}: section {_show(part)} has no 'name:' prefix")
         keys.append(key)
         body[key] = rest
     if tuple(keys) != _LEGACY_SECTIONS:
@@ -564,13 +613,15 @@ def parse_legacy_line(
             f"{name}: expected sections {':..!'.join(_LEGACY_SECTIONS)}:.., got {', '.join(keys) or 'none'}"
         )
 
-    def entries(section: str, width: int) -> list[list[str]]:
+    def entries(section: str, width: int, ids: int) -> list[list[str]]:
         raw = [e for e in body[section].split(";") if e.strip()]
         out = []
         for k, e in enumerate(raw):
             fields = [f.strip() for f in e.split(",")]
             if len(fields) != width:
-                raise ScenarioError(f"{name}: {section} entry {k} {e!r}: expected {width} comma-separated fields")
+                raise ScenarioError(f"{name}: {section} entry {k} {_show(e)}: expected {width} comma-separated fields")
+            for f in fields[:ids]:
+                check_name(f, f"{name}: {section} entry {k}: id")
             out.append(fields)
         return out
 
@@ -578,9 +629,13 @@ def parse_legacy_line(
         try:
             v = float(s)
         except ValueError:
-            raise ScenarioError(f"{name}: {what}: expected a number, got {s!r}") from None
+            raise ScenarioError(f"{name}: {what}: expected a number, got {_show(s)}") from None
         if not math.isfinite(v):
-            raise ScenarioError(f"{name}: {what}: expected a finite number, got {s!r}")
+            raise ScenarioError(f"{name}: {what}: expected a finite number, got {_show(s)}")
+        if abs(v) > MAX_MAGNITUDE:
+            raise ScenarioError(
+                f"{name}: {what}: expected a number of magnitude at most {MAX_MAGNITUDE:g}, got {_show(s)}"
+            )
         return v
 
     def sides(s: str, what: str) -> None:
@@ -588,22 +643,22 @@ def parse_legacy_line(
             raise ScenarioError(f"{name}: {what}: only boxes with 4 pushing sides are supported, got n_sides={s!r}")
 
     objects = []
-    for f in entries("mo", 5):
+    for f in entries("mo", 5, 1):
         sides(f[4], f"mo {f[0]!r}")
         objects.append(Box(f[0], Pose(*(num(v, f"mo {f[0]!r}") for v in f[1:4])), box_size))
     robot_fields = [v.strip() for v in body["robot"].split(",")]
     if len(robot_fields) != 3:
-        raise ScenarioError(f"{name}: robot: expected x,y,yaw, got {body['robot']!r}")
+        raise ScenarioError(f"{name}: robot: expected x,y,yaw, got {_show(body['robot'])}")
     robot = RobotStart(Pose(*(num(v, "robot") for v in robot_fields)), robot_spec)
     goal_poses: dict[str, Pose] = {}
-    for f in entries("goal", 5):
+    for f in entries("goal", 5, 1):
         sides(f[4], f"goal {f[0]!r}")
         if f[0] in goal_poses:
             raise ScenarioError(f"{name}: goal {f[0]!r} is listed twice")
         goal_poses[f[0]] = Pose(*(num(v, f"goal {f[0]!r}") for v in f[1:4]))
     goals = []
     used: set[str] = set()
-    for obj, goal in entries("assign", 2):
+    for obj, goal in entries("assign", 2, 2):
         if goal not in goal_poses:
             raise ScenarioError(f"{name}: assign {obj},{goal}: no goal named {goal!r}")
         if goal in used:
@@ -630,18 +685,17 @@ def read_legacy_file(
         indices: Line indices to read (default: all).
 
     Raises:
-        ScenarioError: Unreadable file, an index out of range, or a malformed line (named ``<family>#<i>``).
+        ScenarioError: Unreadable file, a file without instances, an index out of range, or a malformed line
+            (named ``<family>#<i>``).
     """
     p = Path(path)
     prefix = family or p.stem
-    lines = _read_text(p).splitlines()
-    while lines and not lines[-1].strip():
-        lines.pop()
-    wanted = range(len(lines)) if indices is None else list(indices)
+    lines = _legacy_lines(p)
+    wanted = select_indices(None, len(lines), str(p)) if indices is None else list(indices)
     out = []
     for i in wanted:
         if not 0 <= i < len(lines):
-            raise ScenarioError(f"{p}: no instance #{i} (the file has {len(lines)}, numbered from 0)")
+            raise ScenarioError(f"{p}: no instance #{i} ({_valid_range(len(lines))})")
         out.append(parse_legacy_line(lines[i], f"{prefix}#{i}", workspace, robot_spec))
     return out
 
@@ -660,18 +714,59 @@ def _selection(sel: str | None, target: str) -> slice | int | None:
     m = re.fullmatch(r"\s*(-?\d*)\s*:\s*(-?\d*)\s*", sel)
     if m:
         return slice(int(m.group(1)) if m.group(1) else None, int(m.group(2)) if m.group(2) else None)
-    raise ScenarioError(f"{target}: bad instance selector #{sel!r}: expected #i or #start:stop")
+    raise ScenarioError(f"{target}: bad instance selector #{_show(sel)}: expected #i or #start:stop")
+
+
+def _valid_range(size: int) -> str:
+    if size == 0:
+        return "there are none"
+    return f"there are {size}, #0 to #{size - 1}" if size > 1 else "there is 1, #0"
+
+
+def select_indices(selection: slice | int | None, size: int, target: str) -> Sequence[int]:
+    """The indices a selection names among ``size`` instances: all (``None``), ``#i`` or ``#start:stop``.
+
+    Indices count from 0 and never wrap: ``#-1`` is an error, not the last instance. A slice's stop may lie
+    beyond the end (``#0:500`` of 100 instances names all 100), but a selection that names nothing is an error.
+
+    Args:
+        selection: ``None`` (every instance), an index, or a slice without a step.
+        size: Number of instances.
+        target: The target as written, for messages (``boss-8#5:2``).
+
+    Raises:
+        ScenarioError: Naming the target and the valid range: no instances at all, a negative index or bound, an
+            index at or beyond ``size``, or a slice that names no instance.
+    """
+    if selection is None:
+        if size == 0:
+            raise ScenarioError(f"{target}: holds no instance (the file is empty)")
+        return range(size)
+    if isinstance(selection, int):
+        if not 0 <= selection < size:
+            raise ScenarioError(f"{target}: no instance #{selection} ({_valid_range(size)})")
+        return [selection]
+    for bound in (selection.start, selection.stop):
+        if bound is not None and bound < 0:
+            raise ScenarioError(
+                f"{target}: instance numbers count from 0 and never from the end, got {bound} ({_valid_range(size)})"
+            )
+    indices = range(size)[selection]
+    if not indices:
+        raise ScenarioError(f"{target}: the selection would name no instance ({_valid_range(size)})")
+    return indices
 
 
 def load_scenarios(target: str | Path) -> list[Scenario]:
-    """Load the scenarios a target names.
+    """Load the scenarios a target names (at least one).
 
     Targets: a family (``boss-8``, every instance; or a generated family such as ``gen-eval-8``, see
     :mod:`relopush_env.families`), ``family#i``, ``family#a:b`` (a slice), a legacy ``.txt`` file (optionally
-    ``#i`` or ``#a:b``), or a ``.json`` / ``.yaml`` scenario file.
+    ``#i`` or ``#a:b``), or a ``.json`` / ``.yaml`` scenario file. Indices count from 0 (:func:`select_indices`).
 
     Raises:
-        ScenarioError: Unknown family, missing file, bad selector, malformed content; the message names it.
+        ScenarioError: Unknown family, missing file, bad selector, a selection or file that names no instance,
+            malformed content; the message names it.
     """
     text = str(target)
     m = _TARGET.match(text)
@@ -696,7 +791,7 @@ def load_scenarios(target: str | Path) -> list[Scenario]:
         return _select_legacy(path, sel, text, path.stem, BOSS_WORKSPACE, "mushr")
     fams = ", ".join((*FAMILIES, *family_names()))
     raise ScenarioError(
-        f"unknown scenario target {text!r}: expected a family ({fams}), family#i, or a .json/.yaml/.txt file"
+        f"unknown scenario target {_show(text)}: expected a family ({fams}), family#i, or a .json/.yaml/.txt file"
     )
 
 
@@ -715,55 +810,32 @@ def load_scenario(target: str | Path) -> Scenario:
 def _select_legacy(
     path: Path, sel: slice | int | None, target: str, family: str, workspace: Workspace, spec: str
 ) -> list[Scenario]:
-    if sel is None:
-        return read_legacy_file(path, family, workspace, spec)
-    n = _count_lines(path)
-    if isinstance(sel, int):
-        if not -n <= sel < n:
-            raise ScenarioError(f"{target}: no instance #{sel} ({family} has {n}, numbered from 0)")
-        idx: Sequence[int] = [sel % n]
-    else:
-        idx = range(n)[sel]
-    return read_legacy_file(path, family, workspace, spec, idx)
+    lines = _legacy_lines(path)
+    idx = select_indices(sel, len(lines), target)
+    return [parse_legacy_line(lines[i], f"{family}#{i}", workspace, spec) for i in idx]
 
 
-def _count_lines(path: Path) -> int:
-    lines = _read_text(path).splitlines()
+def _legacy_lines(path: Path) -> list[str]:
+    """The lines of a legacy file, without the blank lines at its end."""
+    lines = read_text(path, ScenarioError).splitlines()
     while lines and not lines[-1].strip():
         lines.pop()
-    return len(lines)
-
-
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc}") from None
+    return lines
 
 
 def load_scenario_file(path: str | Path) -> Scenario:
     """Load a scenario from a ``.json``, ``.yaml`` or ``.yml`` file.
 
     Raises:
-        ScenarioError: Syntax errors (with line and column) and model violations, naming the file.
+        ScenarioError: One line naming the file: unreadable or not UTF-8, syntax errors (with line and column),
+            nesting too deep, and model violations (naming the field).
     """
     p = Path(path)
-    text = _read_text(p)
+    text = read_text(p, ScenarioError)
     if p.suffix.lower() == ".json":
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ScenarioError(f"{p}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
+        data = parse_json(text, str(p), ScenarioError)
     else:
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-            raise ScenarioError(f"{p}: invalid YAML{where}: {problem}") from None
+        data = parse_yaml(text, str(p), ScenarioError)
     return Scenario.from_dict(data, where=str(p))
 
 

@@ -1,7 +1,9 @@
 """The ``relopush`` command: one sub-command per job, each a thin shell over library functions.
 
 Errors caused by input (bad files, unknown names, bad flags) print one line, ``relopush: error: ...``, and exit
-with status 2; ``scenario check`` exits 1 when it finds problems. No traceback reaches the user for bad input.
+with status 2; ``scenario check`` exits 1 when it finds problems. No traceback reaches the user for bad input, nor
+for a file system that refuses (permission denied, a read-only folder, a full disk): ``relopush: error: PATH:
+reason``.
 """
 
 from __future__ import annotations
@@ -48,7 +50,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except OSError as exc:
+        # Outputs are written through relopush_env.files (OutputError, a RelopushError); this catches what a
+        # library writes or reads directly.
+        print(f"relopush: error: {os_error_line(exc)}", file=sys.stderr)
+        return 2
     return status
+
+
+def os_error_line(exc: OSError) -> str:
+    """``PATH: reason`` of a file system error (``reason`` alone when it names no file)."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return f"{exc.filename}: {reason}" if exc.filename is not None else reason
 
 
 if __name__ == "__main__":

@@ -73,11 +73,11 @@ def run_plan(args: argparse.Namespace) -> int:
     from relopush_env.files import check_output_file
     from relopush_env.scenario import load_scenario
 
-    scenario = load_scenario(args.target)
-    config = resolve_planner(args.planner, args.time_limit)
     check_output_file(args.out)
     if args.png:
         check_output_file(args.png)
+    scenario = load_scenario(args.target)
+    config = resolve_planner(args.planner, args.time_limit)
     result = plan(scenario, config, scorer=scorer_for(config, args.scorer))
     written = [save_plan(result, args.out)]
     if args.png:

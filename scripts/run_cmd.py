@@ -48,6 +48,11 @@ def register(sub: Any) -> None:
     e.add_argument("--no-replan", action="store_true", help="open loop: never replan")
     e.add_argument("--config", default="expert", metavar="NAME", help="expert settings: a name or YAML file")
     e.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP)
+    e.add_argument(
+        "--force",
+        action="store_true",
+        help="execute a plan that looks made for another scenario (another name, robot start or first box pose)",
+    )
     e.set_defaults(handler=run_execute)
 
     d = sub.add_parser(
@@ -132,9 +137,15 @@ def _execute_recorded(
 
 
 def run_execute(args: argparse.Namespace) -> int:
-    """Execute a plan file, print the report, write the animations; 0 on success, 1 otherwise."""
+    """Execute a plan file, print the report, write the animations; 0 on success, 1 otherwise.
+
+    Every output is checked before anything runs; a failed plan, or one that looks made for another scenario
+    (:func:`agents.expert.plan_mismatch`), is refused (the latter unless ``--force``).
+    """
+    from agents.expert import plan_mismatch
     from agents.recording import check_video_path, save_animation
     from planner.plans import load_plan
+    from relopush_env.files import check_output_file
     from relopush_env.scenario import load_scenario
 
     videos = []
@@ -142,12 +153,17 @@ def run_execute(args: argparse.Namespace) -> int:
         if name is not None:
             if Path(name).suffix.lower() != suffix:
                 raise RelopushError(f"{flag}: expected a {suffix} file name, got {name!r}")
-            videos.append(check_video_path(name))
+            videos.append(check_output_file(check_video_path(name)))
     config = _expert_config(args)
     scenario = load_scenario(args.target)
     plan = load_plan(args.plan)
-    if plan.scenario != scenario.name:
-        print(f"note: the plan is for {plan.scenario!r}, the scenario is {scenario.name!r}")
+    if not plan.success:
+        raise RelopushError(f"{args.plan}: the plan reports failure ({plan.reason}); it has nothing to execute")
+    mismatch = plan_mismatch(scenario, plan)
+    if mismatch is not None:
+        if not args.force:
+            raise RelopushError(f"{args.plan}: {mismatch}; refusing to execute it (--force executes it anyway)")
+        print(f"note: {mismatch}; executing it anyway (--force)")
     report, recorder = _execute_recorded(scenario, plan, config, args.seed, bool(videos), args.max_boxes)
     print(report.summary())
     for path in videos:
@@ -162,6 +178,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from planner.baselines import plan as run_planner
     from planner.plans import save_plan
     from planner.validate import validate_plan
+    from relopush_env.files import check_output_file
     from relopush_env.render import save_plan_picture
     from relopush_env.scenario import load_scenario
 
@@ -169,6 +186,8 @@ def run_demo(args: argparse.Namespace) -> int:
     config = load_expert_config()
     scenario = load_scenario(args.scenario)
     _env_kwargs(scenario, args.max_boxes)  # a bad --max-boxes is refused before planning
+    for name in ("plan.json", "plan.png", "episode.gif"):
+        check_output_file(out / name)
     print(f"planning {scenario.name} ({len(scenario.objects)} boxes) with {args.planner} ...", flush=True)
     plan = run_planner(scenario, args.planner, args.time_limit)
     m = plan.metrics

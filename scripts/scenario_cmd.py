@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from scripts.args import picture
+
 TARGET_HELP = (
     "a family (boss-8, boss-10, boss-12, boss-13, icra-2 ... icra-8), family#i, family#a:b, "
     "a legacy .txt file (optionally #i), or a .json/.yaml scenario file"
@@ -34,7 +36,7 @@ def register(sub: Any) -> None:
         "the robot footprint (bumper thick) of one scenario.",
     )
     show.add_argument("target", metavar="TARGET", help="one scenario: " + TARGET_HELP)
-    show.add_argument("--out", required=True, metavar="FILE", help="output picture (.png, .pdf or .svg)")
+    show.add_argument("--out", required=True, type=picture, metavar="FILE", help="output picture (.png, .pdf or .svg)")
     show.set_defaults(handler=run_show)
 
 
@@ -66,9 +68,11 @@ def run_check(args: argparse.Namespace) -> int:
 
 def run_show(args: argparse.Namespace) -> int:
     """Draw one scenario to ``--out``."""
+    from relopush_env.files import check_output_file
     from relopush_env.render import save_scenario_picture
     from relopush_env.scenario import load_scenario
 
+    check_output_file(args.out)
     scenario = load_scenario(args.target)
     path = save_scenario_picture(scenario, args.out)
     print(f"wrote {path}")

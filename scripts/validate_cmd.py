@@ -36,8 +36,11 @@ def run_validate(args: argparse.Namespace) -> int:
 
     from planner.plans import load_plan
     from planner.validate import RULES, ValidationTolerances, load_tolerances, validate_plan
+    from relopush_env.files import check_output_file
     from relopush_env.scenario import load_scenario
 
+    if args.png:
+        check_output_file(args.png)
     scenario = load_scenario(args.scenario)
     plan = load_plan(args.plan)
     tolerances = load_tolerances(args.tolerance_file) if args.tolerance_file else ValidationTolerances()

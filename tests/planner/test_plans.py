@@ -1,5 +1,6 @@
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -21,8 +22,9 @@ from relopush_env.geometry import Pose, arc_length
 from relopush_env.robot import simple_car_step
 from relopush_env.scenario import load_scenario
 
-# Floats whose shortest repr is long or special: the JSON round trip must keep every bit.
-AWKWARD = [0.1 + 0.2, 1.0 / 3.0, math.pi, -0.0, 5e-324, 1e-300, 123456.789e-7, 2.0**-40, -1.7976931348623157e308]
+# Floats whose shortest repr is long or special: the JSON round trip must keep every bit (the last is the largest
+# magnitude a plan may hold, MAX_MAGNITUDE, less an ulp).
+AWKWARD = [0.1 + 0.2, 1.0 / 3.0, math.pi, -0.0, 5e-324, 1e-300, 123456.789e-7, 2.0**-40, -999999.9999999999]
 
 
 def arc_poses(radius, angle, n, start=(0.0, 0.0, 0.0)):
@@ -217,7 +219,17 @@ def _set(path, value):
         (lambda d: d.pop("metrics"), "plan.json: missing key 'metrics'"),
         (_set(["success"], "yes"), "plan.json: success: expected true or false, got str 'yes'"),
         (_set(["reason"], 3), "plan.json: reason: expected a string or null"),
-        (_set(["scenario"], ""), "plan.json: scenario: expected a non-empty string"),
+        (_set(["scenario"], ""), "plan.json: scenario: expected a non-blank name of printable characters"),
+        (_set(["scenario"], "boss-8#0\x1b[2J"), "plan.json: scenario: expected a non-blank name"),
+        (_set(["planner"], " "), "plan.json: planner: expected a non-blank name"),
+        (_set(["steps", 1, "object"], "b1\n"), "plan.json: steps[1].object: expected a non-blank name"),
+        (_set(["planning_time_s"], 10**400), "plan.json: planning_time_s: expected a finite number, got int 1000"),
+        (
+            _set(["steps", 0, "path", 2, 1], 10**400),
+            "plan.json: steps[0].path[2][1]: expected a finite number, got int",
+        ),
+        (_set(["steps", 0, "path", 2, 1], 1e308), "steps[0].path[2][1]: expected a number of magnitude at most 1e+06"),
+        (_set(["steps", 1, "object_end", 0], -1e7), "steps[1].object_end[0]: expected a number of magnitude at most"),
         (_set(["planning_time_s"], -1), "plan.json: planning_time_s: expected a number >= 0"),
         (lambda d: d["metrics"].pop("n_expanded"), "plan.json: metrics: missing key 'n_expanded'"),
         (_set(["metrics", "n_relocations"], 2.0), "plan.json: metrics.n_relocations: expected an integer >= 0"),
@@ -234,7 +246,10 @@ def _set(path, value):
         (_set(["steps", 1, "role"], "deliver"), "plan.json: steps[1].role: expected one of delivery, prerelocation"),
         (lambda d: d["steps"][1].pop("object_end"), "plan.json: steps[1]: missing key 'object_end'"),
         (_set(["steps", 1, "object_start"], [1, 2]), "plan.json: steps[1].object_start: expected a pose"),
-        (_set(["steps", 2, "object_end", 2], None), "plan.json: steps[2].object_end[2]: expected a number"),
+        (
+            _set(["steps", 2, "object_end", 2], None),
+            "plan.json: steps[2].object_end[2]: expected a finite number, got NoneType None",
+        ),
     ],
 )
 def test_load_errors_name_the_field_in_one_line(tmp_path, change, text):
@@ -259,5 +274,28 @@ def test_load_errors_for_files(tmp_path):
     nan.write_text(sample_plan().to_json().replace('"planning_time_s": 0.3333333333333333', '"planning_time_s": NaN'))
     with pytest.raises(PlanError, match=r"planning_time_s: expected a finite number"):
         load_plan(nan)
-    with pytest.raises(PlanError, match="cannot read"):
+    with pytest.raises(PlanError, match="is a folder, not a file"):
         load_plan(tmp_path)
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(PlanError, match=r"deep\.json: invalid JSON: lists or mappings nested too deeply$"):
+        load_plan(deep)
+    digits = tmp_path / "digits.json"
+    digits.write_text(sample_plan().to_json().replace("0.3333333333333333", "1" * 5000))
+    with pytest.raises(PlanError, match=r"digits\.json: invalid JSON: a number has too many digits$"):
+        load_plan(digits)
+    latin = tmp_path / "latin.json"
+    latin.write_bytes(sample_plan().to_json().replace('"boss-8#0"', '"caf\xe9"').encode("latin-1"))
+    with pytest.raises(PlanError, match=r"latin\.json: not UTF-8 text: byte 0xe9 at position \d+$"):
+        load_plan(latin)
+    fifo = tmp_path / "pipe.json"
+    os.mkfifo(fifo)
+    with pytest.raises(PlanError, match=r"pipe\.json: is not a regular file"):
+        load_plan(fifo)
+
+
+def test_steps_built_in_code_refuse_huge_numbers():
+    with pytest.raises(PlanError, match=r"push path\[1\]\[0\]: expected a finite number of magnitude at most 1e\+06"):
+        PushStep("b1", "delivery", [[0.0, 0.0, 0.0], [1e308, 0.0, 0.0]], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    with pytest.raises(PlanError, match="push object_end: expected a finite pose"):
+        PushStep("b1", "delivery", [[0.0, 0.0, 0.0]], (0.0, 0.0, 0.0), (10**400, 0.0, 0.0))

@@ -226,9 +226,13 @@ def test_failed_plan_is_checked_for_form_only():
     assert report.ok
     assert not report.plan_success
     assert report.summary() == "valid (failed plan: form only): 0 steps, 0 samples"
-    # Steps of a failed plan are not replayed (this one is discontinuous) ...
+    # A failed plan carries no steps: steps under a failure are refused, and not replayed (this one is
+    # discontinuous, yet only failed-steps fires) ...
     junk = (transit(straight((3.0, 1.5, 1.0), 0.2, 4)),)
-    assert validate_plan(one_box(), dataclasses.replace(plan, steps=junk)).ok
+    rules, report = fired(one_box(), dataclasses.replace(plan, steps=junk))
+    assert rules == {"failed-steps"}
+    assert report.violations[0].message == "a failed plan carries no steps, got 1"
+    assert report.summary() == "INVALID (failed plan: form only): 1 violation(s) in 1 steps, 5 samples: failed-steps x1"
     # ... but it needs a reason, and a successful plan needs none.
     rules, _ = fired(one_box(), dataclasses.replace(plan, reason=None))
     assert rules == {"reason"}

@@ -118,3 +118,82 @@ def test_check_range_accepts_the_bounds_it_includes():
     check_range("c", "f", 0.05, 0.0, 0.05, open_low=True)
     check_range("c", "f", 1, 1, integer=True)
     check_range("c", "f", 3, 0.0)
+
+
+# --------------------------------------------------------------------------------------------------- hostile input
+
+
+def _config_file(tmp_path, text, name="robot.yaml"):
+    p = tmp_path / name
+    p.write_text(text) if isinstance(text, str) else p.write_bytes(text)
+    return p
+
+
+MUSHR = (
+    "name: mine\nwheelbase: 0.29\nwidth: 0.285\nrear_overhang: 0.12\nfront_overhang: 0.375\n"
+    "steer_limit_free: 0.28\nsteer_limit_push: 0.2\nprepush_distance: 0.46\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("name: caf\xe9\n".encode("latin-1"), "not UTF-8 text: byte 0xe9 at position 9$"),
+        ("a: " + "[" * 100_000 + "]" * 100_000 + "\n", "invalid YAML: lists or mappings nested too deeply$"),
+        ("a: " + "1" * 5000 + "\n", "invalid YAML: a number has too many digits$"),
+        (MUSHR.replace("0.29\n", "1" * 400 + "\n", 1), "key 'wheelbase': expected a finite number, got int 1111"),
+        (MUSHR + "speed_push: 1e400\n", "key 'speed_push': expected a finite number, got float inf$"),
+    ],
+)
+def test_hostile_config_files_are_one_line_naming_the_file(tmp_path, text, message):
+    path = _config_file(tmp_path, text)
+    with pytest.raises(ConfigError, match=message) as info:
+        load_config(RobotSpec, "robot", path)
+    assert str(info.value).startswith(f"{path}: ")
+    assert "\n" not in str(info.value)
+
+
+def test_integers_beyond_64_bits_are_refused():
+    with pytest.raises(ConfigError, match=r"cfg\.yaml: key 'count': expected an integer of magnitude below 2\*\*63"):
+        from_mapping(Sample, {"name": "x", "count": 2**63}, where="cfg.yaml")
+    assert from_mapping(Sample, {"name": "x", "count": 2**63 - 1}).count == 2**63 - 1
+
+
+def test_check_range_refuses_integers_beyond_the_float_range():
+    from relopush_env.config import check_range
+
+    with pytest.raises(ConfigError, match="c: f must be an integer >= 1, got 1111"):
+        check_range("c", "f", int("1" * 400), 1, integer=True)
+
+
+def test_errors_of_the_class_checks_name_the_file(tmp_path):
+    # RobotSpec.__post_init__ raises the error; the loader adds the file it came from.
+    path = _config_file(tmp_path, MUSHR.replace("width: 0.285", "width: -1.0"))
+    with pytest.raises(ConfigError) as info:
+        load_config(RobotSpec, "robot", path)
+    assert str(info.value) == f"{path}: robot 'mine': width must be > 0, got -1.0"
+    # ... also for a nested configuration, named by its key.
+    from planner.config import load_planner_config
+
+    planner = _config_file(tmp_path, "name: p\ntransit:\n  heading_bins: 0\n", "planner.yaml")
+    with pytest.raises(ConfigError) as info:
+        load_planner_config(planner)
+    assert str(info.value) == (f"{planner}: key 'transit': transit config: heading_bins must be an integer >= 1, got 0")
+
+
+def test_yaml_exponent_floats_are_numbers(tmp_path):
+    # YAML 1.1 reads 1e9 and 1.0e9 as strings (its floats need a dot and a signed exponent); the loader reads them
+    # as numbers for float fields, and integers stay integers.
+    path = _config_file(tmp_path, MUSHR + "speed_push: 28e-2\nspeed_forward: 3.5E-1\nspeed_reverse: .3e0\n")
+    spec = load_config(RobotSpec, "robot", path)
+    assert (spec.speed_push, spec.speed_forward, spec.speed_reverse) == (0.28, 0.35, 0.3)
+    from planner.config import load_planner_config
+
+    planner = _config_file(tmp_path, "name: p\ntime_limit_s: 1e9\ntransit:\n  max_expansions: 100\n", "p.yaml")
+    config = load_planner_config(planner)
+    assert config.time_limit_s == 1e9
+    assert config.transit.max_expansions == 100
+    assert isinstance(config.transit.max_expansions, int)
+    quoted = _config_file(tmp_path, "name: p\ntime_limit_s: '1e9'\n", "q.yaml")
+    with pytest.raises(ConfigError, match="key 'time_limit_s': expected float, got str '1e9'"):
+        load_planner_config(quoted)

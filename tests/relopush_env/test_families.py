@@ -37,6 +37,17 @@ def test_index_outside_the_family_is_an_error():
         load_scenario("gen-eval-8#1000")
 
 
+def test_selections_never_wrap_and_never_name_nothing():
+    family = load_family("gen-eval-8")
+    with pytest.raises(ScenarioError, match=r"^gen-eval-8#-1: no instance #-1 \(there are 1000, #0 to #999\)$"):
+        family.instances(-1)
+    with pytest.raises(ScenarioError, match=r"^gen-eval-8#5:2: the selection would name no instance"):
+        family.instances(slice(5, 2))
+    with pytest.raises(ScenarioError, match=r"^gen-eval-8#-2:: instance numbers count from 0"):
+        family.instances(slice(-2, None))
+    assert [s.name for s in family.instances(slice(None, 2))] == ["gen-eval-8#0", "gen-eval-8#1"]
+
+
 def test_family_settings_are_checked():
     with pytest.raises(ConfigError, match=r"n_boxes\[1\] must be an integer >= 5, got 4"):
         FamilyConfig("f", "training", 1, 10, (5, 4), ((4.0, 5.0),))

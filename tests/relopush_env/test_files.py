@@ -1,10 +1,19 @@
+import errno
 import os
 import stat
+import tempfile
 
 import pytest
 
 from relopush_env.errors import RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, exclusive
+from relopush_env.files import (
+    OutputError,
+    atomic_write_bytes,
+    atomic_write_text,
+    check_output_file,
+    exclusive,
+    prepare_dir,
+)
 
 
 def test_atomic_write_creates_parents_and_replaces(tmp_path):
@@ -32,10 +41,78 @@ def test_failed_write_leaves_no_temporary(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(os, "replace", boom)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(OutputError) as info:
         atomic_write_text(p, "new")
+    assert str(info.value) == f"{p}: cannot write: disk full"
+    assert isinstance(info.value, OSError)  # what it reports, for callers that catch OSError
     assert p.read_text() == "original"
     assert [x.name for x in tmp_path.iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    ("where", "error"),
+    [
+        ("mkstemp", PermissionError(errno.EACCES, "Permission denied")),  # a read-only folder, for root too
+        ("fsync", OSError(errno.ENOSPC, "No space left on device")),
+        ("fsync", OSError(errno.EROFS, "Read-only file system")),
+    ],
+)
+def test_file_system_refusals_are_one_line_naming_the_path(tmp_path, monkeypatch, where, error):
+    p = tmp_path / "out.json"
+    p.write_text("original")
+
+    def refuse(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(tempfile if where == "mkstemp" else os, where, refuse)
+    with pytest.raises(OutputError) as info:
+        atomic_write_text(p, "new")
+    assert str(info.value) == f"{p}: cannot write: {error.strerror}"
+    assert p.read_text() == "original"
+    assert [x.name for x in tmp_path.iterdir()] == ["out.json"]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders (simulated above)")
+def test_read_only_folder_is_refused_before_writing(tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o555)
+    try:
+        with pytest.raises(RelopushError, match=r"ro/out\.json: the folder .*ro is not writable"):
+            check_output_file(folder / "out.json")
+        with pytest.raises(RelopushError, match="cannot write"):
+            atomic_write_text(folder / "sub" / "out.json", "x")
+    finally:
+        folder.chmod(0o755)
+
+
+def test_special_files_are_never_replaced(tmp_path):
+    target = tmp_path / "target.txt"
+    target.write_text("keep")
+    link = tmp_path / "link.txt"
+    link.symlink_to(target)
+    fifo = tmp_path / "fifo.txt"
+    os.mkfifo(fifo)
+    for path, what in ((link, "is a symbolic link"), (fifo, "is not a regular file"), (tmp_path, "is a directory")):
+        with pytest.raises(RelopushError, match=what):
+            check_output_file(path)
+        with pytest.raises(RelopushError, match=what):
+            atomic_write_text(path, "new")
+    assert link.is_symlink()
+    assert target.read_text() == "keep"
+    assert stat.S_ISFIFO(fifo.lstat().st_mode)
+
+
+def test_parents_that_cannot_be_folders_are_refused(tmp_path):
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    with pytest.raises(RelopushError, match=r"plain\.txt/a/out\.json: .*plain\.txt is not a folder"):
+        check_output_file(plain / "a" / "out.json")
+    with pytest.raises(RelopushError, match=r"plain\.txt: exists and is not a folder"):
+        prepare_dir(plain)
+    with pytest.raises(OutputError, match=r"plain\.txt/sub: cannot create the folder: Not a directory"):
+        prepare_dir(plain / "sub")
+    assert plain.read_text() == "x"
 
 
 def test_exclusive_refuses_a_second_holder_and_releases(tmp_path):

@@ -1,5 +1,6 @@
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from relopush_env.scenario import (
     load_scenario,
     load_scenarios,
     parse_legacy_line,
+    read_legacy_file,
     save_scenario,
 )
 
@@ -99,7 +101,6 @@ def test_legacy_errors_are_named(line, pattern):
 
 def test_selectors(tmp_path):
     assert [s.name for s in load_scenarios("boss-8#3:6")] == ["boss-8#3", "boss-8#4", "boss-8#5"]
-    assert load_scenario("boss-8#-1").name == "boss-8#99"
     assert load_scenario("boss-13#7").name == "boss-13#7"
     with pytest.raises(ScenarioError, match="no instance #100"):
         load_scenario("boss-8#100")
@@ -114,6 +115,61 @@ def test_selectors(tmp_path):
     got = load_scenarios(f"{f}")
     assert [s.name for s in got] == ["mine#0", "mine#1"]
     assert load_scenario(f"{f}#1").name == "mine#1"
+
+
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [
+        # Negative indices never wrap: #-1 is not the last instance.
+        ("boss-8#-1", r"^boss-8#-1: no instance #-1 \(there are 100, #0 to #99\)$"),
+        ("boss-8#100", r"^boss-8#100: no instance #100 \(there are 100, #0 to #99\)$"),
+        ("boss-8#-3:", r"^boss-8#-3:: instance numbers count from 0 and never from the end, got -3"),
+        ("boss-8#0:-1", "count from 0 and never from the end, got -1"),
+        # An empty slice names nothing: an error, not an empty list (the environment would draw random instances).
+        ("boss-8#5:2", r"^boss-8#5:2: the selection would name no instance \(there are 100, #0 to #99\)$"),
+        ("boss-8#100:", "would name no instance"),
+        ("boss-8#3:3", "would name no instance"),
+        ("gen-eval-8#0:0", r"^gen-eval-8#0:0: the selection would name no instance \(there are 1000, #0 to #999\)$"),
+        ("gen-eval-8#-1", r"^gen-eval-8#-1: no instance #-1 \(there are 1000, #0 to #999\)$"),
+        ("gen-eval-8#1000", "no instance #1000"),
+    ],
+)
+def test_selections_that_name_nothing_or_count_from_the_end_are_errors(target, message):
+    with pytest.raises(ScenarioError, match=message):
+        load_scenarios(target)
+
+
+def test_a_slice_may_end_beyond_the_family():
+    assert [s.name for s in load_scenarios("boss-8#98:500")] == ["boss-8#98", "boss-8#99"]
+    assert [s.name for s in load_scenarios("gen-eval-8#998:")] == ["gen-eval-8#998", "gen-eval-8#999"]
+
+
+def test_empty_legacy_files_are_errors(tmp_path):
+    for text in ("", "\n\n  \n"):
+        f = tmp_path / "empty.txt"
+        f.write_text(text)
+        with pytest.raises(ScenarioError, match=r"empty\.txt: holds no instance \(the file is empty\)"):
+            load_scenarios(str(f))
+        with pytest.raises(ScenarioError, match="holds no instance"):
+            read_legacy_file(f)
+        with pytest.raises(ScenarioError, match=r"no instance #0 \(there are none\)"):
+            load_scenarios(f"{f}#0")
+
+
+def test_empty_selections_make_the_environment_fail_clearly(tmp_path):
+    import gymnasium as gym
+
+    import relopush_env  # noqa: F401 -- registers the environments
+
+    empty = tmp_path / "none.txt"
+    empty.write_text("")
+    for target in ("boss-8#5:2", str(empty), "boss-8#-1"):
+        with pytest.raises(ScenarioError, match=r"no instance"):
+            gym.make("relopush/Push-v0", scenario=target)
+    env = gym.make("relopush/Push-v0", scenario="boss-8#3")
+    with pytest.raises(ScenarioError, match="would name no instance"):
+        env.reset(options={"scenario": "boss-8#5:2"})
+    env.close()
 
 
 def test_json_and_yaml_round_trip(tmp_path):
@@ -235,3 +291,149 @@ def test_generator_fixed_robot_pose():
     cfg = GeneratorConfig(n_boxes=3, robot_pose=(0.5, 0.4, 0.0))
     sc = generate_scenario(np.random.default_rng(1), cfg)
     assert sc.robot.pose == (0.5, 0.4, 0.0)
+
+
+# --------------------------------------------------------------------------------------------------- hostile input
+
+
+def _one_box():
+    return json.loads((DATA / "one_box.json").read_text())
+
+
+def _one_line(exc_info):
+    text = str(exc_info.value)
+    assert "\n" not in text
+    return text
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        # A 400-digit integer is no float (OverflowError inside float()).
+        ('"pose": [' + "1" * 400 + ", 2.6, 0.0]", r"objects\[0\]\.pose\[0\]: expected a finite number, got 1111"),
+        ('"pose": [1e308, 2.6, 0.0]', r"objects\[0\]\.pose\[0\]: expected a number of magnitude at most 1e\+06"),
+        ('"pose": [1e400, 2.6, 0.0]', r"objects\[0\]\.pose\[0\]: expected a finite number, got inf"),
+        # Python refuses to convert integers of more than 4300 digits.
+        ('"pose": [' + "1" * 5000 + ", 2.6, 0.0]", "invalid JSON: a number has too many digits"),
+    ],
+)
+def test_numbers_out_of_range_are_one_line_naming_the_field(tmp_path, text, message):
+    raw = (DATA / "one_box.json").read_text().replace('"pose": [1.5, 2.6, 0.0]', text)
+    path = _write(tmp_path, raw)
+    with pytest.raises(ScenarioError, match=message) as info:
+        load_scenario(path)
+    assert _one_line(info).startswith(f"{path}: ")
+
+
+def test_deep_nesting_and_bad_encodings_are_one_line(tmp_path):
+    deep = "[" * 100_000 + "]" * 100_000
+    for name in ("deep.json", "deep.yaml"):
+        path = _write(tmp_path, deep, name)
+        with pytest.raises(ScenarioError, match="nested too deeply") as info:
+            load_scenario(path)
+        assert _one_line(info).startswith(f"{path}: invalid ")
+    # Nesting the parser accepts is then refused by the model, naming the field (and shown shortened).
+    data = _one_box()
+    data["objects"][0]["pose"] = json.loads("[" * 500 + "]" * 500)
+    with pytest.raises(ScenarioError, match=r"objects\[0\]\.pose: expected a list of 3 numbers, got 1: \[\[\[\["):
+        load_scenario(_write(tmp_path, data))
+    latin = tmp_path / "latin.yaml"
+    latin.write_bytes("name: caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ScenarioError, match=r"latin\.yaml: not UTF-8 text: byte 0xe9 at position 9$"):
+        load_scenario(latin)
+    with pytest.raises(ScenarioError, match=r"latin\.txt: not UTF-8 text"):
+        load_scenarios(str(latin.rename(tmp_path / "latin.txt")))
+
+
+def test_inputs_that_are_not_regular_files_are_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "pipe.json"
+    os.mkfifo(fifo)  # reading it would wait for a writer forever
+    with pytest.raises(ScenarioError, match=r"pipe\.json: is not a regular file"):
+        load_scenario(fifo)
+    folder = tmp_path / "dir.json"
+    folder.mkdir()
+    with pytest.raises(ScenarioError, match=r"dir\.json: is a folder, not a file"):
+        load_scenario(folder)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "field"),
+    [
+        (lambda d: (d["objects"][0].update(id="b\x01"), d["goals"][0].update(object="b\x01")), r"objects\[0\]\.id"),
+        (lambda d: (d["objects"][0].update(id="  "), d["goals"][0].update(object="  ")), r"objects\[0\]\.id"),
+        (lambda d: (d["objects"][0].update(id=" b1"), d["goals"][0].update(object=" b1")), r"objects\[0\]\.id"),
+        (lambda d: d["objects"][0].update(id="b1\u202e"), r"objects\[0\]\.id"),  # a bidirectional override
+        (lambda d: d["goals"][0].update(object="\t"), r"goals\[0\]\.object"),
+        (lambda d: d.update(name="one\nbox"), "name"),
+        (lambda d: d.update(name=""), "name"),
+        (lambda d: d["robot"].update(spec=" "), r"robot\.spec"),
+    ],
+)
+def test_blank_ids_and_control_characters_are_refused(tmp_path, mutate, field):
+    data = _one_box()
+    mutate(data)
+    with pytest.raises(ScenarioError, match=field + ": expected ") as info:
+        load_scenario(_write(tmp_path, data))
+    _one_line(info)
+
+
+def test_ids_are_checked_in_every_constructor_and_legacy_line():
+    from relopush_env.geometry import Pose
+    from relopush_env.scenario import Box, Goal
+
+    with pytest.raises(ScenarioError, match="object id: expected a non-blank name"):
+        Box(" ", Pose(0.0, 0.0, 0.0))
+    with pytest.raises(ScenarioError, match="goal object: expected a non-blank name"):
+        Goal("b\x00", Pose(0.0, 0.0, 0.0))
+    with pytest.raises(ScenarioError, match=r"t#0: mo entry 0: id: expected a non-blank name.*'b\\x07'"):
+        parse_legacy_line(LINE.replace("mo:b1,", "mo:b\x07,").replace("assign:b1,", "assign:b\x07,"), "t#0")
+    with pytest.raises(ScenarioError, match=r"t#0: mo 'b2': expected a number of magnitude at most 1e\+06"):
+        parse_legacy_line(LINE.replace("2.5,3.0", "2.5,1e308"), "t#0")
+
+
+def test_workspaces_beyond_a_kilometre_are_refused_naming_file_and_field(tmp_path):
+    data = _one_box()
+    data["workspace"]["x_max"] = 1500.0
+    path = _write(tmp_path, data)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert _one_line(info) == (
+        f"{path}: workspace.x_max: the workspace is 1500 m from x_min to x_max; at most 1000 m is supported"
+    )
+    data["workspace"]["x_max"] = -1.0
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path := _write(tmp_path, data))
+    assert _one_line(info) == f"{path}: workspace.x_max: x_max (-1.0) must exceed x_min (0.0)"
+    data["workspace"]["x_max"] = 1000.0  # the largest room is fine (the boxes stay where they are)
+    assert load_scenario(_write(tmp_path, data)).workspace.width == 1000.0
+
+
+def test_an_unknown_robot_spec_names_the_file_and_the_field(tmp_path):
+    data = _one_box()
+    data["robot"]["spec"] = "mushrr"
+    path = _write(tmp_path, data)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert _one_line(info).startswith(f"{path}: robot.spec: no robot configuration 'mushrr' (a YAML file, or one of:")
+    # A scenario built in code names itself and the field.
+    from dataclasses import replace
+
+    from relopush_env.errors import ConfigError
+    from relopush_env.scenario import RobotStart
+
+    sc = load_scenario(DATA / "one_box.json")
+    odd = replace(sc, robot=RobotStart(sc.robot.pose, "mushrr"))
+    with pytest.raises(ConfigError, match=r"^one-box: robot\.spec: no robot configuration 'mushrr'"):
+        _ = odd.robot_spec
+    assert odd.problems()[-1].startswith("robot.spec: no robot configuration 'mushrr'")
+
+
+def test_yaml_exponents_without_a_dot_are_numbers(tmp_path):
+    # YAML 1.1 (PyYAML) reads 1e0 and 2.6e0 as strings; the loader reads them as YAML 1.2 does.
+    text = (DATA / "one_box.json").read_text().replace("[1.5, 2.6, 0.0]", "[15e-1, 2.6e0, 0E0]")
+    sc = load_scenario(_write(tmp_path, text, "s.yaml"))
+    assert sc.box("b1").pose == (1.5, 2.6, 0.0)
+    # Quoted, it stays a string, and the message names the field.
+    quoted = text.replace("15e-1", "'15e-1'")
+    with pytest.raises(ScenarioError, match=r"objects\[0\]\.pose\[0\]: expected a number, got '15e-1'"):
+        load_scenario(_write(tmp_path, quoted, "q.yaml"))

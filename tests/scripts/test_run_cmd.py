@@ -111,3 +111,65 @@ def test_execute_sizes_the_environment_for_twenty_boxes(tmp_path, capsys):
     assert main(["demo", "--scenario", scenario, "--max-boxes", "19", "--out", str(tmp_path / "d")]) == 2
     assert "--max-boxes 19: twenty has 20 boxes" in capsys.readouterr().err
     assert not (tmp_path / "d").exists()
+
+
+def test_execute_refuses_a_plan_of_another_scenario_unless_forced(tmp_path, capsys):
+    import json
+
+    plan = plan_file(tmp_path)
+    capsys.readouterr()
+    data = json.loads((DATA / "straight_push.json").read_text())
+    # Another name only: the same instance saved under another name.
+    renamed = tmp_path / "renamed.json"
+    renamed.write_text(json.dumps({**data, "name": "other"}))
+    assert main(["execute", str(renamed), str(plan)]) == 2
+    assert capsys.readouterr().err == (
+        f"relopush: error: {plan}: the plan is for scenario 'straight-push', not 'other'; refusing to execute it"
+        " (--force executes it anyway)\n"
+    )
+    assert main(["execute", str(renamed), str(plan), "--force"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("note: the plan is for scenario 'straight-push', not 'other'; executing it anyway (--force)")
+    assert "1/1 boxes at their goals" in out
+    # The same name, another instance: the robot starts elsewhere, or the first pushed box stands elsewhere.
+    moved_robot = tmp_path / "moved_robot.json"
+    moved_robot.write_text(json.dumps({**data, "robot": {"pose": [0.5, 2.0, 0.0]}}))
+    assert main(["execute", str(moved_robot), str(plan)]) == 2
+    assert "the plan starts the robot at (0.500, 2.600, 0.000), but 'straight-push' starts it at (0.500, 2.000" in (
+        capsys.readouterr().err
+    )
+    moved_box = tmp_path / "moved_box.json"
+    moved_box.write_text(json.dumps({**data, "objects": [{"id": "b1", "pose": [1.5, 2.7, 0.0]}]}))
+    assert main(["execute", str(moved_box), str(plan)]) == 2
+    err = capsys.readouterr().err
+    assert (
+        "the plan's first push finds 'b1' at (1.500, 2.600, 0.000), but 'straight-push' has it at (1.500, 2.700" in err
+    )
+    assert err.count("\n") == 1
+
+
+def test_execute_refuses_a_failed_plan_naming_the_file(tmp_path, capsys):
+    from planner.plans import failed_plan
+
+    failed = save_plan(failed_plan("straight-push", "boss", "time limit of 5 s reached", 5.0), tmp_path / "f.json")
+    assert main(["execute", STRAIGHT, str(failed)]) == 2
+    assert capsys.readouterr().err == (
+        f"relopush: error: {failed}: the plan reports failure (time limit of 5 s reached); it has nothing to execute\n"
+    )
+
+
+def test_plan_mismatch_accepts_the_plans_own_scenario(tmp_path):
+    from dataclasses import replace
+
+    from agents.expert import plan_mismatch
+    from planner.plans import PushStep
+
+    sc = load_scenario(STRAIGHT)
+    plan = load_plan(plan_file(tmp_path))
+    assert plan_mismatch(sc, plan) is None
+    transit, push = plan.steps
+    assert isinstance(push, PushStep)
+    alien = PushStep("zz", push.role, push.path, push.object_start, push.object_end)
+    assert plan_mismatch(sc, replace(plan, steps=(transit, alien))) == (
+        "the plan pushes 'zz', which 'straight-push' does not have"
+    )
