@@ -7,6 +7,9 @@ the pushing radius ``r_push``, forward only (Dubins shots instead of Reeds-Shepp
 box's sides to the contact pose at its goal with one of the arrival headings; the (side, arrival) pairs are tried in
 order of their obstacle-free Dubins length, at most ``mp_tries`` of them per box. The robot reaches each contact pose
 with an ordinary transit.
+
+The time budget holds inside every search and every world construction (their ``deadline``), and a push's world
+covers the planning region of the push (the workspace near the boxes, the goal and the robot), not the whole room.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import numpy as np
 from planner.config import PlannerConfig
 from planner.motion.dubins import shortest_length
 from planner.motion.push_pose import arrival_headings, box_from_robot, contact_pose, robot_behind
-from planner.motion.transit import TransitWorld, plan_transit
+from planner.motion.transit import TransitWorld, plan_transit, planning_region
 from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
 from planner.transit_cache import TransitCache
 from planner.world import Problem, WorldState
@@ -47,6 +50,10 @@ def pushing_spec(spec: RobotSpec, box_size: FloatArray, side: int) -> RobotSpec:
     )
 
 
+class _OutOfTimeError(Exception):
+    """The time budget is spent (internal; becomes a failed plan)."""
+
+
 class MPOnly:
     """One planning call of the MP-only baseline."""
 
@@ -56,9 +63,14 @@ class MPOnly:
         self.config = config
         self.problem = Problem.from_scenario(scenario)
         self.transits = TransitCache(self.problem, config.transit)
+        self.transits.deadline = self._check_time
         self.push_config = replace(config.transit, reverse=False)
         self.n_expanded = 0
         self._deadline = math.inf
+
+    def _check_time(self) -> None:
+        if time.perf_counter() > self._deadline:
+            raise _OutOfTimeError
 
     def run(self) -> Plan:
         """Plan greedily within the time budget."""
@@ -71,10 +83,12 @@ class MPOnly:
         state = self.problem.initial_state()
         steps: list[Step] = []
         while not state.done:
-            if time.perf_counter() > self._deadline:
+            try:
+                self._check_time()
+                moved = self._deliver_one(state)
+            except _OutOfTimeError:
                 reason = f"time limit of {self.config.time_limit_s:g} s reached"
                 return failed_plan(self.scenario, name, reason, time.perf_counter() - t0, 0, self.n_expanded)
-            moved = self._deliver_one(state)
             if isinstance(moved, str):
                 reason = f"no box can be pushed to its goal ({moved})"
                 return failed_plan(self.scenario, name, reason, time.perf_counter() - t0, 0, self.n_expanded)
@@ -112,11 +126,13 @@ class MPOnly:
         obstacles = state.obstacles(p).corners[others]
         reason = "no collision-free push"
         for idx in np.argsort(lengths, kind="stable")[:MP_TRIES]:
-            if time.perf_counter() > self._deadline:
-                return "time limit"
+            self._check_time()
             k, offset, start, end = rows[int(idx)]
-            world = TransitWorld(p.bounds, obstacles, pushing_spec(p.spec, p.sizes[box], k), self.push_config)
-            push = plan_transit(world, start, end)
+            anchors = np.concatenate([state.poses[:, :2], np.array([goal[:2], start[:2], end[:2]])])
+            region = planning_region(p.bounds, anchors, self.push_config.region_margin)
+            spec = pushing_spec(p.spec, p.sizes[box], k)
+            world = TransitWorld(p.bounds, obstacles, spec, self.push_config, region=region, deadline=self._check_time)
+            push = plan_transit(world, start, end, deadline=self._check_time)
             self.n_expanded += push.n_expanded
             if push.path is None:
                 reason = f"push search: {push.reason}"

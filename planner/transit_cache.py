@@ -3,6 +3,11 @@
 The search asks for the same robot motions many times (a candidate tried again after backtracking, the
 re-approach of a prerelocation verified when the prerelocation is found and used again when it is executed), and
 builds one configuration-space lookup per world state. This cache keeps both for the duration of one plan.
+
+A world's grids cover its planning region (:func:`planner.motion.transit.planning_region`): the workspace within
+``region_margin`` of the state's boxes, every goal and the scenario's robot start, so that their memory follows
+the boxes' neighbourhood rather than the room. The cache's ``deadline`` (the search's time budget, when it sets
+one) is handed to every world it builds and every query it runs.
 """
 
 from __future__ import annotations
@@ -12,10 +17,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.motion.transit import MAX_SAMPLE_STEP, TransitConfig, TransitResult, TransitWorld, plan_transit
+from planner.motion.cspace import Deadline
+from planner.motion.transit import (
+    MAX_SAMPLE_STEP,
+    TransitConfig,
+    TransitResult,
+    TransitWorld,
+    plan_transit,
+    planning_region,
+)
 from planner.pushing import Push
 from planner.world import Problem, WorldState
-from relopush_env.geometry import FloatArray
+from relopush_env.geometry import Bounds, FloatArray
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,24 +63,41 @@ def straight_run(start: FloatArray, contact: FloatArray, step: float = MAX_SAMPL
 
 
 class TransitCache:
-    """Transit worlds per world state and transit results per query, for one planning call."""
+    """Transit worlds per world state and transit results per query, for one planning call.
+
+    Attributes:
+        deadline: Called by every world construction and transit query between their parts; raises to stop them
+            (a search sets it to its own time check, so that a budget holds inside them). ``None``: no deadline.
+    """
 
     def __init__(self, problem: Problem, config: TransitConfig) -> None:
         """Create empty caches for ``problem``."""
         self.problem = problem
         self.config = config
+        self.deadline: Deadline | None = None
         self._worlds: dict[bytes, TransitWorld] = {}
         self._results: dict[bytes, TransitResult] = {}
         self.n_queries = 0
         self.n_expanded = 0
 
+    def region(self, state: WorldState) -> Bounds:
+        """The planning region of a state: the workspace within ``region_margin`` of its boxes, goals and robot start.
+
+        The robot start is the scenario's, not the state's: while planning the robot stands near a box or there,
+        and a world serves every state with the same box poses, whatever the robot pose.
+        """
+        p = self.problem
+        anchors = np.concatenate([state.poses[:, :2], p.goals[:, :2], np.asarray(p.scenario.robot.pose)[None, :2]])
+        return planning_region(p.bounds, anchors, self.config.region_margin)
+
     def world(self, state: WorldState) -> TransitWorld:
-        """The transit world of a state: every box an obstacle at its current pose."""
+        """The transit world of a state: every box an obstacle at its current pose, grids over its region."""
         key = state.poses.tobytes()
         w = self._worlds.get(key)
         if w is None:
             obstacles = state.obstacles(self.problem).corners
-            w = TransitWorld(self.problem.bounds, obstacles, self.problem.spec, self.config)
+            w = TransitWorld(self.problem.bounds, obstacles, self.problem.spec, self.config,
+                             region=self.region(state), deadline=self.deadline)  # fmt: skip
             self._worlds[key] = w
         return w
 
@@ -85,7 +115,7 @@ class TransitCache:
         hit = self._results.get(key)
         if hit is not None and (hit.success or hit.n_expanded >= budget or "budget" not in (hit.reason or "")):
             return hit
-        res = plan_transit(self.world(state), s, g, budget)
+        res = plan_transit(self.world(state), s, g, budget, self.deadline)
         self.n_queries += 1
         self.n_expanded += res.n_expanded
         self._results[key] = res

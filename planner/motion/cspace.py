@@ -20,6 +20,10 @@ rasterising these octagons row by row.
 Clearance: a pose is free with clearance ``c`` when the footprint overlaps no box grown by ``c`` on every side
 (:func:`grow_rects`) and stays inside the workspace shrunk by ``c``. Touching is not a collision: only penetration
 deeper than the penetration tolerance is.
+
+Size: the table has ``heading_bins x ny x nx`` one-byte cells over its ``region`` (default: the whole workspace;
+poses outside it are ``UNKNOWN``, which the exact check decides), at most ``max_cells`` of them; a long
+tabulation calls a ``deadline`` callable between its parts, which may raise to stop it (a planner's time budget).
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,6 +44,18 @@ Int8Array = NDArray[np.int8]
 FREE, UNKNOWN, HIT = 1, 0, -1
 #: Added to every margin of the tabulation so that floating-point rounding cannot make it optimistic, metres.
 _ROUND = 1e-8
+#: Default largest number of cells of a lookup (one byte each; the tabulation needs about three times as much).
+MAX_CELLS = 200_000_000
+#: Heading bins tabulated between two calls of the deadline.
+_BIN_CHUNK = 8
+
+#: Called between the parts of a long computation; raises to stop it (e.g. a planner's time budget).
+Deadline = Callable[[], None]
+
+
+def grid_count(extent: float, cell: float) -> int:
+    """Cells of size ``cell`` that cover ``extent`` metres (at least one; a hair's overshoot adds none)."""
+    return max(1, math.ceil(extent / cell - 1e-9))
 
 
 def grow_rects(corners: ArrayLike, margin: float) -> FloatArray:
@@ -104,11 +121,12 @@ def _rect_axes(corners: FloatArray) -> tuple[FloatArray, FloatArray]:
 class ConfigurationSpace:
     """A conservative collision lookup for one world state (see the module docstring).
 
-    Immutable after construction. Cells are indexed ``[bin, iy, ix]``: ``ix = floor((x - x_min) / resolution)``,
-    ``bin = floor((yaw + pi) / (2 pi / heading_bins))``; poses outside the grid are ``UNKNOWN``.
+    Immutable after construction. Cells are indexed ``[bin, iy, ix]``: ``ix = floor((x - region.x_min) /
+    resolution)``, ``bin = floor((yaw + pi) / (2 pi / heading_bins))``; poses outside the grid are ``UNKNOWN``.
 
     Attributes:
         bounds: The workspace.
+        region: The part of the plane the grid covers (the workspace unless given).
         obstacles: Box corners ``(n, 4, 2)``.
         footprint: The robot body relative to the rear axle.
         resolution: Cell size, metres.
@@ -129,7 +147,27 @@ class ConfigurationSpace:
         heading_bins: int = 72,
         clearance: float = 0.0,
         penetration_tol: float = 1e-6,
+        region: Bounds | None = None,
+        max_cells: int = MAX_CELLS,
+        deadline: Deadline | None = None,
     ) -> None:
+        """Tabulate the lookup (see the class docstring).
+
+        Args:
+            bounds: The workspace (its walls are obstacles).
+            obstacles: Box corners ``(n, 4, 2)``.
+            footprint: The robot body relative to the rear axle.
+            resolution: Cell size, metres.
+            heading_bins: Number of heading bins over the full turn.
+            clearance: Clearance of the ``FREE`` class, metres.
+            penetration_tol: Penetration below which an overlap is contact, metres.
+            region: The part of the plane to tabulate (default: the workspace); poses outside it are ``UNKNOWN``.
+            max_cells: Largest number of cells allowed.
+            deadline: Called between the parts of the tabulation; may raise to stop it.
+
+        Raises:
+            ValueError: A bad setting, or more than ``max_cells`` cells.
+        """
         t0 = time.perf_counter()
         if not resolution > 0.0:
             raise ValueError(f"resolution must be > 0 m, got {resolution!r}")
@@ -138,6 +176,18 @@ class ConfigurationSpace:
         if not (clearance >= 0.0 and penetration_tol >= 0.0):
             raise ValueError(f"clearance and penetration_tol must be >= 0, got {clearance!r}, {penetration_tol!r}")
         self.bounds = Bounds(*(float(v) for v in bounds))
+        self.region = self.bounds if region is None else Bounds(*(float(v) for v in region))
+        reg = self.region
+        if not (reg.x_max > reg.x_min and reg.y_max > reg.y_min and all(math.isfinite(v) for v in reg)):
+            raise ValueError(f"region must be a finite non-empty rectangle, got {tuple(reg)!r}")
+        cells = (
+            heading_bins * grid_count(reg.x_max - reg.x_min, resolution) * grid_count(reg.y_max - reg.y_min, resolution)
+        )
+        if cells > max_cells:
+            raise ValueError(
+                f"a configuration-space lookup of {reg.x_max - reg.x_min:g} x {reg.y_max - reg.y_min:g} m at"
+                f" {resolution:g} m and {heading_bins} headings has {cells} cells, more than max_cells={max_cells}"
+            )
         obs = np.array(obstacles, dtype=float).reshape(-1, 4, 2)
         obs.setflags(write=False)
         self.obstacles: FloatArray = obs
@@ -156,11 +206,11 @@ class ConfigurationSpace:
         self.heading_bins = int(heading_bins)
         self.clearance = float(clearance)
         self.penetration_tol = float(penetration_tol)
-        self._nx = max(1, math.ceil((self.bounds.x_max - self.bounds.x_min) / self.resolution - 1e-9))
-        self._ny = max(1, math.ceil((self.bounds.y_max - self.bounds.y_min) / self.resolution - 1e-9))
+        self._nx = grid_count(reg.x_max - reg.x_min, self.resolution)
+        self._ny = grid_count(reg.y_max - reg.y_min, self.resolution)
         self.shape = (self.heading_bins, self._ny, self._nx)
         self._bin_width = 2.0 * math.pi / self.heading_bins
-        status = self._tabulate().reshape(self.shape)
+        status = self._tabulate(deadline).reshape(self.shape)
         # Stored with a border of UNKNOWN cells around (x, y), so that a lookup only clips its indices.
         padded = np.zeros((self.heading_bins, self._ny + 2, self._nx + 2), dtype=np.int8)
         padded[:, 1:-1, 1:-1] = status
@@ -169,7 +219,7 @@ class ConfigurationSpace:
         # Cell coordinates of a pose: poses * scale + shift, then (x, y) clipped into the border and the bin wrapped.
         inv, inv_b = 1.0 / self.resolution, 1.0 / self._bin_width
         self._scale = np.array([inv, inv, inv_b])
-        self._shift = np.array([1.0 - self.bounds.x_min * inv, 1.0 - self.bounds.y_min * inv, math.pi * inv_b])
+        self._shift = np.array([1.0 - reg.x_min * inv, 1.0 - reg.y_min * inv, math.pi * inv_b])
         self._upper = np.array([self._nx + 1.0, self._ny + 1.0, self.heading_bins - 1e-9])
         self._strides = np.array([1, self._nx + 2, (self._nx + 2) * (self._ny + 2)], dtype=np.intp)
         self.build_time_s = time.perf_counter() - t0
@@ -266,7 +316,7 @@ class ConfigurationSpace:
 
     # ------------------------------------------------------------------ tabulation
 
-    def _tabulate(self) -> Int8Array:
+    def _tabulate(self, deadline: Deadline | None) -> Int8Array:
         res, nb, nx, ny = self.resolution, self.heading_bins, self._nx, self._ny
         half = 0.5 * res
         theta = -math.pi + (np.arange(nb) + 0.5) * self._bin_width  # bin centres
@@ -284,8 +334,8 @@ class ConfigurationSpace:
         )
 
         # Walls first: the footprint's extent along x and y at each bin centre, moved by at most delta in the bin.
-        xs = self.bounds.x_min + (np.arange(nx) + 0.5) * res
-        ys = self.bounds.y_min + (np.arange(ny) + 0.5) * res
+        xs = self.region.x_min + (np.arange(nx) + 0.5) * res
+        ys = self.region.y_min + (np.arange(ny) + 0.5) * res
         lo_x, hi_x = foot[:, :, 0].min(axis=1), foot[:, :, 0].max(axis=1)
         lo_y, hi_y = foot[:, :, 1].min(axis=1), foot[:, :, 1].max(axis=1)
         m = delta + half + _ROUND
@@ -296,15 +346,22 @@ class ConfigurationSpace:
         b = self.bounds
         hx = (xs[None] + lo_x[:, None] + t < b.x_min) | (xs[None] + hi_x[:, None] - t > b.x_max)
         hy = (ys[None] + lo_y[:, None] + t < b.y_min) | (ys[None] + hi_y[:, None] - t > b.y_max)
-        # FREE = 1, UNKNOWN = 0, HIT = -1 (a wall-free cell cannot be a wall-hit cell).
-        wall_free = (fy[:, :, None] & fx[:, None, :]).view(np.int8)
-        wall_hit = (hy[:, :, None] | hx[:, None, :]).view(np.int8)
-        status: Int8Array = wall_free - wall_hit
+        # FREE = 1, UNKNOWN = 0, HIT = -1 (a wall-free cell cannot be a wall-hit cell); a few bins at a time.
+        status: Int8Array = np.empty((nb, ny, nx), dtype=np.int8)
+        for b0 in range(0, nb, _BIN_CHUNK):
+            b1 = min(b0 + _BIN_CHUNK, nb)
+            wall_free = (fy[b0:b1, :, None] & fx[b0:b1, None, :]).view(np.int8)
+            wall_hit = (hy[b0:b1, :, None] | hx[b0:b1, None, :]).view(np.int8)
+            np.subtract(wall_free, wall_hit, out=status[b0:b1])
+            if deadline is not None:
+                deadline()
         if len(self.obstacles):
-            self._rasterise(status, foot, u, v, delta)
+            self._rasterise(status, foot, u, v, delta, deadline)
         return status.reshape(-1)
 
-    def _rasterise(self, status: Int8Array, foot: FloatArray, u: FloatArray, v: FloatArray, delta: float) -> None:
+    def _rasterise(
+        self, status: Int8Array, foot: FloatArray, u: FloatArray, v: FloatArray, delta: float, deadline: Deadline | None
+    ) -> None:
         """Lower (in place) the classes of the cells whose centres lie in the octagons ``box + (-footprint)``.
 
         Two octagons per box and bin: the grown box's, pushed out along each of its normals ``n`` by ``delta`` plus
@@ -350,10 +407,11 @@ class ConfigurationSpace:
         reach = float(np.linalg.norm(self._grown - centre[:, None], axis=-1).max())
         reach += float(np.linalg.norm(foot, axis=-1).max()) + delta + res
         w = math.floor(2.0 * reach / res) + 2
-        ox = np.ceil((centre[:, 0] - reach - self.bounds.x_min) / res - 0.5).astype(int)  # window origins, cells
-        oy = np.ceil((centre[:, 1] - reach - self.bounds.y_min) / res - 0.5).astype(int)
+        reg = self.region
+        ox = np.ceil((centre[:, 0] - reach - reg.x_min) / res - 0.5).astype(int)  # window origins, cells
+        oy = np.ceil((centre[:, 1] - reach - reg.y_min) / res - 0.5).astype(int)
         offs = np.arange(w)
-        yrel = self.bounds.y_min + (oy[:, None] + offs[None] + 0.5) * res - centre[:, 1:2]  # (n, W) row centres
+        yrel = reg.y_min + (oy[:, None] + offs[None] + 0.5) * res - centre[:, 1:2]  # (n, W) row centres
         y4 = yrel[None, :, None, :]  # (1, n, 1, W)
         xr = np.full((2, n_box, nb, w), np.inf)
         xl = np.full((2, n_box, nb, w), -np.inf)
@@ -362,7 +420,7 @@ class ConfigurationSpace:
             np.minimum(xr, a_up[..., k, None] - sk, out=xr)
             np.maximum(xl, a_lo[..., k, None] - sk, out=xl)
         # Columns (window-relative) of the first and last cell centre inside each row's interval.
-        base = (centre[:, 0] - self.bounds.x_min) / res - 0.5 - ox  # (n,)
+        base = (centre[:, 0] - reg.x_min) / res - 0.5 - ox  # (n,)
         lim = float(w + 1)
         c0 = np.ceil(np.clip(xl / res + base[None, :, None, None], -1.0, lim)).astype(np.intp)
         c1 = np.floor(np.clip(xr / res + base[None, :, None, None], -1.0, lim)).astype(np.intp)
@@ -378,6 +436,8 @@ class ConfigurationSpace:
                 continue
             win = status[:, y0:y1, x0:x1]
             np.minimum(win, cap[k, :, y0 - oy[k] : y1 - oy[k], x0 - ox[k] : x1 - ox[k]], out=win)
+            if deadline is not None:
+                deadline()
 
 
 @functools.cache

@@ -29,6 +29,14 @@ sample.
 Clearance: away from the start and the goal the footprint must keep ``clearance`` from boxes and walls; within
 ``contact_zone`` metres (rear-axle distance) of the start or the goal only penetration counts, because the start is
 often a contact pose (bumper touching a box) and the goal a pre-push pose 1 cm from a box face.
+
+Size: both grids cover the world's *planning region*, not necessarily the whole workspace (in a room of 100 m
+the boxes' neighbourhood is what matters): :func:`planning_region` is the workspace within ``region_margin`` of
+the boxes, their goals and the robot, and the search keeps the robot's reference point in it (its walls are still
+the workspace's). A region whose lookup would exceed ``max_grid_cells`` is tabulated with proportionally coarser
+cells (the lookup stays conservative and the heuristic admissible at any cell size; only more poses go to the
+exact check), so the memory of a world is bounded whatever the room. Its construction and each query call an
+optional ``deadline`` between their parts (a planner's time budget: it raises to stop them).
 """
 
 from __future__ import annotations
@@ -43,7 +51,17 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import shortest_path
 
-from planner.motion.cspace import FREE, HIT, UNKNOWN, ConfigurationSpace, collision_depth, grow_rects, shrink_bounds
+from planner.motion.cspace import (
+    FREE,
+    HIT,
+    UNKNOWN,
+    ConfigurationSpace,
+    Deadline,
+    collision_depth,
+    grid_count,
+    grow_rects,
+    shrink_bounds,
+)
 from planner.motion.dubins import poses_at
 from planner.motion.dubins import shortest as dubins_shortest
 from planner.motion.dubins import shortest_length as dubins_length
@@ -54,6 +72,10 @@ from relopush_env.robot import RobotSpec
 
 #: Largest spacing of path samples allowed by the Plan contract (DESIGN section 3), metres.
 MAX_SAMPLE_STEP = 0.05
+#: Least cell budget of a world (a few cells per heading bin in each direction).
+MIN_GRID_CELLS = 100_000
+#: The heuristic's 2-D grid gets at most this fraction of the cell budget (its cells cost about 100 times more).
+HEURISTIC_SHARE = 0.01
 
 
 @dataclass(frozen=True)
@@ -98,6 +120,11 @@ class TransitConfig:
         waypoint_checks: Shortest waypoint shots checked for collisions before falling back to the search.
         reverse: Whether the robot may reverse. Without reverse (pushing a box, the MP-only baseline) the
             primitives go forward only and the analytic shots and the heuristic use Dubins paths.
+        region_margin: The planning region reaches this far beyond the boxes, their goals and the robot, m
+            (:func:`planning_region`). A room whose sides are at most this long is always covered whole, so the
+            default (6 m) leaves every published and generated family's plans as they were.
+        max_grid_cells: Most cells of a world's configuration-space lookup (``x * y * heading``, one byte each);
+            a larger region is tabulated with coarser cells, and the heuristic grid is kept to a hundredth of it.
     """
 
     resolution: float = 0.1
@@ -127,6 +154,8 @@ class TransitConfig:
     waypoint_headings: int = 8
     waypoint_checks: int = 64
     reverse: bool = True
+    region_margin: float = 6.0
+    max_grid_cells: int = 20_000_000
 
     def __post_init__(self) -> None:
         positive = ("resolution", "primitive_length", "sample_step", "time_limit_s", "cspace_resolution",
@@ -136,7 +165,7 @@ class TransitConfig:
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"transit config: {key} must be a finite number > 0, got {value!r}")
         nonneg = ("short_primitive_length", "switch_penalty", "analytic_near", "clearance", "contact_zone",
-                  "penetration_tol")  # fmt: skip
+                  "penetration_tol", "region_margin")  # fmt: skip
         for key in nonneg:
             value = getattr(self, key)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
@@ -150,7 +179,7 @@ class TransitConfig:
         if not isinstance(self.waypoint_shots, bool):
             raise ConfigError(f"transit config: waypoint_shots must be true or false, got {self.waypoint_shots!r}")
         for key in ("heading_bins", "analytic_period", "max_expansions", "cspace_heading_bins", "waypoint_headings",
-                    "waypoint_checks"):  # fmt: skip
+                    "waypoint_checks", "max_grid_cells"):  # fmt: skip
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"transit config: {key} must be an integer >= 1, got {value!r}")
@@ -160,6 +189,10 @@ class TransitConfig:
             raise ConfigError(f"transit config: steering_samples must be an integer, got {self.steering_samples!r}")
         if self.steering_samples < 1 or self.steering_samples % 2 == 0:
             raise ConfigError(f"transit config: steering_samples must be odd and >= 1, got {self.steering_samples}")
+        if self.max_grid_cells < MIN_GRID_CELLS:
+            raise ConfigError(
+                f"transit config: max_grid_cells must be >= {MIN_GRID_CELLS}, got {self.max_grid_cells!r}"
+            )
         if self.sample_step > MAX_SAMPLE_STEP:
             raise ConfigError(f"transit config: sample_step must be <= {MAX_SAMPLE_STEP} m, got {self.sample_step!r}")
         if self.primitive_length <= math.sqrt(2.0) * self.resolution:
@@ -315,27 +348,92 @@ class _Grid2D:
     scale: float  # metres of rear-axle path per king move, at least (cell / sqrt(1 + (ahead / r)^2))
 
 
+def planning_region(bounds: Bounds, points: ArrayLike, margin: float) -> Bounds:
+    """The part of the workspace within ``margin`` metres (along x and y) of the bounding box of ``points``.
+
+    Transits are planned there (see the module docstring): in the published rooms it is the whole room; in a
+    large one, the neighbourhood of what the robot must reach.
+
+    Args:
+        bounds: The workspace.
+        points: Positions ``(k, 2)``, or poses ``(k, 3)``, that the robot must reach: boxes, goals, the robot.
+        margin: Metres beyond their bounding box.
+
+    Returns:
+        The region, inside ``bounds`` (the whole workspace when there are no points inside it).
+    """
+    p = np.asarray(points, dtype=float)
+    p = p.reshape(-1, p.shape[-1]) if p.ndim else p.reshape(0, 2)
+    ws = Bounds(*(float(v) for v in bounds))
+    if len(p) == 0:
+        return ws
+    lo, hi = p[:, :2].min(axis=0) - margin, p[:, :2].max(axis=0) + margin
+    x0, x1 = max(ws.x_min, float(lo[0])), min(ws.x_max, float(hi[0]))
+    y0, y1 = max(ws.y_min, float(lo[1])), min(ws.y_max, float(hi[1]))
+    if not (x1 > x0 and y1 > y0):
+        return ws
+    return Bounds(x0, y0, x1, y1)
+
+
+def _cell_within_budget(width: float, height: float, cell: float, per_cell: int, budget: float) -> float:
+    """The least cell size >= ``cell`` (metres) at which the grid over ``width x height`` has <= ``budget`` cells.
+
+    ``per_cell`` counts the cells stacked on each (x, y) cell (the lookup's heading bins).
+    """
+
+    def count(c: float) -> int:
+        return per_cell * grid_count(width, c) * grid_count(height, c)
+
+    if count(cell) <= budget:
+        return cell
+    c = max(cell, math.sqrt(per_cell * width * height / budget))
+    while count(c) > budget:
+        c *= 1.01
+    return c
+
+
 class TransitWorld:
     """One world state for transit queries: workspace, boxes as obstacles, robot, settings. Immutable.
 
-    Construction tabulates the configuration-space lookup and the heuristic's blocked grid (``build_time_s``);
-    grid distances to goals are computed on demand and cached per goal cell.
+    Construction tabulates the configuration-space lookup and the heuristic's blocked grid (``build_time_s``)
+    over the planning region; grid distances to goals are computed on demand and cached per goal cell.
 
     Args:
         bounds: The workspace.
         obstacles: Box corners ``(n, 4, 2)`` (``n`` may be 0).
         spec: The robot (``r_free`` and ``footprint`` are used).
         config: Planner settings.
+        region: Where transits are planned (:func:`planning_region`; default: the whole workspace), clipped to
+            the workspace.
+        deadline: Called between the parts of the construction; may raise to stop it (a planner's time budget).
+
+    Attributes:
+        region: The planning region; both grids cover it, and the search keeps the robot in it.
+        cspace: The configuration-space lookup; its ``resolution`` is the configured ``cspace_resolution``, or
+            coarser where the region would need more than ``max_grid_cells`` cells.
     """
 
     def __init__(
-        self, bounds: Bounds, obstacles: ArrayLike, spec: RobotSpec, config: TransitConfig | None = None
+        self,
+        bounds: Bounds,
+        obstacles: ArrayLike,
+        spec: RobotSpec,
+        config: TransitConfig | None = None,
+        *,
+        region: Bounds | None = None,
+        deadline: Deadline | None = None,
     ) -> None:
         t0 = time.perf_counter()
         self.config = TransitConfig() if config is None else config
         self.bounds = Bounds(*(float(v) for v in bounds))
-        if not (self.bounds.x_max > self.bounds.x_min and self.bounds.y_max > self.bounds.y_min):
-            raise ConfigError(f"transit world: empty workspace bounds {tuple(self.bounds)!r}")
+        b = self.bounds
+        if not (all(math.isfinite(v) for v in b) and b.x_max > b.x_min and b.y_max > b.y_min):
+            raise ConfigError(f"transit world: the workspace must be a finite non-empty rectangle, got {tuple(b)!r}")
+        r = b if region is None else Bounds(*(float(v) for v in region))
+        self.region = Bounds(max(b.x_min, r.x_min), max(b.y_min, r.y_min), min(b.x_max, r.x_max), min(b.y_max, r.y_max))
+        reg = self.region
+        if not (reg.x_max > reg.x_min and reg.y_max > reg.y_min):
+            raise ConfigError(f"transit world: the region {tuple(r)!r} lies outside the workspace {tuple(b)!r}")
         obs = np.array(obstacles, dtype=float)
         if obs.size == 0:
             obs = np.zeros((0, 4, 2))
@@ -347,33 +445,49 @@ class TransitWorld:
         self.radius = float(spec.r_free)
         self.footprint = spec.footprint
         cfg = self.config
+        width, height = reg.x_max - reg.x_min, reg.y_max - reg.y_min
+        budget = cfg.max_grid_cells
         self.cspace = ConfigurationSpace(
             self.bounds,
             obs,
             self.footprint,
-            resolution=cfg.cspace_resolution,
+            resolution=_cell_within_budget(width, height, cfg.cspace_resolution, cfg.cspace_heading_bins, budget),
             heading_bins=cfg.cspace_heading_bins,
             clearance=cfg.clearance,
             penetration_tol=cfg.penetration_tol,
+            region=reg,
+            max_cells=budget,
+            deadline=deadline,
         )
         #: Motion primitives of the search lattice (shared by every query of this world).
         self.primitives = _make_primitives(self.radius, cfg)
-        self._grid = self._make_grid()
+        cell = _cell_within_budget(width, height, cfg.heuristic_resolution, 1, HEURISTIC_SHARE * budget)
+        self._grid = self._make_grid(cell, deadline)
         # Per goal cell: the move counts (ny, nx) and the same with a border of inf cells, flat.
         self._distances: dict[int, tuple[FloatArray, FloatArray]] = {}
         gny, gnx = self._grid.shape
         inv = 1.0 / self._grid.cell
-        self._grid_shift = np.array([1.0 - self.bounds.x_min * inv, 1.0 - self.bounds.y_min * inv])
+        self._grid_shift = np.array([1.0 - reg.x_min * inv, 1.0 - reg.y_min * inv])
         self._grid_upper = np.array([gnx + 1.0, gny + 1.0])
         self._grid_strides = np.array([1, gnx + 2], dtype=np.intp)
-        self._nx = max(1, math.ceil((self.bounds.x_max - self.bounds.x_min) / cfg.resolution))
-        self._ny = max(1, math.ceil((self.bounds.y_max - self.bounds.y_min) / cfg.resolution))
+        self._nx = max(1, math.ceil(width / cfg.resolution))
+        self._ny = max(1, math.ceil(height / cfg.resolution))
         inv, inv_b = 1.0 / cfg.resolution, cfg.heading_bins / (2.0 * math.pi)
         self._key_scale = np.array([inv, inv, inv_b])
-        self._key_shift = np.array([-self.bounds.x_min * inv, -self.bounds.y_min * inv, math.pi * inv_b])
+        self._key_shift = np.array([-reg.x_min * inv, -reg.y_min * inv, math.pi * inv_b])
         self._key_upper = np.array([self._nx - 1e-9, self._ny - 1e-9, cfg.heading_bins - 1e-9])
         self._key_strides = np.array([1, self._nx, self._nx * self._ny], dtype=np.int64)
         self.build_time_s = time.perf_counter() - t0
+
+    @property
+    def heuristic_shape(self) -> tuple[int, int]:
+        """``(ny, nx)`` cells of the heuristic's 2-D grid over the region."""
+        return self._grid.shape
+
+    def covers(self, poses: ArrayLike) -> BoolArray:
+        """Whether poses ``(M, 3)`` lie in the planning region (their heuristic reference point is on its grid)."""
+        _, ok = self._grid_cell(self._reference_points(np.asarray(poses, dtype=float).reshape(-1, 3)))
+        return np.asarray(ok)
 
     # ------------------------------------------------------------------ collision queries
 
@@ -409,15 +523,15 @@ class TransitWorld:
         radius = 0.5 * min(f.width, f.length)
         return float(np.clip(0.0, back + radius, front - radius)), radius
 
-    def _make_grid(self) -> _Grid2D:
-        h = self.config.heuristic_resolution
-        b = self.bounds
-        nx = max(1, math.ceil((b.x_max - b.x_min) / h - 1e-9))
-        ny = max(1, math.ceil((b.y_max - b.y_min) / h - 1e-9))
+    def _make_grid(self, h: float, deadline: Deadline | None) -> _Grid2D:
+        """The heuristic grid over the region at cell size ``h`` (walls are the workspace's)."""
+        b, reg = self.bounds, self.region
+        nx = grid_count(reg.x_max - reg.x_min, h)
+        ny = grid_count(reg.y_max - reg.y_min, h)
         ahead, radius = self._heuristic_disc()
         r_in = radius - 1e-6  # a little less blocking keeps the bound safe from rounding
-        x0 = b.x_min + np.arange(nx) * h
-        y0 = b.y_min + np.arange(ny) * h
+        x0 = reg.x_min + np.arange(nx) * h
+        y0 = reg.y_min + np.arange(ny) * h
         # Forbidden for the reference point: closer than r_in to a box or a wall. A cell is blocked only when all of
         # it is forbidden: when it lies within r_in of one wall, or its four corners within r_in of one box (a box
         # grown by a disc is convex), or -- for cells covered by several grown boxes and walls together -- when in
@@ -428,7 +542,7 @@ class TransitWorld:
         blocked = by[:, None] | bx[None, :]
         # phi at the centres of the four quarters of each cell: (2 ny, 2 nx).
         q = 0.5 * h
-        mx, my = np.meshgrid(b.x_min + (np.arange(2 * nx) + 0.5) * q, b.y_min + (np.arange(2 * ny) + 0.5) * q)
+        mx, my = np.meshgrid(reg.x_min + (np.arange(2 * nx) + 0.5) * q, reg.y_min + (np.arange(2 * ny) + 0.5) * q)
         phi = np.minimum(np.minimum(mx - b.x_min, b.x_max - mx), np.minimum(my - b.y_min, b.y_max - my))
         if len(self.obstacles) and r_in > 0.0:
             px, py = np.meshgrid(np.append(x0, x0[-1] + h), np.append(y0, y0[-1] + h))  # (ny + 1, nx + 1) corners
@@ -444,6 +558,8 @@ class TransitWorld:
                 a = np.maximum(np.abs((mx - centre[0]) * e1[0] + (my - centre[1]) * e1[1]) - h1, 0.0)
                 c = np.maximum(np.abs((mx - centre[0]) * e2[0] + (my - centre[1]) * e2[1]) - h2, 0.0)
                 phi = np.minimum(phi, np.hypot(a, c))
+                if deadline is not None:
+                    deadline()
         quarter = (phi + q * math.sqrt(0.5) < r_in).reshape(ny, 2, nx, 2)  # each quarter entirely forbidden
         blocked |= quarter.all(axis=(1, 3))
         flat = np.flatnonzero(~blocked.reshape(-1))
@@ -461,7 +577,7 @@ class TransitWorld:
         c = np.concatenate(cols)
         graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(flat), len(flat))).tocsr()
         scale = h / math.sqrt(1.0 + (ahead / self.radius) ** 2)
-        return _Grid2D((b.x_min, b.y_min), h, (ny, nx), node, flat, graph, ahead, scale)
+        return _Grid2D((reg.x_min, reg.y_min), h, (ny, nx), node, flat, graph, ahead, scale)
 
     def _grid_cell(self, xy: FloatArray) -> tuple[FloatArray, BoolArray]:
         g = self._grid
@@ -558,10 +674,12 @@ class _Query:
         start: tuple[float, float, float],
         goal: tuple[float, float, float],
         max_expansions: int,
+        deadline: Deadline | None = None,
     ):
         self.world = world
         self.cfg = world.config
         self.max_expansions = max_expansions
+        self.deadline = deadline
         self.start = start
         self.goal = goal
         self.zone2 = self.cfg.contact_zone**2
@@ -598,12 +716,20 @@ class _Query:
         return bool(self.world.cspace.exact_free(sub, self.relaxed(sub)).all())
 
 
+def _bounds_text(b: Bounds) -> str:
+    return f"[{b.x_min:g}, {b.x_max:g}] x [{b.y_min:g}, {b.y_max:g}] m"
+
+
 def _fail(reason: str, n_expanded: int, t0: float) -> TransitResult:
     return TransitResult(None, 0.0, n_expanded, reason, time.perf_counter() - t0)
 
 
 def plan_transit(
-    world: TransitWorld, start: ArrayLike, goal: ArrayLike, max_expansions: int | None = None
+    world: TransitWorld,
+    start: ArrayLike,
+    goal: ArrayLike,
+    max_expansions: int | None = None,
+    deadline: Deadline | None = None,
 ) -> TransitResult:
     """Plan a collision-free forward/reverse path of the robot from ``start`` to ``goal`` (rear-axle poses).
 
@@ -615,10 +741,12 @@ def plan_transit(
         start: Start pose ``(x, y, yaw)``; it may touch a box (contact pose).
         goal: Goal pose ``(x, y, yaw)``; it may be close to a box (pre-push pose).
         max_expansions: This query's expansion budget (default: the world's ``config.max_expansions``).
+        deadline: Called every few expansions; may raise to stop the query (a planner's time budget).
 
     Returns:
         The path, or ``path=None`` with a reason: ``"start outside the workspace"``, ``"goal outside the
-        workspace"``, ``"start in collision"``, ``"goal in collision"`` (all found at once, zero clearance),
+        workspace"``, ``"start outside the planning region"``, ``"goal outside the planning region"``,
+        ``"start in collision"``, ``"goal in collision"`` (all found at once, zero clearance),
         ``"no path"`` (the goal is unreachable: found by the 2-D grid at once, or when the search runs out of
         nodes), ``"expansion budget exhausted (N)"``, ``"time limit (T s) reached after N expansions"``.
 
@@ -635,6 +763,10 @@ def plan_transit(
         return _fail("start outside the workspace", 0, t0)
     if outside[1]:
         return _fail("goal outside the workspace", 0, t0)
+    covered = world.covers(ends)
+    for k, end in enumerate(("start", "goal")):
+        if not covered[k]:
+            return _fail(f"{end} outside the planning region {_bounds_text(world.region)}", 0, t0)
     hit = ~world.is_free(ends)
     if hit[0]:
         return _fail("start in collision", 0, t0)
@@ -644,7 +776,7 @@ def plan_transit(
         return TransitResult(np.array([[*s, 1.0]]), 0.0, 0, None, time.perf_counter() - t0)
     if not math.isfinite(float(world.grid_heuristic(ends[:1], g)[0])):
         return _fail("no path", 0, t0)
-    q = _Query(world, s, g, world.config.max_expansions if max_expansions is None else max_expansions)
+    q = _Query(world, s, g, world.config.max_expansions if max_expansions is None else max_expansions, deadline)
     if world.config.waypoint_shots:
         shot = _waypoint_shot(q)
         if shot is not None:
@@ -775,8 +907,12 @@ def _search(q: _Query, t0: float) -> TransitResult:
     while heap:
         if n_expanded >= q.max_expansions:
             return _fail(f"expansion budget exhausted ({q.max_expansions})", n_expanded, t0)
-        if n_expanded % 16 == 0 and time.perf_counter() - t0 > cfg.time_limit_s:
-            return _fail(f"time limit ({cfg.time_limit_s:g} s) reached after {n_expanded} expansions", n_expanded, t0)
+        if n_expanded % 16 == 0:
+            if q.deadline is not None:
+                q.deadline()
+            if time.perf_counter() - t0 > cfg.time_limit_s:
+                reason = f"time limit ({cfg.time_limit_s:g} s) reached after {n_expanded} expansions"
+                return _fail(reason, n_expanded, t0)
         _, _, nid = heapq.heappop(heap)
         key = tree.key[nid]
         if key in closed or best.get(key) != nid:

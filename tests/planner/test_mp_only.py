@@ -35,3 +35,34 @@ def test_mp_only_gives_a_reason_when_stuck():
     assert not result.success
     assert "no box can be pushed to its goal" in (result.reason or "")
     assert_valid(sc, result)
+
+
+def test_mp_only_in_a_large_room_plans_within_bounded_grids():
+    # The straight push in a 100 x 100 m room: every world the planner builds covers the neighbourhood of the box,
+    # its goal and the robot (within 6 m), not the room.
+    from dataclasses import replace
+
+    from planner.config import load_planner_config
+    from planner.mp_only import MPOnly
+    from relopush_env.scenario import Workspace
+
+    sc = data_scenario("straight_push")
+    big = replace(sc, workspace=Workspace(0.0, 0.0, 100.0, 100.0))
+    planner = MPOnly(big, load_planner_config("mp-only"))
+    result = planner.run()
+    assert result.success, result.reason
+    assert_valid(big, result)
+    worlds = list(planner.transits._worlds.values())
+    assert worlds
+    for world in worlds:
+        assert world.region.x_max <= 9.0
+        assert world.region.y_max <= 8.6
+        assert np.prod(world.cspace.shape) <= world.config.max_grid_cells
+
+
+def test_mp_only_holds_its_time_limit_inside_searches():
+    sc = data_scenario("blocker")
+    result = plan(sc, "mp-only", time_limit_s=1e-3)
+    assert not result.success
+    assert result.reason == "time limit of 0.001 s reached"
+    assert_valid(sc, result)

@@ -65,3 +65,50 @@ def test_icra_plan_is_valid():
     result = plan(sc, "boss", time_limit_s=60)
     assert result.success, result.reason
     assert_valid(sc, result)
+
+
+def test_worlds_cover_the_boxes_goals_and_robot_start_and_take_the_deadline(monkeypatch):
+    from dataclasses import replace
+
+    import pytest
+
+    from relopush_env.geometry import Bounds
+    from relopush_env.scenario import Workspace
+
+    problem, state, _, cache = _setup()
+    world = cache.world(state)
+    assert world.region == problem.bounds  # the published room: all of it
+    # In a 200 m room the world covers the robot start, the box and its goal, 6 m beyond.
+    big = replace(problem.scenario, workspace=Workspace(0.0, 0.0, 200.0, 200.0))
+    problem = Problem.from_scenario(big)
+    cache = TransitCache(problem, TransitConfig())
+    state = problem.initial_state()
+    assert cache.region(state) == Bounds(0.0, 0.0, 9.0, 8.6)  # robot (0.5, 2.6), box (1.5, 2.6), goal (3.0, 2.6)
+    moved = state.moved(0, (150.0, 150.0, 0.0), state.robot)
+    assert cache.region(moved) == Bounds(0.0, 0.0, 156.0, 156.0)
+
+    class StopError(Exception):
+        pass
+
+    def stop():
+        raise StopError
+
+    cache.deadline = stop
+    with pytest.raises(StopError):
+        cache.world(state)
+    cache.deadline = None
+    cache.world(state)
+    # Queries get it too.
+    import planner.transit_cache
+
+    seen = []
+    real = planner.transit_cache.plan_transit
+
+    def spy(world, start, goal, budget, deadline):
+        seen.append(deadline)
+        return real(world, start, goal, budget)
+
+    monkeypatch.setattr(planner.transit_cache, "plan_transit", spy)
+    cache.deadline = stop
+    assert cache.plan(state, state.robot, (5.0, 4.0, 2.0)).success
+    assert seen == [stop]

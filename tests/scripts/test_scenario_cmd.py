@@ -54,3 +54,16 @@ def test_show_bad_target_is_one_line_error(tmp_path, capsys):
     assert main(["scenario", "show", "boss-8", "--out", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["relopush: error: boss-8: names 100 scenarios; select one with #i"]
+
+
+def test_check_of_selections_naming_nothing_fails(tmp_path, capsys):
+    empty = tmp_path / "empty.txt"
+    empty.write_text("")
+    assert main(["scenario", "check", str(empty), "boss-8#-1", "boss-8#5:2", "gen-eval-8#0:0"]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out == [
+        f"{empty}: error: {empty}: holds no instance (the file is empty)",
+        "boss-8#-1: error: boss-8#-1: no instance #-1 (there are 100, #0 to #99)",
+        "boss-8#5:2: error: boss-8#5:2: the selection would name no instance (there are 100, #0 to #99)",
+        "gen-eval-8#0:0: error: gen-eval-8#0:0: the selection would name no instance (there are 1000, #0 to #999)",
+    ]

@@ -176,3 +176,51 @@ def test_collision_depth_reference() -> None:
 def test_bad_settings_are_rejected(kwargs: dict[str, float], message: str) -> None:
     with pytest.raises(ValueError, match=message):
         ConfigurationSpace(BOUNDS, np.zeros((0, 4, 2)), SPEC.footprint, **kwargs)  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------------------------------- size
+
+
+def test_a_region_tabulates_the_cells_of_the_whole_workspace_it_covers() -> None:
+    rng = np.random.default_rng(9)
+    box_poses, sizes = random_world(rng)
+    obstacles = rect_corners(box_poses, sizes[:, 0], sizes[:, 1])
+    whole = ConfigurationSpace(BOUNDS, obstacles, SPEC.footprint, clearance=0.01)
+    region = Bounds(1.0, 2.0, 3.0, 4.4)  # 100 x 120 cells from cell (50, 100) of the whole table
+    part = ConfigurationSpace(BOUNDS, obstacles, SPEC.footprint, clearance=0.01, region=region)
+    assert part.shape == (72, 120, 100)
+    np.testing.assert_array_equal(part.status, whole.status[:, 100:220, 50:150])
+    # Lookups agree inside the region; outside it every pose is UNKNOWN (the exact check decides), and the exact
+    # check still sees every wall and box.
+    poses = np.column_stack(
+        [rng.uniform(-0.3, 4.3, 20_000), rng.uniform(-0.3, 5.5, 20_000), rng.uniform(-4, 4, 20_000)]
+    )
+    inside = (poses[:, 0] >= 1.0) & (poses[:, 0] < 3.0) & (poses[:, 1] >= 2.0) & (poses[:, 1] < 4.4)
+    np.testing.assert_array_equal(part.classify(poses[inside]), whole.classify(poses[inside]))
+    assert (part.classify(poses[~inside]) == UNKNOWN).all()
+    np.testing.assert_array_equal(part.exact_depth(poses), whole.exact_depth(poses))
+    assert (part.is_free(poses) == whole.is_free(poses)).all()
+
+
+def test_the_cell_count_is_bounded_and_a_deadline_stops_the_tabulation() -> None:
+    with pytest.raises(ValueError, match=r"has 3744000 cells, more than max_cells=1000000"):
+        ConfigurationSpace(BOUNDS, np.zeros((0, 4, 2)), SPEC.footprint, max_cells=1_000_000)
+    rng = np.random.default_rng(10)
+    box_poses, sizes = random_world(rng, n=5)
+    obstacles = rect_corners(box_poses, sizes[:, 0], sizes[:, 1])
+    calls: list[int] = []
+
+    def count() -> None:
+        calls.append(1)
+
+    ConfigurationSpace(BOUNDS, obstacles, SPEC.footprint, deadline=count)
+    assert len(calls) == 72 // 8 + 5  # once per chunk of heading bins, once per box
+
+    class StopError(Exception):
+        pass
+
+    def stop() -> None:
+        raise StopError
+
+    with pytest.raises(StopError):
+        ConfigurationSpace(BOUNDS, obstacles, SPEC.footprint, deadline=stop)

@@ -330,3 +330,136 @@ def test_per_query_budget_overrides_the_world_budget() -> None:
     world = TransitWorld(BOSS, obstacles, SPEC, TransitConfig(waypoint_shots=False, time_limit_s=60.0))
     res = plan_transit(world, (3.0, 1.0, math.pi), goal, max_expansions=25)
     assert res.reason == "expansion budget exhausted (25)"
+
+
+# --------------------------------------------------------------------------------------------------- size and time
+
+
+def _in_room(side: float):
+    """boss-8#0's boxes, goals and robot in a square room of ``side`` metres (DESIGN allows rooms up to 1 km)."""
+    from dataclasses import replace
+
+    from relopush_env.scenario import Workspace
+
+    sc = load_scenario("boss-8#0")
+    return replace(sc, workspace=Workspace(0.0, 0.0, side, side))
+
+
+def _cells(world: TransitWorld) -> tuple[int, int]:
+    ny, nx = world.heuristic_shape
+    return int(np.prod(world.cspace.shape)), nx * ny
+
+
+def test_grids_follow_the_boxes_not_the_room() -> None:
+    from planner.motion.transit import HEURISTIC_SHARE
+    from planner.transit_cache import TransitCache
+    from planner.world import Problem
+
+    config = TransitConfig()
+    shapes = {}
+    for side in (100.0, 1000.0):
+        problem = Problem.from_scenario(_in_room(side))
+        state = problem.initial_state()
+        world = TransitCache(problem, config).world(state)
+        anchors = np.concatenate([state.poses[:, :2], problem.goals[:, :2], state.robot[None, :2]])
+        lo, hi = anchors.min(axis=0), anchors.max(axis=0)
+        # The region: 6 m around the boxes, goals and robot, inside the room (the walls at 0 cut it).
+        assert world.region == Bounds(0.0, 0.0, hi[0] + 6.0, hi[1] + 6.0)
+        assert lo.min() < 6.0
+        cspace, heuristic = _cells(world)
+        assert cspace <= config.max_grid_cells
+        assert heuristic <= HEURISTIC_SHARE * config.max_grid_cells
+        shapes[side] = (world.cspace.shape, world.heuristic_shape, world.cspace.resolution)
+        # A query among the boxes is answered and exactly collision-free in the room's workspace.
+        goal = robot_at(tuple(state.poses[4]), 1, SPEC.prepush_offset(0.075))
+        plan_and_verify(world, state.robot, goal)
+        # The search keeps the robot in the region: a goal far outside it is refused at once, with the reason.
+        far = np.array([50.0, 50.0, 0.0])
+        res = plan_transit(world, state.robot, far)
+        assert res.reason == f"goal outside the planning region [0, {hi[0] + 6:g}] x [0, {hi[1] + 6:g}] m"
+        assert res.n_expanded == 0
+    # The same grids in a room of 100 m and of 1 km: memory depends on the boxes' neighbourhood only.
+    assert shapes[100.0] == shapes[1000.0]
+
+
+def test_a_region_beyond_the_budget_is_tabulated_coarser() -> None:
+    # Two boxes 900 m apart in a 1 km room: the region is the whole room; the lookup keeps to the budget with
+    # coarser cells (still conservative: the path below is verified exactly) and so does the heuristic grid.
+    from planner.motion.transit import HEURISTIC_SHARE, planning_region
+
+    config = TransitConfig(max_grid_cells=2_000_000)
+    room = Bounds(0.0, 0.0, 1000.0, 1000.0)
+    obstacles = boxes((50.0, 50.0, 0.0), (950.0, 950.0, 0.3))
+    region = planning_region(room, [(50.0, 50.0), (950.0, 950.0)], config.region_margin)
+    assert region == Bounds(44.0, 44.0, 956.0, 956.0)
+    world = TransitWorld(room, obstacles, SPEC, config, region=region)
+    cspace, heuristic = _cells(world)
+    assert 0.9 * config.max_grid_cells < cspace <= config.max_grid_cells
+    assert heuristic <= HEURISTIC_SHARE * config.max_grid_cells
+    assert world.cspace.resolution > config.cspace_resolution
+    start = robot_at((50.0, 50.0, 0.0), 0, SPEC.prepush_offset(0.075))
+    plan_and_verify(world, start, np.array([51.0, 49.0, 1.0]))
+    # Within the budget nothing changes: the published room is tabulated whole, at the configured cells.
+    published = TransitWorld(BOSS, obstacles[:0], SPEC)
+    assert published.region == BOSS
+    assert published.cspace.shape == (72, 260, 200)
+    assert published.cspace.resolution == TransitConfig().cspace_resolution
+
+
+def test_a_deadline_stops_construction_and_queries() -> None:
+    class StopError(Exception):
+        pass
+
+    calls: list[int] = []
+
+    def count() -> None:
+        calls.append(1)
+
+    def stop() -> None:
+        raise StopError
+
+    sc = load_scenario("boss-8#0")
+    obstacles = rect_corners(sc.box_poses(), 0.15, 0.15)
+    TransitWorld(BOSS, obstacles, SPEC, deadline=count)
+    assert len(calls) == 2 * len(sc.objects) + 72 // 8  # per box in each grid, per chunk of heading bins
+    with pytest.raises(StopError):
+        TransitWorld(BOSS, obstacles, SPEC, deadline=stop)
+    # A query that searches (the lane of test_pre_push_goal_in_a_lane_between_boxes) calls it every 16 expansions.
+    target = (2.0, 3.0, 0.0)
+    lane = TransitWorld(
+        BOSS, boxes(target, (1.65, 3.3, 0.0), (1.65, 2.7, 0.0), (1.25, 3.3, 0.0), (1.25, 2.7, 0.0)), SPEC
+    )
+    start, goal = np.array([0.5, 0.4, 0.0]), robot_at(target, 0, SPEC.prepush_offset(0.075))
+    calls.clear()
+    res = plan_transit(lane, start, goal, deadline=count)
+    assert res.success
+    assert len(calls) == res.n_expanded // 16 + 1
+    with pytest.raises(StopError):
+        plan_transit(lane, start, goal, deadline=stop)
+
+
+def test_region_settings_are_checked() -> None:
+    with pytest.raises(ConfigError, match="region_margin must be a finite number >= 0"):
+        TransitConfig(region_margin=-1.0)
+    with pytest.raises(ConfigError, match="max_grid_cells must be >= 100000"):
+        TransitConfig(max_grid_cells=10)
+    with pytest.raises(ConfigError, match="lies outside the workspace"):
+        TransitWorld(BOSS, EMPTY, SPEC, region=Bounds(10.0, 10.0, 12.0, 12.0))
+    with pytest.raises(ConfigError, match="finite non-empty rectangle"):
+        TransitWorld(Bounds(0.0, 0.0, math.inf, 1.0), EMPTY, SPEC)
+
+
+def test_rooms_no_larger_than_the_margin_are_covered_whole() -> None:
+    # Whatever the boxes, goals and robot, a room whose sides are at most region_margin is planned in whole: the
+    # published (4 x 5.4 m at most) and generated (6 m at most) families plan exactly as without regions.
+    from planner.motion.transit import planning_region
+
+    margin = TransitConfig().region_margin
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        room = Bounds(0.0, 0.0, float(rng.uniform(0.5, margin)), float(rng.uniform(0.5, margin)))
+        points = rng.uniform((0.0, 0.0), (room.x_max, room.y_max), size=(int(rng.integers(1, 5)), 2))
+        assert planning_region(room, points, margin) == room
+    big = Bounds(0.0, 0.0, margin + 0.5, 4.0)
+    assert planning_region(big, [(margin + 0.5, 2.0)], margin) == Bounds(0.5, 0.0, margin + 0.5, 4.0)
+    assert planning_region(big, np.zeros((0, 2)), margin) == big
