@@ -92,6 +92,8 @@ def test_legacy_line_assignment_and_exponents():
         (LINE.replace("0.1,4;", "0.1,3;"), "4 pushing sides"),
         (LINE.replace("robot:0.5,0.4,0", "robot:0.5,0.4"), "robot: expected x,y,yaw"),
         (LINE.replace("2.5,3.0", "2.5,inf"), "finite"),
+        (LINE.replace("2.5,3.0", "2.5," + "1" * 400), r"mo 'b2': expected a finite number, got '1111"),
+        (LINE.replace("2.5,3.0", "2.5,-2e6"), r"mo 'b2': expected a number of magnitude at most 1e\+06, got '-2e6'"),
     ],
 )
 def test_legacy_errors_are_named(line, pattern):
