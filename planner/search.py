@@ -135,6 +135,8 @@ class Search:
         self._solo: dict[int, PlanningContext] = {}
         self.last_failure = "no candidate"
         self._deadline = math.inf
+        # Transit worlds and searches check the budget inside their builds (a large room must not outlast it).
+        self.transits.deadline = self.check_time
 
     @classmethod
     def create(
@@ -232,6 +234,7 @@ class Search:
                 alone = sc.objects[box]
                 single = replace(sc, name=f"{sc.name}:{alone.id}", objects=(alone,), goals=(sc.goal_of(alone.id),))
                 solo = self._solo[box] = PlanningContext.create(single, self.config)
+                solo.transits.deadline = self.check_time
             state = WorldState(pose.reshape(1, 3), (False,), solo.problem.initial_state().robot)
             known = not solo.builder.build(state, deadline=self.check_time).candidates
             self._hopeless_cache[key] = known
