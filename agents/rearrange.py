@@ -384,8 +384,7 @@ def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s
     search = problem.search
     search.start_clock(time_limit_s)
     node = ctx.builder.node(state)
-    approachable = np.array([ctx.builder.approachable(state, i) for i in range(ctx.problem.n)])
-    features = box_features(ctx.problem, state, ctx.checker, depth, approachable)
+    features = box_features(node, depth)
     realised: dict[int, Realised | None] = {}
     costs: dict[int, float] = {}
     timed_out = False

@@ -64,6 +64,7 @@ class ScorerConfig:
         learning_rate: Adam step size.
         weight_decay: AdamW weight decay.
         validation_fraction: Share of the trace files held out for validation (split by instance).
+        nodes_per_trace: Most training nodes taken from one trace (a long backtracking search must not dominate).
         candidate_weight: Weight of the candidate head's loss.
         cost_weight: Weight of the cost-to-go loss (on the standardised target).
         threads: Torch CPU threads.
@@ -79,12 +80,14 @@ class ScorerConfig:
     learning_rate: float = 1e-3
     weight_decay: float = 1e-4
     validation_fraction: float = 0.2
+    nodes_per_trace: int = 40
     candidate_weight: float = 1.0
     cost_weight: float = 0.2
     threads: int = 1
 
     def __post_init__(self) -> None:
-        check_fields(self, "scorer", ("width", "heads", "layers", "epochs", "batch_size", "threads"), 1, integer=True)
+        check_fields(self, "scorer", ("width", "heads", "layers", "epochs", "batch_size", "threads", "nodes_per_trace"),
+                     1, integer=True)  # fmt: skip
         check_range("scorer", "seed", self.seed, 0, integer=True)
         check_range("scorer", "learning_rate", self.learning_rate, 0.0, open_low=True)
         check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight"), 0.0)
@@ -119,9 +122,9 @@ class Example:
         choosable: ``(n,)`` boxes still to deliver.
         candidates: ``(m, len(CANDIDATE_FEATURES))`` features of the candidates built.
         candidate_box: ``(m,)`` the box of each candidate.
-        box_target: The box realised.
-        candidate_target: The candidate realised.
-        cost_to_go: Pushing length from the node to the end of the plan, metres.
+        box_target: The box of the planner's first choice.
+        candidate_target: The planner's first choice.
+        cost_to_go: Pushing length from the node to the end of the plan, metres (NaN off the plan's path).
     """
 
     boxes: FloatArray
@@ -133,13 +136,24 @@ class Example:
     cost_to_go: float
 
 
-def examples_of(trace: SearchTrace) -> list[Example]:
-    """The nodes of a trace that lie on its plan's path (where the planner's choice solved the node)."""
+def examples_of(trace: SearchTrace, cap: int | None = None) -> list[Example]:
+    """The training nodes of a trace: every node where the planner tried a candidate, and what it tried first.
+
+    The target is the full planner's choice at the node: the candidate it tried first (cost order, after its
+    conflict moves and promotions), realised or not; the cost-to-go is known on the plan's path only (NaN
+    elsewhere). A trace that backtracked thousands of times would dominate the data, so at most ``cap`` nodes are
+    kept per trace, the path's first.
+
+    Args:
+        trace: A search trace.
+        cap: Largest number of nodes kept (``None``: all).
+    """
     out = []
-    for node in trace.nodes:
-        chosen = node.realised
-        if chosen is None or not node.candidates or math.isnan(node.cost_to_go):
+    nodes = sorted(trace.nodes, key=lambda n: (not n.solved, n.index))
+    for node in nodes:
+        if not node.tried or not node.candidates:
             continue
+        first = node.tried[0][0]
         choosable = np.zeros(len(node.box_features), dtype=bool)
         choosable[list(node.boxes_left)] = True
         out.append(
@@ -148,11 +162,13 @@ def examples_of(trace: SearchTrace) -> list[Example]:
                 choosable,
                 np.array([c.features for c in node.candidates], dtype=float),
                 np.array([c.box for c in node.candidates], dtype=np.int64),
-                node.candidates[chosen].box,
-                chosen,
+                node.candidates[first].box,
+                first,
                 node.cost_to_go,
             )
         )
+        if cap is not None and len(out) >= cap:
+            break
     return out
 
 
@@ -198,8 +214,10 @@ def load_examples(path: Path) -> list[Example]:
         return out
 
 
-def read_traces(folder: str | Path) -> list[tuple[str, list[Example]]]:
+def read_traces(folder: str | Path, cap: int | None = None) -> list[tuple[str, list[Example]]]:
     """Every trace file of a folder (``*.json``), as (instance, examples), sorted by file name.
+
+    ``cap``: the most nodes per trace (see :func:`examples_of`).
 
     Raises:
         RelopushError: No trace file in the folder; a file that is not a trace of this version.
@@ -207,7 +225,7 @@ def read_traces(folder: str | Path) -> list[tuple[str, list[Example]]]:
     files = sorted(Path(folder).glob("*.json"))
     if not files:
         raise RelopushError(f"{folder}: no trace files (*.json); make them with 'relopush traces --out {folder}'")
-    return [(t.instance, examples_of(t)) for t in (load_trace(f) for f in files)]
+    return [(t.instance, examples_of(t, cap)) for t in (load_trace(f) for f in files)]
 
 
 @dataclass(frozen=True)
@@ -224,6 +242,7 @@ def _stats(examples: Sequence[Example]) -> _Stats:
     boxes = np.concatenate([e.boxes for e in examples])
     cands = np.concatenate([e.candidates for e in examples])
     costs = np.array([e.cost_to_go for e in examples])
+    costs = costs[np.isfinite(costs)] if np.isfinite(costs).any() else np.zeros(1)
 
     def spread(a: FloatArray) -> list[float]:
         return [float(v) for v in np.maximum(a.std(axis=0), 1e-3)]
@@ -322,12 +341,12 @@ class Metrics:
 
     Attributes:
         nodes: Validation nodes.
-        box_top1: Share of nodes where the box ranked first is the one the planner realised.
+        box_top1: Share of nodes where the box ranked first is the box of the planner's first choice.
         box_top3: The same within the first three.
-        candidate_top1: Share of nodes where the candidate ranked first is the one realised.
-        cost_mae_m: Mean absolute error of the cost-to-go, metres.
-        first_choice_top1: The same agreement for the cost order the planner uses without a scorer (cheapest
-            candidate's box), for comparison.
+        candidate_top1: Share of nodes where the candidate ranked first is the planner's first choice.
+        cost_mae_m: Mean absolute error of the cost-to-go on the nodes of the plans' paths, metres.
+        first_choice_top1: The same agreement for the cheapest candidate's box, for comparison (below 1 where
+            the planner's conflict moves or promotions put another first).
     """
 
     nodes: int
@@ -344,7 +363,7 @@ def evaluate_model(model: Any, examples: Sequence[Example], cost_mean: float, co
     if not examples:
         return Metrics(0, math.nan, math.nan, math.nan, math.nan, math.nan)
     model.eval()
-    top1 = top3 = cand1 = cheapest = 0
+    top1 = top3 = cand1 = cheapest = n_cost = 0
     err = 0.0
     with torch.no_grad():
         for lo in range(0, len(examples), 256):
@@ -358,11 +377,13 @@ def evaluate_model(model: Any, examples: Sequence[Example], cost_mean: float, co
             top3 += int((ranked[:, :3] == target).any(1).sum())
             best_cand = _masked(cand_logits, b["cand_valid"]).argmax(1)
             cand1 += int((best_cand == b["cand_target"]).sum())
-            err += float((cost * cost_std + cost_mean - b["cost"]).abs().sum())
+            known = torch.isfinite(b["cost"])
+            err += float((cost * cost_std + cost_mean - b["cost"])[known].abs().sum())
+            n_cost += int(known.sum())
             for e in part:
                 cheapest += int(e.candidate_box[int(np.argmin(e.candidates[:, 0]))] == e.box_target)
     n = len(examples)
-    return Metrics(n, top1 / n, top3 / n, cand1 / n, err / n, cheapest / n)
+    return Metrics(n, top1 / n, top3 / n, cand1 / n, err / n_cost if n_cost else math.nan, cheapest / n)
 
 
 @dataclass(frozen=True)
@@ -418,7 +439,7 @@ def train_scorer(
     torch = _torch()
     cfg = config or load_scorer_config()
     out = prepare_dir(out_dir)
-    instances = read_traces(traces)
+    instances = read_traces(traces, cfg.nodes_per_trace)
     train, valid = _split(instances, cfg.validation_fraction, cfg.seed)
     if not train:
         raise RelopushError(f"{traces}: no solved node to train on (the traces hold no successful plan)")
@@ -458,8 +479,10 @@ def _train(
             box_logits, cand_logits, cost = model(b["boxes"], b["valid"], b["cands"], b["cand_box"])
             loss = ce(_masked(box_logits, b["choosable"]), b["box_target"])
             loss = loss + cfg.candidate_weight * ce(_masked(cand_logits, b["cand_valid"]), b["cand_target"])
-            target = (b["cost"] - stats.cost_mean) / stats.cost_std
-            loss = loss + cfg.cost_weight * torch.nn.functional.mse_loss(cost, target)
+            known = torch.isfinite(b["cost"])
+            if bool(known.any()):
+                target = (b["cost"][known] - stats.cost_mean) / stats.cost_std
+                loss = loss + cfg.cost_weight * torch.nn.functional.mse_loss(cost[known], target)
             opt.zero_grad()
             loss.backward()
             opt.step()

@@ -3,11 +3,15 @@
 One featuriser serves the search traces, the learned scorer inside the search and the task-level environment
 ``relopush/Rearrange-v0``, so that a model trained on traces sees the same numbers at planning time.
 
-* :func:`box_features`: cheap features of every box of a world state, computable before any candidate is built:
-  the box and its goal relative to each other, to the robot and to the walls; the direct Dubins push at
-  ``r_push`` (its length and word, whether a collision-free one exists, how many boxes the best one sweeps);
-  boxes on the straight line to the goal; free space around the box and its goal; the node's depth and the boxes
-  left. Delivered boxes are rows too (they are obstacles), flagged, so that a set model sees the whole room.
+* :func:`box_features`: cheap features of every box of a search node, computable before any prerelocation is
+  searched: the box and its goal relative to each other, to the robot and to the walls; the direct Dubins push at
+  ``r_push`` (its length and word, whether a collision-free one exists, how many boxes the best one sweeps); what
+  the node's checked direct and via edges give (the cost of the box's plain candidate, whether it needs a
+  prerelocation, the search's lower bound of its cost); a goal-line estimate of a prerelocation's cost (the
+  shortest first push onto the line through the goal along a goal push heading plus the straight final push,
+  obstacles ignored); boxes on the straight line to the goal; free space around the box and its goal; the node's
+  depth and the boxes left. Delivered boxes are rows too (they are obstacles), flagged, so that a set model sees
+  the whole room.
 * :func:`candidate_features`: features of built candidates (cost, kind, blockers, legs), the "full" features.
 
 Lengths are in metres and angles enter as cosine and sine; nothing is normalised by the room, so rooms of other
@@ -22,12 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.motion.dubins import WORDS
+from planner.motion.dubins import WORDS, shortest_length
 from planner.motion.push_pose import arrival_headings
-from planner.pt_graph import Candidate
+from planner.pt_graph import Candidate, NodeGraph
 from planner.pushing import PushChecker, make_pushes
 from planner.world import Problem, WorldState
-from relopush_env.geometry import BoolArray, FloatArray, rect_corners, rects_overlap, wrap_angle
+from relopush_env.geometry import HALF_PI, BoolArray, FloatArray, rect_corners, rects_overlap, wrap_angle
 
 #: A stand-in for "no such push" in length features, metres (longer than any push in a room of tens of metres).
 NO_PUSH_M = 100.0
@@ -53,6 +57,10 @@ BOX_FEATURES: tuple[str, ...] = (
     "direct_min_hits",
     "direct_wall_only",
     *(f"direct_word_{w}" for w in WORDS),
+    "plain_cost",
+    "needs_prerelocation",
+    "cost_bound",
+    "goal_line_estimate",
     "approachable_sides",
     "boxes_on_line",
     "boxes_near_box",
@@ -80,6 +88,8 @@ CANDIDATE_FEATURES: tuple[str, ...] = (
 
 #: Radius of the neighbourhood counts around a box and its goal, metres (about a robot length).
 NEAR_M = 0.6
+#: Least distance of a goal-line seed from the walls in the goal-line estimate, metres.
+GOAL_LINE_MARGIN = 0.2
 
 
 @dataclass(frozen=True, eq=False)
@@ -180,22 +190,60 @@ def _boxes_on_line(problem: Problem, state: WorldState, box: int, width: float) 
     return int(rects_overlap(corridor, boxes).sum())
 
 
-def box_features(
-    problem: Problem, state: WorldState, checker: PushChecker, depth: int, approachable: BoolArray | None = None
-) -> BoxFeatures:
+def _goal_line_estimate(problem: Problem, state: WorldState, boxes: Sequence[int]) -> FloatArray:
+    """Per box: the cheapest first push onto a goal line plus the straight final push, obstacles ignored, metres.
+
+    ``NO_PUSH_M`` where no seed fits, 0 for delivered boxes (the goal-line seeds of docs/design.md section 5.5).
+    The first push ends with the robot heading along ``h_q = goal_yaw + q pi/2`` with the box ``t`` behind the
+    goal on that line, so the final push is the straight ``t``; the box's centre must stay ``GOAL_LINE_MARGIN``
+    inside the workspace.
+    """
+    out = np.zeros(problem.n)
+    if not boxes:
+        return out
+    b = problem.bounds
+    t = np.arange(1, 11) * 0.3
+    for i in boxes:
+        goal, start = problem.goals[i], state.poses[i]
+        k = np.arange(4)
+        off = problem.contact_offset(np.full(4, i), k)
+        psi = start[2] + k * HALF_PI
+        r0 = np.column_stack([start[0] - off * np.cos(psi), start[1] - off * np.sin(psi), psi])  # (4 k, 3)
+        h = goal[2] + np.arange(4) * HALF_PI  # (4 q,)
+        cx = goal[0] - t[None, :] * np.cos(h)[:, None]  # (4 q, T)
+        cy = goal[1] - t[None, :] * np.sin(h)[:, None]
+        inside = (cx > b.x_min + GOAL_LINE_MARGIN) & (cx < b.x_max - GOAL_LINE_MARGIN)
+        inside &= (cy > b.y_min + GOAL_LINE_MARGIN) & (cy < b.y_max - GOAL_LINE_MARGIN)
+        # The robot pushing face k at the seed: behind the box by that face's contact offset, heading h_q.
+        hq = np.broadcast_to(h[:, None], cx.shape)
+        back = off[:, None, None]
+        r1 = np.stack(
+            [
+                cx[None] - back * np.cos(hq)[None],
+                cy[None] - back * np.sin(hq)[None],
+                np.broadcast_to(hq, (4, *hq.shape)),
+            ],
+            axis=-1,
+        )
+        legs = shortest_length(np.broadcast_to(r0[:, None, None, :], r1.shape), r1, problem.spec.r_push)
+        total = np.where(inside[None], legs + t[None, None, :], np.inf)
+        out[i] = min(float(total.min()), NO_PUSH_M)
+    return out
+
+
+def box_features(node: NodeGraph, depth: int) -> BoxFeatures:
     """The cheap features of every box at a search node.
 
     Args:
-        problem: The planning problem.
-        state: The world state of the node.
-        checker: The planning call's push checker (its cache is shared with the PT-graph).
+        node: The node's PT-graph (its direct and via edges are checked here if they are not yet; no
+            prerelocation is searched).
         depth: Boxes delivered on the way to this node by the search (0 at the root).
-        approachable: ``(n, 4)`` which sides of each box the robot can approach (``WorldState.approachable``);
-            computed here when not given.
 
     Returns:
         One row per box of the problem (see :data:`BOX_FEATURES`).
     """
+    builder = node.builder
+    problem, state, checker = builder.problem, node.state, builder.checker
     n = problem.n
     und = state.undelivered
     poses, goals = state.poses, problem.goals
@@ -213,9 +261,14 @@ def box_features(
     direct = _direct_pushes(problem, state, checker, und)
     words = np.zeros((n, len(WORDS)))
     words[np.arange(n), direct["word"]] = 1.0
-    if approachable is None:
-        clearance = checker.config.robot_clearance
-        approachable = np.array([state.approachable(problem, i, 0.0, clearance) for i in range(n)])
+    approachable = np.array([builder.approachable(state, i) for i in range(n)])
+    plain = np.zeros(n)
+    needs = np.zeros(n)
+    bound = np.zeros(n)
+    for i in und:
+        plain[i] = min(node.plain_cost(i), NO_PUSH_M)
+        needs[i] = float(node.needs_prerelocation(i))
+        bound[i] = min(node.lower_bound(i), NO_PUSH_M)
     width = problem.spec.width
     on_line = np.array([_boxes_on_line(problem, state, i, width) if i in und else 0 for i in range(n)], dtype=float)
     centres = poses[:, :2]
@@ -248,6 +301,10 @@ def box_features(
         direct["min_hits"],
         direct["wall_only"],
         *words.T,
+        plain,
+        needs,
+        bound,
+        _goal_line_estimate(problem, state, und),
         np.asarray(approachable, dtype=float).sum(axis=1),
         on_line,
         (pair < NEAR_M).sum(axis=1).astype(float),

@@ -446,6 +446,12 @@ class NodeGraph:
         direct = self._best_direct.get(box)
         return direct is None or (not direct[1] and self.builder.graph_config.prerelocate_loops)
 
+    def plain_cost(self, box: int) -> float:
+        """The cost of the box's shortest direct or via path (its plain candidate), ``inf`` when it has none."""
+        self._add_edges((box,))
+        plain = self._plain[box]
+        return math.inf if plain is None else plain.cost
+
     def is_complete(self) -> bool:
         """Whether every box is built."""
         return len(self._built) == len(self.boxes)

@@ -353,10 +353,7 @@ class Search:
         """The node as a scorer and the trace see it (``None`` when neither is there)."""
         if self.scorer is None and self.trace is None:
             return None
-        state = node.state
-        approachable = np.array([self.builder.approachable(state, i) for i in range(self.problem.n)])
-        features = box_features(self.problem, state, self.checker, depth, approachable)
-        return SearchNode(self.problem, state, depth, node.boxes, features, ())
+        return SearchNode(self.problem, node.state, depth, node.boxes, box_features(node, depth), ())
 
     def _record(self, state: WorldState, depth: int, view: SearchNode | None, steps_before: int) -> NodeRecord | None:
         if self.trace is None or view is None:

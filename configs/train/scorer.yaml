@@ -1,14 +1,16 @@
 # The learned candidate scorer of boss-learned (agents/scorer.py): a set model over the boxes of a search node,
 # trained on search traces (relopush traces). See README "Learned scoring".
 seed: 0
-width: 64
+width: 32
 heads: 4
 layers: 2
-epochs: 30
+dropout: 0.2
+epochs: 20
 batch_size: 64
 learning_rate: 0.001
-weight_decay: 0.0001
+weight_decay: 0.01
 validation_fraction: 0.2
+nodes_per_trace: 40
 candidate_weight: 1.0
 cost_weight: 0.2
 threads: 1

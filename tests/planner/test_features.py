@@ -15,7 +15,7 @@ from relopush_env.scenario import load_scenario
 def _features(sc, state=None):
     ctx = PlanningContext.create(sc, resolve_planner("boss"))
     state = state or ctx.problem.initial_state()
-    return ctx, state, box_features(ctx.problem, state, ctx.checker, depth=0)
+    return ctx, state, box_features(ctx.builder.node(state), depth=0)
 
 
 def col(f, name):
@@ -44,6 +44,12 @@ def test_straight_push_closed_forms():
     # The robot is 1 m behind the box on its heading: the box is dead ahead.
     assert col(f, "robot_distance")[0] == pytest.approx(1.0)
     assert col(f, "robot_bearing_cos")[0] == pytest.approx(1.0)
+    # The plain candidate is the straight push itself; no prerelocation is needed, and the bound is its cost.
+    assert col(f, "plain_cost")[0] == pytest.approx(1.5)
+    assert col(f, "needs_prerelocation")[0] == 0.0
+    assert col(f, "cost_bound")[0] == pytest.approx(1.5)
+    # The box is already on its goal line: the estimate is a straight first push plus the straight final push.
+    assert col(f, "goal_line_estimate")[0] == pytest.approx(1.5)
     # Box at x = 1.5 in a 4 m wide room: 1.5 to the wall minus the half diagonal of a 0.15 m box.
     assert col(f, "box_wall_distance")[0] == pytest.approx(1.5 - 0.5 * math.hypot(0.15, 0.15))
 
@@ -92,7 +98,7 @@ def test_symmetric_orientation_error_is_zero():
     sc = data_scenario("straight_push")
     ctx, state, _ = _features(sc)
     turned = state.moved(0, state.poses[0] + np.array([0.0, 0.0, math.pi / 2]), state.robot)
-    f = box_features(ctx.problem, turned, ctx.checker, depth=0)
+    f = box_features(ctx.builder.node(turned), depth=0)
     assert col(f, "yaw_error_cos")[0] == pytest.approx(1.0)  # a square turned by a quarter is the same square
     assert col(f, "yaw_error_sin")[0] == pytest.approx(0.0, abs=1e-12)
 
@@ -109,3 +115,25 @@ def test_candidate_features_of_a_node():
     blockers = rows[:, CANDIDATE_FEATURES.index("n_blockers")]
     assert blockers.tolist() == [float(len(c.blockers)) for c in graph.candidates]
     assert candidate_features([]).shape == (0, len(CANDIDATE_FEATURES))
+
+
+def test_graph_columns_agree_with_the_node_graph():
+    sc = load_scenario("boss-10#3")
+    ctx, state, f = _features(sc)
+    node = ctx.builder.node(state)
+    for i in state.undelivered:
+        assert col(f, "needs_prerelocation")[i] == float(node.needs_prerelocation(i))
+        assert col(f, "plain_cost")[i] == pytest.approx(min(node.plain_cost(i), 100.0))
+        # The search's lower bound never exceeds the plain candidate's cost (the plain candidate is one option).
+        assert col(f, "cost_bound")[i] <= col(f, "plain_cost")[i] + 1e-9
+
+
+def test_goal_line_estimate_is_at_least_the_straight_distance():
+    # The robot's legs cover at least the box's displacement less twice the contact offset (the box sits that far
+    # ahead of the rear axle at both ends of the first push), and the final push is straight.
+    ctx, state, f = _features(load_scenario("boss-13#2"))
+    est, dist = col(f, "goal_line_estimate"), col(f, "goal_distance")
+    n = ctx.problem.n
+    off = max(float(ctx.problem.contact_offset(np.array([i]), np.array([k]))[0]) for i in range(n) for k in range(4))
+    assert (est >= dist - 2 * off - 1e-9).all()
+    assert (est < 100.0).all()  # every box of this room has a goal line with room for a seed
