@@ -1,9 +1,11 @@
 """Reinforcement learning on the push environments with stable-baselines3: SAC with hindsight experience replay.
 
-The goal-conditioned environments (``relopush/PushOne-v0``, ``relopush/Push-v0``) expose ``compute_reward``, so
-SB3's :class:`~stable_baselines3.HerReplayBuffer` relabels goals from the stored transitions. The helpers here
-build the agent from a :class:`SacHerConfig`, evaluate the success rate of a policy on fixed seeds, and train with
-a success-rate curve written as CSV and PNG. Torch and SB3 are imported lazily (the ``rl`` extra).
+The goal-conditioned environments (``relopush/PushOne-v0``, the presets ``relopush/PushFew-v0``,
+``PushFewDense-v0`` and ``PushFewCurriculum-v0``, ``relopush/Push-v0``) expose ``compute_reward``, so SB3's
+:class:`~stable_baselines3.HerReplayBuffer` relabels goals from the stored transitions. The helpers here build the
+agent from a :class:`SacHerConfig`, evaluate the success rate of a policy on fixed seeds (also by box count), and
+train with a success-rate curve written as CSV and PNG. A curriculum environment trains on its own schedule and
+is evaluated on a fixed task (``eval_env_id``). Torch and SB3 are imported lazily (the ``rl`` extra).
 """
 
 from __future__ import annotations
@@ -54,6 +56,10 @@ class SacHerConfig:
         threads: Torch CPU threads.
         egocentric: Whether the networks also see goals and goal offsets in the robot frame
             (:class:`EgocentricExtractor`); otherwise the three observation vectors are concatenated.
+        eval_env_id: Environment id of the evaluations (``None``: ``env_id``); a curriculum environment must be
+            evaluated on another (its box count would move during the evaluation).
+        eval_env_kwargs: Keyword arguments of the evaluation environment (``None``: ``env_kwargs`` when
+            ``eval_env_id`` is ``None``, else none).
     """
 
     env_id: str = "relopush/PushOne-v0"
@@ -76,6 +82,8 @@ class SacHerConfig:
     seed: int = 0
     threads: int = 1
     egocentric: bool = True
+    eval_env_id: str | None = None
+    eval_env_kwargs: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         positive = ("total_steps", "batch_size", "buffer_size", "train_freq", "gradient_steps", "eval_every",
@@ -94,6 +102,13 @@ class SacHerConfig:
         if not self.net_arch or min(self.net_arch) < 1:
             raise ConfigError(f"sac_her: net_arch must list positive widths, got {list(self.net_arch)}")
 
+    @property
+    def evaluation_env(self) -> tuple[str, Mapping[str, Any]]:
+        """Id and keyword arguments of the evaluation environment."""
+        if self.eval_env_id is None:
+            return self.env_id, dict(self.env_kwargs) if self.eval_env_kwargs is None else self.eval_env_kwargs
+        return self.eval_env_id, dict(self.eval_env_kwargs or {})
+
 
 @dataclass(frozen=True)
 class Evaluation:
@@ -104,21 +119,28 @@ class Evaluation:
         mean_return: Mean undiscounted return.
         mean_length: Mean episode length, steps.
         episodes: Episodes run.
+        success_by_boxes: ``(box count, success rate)`` pairs, ascending, from ``info["n_boxes"]`` (empty for an
+            environment without it).
     """
 
     success_rate: float
     mean_return: float
     mean_length: float
     episodes: int
+    success_by_boxes: tuple[tuple[int, float], ...] = ()
 
 
 @dataclass(frozen=True)
 class CurvePoint:
-    """One point of a training curve: the evaluation after ``steps`` training steps, at ``wall_s`` seconds."""
+    """One point of a training curve: the evaluation after ``steps`` training steps, at ``wall_s`` seconds.
+
+    ``level`` is the box count of the training environment's curriculum at that point (``None`` without one).
+    """
 
     steps: int
     wall_s: float
     evaluation: Evaluation
+    level: int | None = None
 
 
 @dataclass(frozen=True)
@@ -264,6 +286,7 @@ def evaluate_success(
     successes = 0
     returns: list[float] = []
     lengths: list[int] = []
+    by_boxes: dict[int, list[bool]] = {}
     try:
         for i in range(episodes):
             obs, info = env.reset(seed=seed + i)
@@ -276,9 +299,12 @@ def evaluate_success(
             successes += bool(info.get("is_success", False))
             returns.append(total)
             lengths.append(length)
+            if "n_boxes" in info:
+                by_boxes.setdefault(int(info["n_boxes"]), []).append(bool(info.get("is_success", False)))
     finally:
         env.close()
-    return Evaluation(successes / episodes, float(np.mean(returns)), float(np.mean(lengths)), episodes)
+    rates = tuple((n, sum(v) / len(v)) for n, v in sorted(by_boxes.items()))
+    return Evaluation(successes / episodes, float(np.mean(returns)), float(np.mean(lengths)), episodes, rates)
 
 
 def reference_policies(
@@ -333,6 +359,15 @@ def train_sac_her(
     _require_sb3()
     from stable_baselines3.common.callbacks import BaseCallback
 
+    eval_id, eval_kwargs = config.evaluation_env
+    probe = gym.make(eval_id, **dict(eval_kwargs))
+    moving = getattr(probe.unwrapped, "curriculum", None) is not None
+    probe.close()
+    if moving:
+        raise ConfigError(
+            f"sac_her: the evaluation environment {eval_id} has a curriculum, so its task would change during the"
+            f" evaluation; evaluate on a fixed task with eval_env_id (e.g. relopush/PushFew-v0)"
+        )
     env = gym.make(config.env_id, **dict(config.env_kwargs))
     env.reset(seed=config.seed)
     env.action_space.seed(config.seed)
@@ -343,12 +378,14 @@ def train_sac_her(
     def evaluate(steps: int) -> None:
         ev = evaluate_success(
             lambda o: model.predict(o, deterministic=True)[0],
-            config.env_id,
-            config.env_kwargs,
+            eval_id,
+            eval_kwargs,
             config.eval_episodes,
             config.eval_seed,
         )
-        point = CurvePoint(steps, time.perf_counter() - start, ev)
+        curriculum = getattr(env.unwrapped, "curriculum", None)
+        level = int(curriculum.level) if curriculum is not None else None
+        point = CurvePoint(steps, time.perf_counter() - start, ev, level)
         curve.append(point)
         if progress is not None:
             progress(point)
@@ -368,7 +405,9 @@ def train_sac_her(
         return TrainResult(tuple(curve), None, None, None)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    settings = {**asdict(config), "env_kwargs": dict(config.env_kwargs), "net_arch": list(config.net_arch)}
+    eval_kwargs_json = None if config.eval_env_kwargs is None else dict(config.eval_env_kwargs)
+    settings = {**asdict(config), "env_kwargs": dict(config.env_kwargs), "net_arch": list(config.net_arch),
+                "eval_env_kwargs": eval_kwargs_json}  # fmt: skip
     atomic_write_text(out / "config.json", json.dumps(settings, indent=2) + "\n")
     csv_path = atomic_write_text(out / "curve.csv", curve_csv(curve))
     from relopush_env.render import save_curve_picture
@@ -382,12 +421,18 @@ def train_sac_her(
 
 
 def curve_csv(curve: list[CurvePoint] | tuple[CurvePoint, ...]) -> str:
-    """CSV text of a training curve: ``steps, wall_s, success_rate, mean_return, mean_length, episodes``."""
+    """CSV text of a training curve.
+
+    Columns ``steps, wall_s, success_rate, mean_return, mean_length, episodes, level, success_by_boxes``: the
+    curriculum level is empty without one; the success by box count is ``n:rate`` pairs separated by spaces.
+    """
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["steps", "wall_s", "success_rate", "mean_return", "mean_length", "episodes"])
+    w.writerow(["steps", "wall_s", "success_rate", "mean_return", "mean_length", "episodes", "level",
+                "success_by_boxes"])  # fmt: skip
     for p in curve:
         e = p.evaluation
+        by_boxes = " ".join(f"{n}:{rate:.3f}" for n, rate in e.success_by_boxes)
         w.writerow([p.steps, f"{p.wall_s:.1f}", f"{e.success_rate:.3f}", f"{e.mean_return:.3f}",
-                    f"{e.mean_length:.2f}", e.episodes])  # fmt: skip
+                    f"{e.mean_length:.2f}", e.episodes, "" if p.level is None else p.level, by_boxes])  # fmt: skip
     return buf.getvalue()

@@ -9,6 +9,7 @@ reward_type: sparse         # sparse: -(fraction of boxes not at goal); dense: -
 goal_tol_xy: 0.03           # m (DESIGN section 2)
 goal_tol_yaw: 0.10          # rad modulo the box symmetry; null ignores orientation
 dense_yaw_weight: 0.1       # m per rad in the dense reward
-terminate_on_failure: true  # end the episode when the car is stopped by a wall or a jammed box
+terminate_on_failure: false # true: a stop by a wall or a jammed box ends the episode (then set a failure_penalty)
 failure_penalty: 0.0        # subtracted from the reward of a step with a failure
+detailed_info: false        # true: per-box goal errors and the reward terms in info
 render_scale: 100.0         # pixels per metre

@@ -7,6 +7,7 @@ goal_tol_yaw: null          # orientation free
 dense_yaw_weight: 0.1
 terminate_on_failure: false # a wall stops the car; the episode goes on
 failure_penalty: 0.0
+detailed_info: false        # true: per-box goal errors and the reward terms in info
 render_scale: 100.0
 workspace: [0.0, 0.0, 3.0, 3.0]
 box_size: [0.15, 0.15]

@@ -56,7 +56,11 @@ class EnvConfig:
         goal_tol_yaw: Orientation tolerance modulo the box symmetry, rad; ``None`` ignores orientation.
         dense_yaw_weight: Metres of dense reward per radian of orientation error.
         terminate_on_failure: Whether a failure (the car stopped by a wall or by a jammed box) ends the episode.
+            Off by default: with a reward that is negative until success, ending the episode by a failure would
+            forgo the remaining negative rewards, so that driving into a wall would return the most.
         failure_penalty: Subtracted from the reward of every step with a failure.
+        detailed_info: Whether ``info`` also holds the per-box goal errors (``goal_dist``, ``goal_yaw_error``) and
+            the reward terms (``reward_goal``, ``reward_failure``).
         render_scale: Pixels per metre of rendered frames.
         sim: Physical parameters of the world.
     """
@@ -67,8 +71,9 @@ class EnvConfig:
     goal_tol_xy: float = GOAL_TOL_XY
     goal_tol_yaw: float | None = GOAL_TOL_YAW
     dense_yaw_weight: float = 0.1
-    terminate_on_failure: bool = True
+    terminate_on_failure: bool = False
     failure_penalty: float = 0.0
+    detailed_info: bool = False
     render_scale: float = 100.0
     sim: SimConfig = field(default_factory=SimConfig)
 
@@ -184,11 +189,14 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     ## Episode End
 
     Termination when every box is at its goal (centre within ``goal_tol_xy`` = 0.03 m, orientation within
-    ``goal_tol_yaw`` = 0.10 rad modulo the box symmetry; ``info["is_success"]``), or, with
-    ``terminate_on_failure`` (default), on a failure: the car was stopped because its footprint would leave the
-    workspace (``robot_wall``), or because it squeezed a box against a wall or other boxes (``jam``); the kind is
-    ``info["stop"]``. With the sparse reward, ending early by a failure forgoes the remaining negative rewards:
-    for RL, pass ``terminate_on_failure=False`` or a ``failure_penalty``. Truncation only by the time limit
+    ``goal_tol_yaw`` = 0.10 rad modulo the box symmetry; ``info["is_success"]``). A failure, the car stopped
+    because its footprint would leave the workspace (``robot_wall``) or because it squeezed a box against a wall
+    or other boxes (``jam``; the kind is ``info["stop"]``), leaves the car where it was and the episode goes on;
+    with ``terminate_on_failure=True`` it ends the episode. That is off by default because every reward before
+    success is negative: an episode ended by a failure would forgo the remaining negative rewards, so driving
+    into the nearest wall would be the best policy (with the sparse reward it returned -90 on boss-8, standing
+    still -12000). Without it, no policy returns less than -12000 and only success ends an episode early. With
+    it, a ``failure_penalty`` is the price of ending early. Truncation only by the time limit
     (``max_episode_steps`` = 12000, 1200 s: about twice the driving time of the longest published boss-13 plan,
     167 m).
 
@@ -203,17 +211,24 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     ``info`` holds ``is_success``, ``failure``, ``stop`` (``""``, ``"robot_wall"`` or ``"jam"``), ``n_at_goal``,
     ``n_boxes``, contact counts ``bumper_box``, ``body_box``, ``box_wall``, ``box_box`` and the flag
-    ``robot_wall`` of the last action, ``scenario`` (its name) and ``time`` (s). The world itself is
-    ``env.unwrapped.world``; the last drive report, with the contacts by box, ``env.unwrapped.last_report``.
+    ``robot_wall`` of the last action, ``scenario`` (its name) and ``time`` (s). With ``detailed_info=True``
+    also, per box slot (``(max_boxes,)`` float64 arrays, zeros for padding), ``goal_dist`` (centre to goal, m)
+    and ``goal_yaw_error`` (orientation error modulo the box symmetry, rad), and the reward terms
+    ``reward_goal`` (the sparse or dense term) and ``reward_failure`` (minus the penalty, or 0), whose sum is the
+    reward (both 0 at reset). The world itself is ``env.unwrapped.world``; the last drive report, with the
+    contacts by box, ``env.unwrapped.last_report``.
 
     ## Version History
 
-    * v0: Initial version.
+    * v0: Initial version; ``terminate_on_failure`` default changed to false (see Episode End), ``detailed_info``
+      added.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}  # noqa: RUF012
     config_class: ClassVar[type[EnvConfig]] = PushEnvConfig
     config_name: ClassVar[str] = "push"
+    #: Keys ``reset(options=...)`` accepts.
+    reset_options: ClassVar[tuple[str, ...]] = ("scenario",)
 
     def __init__(self, render_mode: str | None = None, config: str | EnvConfig | None = None, **overrides: Any):
         if isinstance(config, EnvConfig):
@@ -348,9 +363,9 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         """Start an episode (see the class docstring: Starting State)."""
         super().reset(seed=seed)
         opts = dict(options or {})
-        unknown = [k for k in opts if k != "scenario"]
+        unknown = [k for k in opts if k not in self.reset_options]
         if unknown:
-            raise ConfigError(f"reset: unknown option {unknown[0]!r} (known options: scenario)")
+            raise ConfigError(f"reset: unknown option {unknown[0]!r} (known options: {', '.join(self.reset_options)})")
         if "scenario" in opts:
             scenario = self._check_fit(self._scenario_option(opts["scenario"]).require_valid())
         else:
@@ -363,7 +378,10 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         )
         self.last_report = None
         obs = self._observation()
-        info = self._info(None, self._at_goal(goal_errors(obs["achieved_goal"], obs["desired_goal"])))
+        errors = goal_errors(obs["achieved_goal"], obs["desired_goal"])
+        info = self._info(None, self._at_goal(errors))
+        if self.config.detailed_info:
+            info.update(_details(errors, 0.0, 0.0))
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -385,10 +403,13 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         errors = goal_errors(achieved, desired)
         at = self._at_goal(errors)
         info = self._info(report, at)
+        goal_term, failure_term = self._reward_terms(errors, at, info)
         if type(self).compute_reward is PushEnv.compute_reward:
-            reward = float(self._reward(errors, at, info))
+            reward = float(_total(goal_term, failure_term))
         else:
             reward = float(self.compute_reward(achieved, desired, info))
+        if self.config.detailed_info:
+            info.update(_details(errors, float(goal_term), None if failure_term is None else float(failure_term)))
         terminated = bool(info["is_success"]) or (bool(info["failure"]) and self.config.terminate_on_failure)
         if self.render_mode == "human":
             self.render()
@@ -432,17 +453,23 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return at_goal_flags(errors, cfg.goal_tol_xy, cfg.goal_tol_yaw)
 
     def _reward(self, errors: tuple[np.ndarray, np.ndarray, np.ndarray], at: np.ndarray, info: Any) -> np.ndarray:
+        return _total(*self._reward_terms(errors, at, info))
+
+    def _reward_terms(
+        self, errors: tuple[np.ndarray, np.ndarray, np.ndarray], at: np.ndarray, info: Any
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The goal term of the reward and the failure term (``None`` without a ``failure_penalty``)."""
         cfg = self.config
         dxy, dyaw, real = errors
         n_real = np.maximum(real.sum(axis=-1), 1.0)
         if cfg.reward_type == "sparse":
-            reward = -((1.0 - at) * real).sum(axis=-1) / n_real
+            goal = -((1.0 - at) * real).sum(axis=-1) / n_real
         else:
             cost = dxy if cfg.goal_tol_yaw is None else dxy + cfg.dense_yaw_weight * dyaw
-            reward = -(cost * real).sum(axis=-1) / n_real
-        if cfg.failure_penalty:
-            reward = reward - cfg.failure_penalty * failure_flags(info, reward.shape, required=True)
-        return np.asarray(reward, dtype=float)
+            goal = -(cost * real).sum(axis=-1) / n_real
+        if not cfg.failure_penalty:
+            return np.asarray(goal, dtype=float), None
+        return np.asarray(goal, dtype=float), -cfg.failure_penalty * failure_flags(info, goal.shape, required=True)
 
     def render(self) -> np.ndarray | None:
         """The current frame (``rgb_array``), or draw it in the window (``human``)."""
@@ -522,6 +549,27 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "scenario": world.scenario.name,
             "time": world.time,
         }
+
+
+def _total(goal: np.ndarray, failure: np.ndarray | None) -> np.ndarray:
+    """The reward of its terms (the goal term alone without a failure penalty, so its bits are the goal term's)."""
+    return goal if failure is None else np.asarray(goal + failure, dtype=float)
+
+
+def _details(
+    errors: tuple[np.ndarray, np.ndarray, np.ndarray], goal_term: float, failure_term: float | None
+) -> dict[str, Any]:
+    """The ``detailed_info`` entries: per-slot goal errors and the reward terms.
+
+    Padding slots hold zeros, as :func:`~relopush_env.envs.goals.goal_errors` gives them.
+    """
+    dxy, dyaw, _ = errors
+    return {
+        "goal_dist": np.asarray(dxy, dtype=np.float64),
+        "goal_yaw_error": np.asarray(dyaw, dtype=np.float64),
+        "reward_goal": goal_term,
+        "reward_failure": 0.0 if failure_term is None else failure_term,
+    }
 
 
 def _check_action(action: Any) -> tuple[float, float]:

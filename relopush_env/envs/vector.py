@@ -43,8 +43,11 @@ INFO_TYPES: dict[str, type] = {
     "scenario": str,
     "time": float,
 }
+#: The scalar entries of ``detailed_info``.
+DETAIL_TYPES: dict[str, type] = {"reward_goal": float, "reward_failure": float}
+#: The per-slot entries of ``detailed_info``, ``(max_boxes,)`` float arrays (``(num_envs, max_boxes)`` batched).
+SLOT_INFO = ("goal_dist", "goal_yaw_error")
 STOPS = ("", "robot_wall", "jam")
-_NUMERIC = tuple(k for k in INFO_TYPES if k != "scenario")
 _OBS_KEYS = ("observation", "achieved_goal", "desired_goal")
 
 
@@ -56,12 +59,20 @@ class _Buffers:
         self.obs = {k: np.frombuffer(raw[k], dtype=np.float32).reshape(num_envs, sizes[k]) for k in _OBS_KEYS}
         self.rewards = np.frombuffer(raw["rewards"], dtype=np.float64)
         self.flags = np.frombuffer(raw["flags"], dtype=np.uint8).reshape(num_envs, 2)
-        self.info = np.frombuffer(raw["info"], dtype=np.float64).reshape(num_envs, len(_NUMERIC))
+        self.info = np.frombuffer(raw["info"], dtype=np.float64).reshape(num_envs, sizes["info"])
+        self.slots = np.frombuffer(raw["slots"], dtype=np.float64).reshape(num_envs, len(SLOT_INFO), sizes["slots"])
+
+
+def _numeric_keys(detailed: bool) -> tuple[str, ...]:
+    """The info entries that travel through the shared numeric buffer, in its column order."""
+    keys = tuple(k for k in INFO_TYPES if k != "scenario")
+    return keys + tuple(DETAIL_TYPES) if detailed else keys
 
 
 def _allocate(ctx: Any, num_envs: int, sizes: dict[str, int]) -> dict[str, Any]:
     raw = {"actions": ctx.RawArray("d", num_envs * 2), "rewards": ctx.RawArray("d", num_envs),
-           "flags": ctx.RawArray("B", num_envs * 2), "info": ctx.RawArray("d", num_envs * len(_NUMERIC))}  # fmt: skip
+           "flags": ctx.RawArray("B", num_envs * 2), "info": ctx.RawArray("d", num_envs * sizes["info"]),
+           "slots": ctx.RawArray("d", num_envs * len(SLOT_INFO) * sizes["slots"])}  # fmt: skip
     for key in _OBS_KEYS:
         raw[key] = ctx.RawArray("f", num_envs * sizes[key])
     return raw
@@ -70,11 +81,15 @@ def _allocate(ctx: Any, num_envs: int, sizes: dict[str, int]) -> dict[str, Any]:
 class _Share:
     """The copies of one process: steps them with next-step autoreset and writes their results to the buffers."""
 
-    def __init__(self, env_id: str, kwargs: dict[str, Any], indices: Sequence[int], buffers: _Buffers) -> None:
+    def __init__(self, env_id: str, kwargs: dict[str, Any], indices: Sequence[int], buffers: _Buffers,
+                 detailed: bool) -> None:  # fmt: skip
         self.envs = [gym.make(env_id, **kwargs) for _ in indices]
         self.indices = list(indices)
         self.buffers = buffers
         self.autoreset = [False] * len(self.envs)
+        self.numeric = _numeric_keys(detailed)
+        self.keys = set(INFO_TYPES) | (set(DETAIL_TYPES) | set(SLOT_INFO) if detailed else set())
+        self.detailed = detailed
 
     def reset(self, seeds: Sequence[int | None], options: dict[str, Any] | None) -> dict[int, str]:
         names = {}
@@ -106,9 +121,12 @@ class _Share:
             b.obs[key][i] = obs[key]
         b.rewards[i] = reward
         b.flags[i] = (term, trunc)
-        if set(info) != set(INFO_TYPES):
+        if set(info) != self.keys:
             raise EnvArgumentError(f"PushVectorEnv: info keys {sorted(info)} are not those of relopush envs")
-        b.info[i] = [STOPS.index(info[key]) if key == "stop" else info[key] for key in _NUMERIC]
+        b.info[i] = [STOPS.index(info[key]) if key == "stop" else info[key] for key in self.numeric]
+        if self.detailed:
+            for j, key in enumerate(SLOT_INFO):
+                b.slots[i, j] = info[key]
 
     def close(self) -> None:
         for env in self.envs:
@@ -116,10 +134,10 @@ class _Share:
 
 
 def _worker(env_id: str, kwargs: dict[str, Any], indices: list[int], raw: dict[str, Any], num_envs: int,
-            sizes: dict[str, int], conn: Any) -> None:  # fmt: skip
+            sizes: dict[str, int], detailed: bool, conn: Any) -> None:  # fmt: skip
     share = None
     try:
-        share = _Share(env_id, kwargs, indices, _Buffers(raw, num_envs, sizes))
+        share = _Share(env_id, kwargs, indices, _Buffers(raw, num_envs, sizes), detailed)
         conn.send(("ok", None))
     except Exception:  # the caller raises it
         conn.send(("error", traceback.format_exc()))
@@ -181,8 +199,14 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         self.metadata = {**probe.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
         self.spec = probe.spec
         self.render_mode = None
+        config = probe.unwrapped.config  # type: ignore[attr-defined]
+        detailed = bool(config.detailed_info)
         probe.close()
         sizes = {k: int(self.single_observation_space[k].shape[0]) for k in _OBS_KEYS}  # type: ignore[index]
+        self._numeric = _numeric_keys(detailed)
+        self._detailed = detailed
+        sizes["info"] = len(self._numeric)
+        sizes["slots"] = int(config.max_boxes) if detailed else 0
         ctx: Any = mp.get_context(context)
         raw = _allocate(ctx, num_envs, sizes)
         self._buffers = _Buffers(raw, num_envs, sizes)
@@ -194,14 +218,14 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         self._closed = False
         for indices in shares[1:]:
             parent, child = ctx.Pipe()
-            process = ctx.Process(target=_worker, args=(env_id, kwargs, indices.tolist(), raw, num_envs, sizes, child),
-                                  daemon=True)  # fmt: skip
+            process = ctx.Process(target=_worker, args=(env_id, kwargs, indices.tolist(), raw, num_envs, sizes,
+                                                        detailed, child), daemon=True)  # fmt: skip
             process.start()
             child.close()
             self._pipes.append(parent)
             self._processes.append(process)
         try:
-            self._own = _Share(env_id, kwargs, shares[0].tolist(), self._buffers)
+            self._own = _Share(env_id, kwargs, shares[0].tolist(), self._buffers, detailed)
             self._collect()  # every worker has made its copies
         except BaseException:
             self.close_extras()
@@ -309,11 +333,15 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         values = self._buffers.info
         every = np.ones(self.num_envs, dtype=bool)
         infos: dict[str, Any] = {}
-        for j, key in enumerate(_NUMERIC):
+        for j, key in enumerate(self._numeric):
             column = values[:, j]
-            kind = INFO_TYPES[key]
+            kind = INFO_TYPES.get(key) or DETAIL_TYPES[key]
             infos[key] = np.array([STOPS[int(v)] for v in column], dtype=object) if kind is str else column.astype(kind)
             infos["_" + key] = every.copy()
+        if self._detailed:
+            for j, key in enumerate(SLOT_INFO):
+                infos[key] = self._buffers.slots[:, j].copy()
+                infos["_" + key] = every.copy()
         infos["scenario"] = np.array(self._names, dtype=object)
         infos["_scenario"] = every.copy()
         return infos

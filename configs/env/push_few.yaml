@@ -1,0 +1,22 @@
+# relopush/PushFew-v0 (relopush_env.envs.push_few.PushFewConfig): 1-3 boxes in the BOSS room, position goals,
+# sparse reward, fresh placement per reset. push_few_dense.yaml and push_few_curriculum.yaml are its variants.
+control_hz: 10.0
+max_boxes: 3
+reward_type: sparse         # -(fraction of boxes not at goal) per step, 0 when all are
+goal_tol_xy: 0.05           # m
+goal_tol_yaw: null          # orientation free; 0.1 (rad) asks for pose goals
+dense_yaw_weight: 0.1
+terminate_on_failure: false # a wall or a jam stops the car; the episode goes on
+failure_penalty: 0.0
+detailed_info: true         # per-box goal errors and the reward terms in info
+render_scale: 100.0
+n_boxes: [1, 3]             # box count drawn uniformly per reset (the curriculum's levels, if set)
+curriculum: null            # or {window: episodes, promote_at: success rate}: see push_few_curriculum.yaml
+workspace: [0.0, 0.0, 4.0, 5.2]  # the BOSS room
+box_size: [0.15, 0.15]
+clearance: 0.3              # m, between box starts, between goals, and between a goal and another box's start
+wall_margin: 0.2            # m, boxes, goals and the robot footprint from the walls
+goal_distance: [0.3, 1.0]   # m, each goal from its box's start, any direction
+robot_clearance: 0.3        # m, robot footprint from the boxes at the start
+robot_spec: mushr
+max_attempts: 1000

@@ -1,0 +1,24 @@
+# relopush/PushFewCurriculum-v0 (relopush_env.envs.push_few.PushFewConfig): relopush/PushFew-v0 (push_few.yaml)
+# with a curriculum by box count: 1 box, one more each time 60 % of the last 20 episodes succeeded.
+control_hz: 10.0
+max_boxes: 3
+reward_type: sparse         # -(fraction of boxes not at goal) per step, 0 when all are
+goal_tol_xy: 0.05           # m
+goal_tol_yaw: null          # orientation free; 0.1 (rad) asks for pose goals
+dense_yaw_weight: 0.1
+terminate_on_failure: false # a wall or a jam stops the car; the episode goes on
+failure_penalty: 0.0
+detailed_info: true         # per-box goal errors and the reward terms in info
+render_scale: 100.0
+n_boxes: [1, 3]             # box count drawn uniformly per reset (the curriculum's levels, if set)
+curriculum:                 # relopush_env.envs.push_few.CurriculumConfig
+  window: 20                # finished episodes at the current box count that decide a promotion
+  promote_at: 0.6           # success rate over the window that adds a box (up to n_boxes[1])
+workspace: [0.0, 0.0, 4.0, 5.2]  # the BOSS room
+box_size: [0.15, 0.15]
+clearance: 0.3              # m, between box starts, between goals, and between a goal and another box's start
+wall_margin: 0.2            # m, boxes, goals and the robot footprint from the walls
+goal_distance: [0.3, 1.0]   # m, each goal from its box's start, any direction
+robot_clearance: 0.3        # m, robot footprint from the boxes at the start
+robot_spec: mushr
+max_attempts: 1000
