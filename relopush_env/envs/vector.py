@@ -7,7 +7,8 @@ worker processes step the others, so the round trip overlaps with the caller's o
 rewards, flags and the numeric info entries travel through shared memory, and a worker's reply is a short message
 (the scenario names of copies it reset). It follows the Gymnasium vector API (next-step autoreset, infos as arrays
 with ``_key`` masks) and returns what :class:`gymnasium.vector.SyncVectorEnv` of the same copies returns, value for
-value.
+value; with ``detailed_info`` (the RL presets) that includes the per-slot goal errors as ``(num_envs, max_boxes)``
+arrays and the reward terms.
 """
 
 from __future__ import annotations
@@ -168,7 +169,8 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
     resets that copy, with reward 0 and both flags false).
 
     Args:
-        env_id: A relopush environment id (``relopush/Push-v0``, ``relopush/PushOne-v0``).
+        env_id: A relopush environment id (``relopush/Push-v0``, ``relopush/PushOne-v0``, the ``PushFew``
+            presets).
         num_envs: Number of copies.
         workers: Worker processes (default: one fewer than the cores, at most ``num_envs - 1``; 0 steps every
             copy in this process).

@@ -364,7 +364,7 @@ def test_step_hook_on_failure_and_truncation(straight):
     x, y, yaw = sc.robot.pose
     xs = np.linspace(x, x - 1.0, 21)
     wall = TransitStep(np.c_[xs, np.full_like(xs, y), np.full_like(xs, yaw), -np.ones_like(xs)])
-    log = StepLog(make_expert_env())
+    log = StepLog(make_expert_env(terminate_on_failure=True))
     seen = []
     report = execute_plan(sc, with_steps(plan, [wall]), env=log, on_step=seen.append)
     assert_hook_saw_the_env(log, seen)
@@ -381,8 +381,9 @@ def test_step_hook_on_failure_and_truncation(straight):
     assert report.end == "time_limit"
     assert not report.success
     assert report.reason == "the environment's time limit was reached"
-    # With a failure that does not end the episode (terminate_on_failure: false) the expert still stops there.
-    log = StepLog(make_expert_env(terminate_on_failure=False))
+    # With a failure that does not end the episode (terminate_on_failure: false, the default) the expert still
+    # stops there.
+    log = StepLog(make_expert_env())
     seen = []
     report = execute_plan(sc, with_steps(plan, [wall]), env=log, on_step=seen.append)
     assert_hook_saw_the_env(log, seen)

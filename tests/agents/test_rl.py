@@ -1,5 +1,6 @@
 import json
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -21,6 +22,39 @@ def test_evaluate_success_of_scripted_policies():
     assert still.episodes == 5
 
 
+def test_success_is_also_counted_by_box_count():
+    # Standing still succeeds exactly in the episodes whose boxes all start within the tolerance of their goals.
+    kwargs = {"goal_tol_xy": 0.6}
+    env = gym.make("relopush/PushFew-v0", **kwargs)
+    expected = {}
+    for i in range(30):
+        info = env.reset(seed=100 + i)[1]
+        expected.setdefault(info["n_boxes"], []).append(bool(info["goal_dist"].max() <= 0.6))
+    still = evaluate_success(lambda o: np.zeros(2, np.float32), "relopush/PushFew-v0", kwargs, 30, seed=100)
+    assert still.success_by_boxes == tuple((n, sum(v) / len(v)) for n, v in sorted(expected.items()))
+    assert [n for n, _ in still.success_by_boxes] == [1, 2, 3]
+    assert 0.0 < still.success_rate < 1.0
+    assert still.success_rate == sum(sum(v) for v in expected.values()) / 30
+
+
+def test_curriculum_training_is_evaluated_on_a_fixed_task(tmp_path):
+    small = {"total_steps": 80, "learning_starts": 40, "batch_size": 16, "buffer_size": 1000, "net_arch": (16, 16),
+             "eval_every": 40, "eval_episodes": 3}  # fmt: skip
+    moving = SacHerConfig(env_id="relopush/PushFewCurriculum-v0", **small)
+    with pytest.raises(ConfigError, match=r"curriculum.*eval_env_id"):
+        train_sac_her(moving)
+    # A tolerance every placement meets: each episode succeeds at its first step, so the curriculum moves.
+    easy = {"goal_tol_xy": 2.0, "curriculum": {"window": 2, "promote_at": 1.0}}
+    cfg = SacHerConfig(env_id="relopush/PushFewCurriculum-v0", env_kwargs=easy, eval_env_id="relopush/PushFew-v0",
+                       eval_env_kwargs={"n_boxes": [2, 2]}, **small)  # fmt: skip
+    result = train_sac_her(cfg, tmp_path)
+    assert [p.level for p in result.curve] == [1, 3, 3]
+    assert all(p.evaluation.success_by_boxes == ((2, 0.0),) for p in result.curve)
+    lines = result.curve_csv.read_text().splitlines()
+    assert [line.split(",")[-2:] for line in lines[1:]] == [["1", "2:0.000"], ["3", "2:0.000"], ["3", "2:0.000"]]
+    assert json.loads((tmp_path / "config.json").read_text())["eval_env_kwargs"] == {"n_boxes": [2, 2]}
+
+
 def test_bad_training_settings_name_the_key():
     with pytest.raises(ConfigError, match="gamma"):
         SacHerConfig(gamma=1.5)
@@ -36,7 +70,8 @@ def test_short_training_writes_the_curve_and_a_loadable_model(tmp_path):
     assert [p.steps for p in result.curve] == [0, 60, 120]
     assert seen == list(result.curve)
     lines = result.curve_csv.read_text().splitlines()
-    assert lines[0] == "steps,wall_s,success_rate,mean_return,mean_length,episodes"
+    assert lines[0] == "steps,wall_s,success_rate,mean_return,mean_length,episodes,level,success_by_boxes"
+    assert lines[1].endswith(",2,,1:0.000")  # PushOne: no curriculum, one box
     assert len(lines) == 4
     assert result.curve_png.stat().st_size > 0
     assert json.loads((tmp_path / "config.json").read_text())["total_steps"] == 120
@@ -96,3 +131,19 @@ def test_train_script_prints_the_baselines(capsys):
     assert main(["--baselines", "--eval-episodes", "4"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in out] == ["random", "straight", "steer-to-goal"]
+    # A preset, with the success by box count.
+    assert main(["--env", "relopush/PushFew-v0", "--env-kwargs", '{"goal_tol_xy": 0.6}', "--baselines",
+                 "--eval-episodes", "6"]) == 0  # fmt: skip
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 3
+    assert all(" by boxes 1:" in line for line in out)
+
+
+def test_train_script_refuses_bad_env_kwargs(capsys):
+    from scripts.train_pushone import main
+
+    with pytest.raises(SystemExit):
+        main(["--env-kwargs", "[1, 2]", "--baselines"])
+    assert "expected a JSON object" in capsys.readouterr().err
+    assert main(["--env", "relopush/PushFew-v0", "--env-kwargs", '{"n_boxs": 2}', "--baselines"]) == 2
+    assert "n_boxs" in capsys.readouterr().err

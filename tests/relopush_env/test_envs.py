@@ -14,13 +14,15 @@ import relopush_env
 import relopush_env.render as render
 from relopush_env.envs.goals import SLOT
 from relopush_env.envs.push import BOX_OBS, ROBOT_OBS, PushEnv, PushEnvConfig
+from relopush_env.envs.push_few import CurriculumConfig, PushFewConfig
 from relopush_env.envs.push_one import PushOneConfig
 from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
 from relopush_env.geometry import Pose, relative
 from relopush_env.robot import load_robot_spec
 from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace, load_scenario
 
-ENV_IDS = ("relopush/Push-v0", "relopush/PushOne-v0")
+PRESET_IDS = ("relopush/PushFew-v0", "relopush/PushFewDense-v0", "relopush/PushFewCurriculum-v0")
+ENV_IDS = ("relopush/Push-v0", "relopush/PushOne-v0", *PRESET_IDS)
 SPEC = load_robot_spec("mushr")
 TWO_BOXES = "tests/data/two_boxes.yaml"
 
@@ -80,6 +82,11 @@ def test_registered_with_string_entry_points_and_json_kwargs(env_id):
 def test_shipped_env_configs_equal_the_dataclass_defaults():
     assert PushEnv(config="push").config == PushEnvConfig()
     assert gym.make("relopush/PushOne-v0").unwrapped.config == PushOneConfig()
+    assert gym.make("relopush/PushFew-v0").unwrapped.config == PushFewConfig()
+    # The variants differ from PushFew-v0 in their one key.
+    assert gym.make("relopush/PushFewDense-v0").unwrapped.config == PushFewConfig(reward_type="dense")
+    curriculum = CurriculumConfig(window=20, promote_at=0.6)
+    assert gym.make("relopush/PushFewCurriculum-v0").unwrapped.config == PushFewConfig(curriculum=curriculum)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -224,8 +231,8 @@ def test_pushing_the_box_to_its_goal_terminates_with_success():
     assert abs(box[0] - (1.0 + SPEC.contact_offset(0.075) + 0.4)) <= 0.03
 
 
-def test_wall_stop_is_a_failure_that_terminates_by_default():
-    env = gym.make("relopush/Push-v0")
+def test_wall_stop_is_a_failure_that_terminates_when_asked():
+    env = gym.make("relopush/Push-v0", terminate_on_failure=True)
     env.reset(seed=0, options={"scenario": wall_scenario()})
     for _ in range(30):
         _, reward, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
@@ -251,6 +258,67 @@ def test_wall_stop_without_termination_keeps_the_episode_and_charges_the_penalty
     assert "robot_wall" in stops
     assert {r for r, s in zip(rewards, stops, strict=True) if s} == {-1.5}
     assert {r for r, s in zip(rewards, stops, strict=True) if not s} == {-1.0}
+
+
+def episode_return(env, action, seed=0):
+    env.reset(seed=seed)
+    total, steps, stops = 0.0, 0, 0
+    while True:
+        _, reward, terminated, truncated, info = env.step(np.asarray(action, dtype=np.float32))
+        total += reward
+        steps += 1
+        stops += bool(info["stop"])
+        if terminated or truncated:
+            return total, steps, stops, terminated
+
+
+def test_driving_into_a_wall_returns_no_more_than_standing_still_by_default():
+    # The incentive of the defaults: a failure ends no episode, so an episode that hits a wall collects every
+    # remaining negative reward. With terminate_on_failure the wall was the best return (the old default).
+    for env_id in ("relopush/Push-v0", "relopush/PushFew-v0"):
+        limit = 400 if env_id.endswith("Push-v0") else gym.spec(env_id).max_episode_steps
+        throttle = episode_return(gym.make(env_id, max_episode_steps=limit), [1.0, 0.0])
+        still = episode_return(gym.make(env_id, max_episode_steps=limit), [0.0, 0.0])
+        assert throttle[2] > 0  # the car hit the wall
+        assert throttle[:2] == still[:2] == (-float(limit), limit)
+        assert not throttle[3]
+        assert not still[3]
+    ended = episode_return(gym.make("relopush/Push-v0", terminate_on_failure=True), [1.0, 0.0])
+    assert ended[3]
+    assert ended[0] == -ended[1] > -400
+
+
+def test_detailed_info_holds_the_goal_errors_of_every_box_and_the_reward_terms():
+    env = gym.make("relopush/Push-v0", scenario=TWO_BOXES, max_boxes=4, detailed_info=True, failure_penalty=0.5,
+                   reward_type="dense")  # fmt: skip
+    _, info = env.reset(seed=0)
+    assert (info["reward_goal"], info["reward_failure"]) == (0.0, 0.0)
+    rng = np.random.default_rng(1)
+    failures = 0
+    for action in np.repeat(rng.uniform(-1, 1, (12, 2)), 10, axis=0):
+        _, reward, _, _, info = env.step(action.astype(np.float32))
+        world = env.unwrapped.world
+        boxes, goals = world.box_poses(), world.scenario.goal_poses()
+        # An independent oracle: the distances and the orientation errors modulo each box's symmetry.
+        dist = np.hypot(*(boxes[:, :2] - goals[:, :2]).T)
+        sym = np.array([b.symmetry for b in world.scenario.objects])
+        turn = np.mod(boxes[:, 2] - goals[:, 2], sym)
+        yaw = np.minimum(turn, sym - turn)
+        assert info["goal_dist"].shape == info["goal_yaw_error"].shape == (4,)
+        assert np.allclose(info["goal_dist"][:2], dist, atol=1e-6)
+        assert np.allclose(info["goal_yaw_error"][:2], yaw, atol=1e-5)
+        assert not info["goal_dist"][2:].any()
+        assert not info["goal_yaw_error"][2:].any()
+        assert info["reward_goal"] == pytest.approx(-np.mean(dist + 0.1 * yaw), abs=1e-6)
+        assert info["reward_failure"] == (-0.5 if info["failure"] else 0.0)
+        assert info["reward_goal"] + info["reward_failure"] == reward
+        failures += info["failure"]
+    assert failures > 0
+    # Off by default: the info of Push-v0 and PushOne-v0 keeps its keys.
+    for env_id in ("relopush/Push-v0", "relopush/PushOne-v0"):
+        plain = gym.make(env_id)
+        assert "goal_dist" not in plain.reset(seed=0)[1]
+        assert "reward_goal" not in plain.step(np.zeros(2, dtype=np.float32))[4]
 
 
 def test_truncation_only_by_the_time_limit():
@@ -367,7 +435,11 @@ def run_episode_hash(env_id, seed, steps):
     return namespace["run"](env_id, seed, steps)
 
 
-@pytest.mark.parametrize(("env_id", "steps"), [("relopush/Push-v0", 150), ("relopush/PushOne-v0", 120)])
+@pytest.mark.parametrize(
+    ("env_id", "steps"),
+    [("relopush/Push-v0", 150), ("relopush/PushOne-v0", 120), ("relopush/PushFew-v0", 150),
+     ("relopush/PushFewCurriculum-v0", 150)],
+)  # fmt: skip
 def test_same_seed_and_actions_give_the_same_trajectory_in_a_fresh_process(env_id, steps):
     here = run_episode_hash(env_id, 5, steps)
     assert run_episode_hash(env_id, 5, steps) == here

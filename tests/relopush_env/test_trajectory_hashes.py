@@ -188,13 +188,14 @@ def scripted_actions() -> np.ndarray:
 
 #: name -> (env id, make kwargs, seed, actions or closed-loop policy, reset option scenario).
 RUNS: dict[str, tuple[str, dict[str, Any], int, Any, Any]] = {
-    "push-boss8-held": ("relopush/Push-v0", {}, 0, held_random_actions(100, 600), None),
-    "push-boss8-iid": ("relopush/Push-v0", {}, 2, iid_random_actions(102, 300), None),
+    # terminate_on_failure was the default of Push-v0 when these were recorded.
+    "push-boss8-held": ("relopush/Push-v0", {"terminate_on_failure": True}, 0, held_random_actions(100, 600), None),
+    "push-boss8-iid": ("relopush/Push-v0", {"terminate_on_failure": True}, 2, iid_random_actions(102, 300), None),
     "push-boss8-seeker": ("relopush/Push-v0", {"terminate_on_failure": False}, 1, Seeker(800), None),
     "push-boss13-seeker-dense": ("relopush/Push-v0", {"scenario": "boss-13", "terminate_on_failure": False,
                                  "reward_type": "dense", "failure_penalty": 0.5}, 3, Seeker(800, 60), None),
-    "push-generated": ("relopush/Push-v0", {"scenario": None, "generator": {"n_boxes": 3}}, 4,
-                       held_random_actions(104, 400, 0.2), None),
+    "push-generated": ("relopush/Push-v0", {"scenario": None, "generator": {"n_boxes": 3},
+                       "terminate_on_failure": True}, 4, held_random_actions(104, 400, 0.2), None),
     "push-one-held": ("relopush/PushOne-v0", {}, 5, held_random_actions(105, 500, 0.5), None),
     "push-one-iid": ("relopush/PushOne-v0", {"reward_type": "dense"}, 6, iid_random_actions(106, 300), None),
     "push-scripted-jams": ("relopush/Push-v0", {"terminate_on_failure": False, "failure_penalty": 1.0}, 7,

@@ -13,7 +13,12 @@ def sync_copies(env_id, n, **kwargs):
 
 @pytest.mark.parametrize(
     ("env_id", "kwargs", "workers"),
-    [("relopush/PushOne-v0", {}, 1), ("relopush/Push-v0", {"scenario": "boss-8", "max_episode_steps": 40}, 2)],
+    [
+        ("relopush/PushOne-v0", {}, 1),
+        ("relopush/Push-v0", {"scenario": "boss-8", "max_episode_steps": 40}, 2),
+        # Detailed infos (per-slot arrays, reward terms) and episodes of 1 - 3 boxes.
+        ("relopush/PushFew-v0", {"max_episode_steps": 30, "failure_penalty": 0.5}, 1),
+    ],
 )
 def test_results_equal_those_of_sync_vector_env(env_id, kwargs, workers):
     n = 3
