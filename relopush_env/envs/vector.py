@@ -201,14 +201,14 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         self.metadata = {**probe.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
         self.spec = probe.spec
         self.render_mode = None
-        config = probe.unwrapped.config  # type: ignore[attr-defined]
-        detailed = bool(config.detailed_info)
+        config = getattr(probe.unwrapped, "config", None)
+        detailed = bool(getattr(config, "detailed_info", False))
         probe.close()
         sizes = {k: int(self.single_observation_space[k].shape[0]) for k in _OBS_KEYS}  # type: ignore[index]
         self._numeric = _numeric_keys(detailed)
         self._detailed = detailed
         sizes["info"] = len(self._numeric)
-        sizes["slots"] = int(config.max_boxes) if detailed else 0
+        sizes["slots"] = int(getattr(config, "max_boxes", 0)) if detailed else 0
         ctx: Any = mp.get_context(context)
         raw = _allocate(ctx, num_envs, sizes)
         self._buffers = _Buffers(raw, num_envs, sizes)
