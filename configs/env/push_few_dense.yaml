@@ -16,7 +16,12 @@ workspace: [0.0, 0.0, 4.0, 5.2]  # the BOSS room
 box_size: [0.15, 0.15]
 clearance: 0.3              # m, between box starts, between goals, and between a goal and another box's start
 wall_margin: 0.2            # m, boxes, goals and the robot footprint from the walls
-goal_distance: [0.3, 1.0]   # m, each goal from its box's start, any direction
-robot_clearance: 0.3        # m, robot footprint from the boxes at the start
+goal_distance: [0.3, 1.0]   # m, each goal from its box's start
+robot_clearance: 0.3        # m, robot footprint from the boxes at the start (but the one it starts behind)
+robot_start: behind         # behind the first box, heading at it, its goal ahead (as PushOne); free: anywhere
+robot_gap: [0.02, 0.4]      # m, bumper to the first box's face at the start (behind)
+robot_offset: 0.05          # m, robot across the push line (behind)
+robot_heading_noise: 0.3    # rad, heading from the push direction (behind)
+goal_spread: 0.25           # rad, the first box's goal direction from the push direction (behind)
 robot_spec: mushr
 max_attempts: 1000

@@ -16,14 +16,14 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
 from relopush_env.config import check_fields, check_range
 from relopush_env.envs.push import EnvConfig, PushEnv
 from relopush_env.errors import ConfigError, ScenarioError
-from relopush_env.geometry import FloatArray, Pose, outside_depth, rect_corners, rects_overlap
+from relopush_env.geometry import FloatArray, Pose, outside_depth, rect_corners, rects_overlap, wrap_angle
 from relopush_env.robot import load_robot_spec
 from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace
 
@@ -50,10 +50,14 @@ class PushFewConfig(EnvConfig):
     """Settings of ``relopush/PushFew-v0``; see :class:`~relopush_env.envs.push.EnvConfig` for the shared ones.
 
     Boxes start anywhere (``wall_margin`` from the walls, ``clearance`` apart, any heading). Each goal lies
-    ``goal_distance`` from its box's start in any direction, at any heading, ``wall_margin`` from the walls,
-    ``clearance`` from the other goals and from the other boxes' starts (so no box must be cleared away first).
-    The robot starts anywhere, its footprint ``wall_margin`` from the walls and ``robot_clearance`` from every
-    box. Lengths in metres.
+    ``goal_distance`` from its box's start, at any heading, ``wall_margin`` from the walls, ``clearance`` from the
+    other goals and from the other boxes' starts (so no box must be cleared away first). With ``robot_start:
+    behind`` (default) the robot starts behind a random face of the first box, heading towards it, as in
+    ``relopush/PushOne-v0``: the bumper ``robot_gap`` from the face, up to ``robot_offset`` across the push line,
+    its heading within ``robot_heading_noise`` of the push direction; that box's goal lies within
+    ``goal_spread`` of the push direction, the other goals in any direction. With ``free`` the robot starts
+    anywhere and every goal direction is free. The robot footprint keeps ``wall_margin`` from the walls and
+    ``robot_clearance`` from every other box. Lengths in metres, angles in radians.
 
     Attributes:
         n_boxes: Range of the box count, drawn uniformly per episode (the curriculum's levels, if one is set).
@@ -63,7 +67,12 @@ class PushFewConfig(EnvConfig):
         clearance: Least gap between two box starts, two goals, and a goal and another box's start.
         wall_margin: Least gap of a box, a goal and the robot footprint to the walls.
         goal_distance: Range of a goal's distance from its box's start.
-        robot_clearance: Least gap between the robot footprint and any box at the start.
+        robot_clearance: Least gap between the robot footprint and any box it does not start behind.
+        robot_start: ``behind`` the first box, or ``free``.
+        robot_gap: Range of the bumper-to-face gap at the start (``behind``).
+        robot_offset: Largest offset of the robot across the push line (``behind``).
+        robot_heading_noise: Largest heading deviation from the push direction (``behind``).
+        goal_spread: Largest angle between the first box's goal direction and the push direction (``behind``).
         robot_spec: Robot configuration name.
         max_attempts: Placement draws before giving up.
     """
@@ -80,6 +89,11 @@ class PushFewConfig(EnvConfig):
     wall_margin: float = 0.2
     goal_distance: tuple[float, float] = (0.3, 1.0)
     robot_clearance: float = 0.3
+    robot_start: Literal["behind", "free"] = "behind"
+    robot_gap: tuple[float, float] = (0.02, 0.4)
+    robot_offset: float = 0.05
+    robot_heading_noise: float = 0.3
+    goal_spread: float = 0.25
     robot_spec: str = "mushr"
     max_attempts: int = 1000
 
@@ -96,7 +110,11 @@ class PushFewConfig(EnvConfig):
         d_lo, d_hi = self.goal_distance
         if not 0.0 < d_lo <= d_hi:
             raise ConfigError(f"push_few: goal_distance must be a range 0 < low <= high, got {[d_lo, d_hi]}")
-        check_fields(self, "push_few", ("clearance", "wall_margin", "robot_clearance"), 0.0)
+        g_lo, g_hi = self.robot_gap
+        if not 0.0 <= g_lo <= g_hi:
+            raise ConfigError(f"push_few: robot_gap must be a range 0 <= low <= high, got {[g_lo, g_hi]}")
+        check_fields(self, "push_few", ("clearance", "wall_margin", "robot_clearance", "robot_offset",
+                                        "robot_heading_noise", "goal_spread"), 0.0)  # fmt: skip
         check_range("push_few", "max_attempts", self.max_attempts, 1, integer=True)
         load_robot_spec(self.robot_spec)
 
@@ -148,8 +166,10 @@ class PushFewEnv(PushEnv):
 
     The few-box version of ``relopush/Push-v0`` (see :class:`~relopush_env.envs.push.PushEnv` for the world, the
     spaces and the reward): 1 - 3 boxes of 0.15 m in the 4 x 5.2 m room of the BOSS benchmarks, each goal
-    0.3 - 1.0 m from its box, the robot anywhere. Only the centres must reach the goals (within 0.05 m); pass
-    ``goal_tol_yaw=0.1`` for pose goals.
+    0.3 - 1.0 m from its box. The robot starts behind the first box heading at it, that box's goal roughly ahead
+    (within 0.25 rad), as in ``relopush/PushOne-v0``; the other boxes and goals lie anywhere, so they must be
+    reached by driving (``robot_start="free"`` puts the robot anywhere and every goal in any direction). Only the
+    centres must reach the goals (within 0.05 m); pass ``goal_tol_yaw=0.1`` for pose goals.
 
     ## Action Space
 
@@ -286,23 +306,41 @@ def place_few(rng: np.random.Generator, config: PushFewConfig, n: int) -> Scenar
                           rng.uniform(-math.pi, math.pi)])  # fmt: skip
             starts.append(p)
             start_c.append(rect_corners(p, sx, sy))
+        behind = config.robot_start == "behind"
+        if behind:
+            # Behind a random face of the first box, heading at it (relopush_env.envs.push_one).
+            first = starts[0]
+            side = int(rng.integers(4))
+            psi = first[2] + side * 0.5 * math.pi
+            u = np.array([math.cos(psi), math.sin(psi)])
+            normal = np.array([-u[1], u[0]])
+            back = spec.contact_offset(0.5 * config.box_size[side % 2]) + rng.uniform(*config.robot_gap)
+            xy = first[:2] - back * u + rng.uniform(-config.robot_offset, config.robot_offset) * normal
+            yaw = wrap_angle(psi + rng.uniform(-config.robot_heading_noise, config.robot_heading_noise))
+            robot = np.array([xy[0], xy[1], float(yaw)])
+        else:
+            robot = np.array([rng.uniform(ws.x_min, ws.x_max), rng.uniform(ws.y_min, ws.y_max),
+                              rng.uniform(-math.pi, math.pi)])  # fmt: skip
         goals: list[FloatArray] = []
         goal_c: list[FloatArray] = []
-        for p in starts:
+        for i, p in enumerate(starts):
             dist = rng.uniform(*config.goal_distance)
-            direction = rng.uniform(-math.pi, math.pi)
+            if behind and i == 0:
+                direction = psi + rng.uniform(-config.goal_spread, config.goal_spread)
+            else:
+                direction = rng.uniform(-math.pi, math.pi)
             g = np.array([p[0] + dist * math.cos(direction), p[1] + dist * math.sin(direction),
                           rng.uniform(-math.pi, math.pi)])  # fmt: skip
             goals.append(g)
             goal_c.append(rect_corners(g, sx, sy))
-        robot = np.array([rng.uniform(ws.x_min, ws.x_max), rng.uniform(ws.y_min, ws.y_max),
-                          rng.uniform(-math.pi, math.pi)])  # fmt: skip
         robot_c = spec.footprint.corners(robot)
         ok = all(inside(c) for c in goal_c) and inside(robot_c)
         ok = ok and all(apart(c, start_c[:i], config.clearance) for i, c in enumerate(start_c))
         ok = ok and all(apart(c, goal_c[:i], config.clearance) for i, c in enumerate(goal_c))
         ok = ok and all(apart(c, start_c[:i] + start_c[i + 1 :], config.clearance) for i, c in enumerate(goal_c))
-        ok = ok and apart(robot_c, start_c, config.robot_clearance)
+        others = start_c[1:] if behind else start_c
+        ok = ok and apart(robot_c, others, config.robot_clearance)
+        ok = ok and not (behind and bool(rects_overlap(robot_c[None], start_c[0][None]).any()))
         if ok:
             return Scenario(
                 "push-few",

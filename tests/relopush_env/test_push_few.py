@@ -9,7 +9,7 @@ import pytest
 import relopush_env  # noqa: F401  (registers the environments)
 from relopush_env.envs.push_few import BoxCurriculum, CurriculumConfig, PushFewConfig, place_few
 from relopush_env.errors import ConfigError, ScenarioError
-from relopush_env.geometry import outside_depth, rect_corners, rects_overlap
+from relopush_env.geometry import outside_depth, rect_corners, rects_overlap, relative
 from relopush_env.robot import load_robot_spec
 
 SPEC = load_robot_spec("mushr")
@@ -32,10 +32,12 @@ def gap(a, b):
     return lo
 
 
-def test_placements_follow_the_configuration():
-    cfg = PushFewConfig()
+@pytest.mark.parametrize("robot_start", ["behind", "free"])
+def test_placements_follow_the_configuration(robot_start):
+    cfg = PushFewConfig(robot_start=robot_start)
     bounds = (0.0, 0.0, 4.0, 5.2)
     rng = np.random.default_rng(0)
+    spreads = []
     for n in (1, 2, 3):
         for _ in range(40):
             sc = place_few(rng, cfg, n)
@@ -46,17 +48,32 @@ def test_placements_follow_the_configuration():
             start_c = [rect_corners(p, 0.15, 0.15) for p in starts]
             goal_c = [rect_corners(g, 0.15, 0.15) for g in goals]
             robot_c = SPEC.footprint.corners(np.asarray(sc.robot.pose))
+            behind = robot_start == "behind"
+            if behind:
+                # The first box ahead of the bumper, its goal roughly ahead of the push.
+                yaw = sc.robot.pose[2]
+                rel = relative(np.asarray(sc.robot.pose), starts[:1])[0]
+                assert SPEC.front_overhang < rel[0] < SPEC.contact_offset(0.075) + 0.4 + 1e-9
+                assert abs(math.atan2(rel[1], rel[0])) < cfg.robot_heading_noise + 0.2
+                goal_dir = math.atan2(goals[0, 1] - starts[0, 1], goals[0, 0] - starts[0, 0])
+                spread = abs(math.remainder(goal_dir - yaw, math.tau))
+                assert spread <= cfg.goal_spread + cfg.robot_heading_noise + 1e-9
+                spreads.append(spread)
+                assert not rects_overlap(robot_c[None], start_c[0][None]).any()
             for i in range(n):
                 assert 0.3 <= math.dist(starts[i, :2], goals[i, :2]) <= 1.0
                 assert outside_depth(start_c[i], bounds) <= -0.2 + 1e-9
                 assert outside_depth(goal_c[i], bounds) <= -0.2 + 1e-9
-                assert gap(robot_c, start_c[i]) >= 0.3 - 1e-6
+                if not (behind and i == 0):
+                    assert gap(robot_c, start_c[i]) >= 0.3 - 1e-6
                 for j in range(n):
                     if j != i:
                         assert gap(start_c[i], start_c[j]) >= 0.3 - 1e-6
                         assert gap(goal_c[i], goal_c[j]) >= 0.3 - 1e-6
                         assert gap(goal_c[i], start_c[j]) >= 0.3 - 1e-6
             assert outside_depth(robot_c, bounds) <= -0.2 + 1e-9
+    if robot_start == "behind":
+        assert max(spreads) > 0.3  # the heading noise and the goal spread both vary
 
 
 def test_box_count_is_drawn_uniformly_and_a_reset_option_sets_it():
@@ -90,7 +107,9 @@ def test_bad_reset_options_raise_naming_them(option, match):
      ({"n_boxes": [1, 4]}, "max_boxes=3"), ({"goal_distance": [0.0, 1.0]}, "goal_distance"),
      ({"clearance": -0.1}, "clearance.*-0.1"), ({"curriculum": {"window": 0}}, "window.*0"),
      ({"curriculum": {"promote_at": 1.5}}, "promote_at.*1.5"), ({"curriculum": {"windw": 3}}, "windw"),
-     ({"box_size": [0.15, 0.0]}, r"box_size\[1\]"), ({"robot_spec": "no-such-robot"}, "no-such-robot")],
+     ({"box_size": [0.15, 0.0]}, r"box_size\[1\]"), ({"robot_spec": "no-such-robot"}, "no-such-robot"),
+     ({"robot_start": "near"}, "robot_start.*near"), ({"robot_gap": [0.3, 0.1]}, "robot_gap"),
+     ({"goal_spread": -0.1}, "goal_spread.*-0.1")],
 )  # fmt: skip
 def test_bad_settings_raise_naming_the_key_and_value(kwargs, match):
     with pytest.raises(ConfigError, match=match):
