@@ -2,7 +2,9 @@
 
 Same world, spaces and reward as ``relopush/Push-v0`` (:class:`~relopush_env.envs.push.PushEnv`) with
 ``max_boxes`` slots; every episode draws a fresh placement of 1 to 3 boxes from ``self.np_random``
-(:class:`PushFewConfig`). Three registered presets share the class, each with its configuration file:
+(:class:`PushFewConfig`), the robot behind the first box as in ``relopush/PushOne-v0`` (a robot that starts
+anywhere seldom meets a box by exploring, which leaves hindsight relabelling nothing to learn from). Three
+registered presets share the class, each with its configuration file:
 
 * ``relopush/PushFew-v0`` (``configs/env/push_few.yaml``): sparse reward, 1 - 3 boxes drawn uniformly;
 * ``relopush/PushFewDense-v0`` (``push_few_dense.yaml``): the dense reward, minus the mean distance to the goals;
