@@ -1,4 +1,4 @@
-"""Planners by name (DESIGN 5.8): ReloPush-BOSS, its ablations and the MP-only baseline, sharing one code base.
+"""Planners by name (DESIGN 5.8): ReloPush-BOSS, its ablations and two baselines, sharing one code base.
 
 | name | search | prerelocation | notes |
 |---|---|---|---|
@@ -7,6 +7,7 @@
 | ``relopush-bo`` | DFS | optimized, uninformed start | ablation |
 | ``boss`` | DFS | seeded | ReloPush-BOSS (RA-L 2026), the default |
 | ``mp-only`` | greedy | none | every push planned by hybrid A* at ``r_push``, forward only; no graph |
+| ``plrs-push`` | plrs | none | plRS (Krontiris and Bekris, RSS 2015): box orders, blockers to buffers |
 
 Each is a configuration file ``configs/planner/<name>.yaml`` (:mod:`planner.config`); :func:`plan` runs one.
 """
@@ -60,10 +61,14 @@ def plan(
         an instance that cannot be solved.
     """
     config = resolve_planner(planner, time_limit_s)
+    if config.motion != "pt_graph" and (scorer is not None or trace is not None):
+        raise ConfigError(f"planner {config.name!r} has no candidates to score or trace (motion: {config.motion})")
     if config.motion == "hybrid_astar":
-        if scorer is not None or trace is not None:
-            raise ConfigError(f"planner {config.name!r} has no candidates to score or trace (motion: hybrid_astar)")
         from planner.mp_only import plan_mp_only
 
         return plan_mp_only(scenario, config)
+    if config.search == "plrs":
+        from planner.plrs.search import plan_plrs
+
+        return plan_plrs(scenario, config)
     return Search.create(scenario, config, scorer, trace).run()

@@ -1,8 +1,8 @@
 """Planner configurations: one frozen dataclass, one YAML file per named planner (``configs/planner/*.yaml``).
 
-The five planners of DESIGN 5.8 share the code and differ by configuration: the search (DFS with backtracking
-or greedy), the prerelocation mode, and the motion model (PT-graph of Dubins pushes, or hybrid A* pushes for the
-MP-only baseline).
+The planners of DESIGN 5.8 share the code and differ by configuration: the search (DFS with backtracking, greedy,
+or plRS's search over box orders with buffers), the prerelocation mode, and the motion model (PT-graph of Dubins
+pushes, direct Dubins pushes for plRS-Push, or hybrid A* pushes for the MP-only baseline).
 """
 
 from __future__ import annotations
@@ -14,16 +14,20 @@ from typing import Literal, get_args
 from planner.blocking import BlockerConfig
 from planner.motion.collision import CollisionConfig
 from planner.motion.transit import TransitConfig
+from planner.plrs import PlrsConfig
 from planner.prerelocation import PrerelocationConfig
 from planner.pt_graph import GraphConfig
 from relopush_env.config import available_configs, check_choice, check_range, load_config
+from relopush_env.errors import ConfigError
 
-SearchMode = Literal["dfs", "greedy"]
+SearchMode = Literal["dfs", "greedy", "plrs"]
 LazyMode = Literal["off", "bounds", "learned"]
-MotionModel = Literal["pt_graph", "hybrid_astar"]
+MotionModel = Literal["pt_graph", "hybrid_astar", "dubins"]
 
 #: The planners of DESIGN 5.8, by name; each has ``configs/planner/<name>.yaml``.
-PLANNER_NAMES = ("boss", "boss-lazy", "boss-learned", "relopush", "relopush-b", "relopush-bo", "mp-only")
+PLANNER_NAMES = (
+    "boss", "boss-lazy", "boss-learned", "relopush", "relopush-b", "relopush-bo", "mp-only", "plrs-push",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -32,10 +36,12 @@ class PlannerConfig:
 
     Attributes:
         name: Planner name written into plans and results.
-        search: ``dfs`` (cost-ordered depth-first search with backtracking) or ``greedy`` (first feasible
-            candidate at each depth, no backtracking).
-        motion: ``pt_graph`` (Dubins pushes over the PT-graph) or ``hybrid_astar`` (MP-only: every push planned
-            by hybrid A* at ``r_push``, forward only, no graph).
+        search: ``dfs`` (cost-ordered depth-first search with backtracking), ``greedy`` (first feasible
+            candidate at each depth, no backtracking) or ``plrs`` (plRS-Push: depth-first search over box orders,
+            blocking boxes pushed to buffers; :mod:`planner.plrs`).
+        motion: ``pt_graph`` (Dubins pushes over the PT-graph), ``hybrid_astar`` (MP-only: every push planned
+            by hybrid A* at ``r_push``, forward only, no graph) or ``dubins`` (plRS-Push: one direct Dubins push
+            per delivery, no graph); ``dubins`` goes with ``search: plrs`` and only with it.
         time_limit_s: Planning time budget, seconds (120 in the published experiments).
         restart_backtracks: Backtracks a DFS pass may spend before it restarts with the box most often found
             unreachable promoted (doubled at every restart; 0: one plain DFS pass). See ``Search``.
@@ -50,6 +56,7 @@ class PlannerConfig:
             search settings.
         blockers: Blocking-box relocation settings.
         transit: Transit (robot without a box) planner settings.
+        plrs: plRS-Push settings (buffers, recursion limits; ``search: plrs`` only).
     """
 
     name: str
@@ -64,6 +71,7 @@ class PlannerConfig:
     prerelocation: PrerelocationConfig = field(default_factory=PrerelocationConfig)
     blockers: BlockerConfig = field(default_factory=BlockerConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
+    plrs: PlrsConfig = field(default_factory=PlrsConfig)
 
     def __post_init__(self) -> None:
         owner = f"planner {self.name!r}"
@@ -73,6 +81,11 @@ class PlannerConfig:
         check_range(owner, "time_limit_s", self.time_limit_s, 0.0, open_low=True)
         check_range(owner, "restart_backtracks", self.restart_backtracks, 0, integer=True)
         check_range(owner, "learned_top_k", self.learned_top_k, 1, integer=True)
+        if (self.search == "plrs") != (self.motion == "dubins"):
+            raise ConfigError(
+                f"{owner}: search 'plrs' goes with motion 'dubins' and only with it, got search {self.search!r}"
+                f" and motion {self.motion!r}"
+            )
 
 
 def load_planner_config(name_or_path: str | Path, **overrides: object) -> PlannerConfig:

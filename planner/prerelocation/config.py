@@ -55,8 +55,21 @@ class PrerelocationConfig:
         max_blockers: Undelivered boxes the final push may hit (they are cleared first, DESIGN 5.6).
         uninformed_simplex: Size of the ``optimized`` mode's initial simplex, in multiples of a seed's (0.2 m,
             0.3 rad): from the box where it is, a small simplex never leaves the start's flat basin.
+        uninformed_max_iter: Optimiser iterations per run of the ``optimized`` mode (``max_iter`` is the seeded
+            refinement's).
+        uninformed_restarts: Restarts of the ``optimized`` mode's Nelder-Mead from its own result with a fresh
+            simplex (the first run's simplex collapses onto the nearest basin).
         uninformed_loop_penalty: ``loop_penalty`` of the ``optimized`` mode's objective (its legs start as loops;
-            a penalty makes the start a local minimum it cannot leave).
+            a constant penalty makes the start a local minimum it cannot leave).
+        uninformed_loop_slope: The ``optimized`` mode's graded penalty for a leg that is not easy: metres per
+            radian that an arc of the leg's best CSC word turns beyond a half turn. Unlike a constant it has a
+            slope the optimiser can follow out of the loops of the start (DESIGN 5.5).
+        uninformed_circle_penalty: The ``optimized`` mode's penalty, per metre, for ending the first push inside
+            the minimum turning circles at its start (the robot pose at the end of the first push against the
+            two circles of radius ``r_push`` tangent to the start contact pose, DESIGN 5.5). The start itself
+            lies on both circles, so with ``uninformed_circle_margin`` it is penalised: the uninformed
+            optimisation does not stay at the no-prerelocation point.
+        uninformed_circle_margin: The turning circles of that penalty grown by this much, metres.
         leg_test: When a leg counts as an easy push: ``long_path`` (the long-path test of DESIGN 5.1: the optimum
             is CSC and no loop is optimal) or ``csc`` (the shortest word is CSC with both arcs under a half turn,
             a weaker condition that also admits shorter legs).
@@ -91,7 +104,12 @@ class PrerelocationConfig:
     first_approach_room: float = 0.4
     max_blockers: int = 1
     uninformed_simplex: float = 5.0
+    uninformed_max_iter: int = 60
+    uninformed_restarts: int = 1
     uninformed_loop_penalty: float = 0.0
+    uninformed_loop_slope: float = 5.0
+    uninformed_circle_penalty: float = 20.0
+    uninformed_circle_margin: float = 0.05
     leg_test: LegTest = "csc"
     regrasp_penalty: float = 0.0
     straight_candidates: int = 1
@@ -102,10 +120,11 @@ class PrerelocationConfig:
         check_fields(self, owner, ("grid_step", "goal_line_step", "goal_line_max", "straight_step", "straight_max",
                                    "penalty", "uninformed_simplex"), 0.0, open_low=True)  # fmt: skip
         check_fields(self, owner, ("margin", "loop_penalty", "approach_room", "first_approach_room",
-                                   "uninformed_loop_penalty", "regrasp_penalty"), 0.0)  # fmt: skip
-        check_fields(self, owner, ("grid_headings", "n_check", "n_keep", "max_iter", "reapproach_expansions"), 1,
-                     integer=True)  # fmt: skip
-        check_fields(self, owner, ("n_refine", "straight_candidates", "reapproach_searches", "thorough_searches",
-                                   "max_blockers"), 0, integer=True)  # fmt: skip
+                                   "uninformed_loop_penalty", "uninformed_loop_slope", "uninformed_circle_penalty",
+                                   "uninformed_circle_margin", "regrasp_penalty"), 0.0)  # fmt: skip
+        check_fields(self, owner, ("grid_headings", "n_check", "n_keep", "max_iter", "uninformed_max_iter",
+                                   "reapproach_expansions"), 1, integer=True)  # fmt: skip
+        check_fields(self, owner, ("n_refine", "uninformed_restarts", "straight_candidates", "reapproach_searches",
+                                   "thorough_searches", "max_blockers"), 0, integer=True)  # fmt: skip
         check_choice(owner, "reapproach", self.reapproach, get_args(ReapproachMode))
         check_choice(owner, "leg_test", self.leg_test, get_args(LegTest))

@@ -5,8 +5,8 @@ Each mode proposes intermediate poses ``z = (x, y, phi)``:
 * ``straight``: slides along each side of the box in fixed steps (ReloPush);
 * ``seeded``: the goal-line seeds (the box lands on the line through the goal along a goal push heading, so the
   final push can be straight) and a coarse grid over ``(x, y, phi)`` (ReloPush-BOSS);
-* ``optimized``: for each first side, the local optimum of ``J`` from the uninformed start, the box where it
-  stands (ReloPush-BO).
+* ``optimized``: for each first side and goal arrival, the local optimum of ``J`` (with the uninformed
+  objective's penalties) from the uninformed start, the box where it stands (ReloPush-BO).
 
 :meth:`OptionGenerator.best_choices` then keeps, per pose, the cheapest choice ``(k, m, q)`` whose two legs are
 easy and whose footprints at ``z`` are free, and sorts the rows by cost: the order the exact checks go through
@@ -16,10 +16,12 @@ them.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 
 import numpy as np
 
 from planner.motion.collision import CollisionConfig, Obstacles, footprints_free
+from planner.motion.dubins import IntArray
 from planner.motion.push_pose import robot_behind
 from planner.prerelocation.candidates import Options
 from planner.prerelocation.config import PrerelocationConfig
@@ -27,6 +29,22 @@ from planner.prerelocation.legs import Legs, face_offsets
 from planner.prerelocation.refinement import Refiner
 from planner.world import Problem, WorldState
 from relopush_env.geometry import HALF_PI, BoolArray, FloatArray, Rect, wrap_angle
+
+#: Uninformed optima (:meth:`OptionGenerator.uninformed_points`) by everything they depend on: the box's pose,
+#: goal and size, the robot, the workspace, the settings and the choices ``(k, m, q)``. A pure function's results,
+#: so sharing them between planning calls changes no plan; the least recently used are dropped beyond
+#: :data:`OPTIMA_KEPT`.
+_OPTIMA: OrderedDict[tuple[object, ...], FloatArray] = OrderedDict()
+OPTIMA_KEPT = 65536
+
+
+def _remember(key: tuple[object, ...], z: FloatArray) -> None:
+    z = np.array(z, dtype=float)
+    z.flags.writeable = False
+    _OPTIMA[key] = z
+    while len(_OPTIMA) > OPTIMA_KEPT:
+        _OPTIMA.popitem(last=False)
+
 
 #: Over (k, m, q): 1 where the final push starts on another face than the first (m != 0), so the robot regrasps.
 _REGRASP = (np.arange(4)[None, :, None] != 0).astype(float)
@@ -49,6 +67,7 @@ class OptionGenerator:
         self.config = config
         self.legs = legs
         self.refiner = refiner
+        self._uninformed: dict[tuple[bytes, int, bool], tuple[FloatArray, IntArray]] = {}
 
     # ----------------------------------------------------------------------------------------------- modes
 
@@ -69,24 +88,60 @@ class OptionGenerator:
         z = np.concatenate([self.goal_line_seeds(box), self.grid_points()])
         return self.best_choices(state, box, z)
 
-    def uninformed(self, state: WorldState, box: int) -> Options:
-        """The ``optimized`` mode (ReloPush-BO): from the box where it is, for each first side, optimise ``J``."""
+    def uninformed(self, state: WorldState, box: int, every_face: bool = False) -> Options:
+        """The ``optimized`` mode (ReloPush-BO): local optimisation of ``J`` from the box where it stands.
+
+        The optimised points (:meth:`uninformed_points`) ranked in this state like any others
+        (:meth:`best_choices`, each point with its first side, kept only where the robot can approach it).
+        """
+        z, k = self.uninformed_points(state, box, every_face)
+        if not len(z):
+            return Options.empty()
+        allowed = np.arange(4)[None, :] == k[:, None]
+        return self.best_choices(state, box, z, allowed)
+
+    def uninformed_points(self, state: WorldState, box: int, every_face: bool = False) -> tuple[FloatArray, IntArray]:
+        """The uninformed optima of a box where it stands in ``state``, and the first side of each.
+
+        One optimisation per first side ``k`` and goal arrival ``q``, each from ``z0`` = the box's pose with the
+        robot heading of side ``k``, on the uninformed objective (:mod:`.refinement`); the final face ``m`` is
+        the one cheapest at ``z0``, or (``every_face``, a thorough look) each of them in turn, as the reference
+        optimises once per first side for every direct edge that failed. Like the reference's, the uninformed
+        objective sees the walls but not the other boxes, so its optima depend on the box's pose alone (and the
+        fixed data): each is found once per process (:data:`_OPTIMA`; the search's one-box contexts ask for the
+        same boxes again), and the exact checks decide in each state.
+        """
         pose = state.poses[box]
-        zs = []
+        key = (pose.tobytes(), box, every_face)
+        known = self._uninformed.get(key)
+        if known is not None:
+            return known
+        p = self.problem
+        square = math.isclose(float(p.symmetry[box]), HALF_PI)
+        # Everything an optimum depends on besides the choices (the objective has no other boxes).
+        inputs = (pose.tobytes(), p.goals[box].tobytes(), p.sizes[box].tobytes(), p.spec, p.bounds, self.config)
+        zs, ks = [], []
         for k in range(4):
             z0 = np.array([pose[0], pose[1], float(wrap_angle(pose[2] + k * HALF_PI))])
-            # The final-push choice is the one that is cheapest where the box stands.
-            m, q = min(
-                ((float(m), float(q)) for m in range(4) for q in range(4)),
-                key=lambda mq: self.refiner.penalised_cost(state, box, z0, float(k), mq[0], mq[1]),
-            )
-            cfg = self.config
-            z, _ = self.refiner.refine(
-                state, box, z0, float(k), m, q, cfg.uninformed_simplex, cfg.uninformed_loop_penalty
-            )
-            zs.append(z)
-        allowed = np.eye(4, dtype=bool)
-        return self.best_choices(state, box, np.array(zs), allowed)
+            for q in range(4):
+                # A rectangle arrives at its goal heading only from faces of the right parity.
+                faces = [m for m in range(4) if square or (q - (k + m)) % 2 == 0]
+                if not every_face:
+                    cost = [self.refiner.penalised_cost(state, box, z0, k, f, q, uninformed=True) for f in faces]
+                    faces = [faces[int(np.argmin(cost))]]
+                for m in faces:
+                    choice = (*inputs, k, m, q)
+                    z = _OPTIMA.get(choice)
+                    if z is None:
+                        z, _ = self.refiner.refine(state, box, z0, float(k), float(m), float(q), uninformed=True)
+                        _remember(choice, z)
+                    else:
+                        _OPTIMA.move_to_end(choice)
+                    zs.append(z)
+                    ks.append(k)
+        found = (np.array(zs).reshape(-1, 3), np.array(ks, dtype=np.int64))
+        self._uninformed[key] = found
+        return found
 
     def grid_points(self) -> FloatArray:
         """The coarse grid over ``(x, y, phi)``: ``grid_step`` apart, ``margin`` from the walls, ``grid_headings``."""

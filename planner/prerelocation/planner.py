@@ -33,6 +33,7 @@ class PrerelocationPlanner:
         self.options = OptionGenerator(problem, checker.config, config, self.legs, self.refiner)
         self.verifier = Verifier(problem, checker, config.max_blockers)
         self.reapproacher = Reapproacher(problem, transits, config)
+        self._options: dict[tuple[str, bytes, int], Options] = {}
 
     def find(self, state: WorldState, box: int, thorough: bool = False) -> tuple[Prerelocation, ...]:
         """The cheapest verified prerelocations of ``box`` in ``state``, cheapest first.
@@ -44,23 +45,44 @@ class PrerelocationPlanner:
             state: The world.
             box: The box.
             thorough: Spend ``thorough_searches`` re-approach searches at the full transit budget instead of
-                ``reapproach_searches`` at ``reapproach_expansions`` (for a box that would otherwise have no
-                candidate at all: a false dead end costs the search much more).
+                ``reapproach_searches`` at ``reapproach_expansions``, and in the ``optimized`` mode optimise from
+                every final face (for a box that would otherwise have no candidate at all: a false dead end
+                costs the search much more).
         """
         mode = self.config.mode
         if mode == "none":
             return ()
         if mode == "straight":
-            return self._accept(state, box, self.options.straight(state, box), thorough)
+            return self._accept(state, box, self._options_of("straight", state, box), thorough)
         if mode == "optimized":
-            return self._accept(state, box, self.options.uninformed(state, box), thorough)
-        seeded = self._accept(state, box, self.options.seeded(state, box), thorough, refine=True)
+            kind = "uninformed-every-face" if thorough else "uninformed"
+            return self._accept(state, box, self._options_of(kind, state, box), thorough)
+        seeded = self._accept(state, box, self._options_of("seeded", state, box), thorough, refine=True)
         if not self.config.straight_candidates:
             return seeded
         # One candidate is wanted: check a few slides at a time (most of the cost is the exact check).
-        straight = self._accept(state, box, self.options.straight(state, box), thorough, chunk=STRAIGHT_CHECK)
+        straight = self._accept(state, box, self._options_of("straight", state, box), thorough, chunk=STRAIGHT_CHECK)
         extra = [pre for pre in straight if not any(same_place(pre, s) for s in seeded)]
         return tuple(sorted((*seeded, *extra[: self.config.straight_candidates]), key=lambda pre: pre.cost))
+
+    def _options_of(self, kind: str, state: WorldState, box: int) -> Options:
+        """The ranked options of one kind for ``box`` in ``state``, cached per box configuration.
+
+        Kinds: ``straight``, ``seeded``, ``uninformed`` and ``uninformed-every-face`` (the thorough look of the
+        ``optimized`` mode, :meth:`OptionGenerator.uninformed`). A thorough look (DESIGN 5.5) asks again for the
+        same state, and only its re-approach searches differ; the options of the other modes are the same.
+        """
+        key = (kind, state.poses.tobytes(), box)
+        found = self._options.get(key)
+        if found is None:
+            if kind == "straight":
+                found = self.options.straight(state, box)
+            elif kind == "seeded":
+                found = self.options.seeded(state, box)
+            else:
+                found = self.options.uninformed(state, box, every_face=kind == "uninformed-every-face")
+            self._options[key] = found
+        return found
 
     def refresh(self, state: WorldState, box: int, pre: Prerelocation) -> Prerelocation | None:
         """A prerelocation found in another state, its re-approach checked again in ``state`` (or ``None``).

@@ -14,8 +14,8 @@ from relopush_env.config import from_mapping
 from relopush_env.errors import ConfigError
 
 #: The mode of each shipped planner (DESIGN 5.8).
-MODES = {"boss": "seeded", "relopush": "straight", "relopush-b": "straight", "relopush-bo": "optimized",
-         "mp-only": "none"}  # fmt: skip
+MODES = {"boss": "seeded", "boss-lazy": "seeded", "boss-learned": "seeded", "relopush": "straight",
+         "relopush-b": "straight", "relopush-bo": "optimized", "mp-only": "none", "plrs-push": "none"}  # fmt: skip
 
 
 @pytest.mark.parametrize("name", PLANNER_NAMES)
@@ -69,7 +69,7 @@ def test_the_mode_lives_in_the_prerelocation_settings():
         ),
         (
             lambda: PlannerConfig("p", search="bfs"),  # type: ignore[arg-type]
-            "planner 'p': search must be one of dfs, greedy, got 'bfs'",
+            "planner 'p': search must be one of dfs, greedy, plrs, got 'bfs'",
         ),
         (lambda: CollisionConfig(sample_step=0.1), "collision: sample_step must be a number in (0, 0.05], got 0.1"),
         (lambda: CollisionConfig(chunk=0), "collision: chunk must be an integer >= 1, got 0"),

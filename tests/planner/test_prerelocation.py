@@ -173,6 +173,11 @@ def test_seeded_mode_also_offers_a_straight_slide():
 # --------------------------------------------------------------------------------------------------- optimized
 
 
+def _start_point(state, box, k):
+    pose = state.poses[box]
+    return np.array([pose[0], pose[1], pose[2] + k * math.pi / 2])
+
+
 def test_optimized_mode_moves_the_box_from_the_uninformed_start():
     sc = data_scenario("optimized")
     problem, planner = _planner(sc, "optimized")
@@ -180,8 +185,8 @@ def test_optimized_mode_moves_the_box_from_the_uninformed_start():
     (pre,) = planner.find(state, 0)
     assert _independent_free(problem, state, [pre.first, pre.final], 0).all()
     start = state.poses[0]
-    # Nelder-Mead left the start (its simplex spans 1 m), and the point it found is no straight slide of the box.
-    assert np.hypot(*(pre.first.box_end[:2] - start[:2])) > 1.0
+    # Nelder-Mead left the start, and the point it found is no straight slide of the box.
+    assert np.hypot(*(pre.first.box_end[:2] - start[:2])) > 0.3
     t, _, q = pre.first.params
     assert max(abs(t), abs(q)) > 0.1
     # The optimiser improved on the start for the same choices (k, m, q).
@@ -189,9 +194,79 @@ def test_optimized_mode_moves_the_box_from_the_uninformed_start():
     k = pre.first.side
     m = round((pre.final.robot_start[2] - pre.first.robot_end[2]) / (math.pi / 2)) % 4
     q = round((pre.final.robot_end[2] - problem.goals[0, 2]) / (math.pi / 2)) % 4
-    z0 = np.array([start[0], start[1], start[2] + k * math.pi / 2])
-    objective = planner.refiner.objective(state, 0, k, m, q)
-    assert objective(z) < objective(z0) - 1.0
+    objective = planner.refiner.objective(state, 0, k, m, q, uninformed=True)
+    assert objective(z) < objective(_start_point(state, 0, k)) - 1.0
+
+
+def test_uninformed_objective_penalises_the_start_inside_the_turning_circles():
+    from dataclasses import replace
+
+    sc = data_scenario("turn_near_wall")
+    problem, planner = _planner(sc, "optimized")
+    state = problem.initial_state()
+    cfg = planner.config
+    r = problem.spec.r_push
+    for k, m, q in [(0, 0, 0), (1, 2, 3), (3, 1, 1)]:
+        objective = planner.refiner.objective(state, 0, k, m, q, uninformed=True)
+        no_circles = replace(objective, circle_penalty=0.0)
+        z0 = _start_point(state, 0, k)
+        # The start contact pose lies on both circles (distance r_push from each centre): inside both by the margin.
+        expected = 2 * cfg.uninformed_circle_penalty * cfg.uninformed_circle_margin
+        assert objective(z0) - no_circles(z0) == pytest.approx(expected, abs=1e-9)
+        # 1.5 m straight ahead the robot is sqrt(r^2 + 1.5^2) > r + margin from both centres: no penalty.
+        ahead = z0 + np.array([1.5 * math.cos(z0[2]), 1.5 * math.sin(z0[2]), 0.0])
+        assert math.hypot(r, 1.5) > r + cfg.uninformed_circle_margin
+        assert objective(ahead) == pytest.approx(no_circles(ahead), abs=1e-12)
+        # Half a metre behind the start the first leg must turn around: its loop is penalised, and more so the
+        # farther its arcs go beyond a half turn.
+        no_slope = replace(no_circles, loop_slope=0.0)
+        behind = z0 - np.array([0.5 * math.cos(z0[2]), 0.5 * math.sin(z0[2]), 0.0])
+        assert no_circles(behind) > no_slope(behind) + 1.0
+    # The refinement's objective has neither term.
+    plain = planner.refiner.objective(state, 0, 0, 0, 0)
+    assert (plain.circle_penalty, plain.loop_slope) == (0.0, 0.0)
+
+
+def test_uninformed_objective_sees_the_walls_but_not_the_other_boxes():
+    sc = data_scenario("prerelocation_pair")
+    problem, planner = _planner(sc, "optimized")
+    state = problem.initial_state()
+    z = np.array([state.poses[1, 0], state.poses[1, 1], 0.0])  # the box at the other box's place
+    moved = state.moved(1, (3.5, 0.5, 0.0), state.robot)
+    uninformed = [planner.refiner.objective(s, 0, 0, 0, 0, uninformed=True)(z) for s in (state, moved)]
+    assert uninformed[0] == uninformed[1]
+    refining = [planner.refiner.objective(s, 0, 0, 0, 0)(z) for s in (state, moved)]
+    assert refining[0] > refining[1] + 1.0
+    # The optima depend on the box's pose alone: found once, the same in both states.
+    first = planner.options.uninformed_points(state, 0)
+    assert planner.options.uninformed_points(moved, 0) is first
+    assert len(first[0]) == 16
+
+
+def test_the_uninformed_terms_move_the_optimum_off_the_no_prerelocation_point():
+    from helpers import assert_valid
+
+    from planner.baselines import plan
+
+    # A box 0.8 m from a goal turned 0.73 rad, next to a wall: the direct push loops out of the workspace.
+    sc = data_scenario("turn_near_wall")
+    _, without = _planner(sc, "optimized", uninformed_circle_penalty=0.0, uninformed_loop_slope=0.0)
+    problem, planner = _planner(sc, "optimized")
+    state = problem.initial_state()
+    # Without the two terms every optimisation stays where J is least, the start (no prerelocation), or ends
+    # where the exact checks fail.
+    assert without.find(state, 0) == ()
+    (pre,) = planner.find(state, 0)
+    assert _independent_free(problem, state, [pre.first, pre.final], 0).all()
+    result = plan(sc, "relopush-bo", time_limit_s=60)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    assert [s.role for s in result.steps if s.kind == "push"] == ["prerelocation", "delivery"]
+    assert result.metrics.push_length_m == pytest.approx(pre.cost, abs=1e-6)
+    # The paper's point on this box: the seeded optimisation (boss) finds a shorter prerelocation.
+    boss = plan(sc, "boss", time_limit_s=60)
+    assert_valid(sc, boss)
+    assert boss.metrics.push_length_m < result.metrics.push_length_m - 0.3
 
 
 def test_optimized_planner_plans_its_prerelocation():
@@ -205,7 +280,7 @@ def test_optimized_planner_plans_its_prerelocation():
     assert_valid(sc, result)
     assert [s.role for s in result.steps if s.kind == "push"] == ["prerelocation", "delivery"]
     # Its own prerelocation, not the seeded one (boss pushes 1.86 m here) nor a straight slide (relopush 2.01 m).
-    assert result.metrics.push_length_m == pytest.approx(4.623, abs=1e-3)
+    assert result.metrics.push_length_m == pytest.approx(3.148, abs=1e-3)
 
 
 # --------------------------------------------------------------------------------------------------- reuse
@@ -236,14 +311,14 @@ def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, r
     config = resolve_planner("boss")
     config = replace(config, prerelocation=replace(config.prerelocation, reuse=reuse))
     calls = _counting_find(monkeypatch)
-    result = Search(sc, config).run()
+    result = Search.create(sc, config).run()
     assert result.success, result.reason
     assert_valid(sc, result)
     # b2 is delivered first; b1 stands where it stood, so with reuse its prerelocations are not searched again.
     assert [(s.object, s.role) for s in result.steps if s.kind == "push"] == [
         ("b2", "delivery"), ("b1", "prerelocation"), ("b1", "delivery")]  # fmt: skip
     assert calls == ([0] if reuse else [0, 0])
-    plain = Search(sc, resolve_planner("boss")).run()
+    plain = Search.create(sc, resolve_planner("boss")).run()
     assert result.to_dict()["steps"] == plain.to_dict()["steps"]
 
 
@@ -255,7 +330,7 @@ def test_reuse_keeps_the_prerelocations_whose_pushes_stay_free(monkeypatch):
 
     sc = data_scenario("prerelocation_pair")
     config = resolve_planner("boss")
-    search = Search(sc, replace(config, prerelocation=replace(config.prerelocation, reuse=True)))
+    search = Search.create(sc, replace(config, prerelocation=replace(config.prerelocation, reuse=True)))
     builder, state = search.builder, search.problem.initial_state()
     calls = _counting_find(monkeypatch)
     first = builder.prerelocations_of(state, 0)
@@ -271,7 +346,7 @@ def test_reuse_keeps_the_prerelocations_whose_pushes_stay_free(monkeypatch):
     path = first[1].final.box_path()
     at = path[int(0.7 * (len(path) - 1))]
     onto = state.moved(1, (at[0], at[1], 0.0), state.robot)
-    assert search.prerelocations.refresh(onto, 0, first[1]) is not None
+    assert search.context.prerelocations.refresh(onto, 0, first[1]) is not None
     kept = builder.prerelocations_of(onto, 0)
     assert [k.first for k in kept] == [first[0].first, first[2].first]
     assert calls == [0]
@@ -326,10 +401,16 @@ def test_a_prerelocation_candidate_is_two_real_pushes():
 
     sc = data_scenario("goal_on_grid")
 
-    def prerelocations_first(state, candidates):
-        return sorted(candidates, key=lambda c: c.kind != "prerelocation")
+    class PrerelocationsFirst:
+        """Every prerelocation candidate before the others (a scorer, DESIGN 6b)."""
 
-    search = Search(sc, resolve_planner("boss"), prerelocations_first)
+        def score_boxes(self, node):
+            return np.zeros(len(node.boxes_left))
+
+        def score_candidates(self, node, candidates):
+            return np.array([0.0 if c.kind == "prerelocation" else 1.0 for c in candidates])
+
+    search = Search.create(sc, resolve_planner("boss"), PrerelocationsFirst())
     for cand in search.builder.build(search.problem.initial_state()).candidates:
         assert all(push.length > 1e-3 for leg in cand.legs for push in leg.pushes)
     result = search.run()
