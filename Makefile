@@ -33,14 +33,13 @@ bench: $(STAMP)
 	$(BIN)/relopush microbench transit --instances 20 --queries-per-instance 10
 	$(BIN)/relopush microbench env --boxes 1,8,13 --steps 2000 $(if $(PUSHT_PYTHON),--pusht-python $(PUSHT_PYTHON))
 
-## bench-planners: ReloPush-BOSS on every published BOSS instance, and all five planners on the first 20 of every
-## family, the four others with 30 s each as in BENCHMARKS.md (about 2 hours on 2 cores; resumable: rerun to continue)
+## bench-planners: ReloPush-BOSS on every published BOSS instance, and all six planners on the first 20 of every
+## family with the same 120 s budget, as in BENCHMARKS.md (hours on 2 cores; resumable: rerun to continue)
 FAMILIES := boss-8 boss-10 boss-12 boss-13 icra-2 icra-3 icra-4 icra-5 icra-6 icra-8
+PLANNERS := boss,relopush,relopush-b,relopush-bo,mp-only,plrs-push
 bench-planners: $(STAMP)
 	$(BIN)/relopush bench --suite boss-8 boss-10 boss-12 boss-13 --planners boss --jobs 2 --out out/bench-boss
-	$(BIN)/relopush bench --suite $(FAMILIES) --limit 20 --planners boss --jobs 2 --out out/bench-five
-	$(BIN)/relopush bench --suite $(FAMILIES) --limit 20 --planners relopush,relopush-b,relopush-bo,mp-only \
-		--time-limit 30 --jobs 2 --out out/bench-five
+	$(BIN)/relopush bench --suite $(FAMILIES) --limit 20 --planners $(PLANNERS) --jobs 2 --out out/bench-six
 
 ## lint: ruff and mypy
 lint: $(STAMP)

@@ -6,8 +6,8 @@ Two layers (docs/design.md, section 4):
   swept collision checks, transit planning, regrasp manoeuvres, push poses); it knows nothing of rearrangement;
 * the rearrangement layer: the world states of a search (:mod:`planner.world`), pushes and their checks
   (:mod:`planner.pushing`), the PT-graph (:mod:`planner.pt_graph`), prerelocations
-  (:mod:`planner.prerelocation`), blocking boxes (:mod:`planner.blocking`), the search (:mod:`planner.search`)
-  and the MP-only baseline (:mod:`planner.mp_only`);
+  (:mod:`planner.prerelocation`), blocking boxes (:mod:`planner.blocking`), the search (:mod:`planner.search`),
+  the MP-only baseline (:mod:`planner.mp_only`) and plRS-Push (:mod:`planner.plrs`);
 
 and the contract every planner shares: plans (:mod:`planner.plans`), the independent validator
 (:mod:`planner.validate`) and the planner configurations (:mod:`planner.config`).

@@ -234,7 +234,7 @@ class PlrsSearch:
 
     def _classify(
         self, state: WorldState, batch: PushBatch, protected: frozenset[int]
-    ) -> tuple[np.ndarray, list[tuple[int, ...]]]:
+    ) -> tuple[BoolArray, list[tuple[int, ...]]]:
         """Which pushes are usable (no wall, no delivered or protected box hit) and the boxes each would clear."""
         n = len(batch)
         ignore = np.zeros((n, self.problem.n), dtype=bool)
@@ -246,14 +246,14 @@ class PlrsSearch:
         return usable, [tuple(int(j) for j in np.flatnonzero(row)) for row in res.hits]
 
     def _execute(
-        self, state: WorldState, push: Push, role: PushRole, keep_out: np.ndarray, protected: frozenset[int], depth: int
+        self, state: WorldState, push: Push, role: PushRole, keep_out: FloatArray, protected: frozenset[int], depth: int
     ) -> Moves | str:
         """Carry out one push: clear the boxes in its way (first one first), then the transit and the push.
 
         Args:
             state: The world.
             push: The push.
-            role: ``delivery`` or ``relocation``.
+            role: ``delivery``, ``prerelocation`` (a box to its own buffer) or ``relocation`` (a blocker to one).
             keep_out: Corners of the swept footprints the boxes cleared on the way must keep clear of (the pushes
                 this one makes way for).
             protected: Boxes that must not move (the pushed box and those whose clearing is under way).
@@ -290,7 +290,7 @@ class PlrsSearch:
         raise AssertionError("unreachable: the loop returns on its last attempt")
 
     def _clear(
-        self, state: WorldState, box: int, keep_out: np.ndarray, protected: frozenset[int], depth: int
+        self, state: WorldState, box: int, keep_out: FloatArray, protected: frozenset[int], depth: int
     ) -> Moves | str:
         """Push ``box`` to a buffer clear of ``keep_out`` (clearing its own blockers when ``depth`` allows)."""
         guard = protected | {box}
@@ -303,7 +303,7 @@ class PlrsSearch:
         return last
 
     def _buffers(
-        self, state: WorldState, box: int, keep_out: np.ndarray, guard: frozenset[int], depth: int
+        self, state: WorldState, box: int, keep_out: FloatArray, guard: frozenset[int], depth: int
     ) -> Iterator[Push]:
         """The buffer pushes of ``box`` worth trying, at most ``buffers_per_blocker`` of them.
 
