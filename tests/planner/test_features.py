@@ -131,7 +131,7 @@ def test_graph_columns_agree_with_the_node_graph():
 def test_goal_line_estimate_is_at_least_the_straight_distance():
     # The robot's legs cover at least the box's displacement less twice the contact offset (the box sits that far
     # ahead of the rear axle at both ends of the first push), and the final push is straight.
-    ctx, state, f = _features(load_scenario("boss-13#2"))
+    ctx, _, f = _features(load_scenario("boss-13#2"))
     est, dist = col(f, "goal_line_estimate"), col(f, "goal_distance")
     n = ctx.problem.n
     off = max(float(ctx.problem.contact_offset(np.array([i]), np.array([k]))[0]) for i in range(n) for k in range(4))
