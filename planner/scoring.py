@@ -65,19 +65,6 @@ class CandidateScorer(Protocol):
         ...
 
 
-class CostScorer:
-    """The planner's own order: candidates by cost, boxes by the cheapest direct push (a score, not a bound)."""
-
-    def score_boxes(self, node: SearchNode) -> FloatArray:
-        """The length of each box's shortest direct push, metres."""
-        direct = node.features.column("direct_length")
-        return np.asarray(direct[list(node.boxes_left)], dtype=float)
-
-    def score_candidates(self, node: SearchNode, candidates: Sequence[Candidate]) -> FloatArray:
-        """The candidates' costs, metres."""
-        return np.array([c.cost for c in candidates], dtype=float)
-
-
 def checked_scores(scores: object, n: int, what: str) -> FloatArray:
     """A scorer's answer as ``(n,)`` floats.
 
