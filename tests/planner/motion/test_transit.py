@@ -439,7 +439,7 @@ def test_a_deadline_stops_construction_and_queries() -> None:
 
 
 def test_region_settings_are_checked() -> None:
-    with pytest.raises(ConfigError, match="transit: region_margin must be a number >= 0, got -1.0"):
+    with pytest.raises(ConfigError, match=r"transit: region_margin must be a number >= 0, got -1\.0"):
         TransitConfig(region_margin=-1.0)
     with pytest.raises(ConfigError, match="transit: max_grid_cells must be an integer >= 100000, got 10"):
         TransitConfig(max_grid_cells=10)
