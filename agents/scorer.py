@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -37,7 +37,7 @@ from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, candidate_feature
 from planner.pt_graph import Candidate
 from planner.scoring import SearchNode
 from planner.trace import SearchTrace, load_trace
-from relopush_env.config import check_fields, check_range, load_config
+from relopush_env.config import check_choice, check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
 from relopush_env.geometry import FloatArray
@@ -46,7 +46,11 @@ from relopush_env.render import save_curves_picture
 #: File names of a saved model folder: weights, record, the validation nodes its metrics were measured on.
 WEIGHTS, META, VALIDATION = "scorer.pt", "scorer.json", "validation.npz"
 #: Version of the saved-model format.
-MODEL_VERSION = 1
+MODEL_VERSION = 2
+
+
+#: What may rank a node's boxes at planning time (:attr:`ScorerConfig.box_order`).
+BOX_ORDERS = ("cost", "choice")
 
 
 @dataclass(frozen=True)
@@ -67,6 +71,9 @@ class ScorerConfig:
         nodes_per_trace: Most training nodes taken from one trace (a long backtracking search must not dominate).
         candidate_weight: Weight of the candidate head's loss.
         cost_weight: Weight of the cost-to-go loss (on the standardised target).
+        box_cost_weight: Weight of the box-cost loss (each built box's cheapest candidate, standardised).
+        box_order: What ranks the boxes at planning time: ``cost`` (the box-cost head, cheapest first) or
+            ``choice`` (the box head's logits).
         threads: Torch CPU threads.
     """
 
@@ -83,6 +90,8 @@ class ScorerConfig:
     nodes_per_trace: int = 40
     candidate_weight: float = 1.0
     cost_weight: float = 0.2
+    box_cost_weight: float = 1.0
+    box_order: Literal["cost", "choice"] = "cost"
     threads: int = 1
 
     def __post_init__(self) -> None:
@@ -90,7 +99,8 @@ class ScorerConfig:
                      1, integer=True)  # fmt: skip
         check_range("scorer", "seed", self.seed, 0, integer=True)
         check_range("scorer", "learning_rate", self.learning_rate, 0.0, open_low=True)
-        check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight"), 0.0)
+        check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight", "box_cost_weight"), 0.0)
+        check_choice("scorer", "box_order", self.box_order, BOX_ORDERS)
         check_range("scorer", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
         check_range("scorer", "dropout", self.dropout, 0.0, 1.0, open_high=True)
         if self.width % self.heads:
@@ -125,6 +135,8 @@ class Example:
         box_target: The box of the planner's first choice.
         candidate_target: The planner's first choice.
         cost_to_go: Pushing length from the node to the end of the plan, metres (NaN off the plan's path).
+        box_cost: ``(n,)`` per box the cost of its cheapest candidate built at the node, metres (NaN for a box the
+            search did not build there, or built without a candidate).
     """
 
     boxes: FloatArray
@@ -134,6 +146,7 @@ class Example:
     box_target: int
     candidate_target: int
     cost_to_go: float
+    box_cost: FloatArray
 
 
 def examples_of(trace: SearchTrace, cap: int | None = None) -> list[Example]:
@@ -156,6 +169,9 @@ def examples_of(trace: SearchTrace, cap: int | None = None) -> list[Example]:
         first = node.tried[0][0]
         choosable = np.zeros(len(node.box_features), dtype=bool)
         choosable[list(node.boxes_left)] = True
+        box_cost = np.full(len(node.box_features), np.nan)
+        for c in node.candidates:
+            box_cost[c.box] = np.fmin(box_cost[c.box], c.cost)
         out.append(
             Example(
                 node.box_features,
@@ -165,6 +181,7 @@ def examples_of(trace: SearchTrace, cap: int | None = None) -> list[Example]:
                 node.candidates[first].box,
                 first,
                 node.cost_to_go,
+                box_cost,
             )
         )
         if cap is not None and len(out) >= cap:
@@ -187,6 +204,7 @@ def save_examples(path: Path, examples: Sequence[Example]) -> None:
         candidate_box=np.concatenate([e.candidate_box for e in examples]),
         targets=np.array([[e.box_target, e.candidate_target] for e in examples], dtype=np.int64),
         cost_to_go=np.array([e.cost_to_go for e in examples]),
+        box_cost=np.concatenate([e.box_cost for e in examples]),
     )
     atomic_write_bytes(path, buffer.getvalue())
 
@@ -209,6 +227,7 @@ def load_examples(path: Path) -> list[Example]:
                     int(targets[0]),
                     int(targets[1]),
                     float(cost),
+                    d["box_cost"][b],
                 )
             )
         return out
@@ -236,20 +255,28 @@ class _Stats:
     cand_std: list[float]
     cost_mean: float
     cost_std: float
+    box_cost_mean: float
+    box_cost_std: float
+
+
+def _finite_spread(values: FloatArray) -> tuple[float, float]:
+    """Mean and spread of the finite values (0 and 1e-3 when there are none)."""
+    v = values[np.isfinite(values)]
+    return (float(v.mean()), float(max(v.std(), 1e-3))) if len(v) else (0.0, 1e-3)
 
 
 def _stats(examples: Sequence[Example]) -> _Stats:
     boxes = np.concatenate([e.boxes for e in examples])
     cands = np.concatenate([e.candidates for e in examples])
-    costs = np.array([e.cost_to_go for e in examples])
-    costs = costs[np.isfinite(costs)] if np.isfinite(costs).any() else np.zeros(1)
+    cost_mean, cost_std = _finite_spread(np.array([e.cost_to_go for e in examples]))
+    box_cost_mean, box_cost_std = _finite_spread(np.concatenate([e.box_cost for e in examples]))
 
     def spread(a: FloatArray) -> list[float]:
         return [float(v) for v in np.maximum(a.std(axis=0), 1e-3)]
 
     return _Stats(
         [float(v) for v in boxes.mean(axis=0)], spread(boxes), [float(v) for v in cands.mean(axis=0)], spread(cands),
-        float(costs.mean()), float(max(costs.std(), 1e-3)),
+        cost_mean, cost_std, box_cost_mean, box_cost_std,
     )  # fmt: skip
 
 
@@ -278,20 +305,22 @@ def build_model(config: ScorerConfig, stats: _Stats) -> Any:
                 nn.Linear(len(CANDIDATE_FEATURES) + d, d), nn.ReLU(), nn.Dropout(p), nn.Linear(d, 1)
             )
             self.cost_head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, d), nn.ReLU(), nn.Dropout(p), nn.Linear(d, 1))
+            self.box_cost_head = nn.Sequential(nn.LayerNorm(d), nn.Linear(d, d), nn.ReLU(), nn.Linear(d, 1))
 
         def encode(self, boxes: Any, valid: Any) -> Any:
             x = self.embed((boxes - self.box_mean) / self.box_std)
             return self.encoder(x, src_key_padding_mask=~valid)
 
-        def forward(self, boxes: Any, valid: Any, cands: Any, cand_box: Any) -> tuple[Any, Any, Any]:
+        def forward(self, boxes: Any, valid: Any, cands: Any, cand_box: Any) -> tuple[Any, Any, Any, Any]:
             h = self.encode(boxes, valid)
             box_logits = self.box_head(h).squeeze(-1)
+            box_cost = self.box_cost_head(h).squeeze(-1)
             owner = torch.gather(h, 1, cand_box.clamp(min=0)[..., None].expand(-1, -1, h.shape[-1]))
             c = torch.cat([(cands - self.cand_mean) / self.cand_std, owner], dim=-1)
             cand_logits = self.cand_head(c).squeeze(-1)
             w = valid.to(h.dtype)[..., None]
             pooled = (h * w).sum(1) / w.sum(1).clamp(min=1.0)
-            return box_logits, cand_logits, self.cost_head(pooled).squeeze(-1)
+            return box_logits, cand_logits, self.cost_head(pooled).squeeze(-1), box_cost
 
     return SetScorer()
 
@@ -308,6 +337,7 @@ def _batch(examples: Sequence[Example]) -> dict[str, Any]:
     cands = np.zeros((B, m, len(CANDIDATE_FEATURES)), dtype=np.float32)
     cand_box = np.zeros((B, m), dtype=np.int64)
     cand_valid = np.zeros((B, m), dtype=bool)
+    box_cost = np.full((B, n), np.nan, dtype=np.float32)
     for i, e in enumerate(examples):
         boxes[i, : len(e.boxes)] = e.boxes
         valid[i, : len(e.boxes)] = True
@@ -315,6 +345,7 @@ def _batch(examples: Sequence[Example]) -> dict[str, Any]:
         cands[i, : len(e.candidates)] = e.candidates
         cand_box[i, : len(e.candidates)] = e.candidate_box
         cand_valid[i, : len(e.candidates)] = True
+        box_cost[i, : len(e.boxes)] = e.box_cost
     return {
         "boxes": torch.from_numpy(boxes),
         "valid": torch.from_numpy(valid),
@@ -325,11 +356,17 @@ def _batch(examples: Sequence[Example]) -> dict[str, Any]:
         "box_target": torch.tensor([e.box_target for e in examples]),
         "cand_target": torch.tensor([e.candidate_target for e in examples]),
         "cost": torch.tensor([e.cost_to_go for e in examples], dtype=torch.float32),
+        "box_cost": torch.from_numpy(box_cost),
     }
 
 
 def _masked(logits: Any, mask: Any) -> Any:
     return logits.masked_fill(~mask, -1e9)
+
+
+def box_keys(box_logits: Any, box_cost: Any, order: str) -> Any:
+    """The planning-time order of boxes as keys, lower first: the predicted cost, or the negated choice logit."""
+    return box_cost if order == "cost" else -box_logits
 
 
 # --------------------------------------------------------------------------------------------------- training
@@ -347,6 +384,10 @@ class Metrics:
         cost_mae_m: Mean absolute error of the cost-to-go on the nodes of the plans' paths, metres.
         first_choice_top1: The same agreement for the cheapest candidate's box, for comparison (below 1 where
             the planner's conflict moves or promotions put another first).
+        prerelocation_top1: Among the nodes whose first choice is a box that needs a prerelocation, the share
+            where it is the one ranked first among the boxes that need one: the box ``lazy: learned`` with
+            ``learned_top_k: 1`` builds beside the boxes that need none (the others' first choices it always has).
+        box_cost_mae_m: Mean absolute error of the box-cost head on the boxes built at the nodes, metres.
     """
 
     nodes: int
@@ -355,35 +396,55 @@ class Metrics:
     candidate_top1: float
     cost_mae_m: float
     first_choice_top1: float
+    prerelocation_top1: float
+    box_cost_mae_m: float
 
 
-def evaluate_model(model: Any, examples: Sequence[Example], cost_mean: float, cost_std: float) -> Metrics:
-    """Agreement of a model with the planner's choices on some nodes."""
+def evaluate_model(model: Any, examples: Sequence[Example], stats: _Stats, order: str) -> Metrics:
+    """Agreement of a model with the planner's choices on some nodes, its boxes ranked by ``order``."""
     torch = _torch()
     if not examples:
-        return Metrics(0, math.nan, math.nan, math.nan, math.nan, math.nan)
+        return Metrics(0, *[math.nan] * 7)
     model.eval()
-    top1 = top3 = cand1 = cheapest = n_cost = 0
-    err = 0.0
+    needs_col = BOX_FEATURES.index("needs_prerelocation")
+    top1 = top3 = cand1 = cheapest = n_cost = n_box_cost = expensive = expensive_hit = 0
+    err = box_err = 0.0
     with torch.no_grad():
         for lo in range(0, len(examples), 256):
             part = examples[lo : lo + 256]
             b = _batch(part)
-            box_logits, cand_logits, cost = model(b["boxes"], b["valid"], b["cands"], b["cand_box"])
-            box_logits = _masked(box_logits, b["choosable"])
-            ranked = torch.argsort(box_logits, dim=1, descending=True, stable=True)
+            box_logits, cand_logits, cost, box_cost = model(b["boxes"], b["valid"], b["cands"], b["cand_box"])
+            keys = box_keys(box_logits, box_cost, order).masked_fill(~b["choosable"], math.inf)
+            ranked = torch.argsort(keys, dim=1, stable=True)
             target = b["box_target"][:, None]
             top1 += int((ranked[:, :1] == target).any(1).sum())
             top3 += int((ranked[:, :3] == target).any(1).sum())
             best_cand = _masked(cand_logits, b["cand_valid"]).argmax(1)
             cand1 += int((best_cand == b["cand_target"]).sum())
             known = torch.isfinite(b["cost"])
-            err += float((cost * cost_std + cost_mean - b["cost"])[known].abs().sum())
+            err += float((cost * stats.cost_std + stats.cost_mean - b["cost"])[known].abs().sum())
             n_cost += int(known.sum())
-            for e in part:
+            built = torch.isfinite(b["box_cost"])
+            box_err += float((box_cost * stats.box_cost_std + stats.box_cost_mean - b["box_cost"])[built].abs().sum())
+            n_box_cost += int(built.sum())
+            needs = b["boxes"][..., needs_col] > 0.5
+            first_needing = keys.masked_fill(~needs, math.inf).argmin(1)
+            for i, e in enumerate(part):
                 cheapest += int(e.candidate_box[int(np.argmin(e.candidates[:, 0]))] == e.box_target)
+                if bool(needs[i, e.box_target]):
+                    expensive += 1
+                    expensive_hit += int(first_needing[i]) == e.box_target
     n = len(examples)
-    return Metrics(n, top1 / n, top3 / n, cand1 / n, err / n_cost if n_cost else math.nan, cheapest / n)
+    return Metrics(
+        n,
+        top1 / n,
+        top3 / n,
+        cand1 / n,
+        err / n_cost if n_cost else math.nan,
+        cheapest / n,
+        expensive_hit / expensive if expensive else math.nan,
+        box_err / n_box_cost if n_box_cost else math.nan,
+    )
 
 
 @dataclass(frozen=True)
@@ -476,8 +537,12 @@ def _train(
         total = 0.0
         for lo in range(0, len(order), cfg.batch_size):
             b = _batch([train[int(i)] for i in order[lo : lo + cfg.batch_size]])
-            box_logits, cand_logits, cost = model(b["boxes"], b["valid"], b["cands"], b["cand_box"])
+            box_logits, cand_logits, cost, box_cost = model(b["boxes"], b["valid"], b["cands"], b["cand_box"])
             loss = ce(_masked(box_logits, b["choosable"]), b["box_target"])
+            built = torch.isfinite(b["box_cost"])
+            if bool(built.any()):
+                target = (b["box_cost"][built] - stats.box_cost_mean) / stats.box_cost_std
+                loss = loss + cfg.box_cost_weight * torch.nn.functional.mse_loss(box_cost[built], target)
             loss = loss + cfg.candidate_weight * ce(_masked(cand_logits, b["cand_valid"]), b["cand_target"])
             known = torch.isfinite(b["cost"])
             if bool(known.any()):
@@ -487,11 +552,11 @@ def _train(
             loss.backward()
             opt.step()
             total += float(loss.detach()) * len(b["cost"])
-        metrics = evaluate_model(model, valid or train, stats.cost_mean, stats.cost_std)
+        metrics = evaluate_model(model, valid or train, stats, cfg.box_order)
         curve.append((epoch, total / len(train), metrics.box_top1))
         if progress is not None:
             progress(epoch, cfg.epochs, total / len(train), metrics.box_top1)
-    metrics = evaluate_model(model, valid or train, stats.cost_mean, stats.cost_std)
+    metrics = evaluate_model(model, valid or train, stats, cfg.box_order)
     meta = {
         "version": MODEL_VERSION,
         "config": asdict(cfg),
@@ -562,8 +627,8 @@ class SavedModel:
         path = self.path / VALIDATION
         if not path.is_file():
             raise RelopushError(f"{self.path}: no {VALIDATION} (trained without a validation split)")
-        stats = self.meta["stats"]
-        return evaluate_model(self.model, load_examples(path), stats["cost_mean"], stats["cost_std"])
+        stats = _Stats(**self.meta["stats"])
+        return evaluate_model(self.model, load_examples(path), stats, self.meta["config"]["box_order"])
 
 
 def load_model(path: str | Path | None = None) -> SavedModel:
@@ -604,6 +669,7 @@ class LearnedScorer:
         """Wrap a loaded model."""
         self.saved = saved
         self._torch = _torch()
+        self._order = str(saved.meta["config"]["box_order"])
         self._node: tuple[object, Any] | None = None
 
     def _encoded(self, node: SearchNode) -> Any:
@@ -618,10 +684,12 @@ class LearnedScorer:
         return h
 
     def score_boxes(self, node: SearchNode) -> FloatArray:
-        """Negated box logits of ``node.boxes_left``."""
+        """Keys of ``node.boxes_left`` in the model's box order (predicted costs, or negated choice logits)."""
+        model = self.saved.model
+        h = self._encoded(node)
         with self._torch.no_grad():
-            logits = self.saved.model.box_head(self._encoded(node)).squeeze(-1)[0]
-        return np.asarray(-logits.numpy().astype(float)[list(node.boxes_left)], dtype=float)
+            keys = box_keys(model.box_head(h).squeeze(-1)[0], model.box_cost_head(h).squeeze(-1)[0], self._order)
+        return np.asarray(keys.numpy().astype(float)[list(node.boxes_left)], dtype=float)
 
     def score_candidates(self, node: SearchNode, candidates: Sequence[Candidate]) -> FloatArray:
         """Negated candidate logits, the features taken among every candidate built at the node."""

@@ -103,7 +103,9 @@ def run_train_scorer_cmd(args: argparse.Namespace) -> int:
     print(f"{result.n_train} training nodes, {result.n_validation} validation nodes")
     print(
         f"validation: box top-1 {m.box_top1:.3f}, top-3 {m.box_top3:.3f}, candidate top-1 {m.candidate_top1:.3f}, "
-        f"cost-to-go MAE {m.cost_mae_m:.2f} m (cheapest-candidate order: top-1 {m.first_choice_top1:.3f})"
+        f"cost-to-go MAE {m.cost_mae_m:.2f} m (cheapest-candidate order: top-1 {m.first_choice_top1:.3f}); "
+        f"first wave holds the choice needing a prerelocation: {m.prerelocation_top1:.3f}; "
+        f"box-cost MAE {m.box_cost_mae_m:.2f} m"
     )
     print(f"wrote {result.out_dir}/scorer.pt, scorer.json, curve.png")
     return 0

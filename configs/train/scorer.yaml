@@ -13,4 +13,6 @@ validation_fraction: 0.2
 nodes_per_trace: 40
 candidate_weight: 1.0
 cost_weight: 0.2
+box_cost_weight: 1.0
+box_order: cost  # rank boxes by the box-cost head (cheapest first); choice: by the box head
 threads: 1

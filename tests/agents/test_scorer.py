@@ -8,19 +8,26 @@ from helpers import assert_valid, data_scenario
 
 pytest.importorskip("torch")
 
+import torch
+
 from agents.scorer import (
     META,
     WEIGHTS,
     LearnedScorer,
     ScorerConfig,
+    box_keys,
     examples_of,
     load_model,
     read_traces,
     train_scorer,
 )
 from planner import plan
+from planner.baselines import resolve_planner
+from planner.context import PlanningContext
+from planner.features import CANDIDATE_FEATURES, box_features
+from planner.scoring import SearchNode
 from planner.trace import SearchTrace
-from relopush_env.errors import RelopushError
+from relopush_env.errors import ConfigError, RelopushError
 
 SCENES = ("nonmonotone", "blocker", "prerelocation", "goal_occupied", "two_straight", "straight_push")
 TINY = ScorerConfig(seed=3, width=16, heads=2, layers=1, epochs=3, batch_size=4, validation_fraction=0.34)
@@ -48,7 +55,7 @@ def model_dir(traces, tmp_path_factory):
     return out
 
 
-def test_examples_are_the_nodes_on_the_plans_path(traces):
+def test_examples_are_the_planners_first_choices(traces):
     instances = read_traces(traces)
     assert [name for name, _ in instances] == sorted(data_scenario(n).name for n in SCENES)
     for _, examples in instances:
@@ -56,7 +63,15 @@ def test_examples_are_the_nodes_on_the_plans_path(traces):
         for e in examples:
             assert e.choosable[e.box_target]
             assert e.candidate_box[e.candidate_target] == e.box_target
-            assert e.cost_to_go > 0.0
+            assert np.isnan(e.cost_to_go) or e.cost_to_go > 0.0
+            # The box cost is its cheapest candidate built at the node, and known for every box with one.
+            for box in range(len(e.boxes)):
+                costs = e.candidates[e.candidate_box == box, CANDIDATE_FEATURES.index("cost")]
+                if len(costs):
+                    assert e.box_cost[box] == costs.min()
+                else:
+                    assert np.isnan(e.box_cost[box])
+        assert np.isfinite(examples[0].cost_to_go)  # the root is on the plan's path
 
 
 def test_training_writes_a_loadable_model_with_its_record(model_dir):
@@ -111,9 +126,37 @@ def test_no_trace_is_a_clear_error(tmp_path):
         read_traces(tmp_path)
 
 
-def test_examples_skip_nodes_off_the_path(traces):
+def test_examples_keep_the_plans_path_first_and_respect_the_cap(traces):
     from planner.trace import load_trace
 
-    t = load_trace(traces / "nonmonotone.json")
-    on_path = [n for n in t.nodes if n.realised is not None]
-    assert len(examples_of(t)) == len(on_path) < len(t.nodes)
+    for name in SCENES:
+        t = load_trace(traces / f"{name}.json")
+        tried = [n for n in t.nodes if n.tried and n.candidates]
+        on_path = sum(n.solved for n in tried)
+        examples = examples_of(t)
+        assert len(examples) == len(tried)  # every node where a candidate was tried, dead ends left out
+        assert all(np.isfinite(e.cost_to_go) for e in examples[:on_path])
+        assert all(np.isnan(e.cost_to_go) for e in examples[on_path:])
+        assert len(examples_of(t, cap=1)) == 1
+
+
+def test_box_order_ranks_by_predicted_cost_or_by_choice():
+    logits, cost = torch.tensor([0.0, 2.0, 1.0]), torch.tensor([3.0, 1.0, 2.0])
+    assert box_keys(logits, cost, "cost").argsort().tolist() == [1, 2, 0]  # cheapest predicted first
+    assert box_keys(logits, cost, "choice").argsort().tolist() == [1, 2, 0]  # largest logit first
+    assert box_keys(torch.tensor([5.0, 0.0, 1.0]), cost, "choice").argsort().tolist() == [0, 2, 1]
+    with pytest.raises(ConfigError, match="box_order must be one of cost, choice"):
+        ScorerConfig(box_order="sideways")
+
+
+def test_a_scorer_ranks_boxes_as_its_model_says(model_dir):
+    saved = load_model(model_dir)
+    scorer = LearnedScorer(saved)
+    sc = data_scenario("nonmonotone")
+    ctx = PlanningContext.create(sc, resolve_planner("boss-learned"))
+    state = ctx.problem.initial_state()
+    node = SearchNode(ctx.problem, state, 0, state.undelivered, box_features(ctx.builder.node(state), 0), ())
+    boxes = torch.from_numpy(node.features.values.astype(np.float32))[None]
+    h = saved.model.encode(boxes, torch.ones(boxes.shape[:2], dtype=torch.bool))
+    predicted = saved.model.box_cost_head(h).squeeze(-1)[0].detach().numpy()[list(node.boxes_left)]
+    assert np.allclose(scorer.score_boxes(node), predicted, atol=1e-6)

@@ -181,14 +181,14 @@ def test_errors_of_the_class_checks_name_the_file(tmp_path):
     path = _config_file(tmp_path, MUSHR.replace("width: 0.285", "width: -1.0"))
     with pytest.raises(ConfigError) as info:
         load_config(RobotSpec, "robot", path)
-    assert str(info.value) == f"{path}: robot 'mine': width must be > 0, got -1.0"
+    assert str(info.value) == f"{path}: robot 'mine': width must be a number > 0, got -1.0"
     # ... also for a nested configuration, named by its key.
     from planner.config import load_planner_config
 
     planner = _config_file(tmp_path, "name: p\ntransit:\n  heading_bins: 0\n", "planner.yaml")
     with pytest.raises(ConfigError) as info:
         load_planner_config(planner)
-    assert str(info.value) == (f"{planner}: key 'transit': transit config: heading_bins must be an integer >= 1, got 0")
+    assert str(info.value) == (f"{planner}: key 'transit': transit: heading_bins must be an integer >= 1, got 0")
 
 
 def test_yaml_exponent_floats_are_numbers(tmp_path):
