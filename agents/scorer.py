@@ -50,7 +50,7 @@ MODEL_VERSION = 2
 
 
 #: What may rank a node's boxes at planning time (:attr:`ScorerConfig.box_order`).
-BOX_ORDERS = ("cost", "choice")
+BOX_ORDERS = ("choice", "cost")
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ class ScorerConfig:
     candidate_weight: float = 1.0
     cost_weight: float = 0.2
     box_cost_weight: float = 1.0
-    box_order: Literal["cost", "choice"] = "cost"
+    box_order: Literal["choice", "cost"] = "choice"
     threads: int = 1
 
     def __post_init__(self) -> None:

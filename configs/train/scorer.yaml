@@ -14,5 +14,5 @@ nodes_per_trace: 40
 candidate_weight: 1.0
 cost_weight: 0.2
 box_cost_weight: 1.0
-box_order: cost  # rank boxes by the box-cost head (cheapest first); choice: by the box head
+box_order: choice  # rank boxes by the box head (choice: measured better); cost: by the box-cost head
 threads: 1

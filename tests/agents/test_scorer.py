@@ -14,6 +14,7 @@ from agents.scorer import (
     META,
     WEIGHTS,
     LearnedScorer,
+    SavedModel,
     ScorerConfig,
     box_keys,
     examples_of,
@@ -145,18 +146,23 @@ def test_box_order_ranks_by_predicted_cost_or_by_choice():
     assert box_keys(logits, cost, "cost").argsort().tolist() == [1, 2, 0]  # cheapest predicted first
     assert box_keys(logits, cost, "choice").argsort().tolist() == [1, 2, 0]  # largest logit first
     assert box_keys(torch.tensor([5.0, 0.0, 1.0]), cost, "choice").argsort().tolist() == [0, 2, 1]
-    with pytest.raises(ConfigError, match="box_order must be one of cost, choice"):
+    with pytest.raises(ConfigError, match="box_order must be one of choice, cost"):
         ScorerConfig(box_order="sideways")
 
 
-def test_a_scorer_ranks_boxes_as_its_model_says(model_dir):
+@pytest.mark.parametrize("order", ["choice", "cost"])
+def test_a_scorer_ranks_boxes_as_its_model_says(model_dir, order):
     saved = load_model(model_dir)
-    scorer = LearnedScorer(saved)
+    meta = {**saved.meta, "config": {**saved.meta["config"], "box_order": order}}
+    scorer = LearnedScorer(SavedModel(saved.path, saved.model, meta))
     sc = data_scenario("nonmonotone")
     ctx = PlanningContext.create(sc, resolve_planner("boss-learned"))
     state = ctx.problem.initial_state()
     node = SearchNode(ctx.problem, state, 0, state.undelivered, box_features(ctx.builder.node(state), 0), ())
     boxes = torch.from_numpy(node.features.values.astype(np.float32))[None]
-    h = saved.model.encode(boxes, torch.ones(boxes.shape[:2], dtype=torch.bool))
-    predicted = saved.model.box_cost_head(h).squeeze(-1)[0].detach().numpy()[list(node.boxes_left)]
-    assert np.allclose(scorer.score_boxes(node), predicted, atol=1e-6)
+    with torch.no_grad():
+        h = saved.model.encode(boxes, torch.ones(boxes.shape[:2], dtype=torch.bool))
+        head = saved.model.box_cost_head if order == "cost" else saved.model.box_head
+        out = head(h).squeeze(-1)[0].numpy()[list(node.boxes_left)]
+    expected = out if order == "cost" else -out  # lower first: a predicted cost, or a negated logit
+    assert np.allclose(scorer.score_boxes(node), expected, atol=1e-6)
