@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PIP_FLAGS ?= -q
 
-.PHONY: run test test-all bench bench-planners lint format clean
+.PHONY: run test test-all bench bench-planners bench-learned lint format clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -40,6 +40,14 @@ PLANNERS := boss,relopush,relopush-b,relopush-bo,mp-only,plrs-push
 bench-planners: $(STAMP)
 	$(BIN)/relopush bench --suite boss-8 boss-10 boss-12 boss-13 --planners boss --jobs 2 --out out/bench-boss
 	$(BIN)/relopush bench --suite $(FAMILIES) --limit 20 --planners $(PLANNERS) --jobs 2 --out out/bench-six
+
+## bench-learned: boss vs boss-lazy vs boss-learned (the shipped scorer) as in BENCHMARKS.md "Learned scoring"
+## (about an hour on 2 cores; resumable)
+bench-learned: $(STAMP)
+	$(BIN)/relopush bench --suite boss-8 boss-10 boss-12 boss-13 --limit 20 --planners boss,boss-lazy,boss-learned \
+		--jobs 2 --out out/bench-learned
+	$(BIN)/relopush bench --suite gen-eval-6 gen-eval-10 gen-eval-14 gen-eval-20 --limit 10 \
+		--planners boss,boss-lazy,boss-learned --jobs 2 --out out/bench-learned
 
 ## lint: ruff and mypy
 lint: $(STAMP)
