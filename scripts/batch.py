@@ -69,6 +69,22 @@ def settle(batch: Batch[T, R], task: T, outcome: tuple[bool, R | str]) -> None:
     batch.finish(task, value if ok else batch.fail(task, str(value)))  # type: ignore[arg-type]
 
 
+def counted(
+    finish: Callable[[T, R], None], total: int, progress: Callable[[int, int], object] | None
+) -> Callable[[T, R], None]:
+    """``finish``, then ``progress(tasks finished, total)`` after every task (the batch commands' progress bars)."""
+    finished = 0
+
+    def done(task: T, result: R) -> None:
+        nonlocal finished
+        finish(task, result)
+        finished += 1
+        if progress is not None:
+            progress(finished, total)
+
+    return done
+
+
 def run_batch(batch: Batch[T, R], jobs: int = 1, backend: Backend = "process", address: str | None = None) -> None:
     """Run every task of ``batch``; see the module docstring for what is guaranteed.
 

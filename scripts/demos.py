@@ -24,7 +24,7 @@ from agents.demos import (
 )
 from relopush_env.errors import RelopushError
 from relopush_env.files import exclusive, prepare_dir
-from scripts.batch import Backend, Batch, run_batch
+from scripts.batch import Backend, Batch, counted, run_batch
 from scripts.benchmarks.tables import read_table, write_table
 
 #: Columns of index.csv.
@@ -139,19 +139,14 @@ def record_demos(
                     f"{index}: episode {task.key} was recorded with other settings (environment, scenario, expert "
                     "or planner); use another folder"
                 )
-        finished = 0
 
-        def done(task: DemoTask, result: EpisodeResult) -> None:
-            nonlocal finished
+        def record(task: DemoTask, result: EpisodeResult) -> None:
             if result.episode is not None:
                 save_episode(folder, result.episode)
             rows[task.key] = _row(task, result)
             write_table(index, rows.values(), INDEX_COLUMNS)
-            finished += 1
-            if progress is not None:
-                progress(finished, len(todo))
 
-        run_batch(Batch(todo, record_episode, done, _failed), jobs, backend, address)
+        run_batch(Batch(todo, record_episode, counted(record, len(todo), progress), _failed), jobs, backend, address)
         keys = [t.key for t in tasks if rows[t.key]["recorded"] == "1"]
         failed = len(tasks) - len(keys)
         if not keys:

@@ -19,7 +19,7 @@ from relopush_env.config import config_digest
 from relopush_env.errors import RelopushError
 from relopush_env.files import exclusive, prepare_dir
 from relopush_env.scenario import Scenario
-from scripts.batch import Backend, Batch, run_batch
+from scripts.batch import Backend, Batch, counted, run_batch
 from scripts.benchmarks.planners import expand_suites
 from scripts.benchmarks.tables import Row, read_table, write_table
 
@@ -145,16 +145,11 @@ def run_traces(
                     f"{index}: {sc.name} was traced from another scenario or planner configuration of the same "
                     "name; use another folder"
                 )
-        finished = 0
 
-        def done(job: TraceJob, row: Row) -> None:
-            nonlocal finished
+        def record(job: TraceJob, row: Row) -> None:
             rows[job.scenario.name] = row
             write_table(index, rows.values(), INDEX_COLUMNS)
-            finished += 1
-            if progress is not None:
-                progress(finished, len(todo))
 
-        run_batch(Batch(todo, trace_instance, done, _failed), jobs, backend, address)
+        run_batch(Batch(todo, trace_instance, counted(record, len(todo), progress), _failed), jobs, backend, address)
         solved = sum(1 for r in rows.values() if r["success"] == "1")
         return TracesOutcome(len(todo), len(scenarios) - len(todo), solved, out)

@@ -19,7 +19,7 @@ from agents.evaluate import EVALUATION_COLUMNS, Agent, EvalJob, evaluate_job, fa
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.render import save_bench_picture
-from scripts.batch import Backend, Batch, run_batch
+from scripts.batch import Backend, Batch, counted, run_batch
 from scripts.benchmarks.planners import expand_suites, family_of
 from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, median, read_table, write_table
 
@@ -162,17 +162,12 @@ def run_evaluation(
                         f"{table}: the row of {sc.name} / {agent.name} was made from another scenario or agent of "
                         "the same name; use another folder"
                     )
-        finished = 0
 
-        def done(job: EvalJob, row: Row) -> None:
-            nonlocal finished
+        def record(job: EvalJob, row: Row) -> None:
             rows[job.key] = row
             write_table(table, rows.values(), EVALUATION_COLUMNS)
-            finished += 1
-            if progress is not None:
-                progress(finished, len(todo))
 
-        run_batch(Batch(todo, evaluate_job, done, failure_row), jobs, backend, address)
+        run_batch(Batch(todo, evaluate_job, counted(record, len(todo), progress), failure_row), jobs, backend, address)
         all_rows = tuple(sorted(rows.values(), key=instance_order))
         atomic_write_text(out / "report.md", report_markdown(all_rows))
         save_bench_picture(

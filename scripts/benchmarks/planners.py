@@ -26,7 +26,7 @@ from relopush_env.config import config_digest
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
-from scripts.batch import Backend, Batch, run_batch
+from scripts.batch import Backend, Batch, counted, run_batch
 from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, median, read_table, write_table
 
 #: Columns of results.csv: DESIGN section 3, then the validator's verdict and the identity of the inputs (digests
@@ -247,17 +247,12 @@ def run_bench(
                     f"{results}: the row of {instance} / {planner} was made from another scenario or planner "
                     "configuration of the same name; use another folder (or delete the row)"
                 )
-        finished = 0
 
-        def done(job: BenchJob, row: Row) -> None:
-            nonlocal finished
+        def record(job: BenchJob, row: Row) -> None:
             rows[job.key] = row
             write_results(results, rows.values())
-            finished += 1
-            if progress is not None:
-                progress(finished, len(todo))
 
-        run_batch(Batch(todo, run_job, done, failure_row), jobs, backend, address)
+        run_batch(Batch(todo, run_job, counted(record, len(todo), progress), failure_row), jobs, backend, address)
         all_rows = tuple(sorted(rows.values(), key=instance_order))
         write_summary(out, all_rows)
         return BenchOutcome(all_rows, len(todo), len(jobs_all) - len(todo), out)
