@@ -46,6 +46,12 @@ def _remember(key: tuple[object, ...], z: FloatArray) -> None:
         _OPTIMA.popitem(last=False)
 
 
+#: The coarse grid reaches this far beyond the box's start and its goal, metres (as the transit planner's region,
+#: docs/design.md section 5.3): a published room (at most 6 m) is covered whole, a large room only near the box.
+GRID_REACH_M = 6.0
+#: Most points of one box's coarse grid (positions times headings); a larger window is sampled coarser.
+MAX_GRID_POINTS = 60_000
+
 #: Over (k, m, q): 1 where the final push starts on another face than the first (m != 0), so the robot regrasps.
 _REGRASP = (np.arange(4)[None, :, None] != 0).astype(float)
 
@@ -85,7 +91,7 @@ class OptionGenerator:
 
     def seeded(self, state: WorldState, box: int) -> Options:
         """The goal-line seeds and the coarse grid (the ``seeded`` mode)."""
-        z = np.concatenate([self.goal_line_seeds(box), self.grid_points()])
+        z = np.concatenate([self.goal_line_seeds(box), self.grid_points(state.poses[box], self.problem.goals[box])])
         return self.best_choices(state, box, z)
 
     def uninformed(self, state: WorldState, box: int, every_face: bool = False) -> Options:
@@ -143,12 +149,27 @@ class OptionGenerator:
         self._uninformed[key] = found
         return found
 
-    def grid_points(self) -> FloatArray:
-        """The coarse grid over ``(x, y, phi)``: ``grid_step`` apart, ``margin`` from the walls, ``grid_headings``."""
+    def grid_points(self, start: FloatArray, goal: FloatArray) -> FloatArray:
+        """The coarse grid over ``(x, y, phi)`` of a box at ``start`` with goal ``goal``.
+
+        Points ``grid_step`` apart from ``margin`` inside the walls, ``grid_headings`` headings, within
+        :data:`GRID_REACH_M` of the rectangle spanned by the start and the goal, so that memory and time follow the
+        box's neighbourhood and not the room; a window of more than :data:`MAX_GRID_POINTS` points keeps every
+        ``s``-th row and column. The points are those of the whole room's grid (same values), so a room the window
+        covers plans exactly as without it.
+        """
         cfg = self.config
         b = self.problem.bounds
         xs = np.arange(b.x_min + cfg.margin, b.x_max - cfg.margin + 1e-9, cfg.grid_step)
         ys = np.arange(b.y_min + cfg.margin, b.y_max - cfg.margin + 1e-9, cfg.grid_step)
+        lo = np.minimum(start[:2], goal[:2]) - GRID_REACH_M
+        hi = np.maximum(start[:2], goal[:2]) + GRID_REACH_M
+        xs = xs[(xs >= lo[0]) & (xs <= hi[0])]
+        ys = ys[(ys >= lo[1]) & (ys <= hi[1])]
+        stride = max(1, math.floor(math.sqrt(len(xs) * len(ys) * cfg.grid_headings / MAX_GRID_POINTS)))
+        while -(-len(xs) // stride) * -(-len(ys) // stride) * cfg.grid_headings > MAX_GRID_POINTS:
+            stride += 1
+        xs, ys = xs[::stride], ys[::stride]
         phis = wrap_angle(np.arange(cfg.grid_headings) * (2.0 * math.pi / cfg.grid_headings))
         X, Y, PHI = np.meshgrid(xs, ys, phis, indexing="ij")
         return np.column_stack([X.ravel(), Y.ravel(), PHI.ravel()])

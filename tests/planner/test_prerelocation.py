@@ -1,4 +1,5 @@
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -389,7 +390,7 @@ def test_no_prerelocation_ends_on_the_goal_or_starts_where_the_box_stands():
         for pre in planner.find(problem.initial_state(), 0):
             assert min(pre.first.length, pre.final.length) > 1e-3, mode
     problem, planner = _planner(sc, "seeded")
-    grid = planner.options.grid_points()
+    grid = planner.options.grid_points(problem.initial_state().poses[0], problem.goals[0])
     assert (np.abs(grid - problem.goals[0]).max(axis=1) < 1e-12).any()
 
 
@@ -417,3 +418,26 @@ def test_a_prerelocation_candidate_is_two_real_pushes():
     pushes = [s for s in result.steps if s.kind == "push"]
     assert [s.role for s in pushes] == ["prerelocation", "delivery"]
     assert all(len(s.path) >= 2 for s in pushes)
+
+
+def test_the_grid_follows_the_box_in_a_large_room():
+    from planner.prerelocation.options import GRID_REACH_M, MAX_GRID_POINTS
+
+    sc = data_scenario("goal_on_grid")
+    problem, planner = _planner(sc, "seeded")
+    start, goal = problem.initial_state().poses[0], problem.goals[0]
+    whole = planner.options.grid_points(start, goal)  # a small room: the window covers it whole
+    b, cfg = problem.bounds, planner.options.config
+    assert whole[:, 0].min() == pytest.approx(b.x_min + cfg.margin)
+    assert whole[:, 0].max() == pytest.approx(b.x_max - cfg.margin, abs=cfg.grid_step)
+    big = replace(sc, workspace=replace(sc.workspace, x_max=1000.0, y_max=1000.0))
+    problem, planner = _planner(big, "seeded")
+    grid = planner.options.grid_points(start, goal)
+    assert len(grid) <= MAX_GRID_POINTS
+    lo, hi = np.minimum(start[:2], goal[:2]) - GRID_REACH_M, np.maximum(start[:2], goal[:2]) + GRID_REACH_M
+    assert (grid[:, :2] >= lo).all()
+    assert (grid[:, :2] <= hi).all()
+    # The same points as the small room's where both rooms have them.
+    assert {tuple(p) for p in np.round(whole, 9)} <= {tuple(p) for p in np.round(grid, 9)}
+    far = planner.options.grid_points(np.array([900.0, 900.0, 0.0]), np.array([100.0, 100.0, 0.0]))
+    assert len(far) <= MAX_GRID_POINTS  # a window of 812 m a side, sampled coarser
