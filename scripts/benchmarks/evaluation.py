@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.evaluate import EVALUATION_COLUMNS, Agent, EvalJob, evaluate_job, failure_row
+from agents.low_level import LOW_LEVEL_COLUMNS, LowLevelJob, evaluate_low_level, failed_row, low_level_markdown
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.render import save_bench_picture
@@ -175,3 +176,49 @@ def run_evaluation(
             out / "report.png",
         )
         return EvaluationOutcome(all_rows, len(todo), len(scenarios) * len(parsed) - len(todo), out)
+
+
+def run_low_level_evaluation(
+    agents: Sequence[str],
+    out_dir: str | Path,
+    episodes: int,
+    first_seed: int,
+    jobs: int = 1,
+    progress: Callable[[int, int], object] | None = None,
+    backend: Backend = "process",
+    address: str | None = None,
+) -> EvaluationOutcome:
+    """Run every low-level agent on the same PushOne-v0 episodes; write low_level.csv and low_level.md.
+
+    One task and one row per agent (:mod:`agents.low_level`); a rerun keeps the rows of the same agent and
+    episodes, runs failed rows again and refuses rows made from other inputs under the same agent name.
+
+    Raises:
+        RelopushError: A bad agent, an output folder that cannot be written, or rows of other inputs.
+    """
+    parsed = [LowLevelJob.parse(a, episodes, first_seed) for a in agents]
+    out = prepare_dir(out_dir)
+    table = out / "low_level.csv"
+    with exclusive(table):
+        rows = {r["agent"]: r for r in read_table(table, LOW_LEVEL_COLUMNS, "low-level evaluation")}
+        todo = []
+        for job in parsed:
+            old = rows.get(job.agent)
+            if old is None or not old["success_rate"]:
+                todo.append(job)
+            elif old["agent_digest"] != job.digest():
+                raise RelopushError(
+                    f"{table}: the row of {job.agent} was made from other episodes or another model of the same "
+                    "name; use another folder"
+                )
+
+        def record(job: LowLevelJob, row: Row) -> None:
+            rows[job.agent] = row
+            write_table(table, rows.values(), LOW_LEVEL_COLUMNS, order=None)
+
+        run_batch(Batch(todo, evaluate_low_level, counted(record, len(todo), progress), failed_row), jobs, backend,
+                  address)  # fmt: skip
+        ordered = [rows[a] for a in dict.fromkeys(agents) if a in rows]
+        ordered += [r for a, r in rows.items() if a not in agents]
+        atomic_write_text(out / "low_level.md", low_level_markdown(ordered))
+        return EvaluationOutcome(tuple(ordered), len(todo), len(parsed) - len(todo), out)

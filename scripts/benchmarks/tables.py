@@ -13,8 +13,9 @@ import csv
 import io
 import math
 import statistics
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text
@@ -53,12 +54,14 @@ def read_table(path: Path, columns: Sequence[str], what: str) -> list[Row]:
         return list(reader)
 
 
-def write_table(path: Path, rows: Iterable[Row], columns: Sequence[str]) -> None:
-    """Write a table atomically, rows in :func:`instance_order` (missing columns left empty)."""
+def write_table(
+    path: Path, rows: Iterable[Row], columns: Sequence[str], order: Callable[[Row], Any] | None = instance_order
+) -> None:
+    """Write a table atomically, rows sorted by ``order`` (``None``: as given); missing columns left empty."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
     w.writeheader()
-    for r in sorted(rows, key=instance_order):
+    for r in rows if order is None else sorted(rows, key=order):
         w.writerow({k: r.get(k, "") for k in columns})
     atomic_write_text(path, buf.getvalue())
 
