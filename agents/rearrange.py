@@ -135,7 +135,12 @@ class Options:
 
 
 class _Problem:
-    """One scenario's planning machinery, kept for every episode on it."""
+    """The planning machinery of one state's options.
+
+    Fresh for every state planned: the planner's caches (transit worlds, swept checks, prerelocations) are meant
+    for one planning call and grow with every state they see (13 GB after 20 minutes of training when they were
+    kept for the whole run); what repeats is kept in the environment's options cache instead.
+    """
 
     def __init__(self, scenario: Scenario, planner: str) -> None:
         self.scenario = scenario
@@ -174,7 +179,6 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
                 "realisable": spaces.Box(0.0, 1.0, (n,), np.float32),
             }
         )
-        self._problems: dict[str, _Problem] = {}
         self._cache: OrderedDict[tuple[str, bytes], Options] = OrderedDict()
         self._problem: _Problem | None = None
         self._state: WorldState | None = None
@@ -190,11 +194,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         """Start an episode on an instance of the pool (or ``options["scenario"]``: a target or a scenario dict)."""
         super().reset(seed=seed)
         scenario = self._scenario_of(options)
-        key = f"{scenario.name}:{scenario.digest()}"
-        problem = self._problems.get(key)
-        if problem is None:
-            problem = self._problems[key] = _Problem(scenario, self.config.planner)
-        self._problem = problem
+        problem = self._problem = _Problem(scenario, self.config.planner)
         self._state = problem.context.problem.initial_state()
         self._depth = 0
         if self.config.execution == "physics":
@@ -295,6 +295,8 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         if found is not None:
             self._cache.move_to_end(key)
             return found
+        # Fresh planner caches for every state planned (see _Problem): memory stays that of one state's options.
+        problem = self._problem = _Problem(problem.scenario, self.config.planner)
         found = _plan_options(problem, state, self._depth, self.config.time_limit_s)
         if self.config.cache_size:
             self._cache[key] = found
