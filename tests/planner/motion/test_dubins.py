@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from planner import dubins
+from planner.motion import dubins
 from planner.motion.dubins import (
     CSC,
     LRL,
