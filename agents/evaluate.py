@@ -202,11 +202,22 @@ def _outcome(scenario: Scenario, poses: np.ndarray) -> dict[str, Any]:
     }
 
 
+#: Box slots of the task environment of the agents that are not a trained policy (any published or generated room).
+TASK_SLOTS = 64
+
+
 @cache
-def _task_env(physics: bool) -> Any:
+def _task_env(physics: bool, max_boxes: int = TASK_SLOTS) -> Any:
     from agents.rearrange import RearrangeEnv
 
-    return RearrangeEnv(max_boxes=64, execution="physics" if physics else "analytic")
+    return RearrangeEnv(scenario=None, max_boxes=max_boxes, execution="physics" if physics else "analytic")
+
+
+def policy_slots(model: Any) -> int:
+    """The box slots of the environment a MaskablePPO policy was trained on (its observation says)."""
+    from planner.features import BOX_FEATURES
+
+    return int(model.observation_space["boxes"].shape[0]) // len(BOX_FEATURES)
 
 
 @cache
@@ -219,10 +230,16 @@ def _model(path: str) -> Any:
 def _task_row(job: EvalJob) -> dict[str, str]:
     from agents.task_policy import model_chooser, planner_chooser, random_chooser, run_episode
 
-    env = _task_env(job.physics)
     kind = job.agent.kind
+    env = _task_env(job.physics)
     if kind == "maskable-ppo":
-        choose = model_chooser(_model(job.agent.path))
+        model = _model(job.agent.path)
+        slots = policy_slots(model)
+        if len(job.scenario.objects) > slots:
+            raise ConfigError(f"{job.agent.name}: trained for at most {slots} boxes, {job.scenario.name} has "
+                              f"{len(job.scenario.objects)}")  # fmt: skip
+        env = _task_env(job.physics, slots)
+        choose = model_chooser(model)
     elif kind == "planner-choice":
         choose = planner_chooser(env)
     else:

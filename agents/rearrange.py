@@ -63,7 +63,8 @@ class RearrangeConfig:
 
     Attributes:
         scenario: The instance pool: a scenario target (a family, ``family#a:b``, a file); an episode draws one
-            instance with the environment's generator (``reset(options={"scenario": ...})`` sets one).
+            instance with the environment's generator (``reset(options={"scenario": ...})`` sets one). ``None``:
+            no pool, every reset names its instance.
         max_boxes: Slots of the action and observation.
         planner: The PT-graph planner whose candidates realise the choices (its configuration: prerelocation
             mode, transit settings).
@@ -76,7 +77,7 @@ class RearrangeConfig:
         cache_size: States whose options are kept.
     """
 
-    scenario: str = "gen-train-6-8#0:64"
+    scenario: str | None = "gen-train-6-8#0:64"
     max_boxes: int = 16
     planner: str = "boss"
     execution: Literal["analytic", "physics"] = "analytic"
@@ -163,7 +164,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"Rearrange-v0: render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
-        self.pool = load_scenarios(self.config.scenario)
+        self.pool = load_scenarios(self.config.scenario) if self.config.scenario is not None else []
         too_big = [sc.name for sc in self.pool if len(sc.objects) > self.config.max_boxes]
         if too_big:
             raise ConfigError(
@@ -270,14 +271,22 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
     def _scenario_of(self, options: dict[str, Any] | None) -> Scenario:
         given = (options or {}).get("scenario")
         if given is None:
+            if not self.pool:
+                raise ConfigError("Rearrange-v0: no instance pool (scenario=None): reset(options={'scenario': ...})")
             return self.pool[int(self.np_random.integers(len(self.pool)))]
         if isinstance(given, Scenario):
-            return given
-        if isinstance(given, Mapping):
-            return Scenario.from_dict(given, where="reset options: scenario")
-        found = load_scenarios(str(given))
+            found = [given]
+        elif isinstance(given, Mapping):
+            found = [Scenario.from_dict(given, where="reset options: scenario")]
+        else:
+            found = load_scenarios(str(given))
         if len(found) != 1:
             raise ConfigError(f"reset options: scenario {given!r} names {len(found)} scenarios; select one with #i")
+        if len(found[0].objects) > self.config.max_boxes:
+            raise ConfigError(
+                f"reset options: scenario {found[0].name} has {len(found[0].objects)} boxes, more than "
+                f"max_boxes={self.config.max_boxes}"
+            )
         return found[0]
 
     @property

@@ -70,3 +70,16 @@ def test_bad_settings_are_refused():
         load_rearrange_train_config("rearrange", gamma=0.0)
     with pytest.raises(ConfigError, match="unknown key"):
         load_rearrange_train_config("rearrange", epochs=3)
+
+
+def test_relopush_evaluate_plays_a_policy_in_the_slots_it_was_trained_with(run, tmp_path):
+    from agents.evaluate import policy_slots
+    from scripts.benchmarks.evaluation import run_evaluation
+
+    assert policy_slots(load_task_policy(run.out_dir)) == 4
+    outcome = run_evaluation([str(DATA / "blocker.json")], [f"maskable-ppo:{run.out_dir}", "planner-choice"], tmp_path)
+    rows = {r["agent"].split(":")[0]: r for r in outcome.rows}
+    assert rows["maskable-ppo"]["success"] == "1", rows["maskable-ppo"]["reason"]
+    assert rows["maskable-ppo"]["push_length_m"] == rows["planner-choice"]["push_length_m"]  # the clone's choices
+    outcome = run_evaluation([str(DATA / "nonmonotone.json")], [f"maskable-ppo:{run.out_dir}"], tmp_path / "b")
+    assert outcome.rows[0]["success"] == "1" or "trained for at most 4 boxes" not in outcome.rows[0]["reason"]
