@@ -47,8 +47,13 @@ def test_ctrl_c_cancels_what_has_not_started_and_keeps_what_finished():
         if len(got) == 2:  # Ctrl-C arrives while the driver holds two results and the workers run others
             signal.raise_signal(signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        run_batch(Batch(tasks, batch_tasks.slow, finish, lambda t, r: r), 2)
+    # Python's own SIGINT handler, whatever this process inherited (a shell's background job ignores SIGINT).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_batch(Batch(tasks, batch_tasks.slow, finish, lambda t, r: r), 2)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert len(got) == 2  # every result handed over before the interrupt is kept; nothing after it ran on
     assert all(got[k] == k for k in got)
     assert multiprocessing.active_children() == []  # the workers were terminated, not waited for
