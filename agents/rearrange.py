@@ -44,11 +44,12 @@ import numpy as np
 from gymnasium import spaces
 
 from planner.baselines import resolve_planner
+from planner.config import PlannerConfig
 from planner.context import PlanningContext
 from planner.features import BOX_FEATURES, BoxFeatures, box_features
 from planner.plans import Plan, PushStep, TransitStep, path_length, path_metrics
 from planner.search import BudgetExceededError, Realised, Search
-from planner.world import WorldState
+from planner.world import Problem, WorldState
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
 from relopush_env.scenario import Scenario, load_scenarios
@@ -143,9 +144,9 @@ class _Problem:
     kept for the whole run); what repeats is kept in the environment's options cache instead.
     """
 
-    def __init__(self, scenario: Scenario, planner: str) -> None:
+    def __init__(self, scenario: Scenario, planner: PlannerConfig) -> None:
         self.scenario = scenario
-        self.context = PlanningContext.create(scenario, resolve_planner(planner))
+        self.context = PlanningContext.create(scenario, planner)
         self.search = Search(self.context)
 
 
@@ -181,7 +182,8 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
             }
         )
         self._cache: OrderedDict[tuple[str, bytes], Options] = OrderedDict()
-        self._problem: _Problem | None = None
+        self._planner = resolve_planner(self.config.planner)
+        self._scenario: Scenario | None = None
         self._state: WorldState | None = None
         self._options: Options | None = None
         self._depth = 0
@@ -195,8 +197,8 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         """Start an episode on an instance of the pool (or ``options["scenario"]``: a target or a scenario dict)."""
         super().reset(seed=seed)
         scenario = self._scenario_of(options)
-        problem = self._problem = _Problem(scenario, self.config.planner)
-        self._state = problem.context.problem.initial_state()
+        self._scenario = scenario
+        self._state = Problem.from_scenario(scenario).initial_state()
         self._depth = 0
         if self.config.execution == "physics":
             self._start_physics(scenario)
@@ -205,7 +207,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
 
     def step(self, action: np.int64 | int) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         """Rearrange the box of slot ``action`` with its cheapest candidate that realises."""
-        if self._problem is None or self._state is None or self._options is None:
+        if self._scenario is None or self._state is None or self._options is None:
             raise gym.error.ResetNeeded("Rearrange-v0: call reset() before step()")
         slot = int(action)
         if not 0 <= slot < self.config.max_boxes:
@@ -250,11 +252,11 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
 
     def render(self) -> np.ndarray | None:
         """The world state (``rgb_array``): workspace, goals, boxes, robot."""
-        if self.render_mode is None or self._problem is None or self._state is None:
+        if self.render_mode is None or self._scenario is None or self._state is None:
             return None
         from relopush_env.render import render_frame
 
-        return render_frame(self._problem.scenario, self._state.robot, self._state.poses)
+        return render_frame(self._scenario, self._state.robot, self._state.poses)
 
     def physical_box_poses(self) -> np.ndarray | None:
         """The box poses ``(n, 3)`` of the physics world (``execution="physics"``), else ``None``."""
@@ -297,15 +299,14 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         return self._options
 
     def _options_of(self, state: WorldState) -> Options:
-        assert self._problem is not None
-        problem = self._problem
-        key = (problem.scenario.digest(), state.key() + state.robot.tobytes())
+        assert self._scenario is not None
+        key = (self._scenario.digest(), state.key() + state.robot.tobytes())
         found = self._cache.get(key)
         if found is not None:
             self._cache.move_to_end(key)
             return found
         # Fresh planner caches for every state planned (see _Problem): memory stays that of one state's options.
-        problem = self._problem = _Problem(problem.scenario, self.config.planner)
+        problem = _Problem(self._scenario, self._planner)
         found = _plan_options(problem, state, self._depth, self.config.time_limit_s)
         if self.config.cache_size:
             self._cache[key] = found
@@ -327,12 +328,12 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         return {"boxes": boxes.reshape(-1), "valid": valid, "realisable": realisable}
 
     def _info(self, **extra: Any) -> dict[str, Any]:
-        assert self._problem is not None
+        assert self._scenario is not None
         assert self._state is not None
         assert self._options is not None
-        ids = self._problem.scenario.ids
+        ids = self._scenario.ids
         info: dict[str, Any] = {
-            "scenario": self._problem.scenario.name,
+            "scenario": self._scenario.name,
             "slots": [ids[b] if b >= 0 else None for b in self._options.slots],
             "boxes_left": len(self._state.undelivered),
             "is_success": self._state.done,
@@ -358,12 +359,12 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
     def _execute(self, realised: Realised) -> tuple[WorldState, dict[str, Any]]:
         """Drive the realised steps in physics; the next state starts from the physical poses."""
         assert self._physics is not None
-        assert self._problem is not None
+        assert self._scenario is not None
         assert self._state is not None
         run = self._physics
         steps = realised.steps
         metrics = path_metrics(steps, 0, 0)
-        plan = Plan(self._problem.scenario.name, self._problem.search.config.name, True, None, 0.0, metrics, steps)
+        plan = Plan(self._scenario.name, self._planner.name, True, None, 0.0, metrics, steps)
         run.policy.reset(plan)
         n = 0
         ended = False
