@@ -21,8 +21,11 @@ def register(sub: Any) -> None:
         " and gym-pusht for comparison",
         description="Step relopush/Push-v0 with random actions for each box count (8, 10, 12, 13: BOSS family "
         "instances drawn per reset; other counts: generated instances), one environment in this process (best of "
-        "--repeat rounds), then two copies in AsyncVectorEnv and in PushVectorEnv; time an expert episode (a "
-        "ReloPush-BOSS plan executed by agents.expert.execute_plan); and, with --pusht-python, gym-pusht's "
+        "--repeat rounds), then two copies on the same work (the same seeds and actions), in turns of 250 steps: "
+        "one at a time (each alone in a process of its own; the baseline of the speed-ups), in AsyncVectorEnv, in "
+        "PushVectorEnv with one worker, and at once (the two lone processes together: the machine's ceiling); "
+        "time an expert episode (a ReloPush-BOSS plan "
+        "executed by agents.expert.execute_plan); and, with --pusht-python, gym-pusht's "
         "PushT-v0 (state observations) in that Python in the same run. Episode ends reset inside the timing.",
     )
     p.add_argument("--boxes", type=_counts, default=(1, 8, 13), metavar="N,N,..",
@@ -31,7 +34,8 @@ def register(sub: Any) -> None:
                    help="steps per environment copy (default 2000)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of resets and actions (default 0)")
     p.add_argument("--repeat", type=positive_int, default=3, metavar="R",
-                   help="rounds of the single-process measurements, best kept (default 3)")  # fmt: skip
+                   help="rounds of every measurement (default 3; one env and gym-pusht: the best kept; vector envs:"
+                   " the median of their blocks of 250 steps)")  # fmt: skip
     p.add_argument("--no-vector", dest="vector", action="store_false", help="skip the two-copy vector envs")
     p.add_argument("--expert", default="boss-8#0", metavar="TARGET",
                    help="instance of the expert episode (default boss-8#0)")  # fmt: skip
@@ -47,6 +51,8 @@ def _counts(text: str) -> tuple[int, ...]:
 
 def run_env(args: argparse.Namespace) -> int:
     """Run the benchmark and print its figures."""
+    import numpy as np
+
     from scripts.benchmarks.env import (
         Rate,
         bench_expert,
@@ -55,7 +61,8 @@ def run_env(args: argparse.Namespace) -> int:
         setting_for,
         time_pusht,
         time_single,
-        time_vector,
+        time_vectors,
+        vector_speedup,
     )
 
     print(f"relopush/Push-v0, random actions, {args.steps} steps per copy, seed {args.seed}, best of {args.repeat}")
@@ -63,20 +70,31 @@ def run_env(args: argparse.Namespace) -> int:
     load_start = load_average()
     singles: dict[int, list[Rate]] = {n: [] for n in args.boxes}
     pusht = []
-    for _ in range(args.repeat):
+    for _ in range(args.repeat):  # gym-pusht's rounds interleaved with ours: both see the same load
         for n in args.boxes:
             singles[n].append(time_single(n, args.steps, args.seed))
         if args.pusht_python:
             pusht.append(time_pusht(args.pusht_python, args.steps, args.seed))
-    print(f"  {'setting':<20} {'1 env steps/s':>13} {'per CPU s':>10} {'resets':>7} {'AsyncVectorEnv x2':>18}"
-          f" {'PushVectorEnv x2':>17}")  # fmt: skip
-    best = {}
+    best = {n: max(singles[n], key=lambda r: r.wall) for n in args.boxes}
+    names = f" {'x2 one at a time':>16} {'AsyncVectorEnv x2':>19} {'PushVectorEnv x2':>19} {'x2 at once':>19}"
+    vector_head = names if args.vector else ""
+    print(f"  {'setting':<20} {'1 env steps/s':>13} {'per CPU s':>10} {'resets':>7}{vector_head}")
     for n in args.boxes:
-        label, _ = setting_for(n)
-        single = best[n] = max(singles[n], key=lambda r: r.wall)
-        vec = [time_vector(n, args.steps, args.seed, kind) for kind in ("async", "push")] if args.vector else []
-        cells = [f"{v.wall:>18.0f}" for v in vec[:1]] + [f"{v.wall:>17.0f}" for v in vec[1:]]
-        print(f"  {label:<20} {single.wall:13.0f} {single.cpu:10.0f} {single.resets:7d} {' '.join(cells)}".rstrip())
+        single = best[n]
+        cells = f"{single.wall:13.0f} {single.cpu:10.0f} {single.resets:7d}"
+        if args.vector:
+            rates = time_vectors(n, args.steps, args.seed, args.repeat)
+            typical = {kind: float(np.median([rate.wall for rate in r])) for kind, r in rates.items()}
+            cells += f" {typical['alone']:16.0f}"
+            cells += "".join(
+                f" {typical[k]:11.0f} ({vector_speedup(rates, k):.2f}x)" for k in ("async", "push", "together")
+            )
+        print(f"  {setting_for(n)[0]:<20} {cells}")
+    if args.vector:
+        print("  (two copies on the same work, the same seeds and actions for all: steps/s of both, median of blocks"
+              " of 250 steps; one at a time / at once: each copy alone in a process of its own, the two taking"
+              " turns / stepping together; in brackets, over one at a time on the same block, median of the"
+              " blocks)")  # fmt: skip
     if args.expert:
         ex = bench_expert(args.expert, args.seed)
         outcome = "success" if ex.success else "failed"

@@ -3,9 +3,11 @@
 One step of ``relopush/Push-v0`` costs a fraction of a millisecond, about as much as one round trip to a worker
 process of ``gymnasium.vector.AsyncVectorEnv``, which also pickles every copy's info dictionary through a pipe and
 merges the infos key by key. :class:`PushVectorEnv` steps a share of the copies in the calling process while
-worker processes step the others, so the round trip overlaps with the caller's own work; actions, observations,
-rewards, flags and the numeric info entries travel through shared memory, and a worker's reply is a short message
-(the scenario names of copies it reset). It follows the Gymnasium vector API (next-step autoreset, infos as arrays
+worker processes step the others, so the round trip overlaps with the caller's own work. Actions, observations,
+rewards, flags and the numeric info entries travel through shared memory; a command and its reply are a byte and
+a semaphore each way, polled for a short while before the waiting process sleeps, so that a step costs no pickling
+and, most of the time, no wake-up of a sleeping process; only reset arguments, the scenario names of copies that
+reset and errors go through a pipe. It follows the Gymnasium vector API (next-step autoreset, infos as arrays
 with ``_key`` masks) and returns what :class:`gymnasium.vector.SyncVectorEnv` of the same copies returns, value for
 value; with ``detailed_info`` (the RL presets) that includes the per-slot goal errors as ``(num_envs, max_boxes)``
 arrays and the reward terms.
@@ -16,8 +18,9 @@ from __future__ import annotations
 import contextlib
 import multiprocessing as mp
 import os
+import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -134,30 +137,107 @@ class _Share:
             env.close()
 
 
+#: Commands in a worker's command byte, and statuses in its status byte.
+_STEP, _RESET, _CLOSE = 1, 2, 3
+_OK, _NAMES, _ERROR, _GONE = 0, 1, 2, 3
+#: How long a waiting process polls its semaphore before it sleeps on it, in seconds (the default ``spin_s``).
+#: A step takes about 0.2 ms, and waking a process that sleeps costs tens of microseconds on a virtual machine
+#: (its idle core has halted and is woken through the hypervisor): polling through the gap between two steps made
+#: two copies 1.15x faster on the 2-core development machine (BENCHMARKS.md, Environment steps). 2 ms covers a
+#: small policy's forward pass between steps.
+SPIN_S = 0.002
+#: How often a sleeping process checks that the other side is still alive, in seconds.
+_CHECK_S = 0.1
+
+
+def _acquire(sem: Any, spin_s: float, alive: Callable[[], bool]) -> bool:
+    """Take ``sem``: poll it for ``spin_s`` seconds, then sleep on it.
+
+    Returns False, without the semaphore, once ``alive()`` says that the other side has gone.
+    """
+    if spin_s > 0:
+        end = time.perf_counter() + spin_s
+        while not sem.acquire(False):
+            if time.perf_counter() >= end:
+                break
+        else:
+            return True
+    while not sem.acquire(timeout=_CHECK_S):
+        if not alive():
+            return False
+    return True
+
+
 def _worker(env_id: str, kwargs: dict[str, Any], indices: list[int], raw: dict[str, Any], num_envs: int,
-            sizes: dict[str, int], detailed: bool, conn: Any) -> None:  # fmt: skip
+            sizes: dict[str, int], detailed: bool, link: tuple[Any, Any, Any, Any], spin_s: float) -> None:  # fmt: skip
+    go, done, codes, conn = link
+    parent = os.getppid()
+
+    def reply(status: int, payload: Any = None) -> None:
+        # Status first, then the semaphore, then the payload: a payload larger than the pipe's buffer cannot block
+        # this process while the caller waits on the semaphore.
+        codes[1] = status
+        done.release()
+        if status != _OK:
+            conn.send(payload)
+
     share = None
     try:
         share = _Share(env_id, kwargs, indices, _Buffers(raw, num_envs, sizes), detailed)
-        conn.send(("ok", None))
+        reply(_OK)
     except Exception:  # the caller raises it
-        conn.send(("error", traceback.format_exc()))
+        reply(_ERROR, traceback.format_exc())
         conn.close()
         return
     try:
-        while True:
-            command, args = conn.recv()
-            if command == "close":
+        while _acquire(go, spin_s, lambda: os.getppid() == parent):
+            command = codes[0]
+            if command == _CLOSE:
                 break
             try:
-                conn.send(("ok", share.step() if command == "step" else share.reset(*args)))
+                names = share.step() if command == _STEP else share.reset(*conn.recv())
             except Exception:  # a failed command goes back to the caller, who raises it; the copies stay
-                conn.send(("error", traceback.format_exc()))
+                reply(_ERROR, traceback.format_exc())
+            else:
+                reply(_NAMES if names else _OK, names)
     except (KeyboardInterrupt, EOFError, OSError):
         pass
     finally:
         share.close()
         conn.close()
+
+
+class _Worker:
+    """The caller's end of one worker process: its semaphores, command and status bytes, and pipe."""
+
+    def __init__(self, ctx: Any, target_args: tuple[Any, ...], spin_s: float) -> None:
+        self.go, self.done = ctx.Semaphore(0), ctx.Semaphore(0)
+        self.codes = ctx.RawArray("B", 2)
+        self.conn, child = ctx.Pipe()
+        link = (self.go, self.done, self.codes, child)
+        self.process = ctx.Process(target=_worker, args=(*target_args, link, spin_s), daemon=True)
+        self.process.start()
+        child.close()
+
+    def send(self, command: int, args: Any = None) -> None:
+        self.codes[0] = command
+        self.go.release()
+        if args is not None:  # after the semaphore, for the reason of the worker's reply
+            self.conn.send(args)
+
+    def receive(self, spin_s: float) -> tuple[int, Any]:
+        """The worker's status and payload (scenario names, a traceback, or why it has gone)."""
+        if not _acquire(self.done, spin_s, self.process.is_alive):
+            return _GONE, f"worker process {self.process.pid} exited with code {self.process.exitcode}"
+        status = self.codes[1]
+        return status, (self.conn.recv() if status != _OK else None)
+
+    def join(self) -> None:
+        """Wait for the process to end after a close command (terminate it after 5 s)."""
+        self.process.join(timeout=5)
+        if self.process.is_alive():
+            self.process.terminate()
+        self.conn.close()
 
 
 class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
@@ -175,6 +255,10 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         workers: Worker processes (default: one fewer than the cores, at most ``num_envs - 1``; 0 steps every
             copy in this process).
         context: Multiprocessing start method (default: the platform's).
+        spin_s: How long a process waiting for another polls before it sleeps, in seconds (default
+            :data:`SPIN_S` when every process has a core of its own, else 0: polling only pays on a core nobody
+            else needs). Pass 0 when the caller keeps every core busy between steps, e.g. multi-threaded gradient
+            steps after each step.
         **kwargs: Keyword arguments of ``gymnasium.make`` for every copy (JSON-able, e.g. ``scenario="boss-8"``).
 
     Raises:
@@ -187,11 +271,16 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
     """
 
     def __init__(self, env_id: str = "relopush/Push-v0", num_envs: int = 2, workers: int | None = None,
-                 context: str | None = None, **kwargs: Any) -> None:  # fmt: skip
+                 context: str | None = None, spin_s: float | None = None, **kwargs: Any) -> None:  # fmt: skip
         check_range("PushVectorEnv", "num_envs", num_envs, 1, integer=True)
+        cores = len(os.sched_getaffinity(0))
         if workers is None:
-            workers = max(0, min(num_envs - 1, (os.cpu_count() or 1) - 1))
+            workers = max(0, min(num_envs - 1, cores - 1))
         check_range("PushVectorEnv", "workers", workers, 0, num_envs - 1, integer=True)
+        if spin_s is None:
+            spin_s = SPIN_S if workers < cores else 0.0
+        check_range("PushVectorEnv", "spin_s", spin_s, 0.0, 1.0)
+        self._spin_s = float(spin_s)
         probe = gym.make(env_id, **kwargs)
         self.num_envs = num_envs
         self.single_observation_space = probe.observation_space
@@ -213,19 +302,13 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         raw = _allocate(ctx, num_envs, sizes)
         self._buffers = _Buffers(raw, num_envs, sizes)
         shares = np.array_split(np.arange(num_envs), workers + 1)
-        self._pipes: list[Any] = []
-        self._processes: list[Any] = []
+        self._workers: list[_Worker] = []
         self._own: _Share | None = None
         self._names = [""] * num_envs
         self._closed = False
         for indices in shares[1:]:
-            parent, child = ctx.Pipe()
-            process = ctx.Process(target=_worker, args=(env_id, kwargs, indices.tolist(), raw, num_envs, sizes,
-                                                        detailed, child), daemon=True)  # fmt: skip
-            process.start()
-            child.close()
-            self._pipes.append(parent)
-            self._processes.append(process)
+            args = (env_id, kwargs, indices.tolist(), raw, num_envs, sizes, detailed)
+            self._workers.append(_Worker(ctx, args, self._spin_s))
         try:
             self._own = _Share(env_id, kwargs, shares[0].tolist(), self._buffers, detailed)
             self._collect()  # every worker has made its copies
@@ -248,8 +331,8 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
                 raise EnvArgumentError(f"PushVectorEnv.reset: {len(seeds)} seeds for {self.num_envs} copies")
         if seed is not None:
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seeds[0])
-        for pipe in self._pipes:
-            pipe.send(("reset", (seeds, options)))
+        for worker in self._workers:
+            worker.send(_RESET, (seeds, options))
         self._run_own(own.reset, seeds, options)
         return self._observations(), self._infos()
 
@@ -265,8 +348,8 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         if len(bad):
             raise EnvArgumentError(f"PushVectorEnv.step: the action of copy {int(bad[0])} is not finite: {a[bad[0]]}")
         self._buffers.actions[:] = a
-        for pipe in self._pipes:
-            pipe.send(("step", None))
+        for worker in self._workers:
+            worker.send(_STEP)
         self._run_own(own.step)
         b = self._buffers
         return (
@@ -282,15 +365,11 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         if self._closed:
             return
         self._closed = True
-        for pipe in self._pipes:
+        for worker in self._workers:
             with contextlib.suppress(BrokenPipeError, OSError):
-                pipe.send(("close", None))
-        for process in self._processes:
-            process.join(timeout=5)
-            if process.is_alive():
-                process.terminate()
-        for pipe in self._pipes:
-            pipe.close()
+                worker.send(_CLOSE)
+        for worker in self._workers:
+            worker.join()
         if self._own is not None:
             self._own.close()
 
@@ -314,12 +393,11 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
     def _collect(self, raise_errors: bool = True) -> None:
         """Wait for every worker's reply; raise a worker's error."""
         errors = []
-        for pipe in self._pipes:
-            status, payload = pipe.recv()
-            if status == "ok":
-                if payload:
-                    self._names_from(payload)
-            else:
+        for worker in self._workers:
+            status, payload = worker.receive(self._spin_s)
+            if status == _NAMES:
+                self._names_from(payload)
+            elif status in (_ERROR, _GONE):
                 errors.append(payload)
         if errors and raise_errors:
             raise RuntimeError("PushVectorEnv: a worker failed:\n" + "\n".join(errors))

@@ -2,8 +2,9 @@
 
 * **Random actions**: one process steps one environment; episode ends reset inside the timed loop (with
   ``relopush/Push-v0`` a random policy soon drives into a wall, which ends the episode), so the figures include
-  resets as a random policy meets them. Then two copies in parallel: ``gymnasium.vector.AsyncVectorEnv`` and
-  :class:`relopush_env.envs.vector.PushVectorEnv` (one worker process; total steps per second of both copies).
+  resets as a random policy meets them. Then two copies on the same work (total steps per second of both), in
+  the ways of :data:`VECTOR_KINDS`: one at a time, ``gymnasium.vector.AsyncVectorEnv``,
+  :class:`relopush_env.envs.vector.PushVectorEnv` with one worker process, and two lone processes at once.
 * **Expert episode**: a plan of the ReloPush-BOSS planner executed by :func:`agents.expert.execute_plan` (pushing
   and driving, as demonstrations are made), replanning off; environment steps over the wall time of the
   execution (planning excluded).
@@ -12,7 +13,9 @@
   subprocess in the same session so that its figure and ours see the same machine load.
 
 Wall time by ``time.perf_counter`` and CPU time by ``time.process_time`` (their gap is time spent waiting for a
-shared CPU); single-process figures are the best of ``repeat`` rounds, the rounds of the three kinds interleaved.
+shared CPU); single-process figures are the best of ``repeat`` rounds; a vector env's figure is the median of
+blocks of 250 steps, and its speed-up the median of its ratios to the copies stepped one at a time on the same
+block.
 """
 
 from __future__ import annotations
@@ -70,27 +73,6 @@ class Rate:
     resets: int = 0
 
 
-@dataclass(frozen=True)
-class EnvSpeed:
-    """Measured speed of one setting.
-
-    Attributes:
-        label: What was stepped (``8 boxes (boss-8)``).
-        env_kwargs: Keyword arguments of ``gymnasium.make``.
-        steps: Environment steps per environment copy.
-        single: One environment in this process (best round).
-        async2: ``AsyncVectorEnv`` of 2 (both copies), or ``None`` when not measured.
-        pushvec2: ``PushVectorEnv`` of 2 with one worker (both copies), or ``None``.
-    """
-
-    label: str
-    env_kwargs: dict[str, Any]
-    steps: int
-    single: Rate
-    async2: Rate | None
-    pushvec2: Rate | None
-
-
 def setting_for(n_boxes: int) -> tuple[str, dict[str, Any]]:
     """The environment setting of a box count: a BOSS family when one has that many boxes, else generated boxes."""
     if n_boxes in (8, 10, 12, 13):
@@ -108,7 +90,7 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> Any:
 
 
 def time_single(n_boxes: int, steps: int, seed: int = 0, env_id: str = "relopush/Push-v0") -> Rate:
-    """Time ``steps`` random-action steps of one environment in this process."""
+    """Time ``steps`` random-action steps of one environment in this process, resetting it at episode ends."""
     _, kwargs = setting_for(n_boxes)
     env = _make(env_id, {"max_boxes": max(16, n_boxes), **kwargs})
     env.reset(seed=seed)
@@ -126,41 +108,127 @@ def time_single(n_boxes: int, steps: int, seed: int = 0, env_id: str = "relopush
     return Rate(steps / wall, steps / cpu, resets)
 
 
-def time_vector(n_boxes: int, steps: int, seed: int = 0, kind: str = "async", env_id: str = "relopush/Push-v0") -> Rate:
-    """Time ``steps`` random-action steps of two copies in parallel; the total of both copies.
+#: The ways of stepping two copies in the benchmark: ``alone`` (one copy at a time, each in a process of its own
+#: that steps while the other waits: one env's speed on the work of two, the baseline of the speed-ups),
+#: ``async`` (``gymnasium.vector.AsyncVectorEnv``), ``push`` (``PushVectorEnv`` with one worker process) and
+#: ``together`` (the two processes of ``alone`` stepping at once, each on its own: what two processes can make on
+#: the machine at the time, the ceiling of any two-process vector env).
+VECTOR_KINDS = ("alone", "async", "push", "together")
 
-    ``kind`` is ``async`` (``AsyncVectorEnv``) or ``push`` (``PushVectorEnv`` with one worker).
+
+def _step_alone(env_id: str, kwargs: dict[str, Any], seed: int, conn: Any) -> None:
+    """One copy in a process of its own: steps each block of actions it receives, until ``None``.
+
+    Replies with the block's start and end times; resets at the step after an episode's end, as the vector envs.
     """
+    env = _make(env_id, kwargs)
+    env.reset(seed=seed)
+    ended = False
+    while (actions := conn.recv()) is not None:
+        start = time.perf_counter()
+        for a in actions:
+            if ended:
+                env.reset()
+                ended = False
+            else:
+                _, _, terminated, truncated, _ = env.step(a)
+                ended = bool(terminated or truncated)
+        conn.send((start, time.perf_counter()))
+    env.close()
+
+
+class _LonePair:
+    """Two copies in two processes of their own (copy ``k`` reset with ``seed + k``, as in a vector env)."""
+
+    def __init__(self, env_id: str, kwargs: dict[str, Any], seed: int, together: bool) -> None:
+        import multiprocessing as mp
+
+        self.together = together
+        self.pipes, self.processes = [], []
+        for k in range(2):
+            parent, child = mp.Pipe()
+            self.processes.append(mp.Process(target=_step_alone, args=(env_id, kwargs, seed + k, child)))
+            self.processes[-1].start()
+            self.pipes.append(parent)
+
+    def run(self, actions: np.ndarray) -> float:
+        """Step copy ``k`` through ``actions[:, k]``; wall seconds (summed over the copies when they take turns)."""
+        if not self.together:
+            spans = []
+            for k, pipe in enumerate(self.pipes):
+                pipe.send(actions[:, k])
+                spans.append(pipe.recv())
+            return float(sum(end - start for start, end in spans))
+        for k, pipe in enumerate(self.pipes):
+            pipe.send(actions[:, k])
+        spans = [pipe.recv() for pipe in self.pipes]
+        return float(max(end for _, end in spans) - min(start for start, _ in spans))
+
+    def close(self) -> None:
+        """Stop the two processes."""
+        for pipe, process in zip(self.pipes, self.processes, strict=True):
+            pipe.send(None)
+            process.join()
+
+
+def _two_copies(kind: str, n_boxes: int, seed: int, env_id: str) -> Any:
     import gymnasium as gym
 
     from relopush_env.envs.vector import PushVectorEnv
 
     _, kwargs = setting_for(n_boxes)
     kwargs = {"max_boxes": max(16, n_boxes), **kwargs}
-    if kind == "async":
-        # A module-level maker: worker processes import this module, which registers the environments.
-        make = partial(_make, env_id, kwargs)
-        vec: Any = gym.vector.AsyncVectorEnv([make, make])
-    else:
-        vec = PushVectorEnv(env_id, 2, workers=1, **kwargs)
+    if kind in ("alone", "together"):
+        return _LonePair(env_id, kwargs, seed, together=kind == "together")
+    if kind == "push":
+        vec: Any = PushVectorEnv(env_id, 2, workers=1, **kwargs)
+    else:  # a module-level maker: worker processes import this module, which registers the environments
+        vec = gym.vector.AsyncVectorEnv([partial(_make, env_id, kwargs)] * 2)
     vec.reset(seed=seed)
-    vec.action_space.seed(seed)
-    batch = np.stack([vec.action_space.sample() for _ in range(steps)])
+    return vec
+
+
+def _run_vector(vec: Any, actions: np.ndarray) -> float:
     wall = time.perf_counter()
-    for a in batch:
-        vec.step(a)  # vector envs reset finished copies on the next step
-    wall = time.perf_counter() - wall
-    vec.close()
-    return Rate(2 * steps / wall)
+    for a in actions:
+        vec.step(a)  # vector envs reset finished copies on their next step
+    return time.perf_counter() - wall
 
 
-def bench_env(n_boxes: int, steps: int, seed: int = 0, repeat: int = 1, vector: bool = True) -> EnvSpeed:
-    """One setting: the single environment (best of ``repeat`` rounds), then the two vector envs."""
-    label, kwargs = setting_for(n_boxes)
-    single = max((time_single(n_boxes, steps, seed) for _ in range(repeat)), key=lambda r: r.wall)
-    async2 = time_vector(n_boxes, steps, seed, "async") if vector else None
-    pushvec2 = time_vector(n_boxes, steps, seed, "push") if vector else None
-    return EnvSpeed(label, kwargs, steps, single, async2, pushvec2)
+def time_vectors(n_boxes: int, steps: int, seed: int = 0, repeat: int = 1, block: int = 250,
+                 env_id: str = "relopush/Push-v0") -> dict[str, list[Rate]]:  # fmt: skip
+    """Time the ways of stepping two copies (:data:`VECTOR_KINDS`) on the same work, a block of steps at a time.
+
+    Every kind resets its copies with the same seeds and steps them through the same random actions, so they
+    follow the same trajectories (the vector envs give the results of the copies alone) and each block is equal
+    work for all kinds: a step's cost depends much on whether the car is pushing. The kinds take turns block by
+    block, so that a shared machine's drifting speed falls on all of them alike. ``repeat`` rounds of ``steps``
+    steps per copy.
+
+    Returns:
+        Steps per second of both copies, per kind, one entry per block of ``block`` steps (the last block of a
+        round may be shorter).
+    """
+    copies = {kind: _two_copies(kind, n_boxes, seed, env_id) for kind in VECTOR_KINDS}
+    rates: dict[str, list[Rate]] = {kind: [] for kind in VECTOR_KINDS}
+    space = copies["push"].action_space
+    space.seed(seed)
+    try:
+        for _ in range(repeat):
+            for start in range(0, steps, block):
+                actions = np.stack([space.sample() for _ in range(min(block, steps - start))])
+                for kind, two in copies.items():
+                    wall = two.run(actions) if isinstance(two, _LonePair) else _run_vector(two, actions)
+                    rates[kind].append(Rate(2 * len(actions) / wall))
+    finally:
+        for two in copies.values():
+            two.close()
+    return rates
+
+
+def vector_speedup(rates: dict[str, list[Rate]], kind: str) -> float:
+    """Median over the blocks of ``kind``'s steps per second over ``alone``'s (:func:`time_vectors`)."""
+    return float(np.median([r.wall / s.wall for r, s in zip(rates[kind], rates["alone"], strict=True)]))
 
 
 @dataclass(frozen=True)

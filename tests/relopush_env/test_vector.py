@@ -99,3 +99,73 @@ def test_errors_of_the_caller_and_of_a_worker_are_raised_in_the_caller(monkeypat
     envs.close()
     with pytest.raises(gym.error.ClosedEnvironmentError):
         envs.step(np.zeros((2, 2)))
+
+
+@pytest.mark.parametrize(("context", "spin_s"), [("spawn", 0.0), ("fork", 0.05)])
+def test_start_methods_and_polling_give_the_same_results(context, spin_s):
+    n = 2
+    fast = PushVectorEnv("relopush/PushOne-v0", n, workers=1, context=context, spin_s=spin_s)
+    slow = sync_copies("relopush/PushOne-v0", n)
+    actions = np.random.default_rng(1).uniform(-1, 1, (60, n, 2))
+    try:
+        for f, s in zip(fast.reset(seed=3), slow.reset(seed=3), strict=True):
+            assert_same(f, s)
+        for a in actions:
+            for f, s in zip(fast.step(a), slow.step(a), strict=True):
+                assert_same(f, s)
+    finally:
+        fast.close()
+        slow.close()
+
+
+def test_polling_is_refused_out_of_range():
+    with pytest.raises(ConfigError, match=r"spin_s.*-1"):
+        PushVectorEnv("relopush/PushOne-v0", 2, workers=1, spin_s=-1)
+
+
+def test_a_worker_that_died_is_reported_by_the_next_step():
+    import multiprocessing
+    import os
+    import signal
+
+    before = set(multiprocessing.active_children())
+    envs = PushVectorEnv("relopush/PushOne-v0", 2, workers=1)
+    (worker,) = set(multiprocessing.active_children()) - before
+    envs.reset(seed=0)
+    os.kill(worker.pid, signal.SIGKILL)
+    worker.join()
+    with pytest.raises(RuntimeError, match=rf"a worker failed:\nworker process {worker.pid} exited with code -9"):
+        envs.step(np.zeros((2, 2)))
+    envs.close()
+
+
+def test_workers_end_when_their_caller_dies_without_closing_them(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    script = (
+        "import multiprocessing, os\n"
+        "from relopush_env.envs.vector import PushVectorEnv\n"
+        "envs = PushVectorEnv('relopush/PushOne-v0', 3, workers=2)\n"
+        "envs.reset(seed=0)\n"
+        "print(*[p.pid for p in multiprocessing.active_children()], flush=True)\n"
+        "os._exit(0)\n"  # no atexit: the daemon workers are not terminated for it
+    )
+    out = tmp_path / "pids"  # a file, not a pipe: the orphaned workers hold the caller's output open
+    with out.open("w") as f:
+        subprocess.run([sys.executable, "-c", script], stdout=f, check=True, timeout=120)
+    pids = [int(p) for p in out.read_text().split()]
+    assert len(pids) == 2
+
+    def running(pid):
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+        except FileNotFoundError:
+            return False
+
+    deadline = time.monotonic() + 30  # a liveness bound, not a speed assertion: they check every 0.1 s
+    while any(map(running, pids)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(map(running, pids))

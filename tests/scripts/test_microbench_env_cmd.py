@@ -2,7 +2,7 @@ import sys
 
 import pytest
 
-from scripts.benchmarks.env import bench_env, setting_for, time_pusht
+from scripts.benchmarks.env import Rate, setting_for, time_pusht, time_single, time_vectors, vector_speedup
 from scripts.cli import main
 from scripts.microbench_env_cmd import PUSHT_HINT
 
@@ -12,15 +12,21 @@ def test_settings_use_the_boss_families_and_the_generator():
     assert setting_for(1) == ("1 box (generated)", {"scenario": None, "generator": {"n_boxes": 1}})
 
 
-def test_bench_env_measures_every_mode():
-    res = bench_env(13, 30, seed=1)
-    assert res.steps == 30
-    assert res.single.wall > 0
-    assert res.single.cpu > 0
-    assert res.async2 is not None
-    assert res.async2.wall > 0
-    assert res.pushvec2 is not None
-    assert res.pushvec2.wall > 0
+def test_the_vector_envs_are_timed_block_by_block():
+    rates = time_vectors(13, 30, seed=1, repeat=2, block=20)
+    assert set(rates) == {"alone", "async", "push", "together"}
+    assert all(len(r) == 4 and all(x.wall > 0 for x in r) for r in rates.values())  # blocks of 20 and 10 steps
+
+
+def test_a_speedup_is_the_median_of_the_rounds_ratios():
+    rates = {"alone": [Rate(100), Rate(100), Rate(200)], "push": [Rate(150), Rate(300), Rate(200)]}
+    assert vector_speedup(rates, "push") == 1.5
+
+
+def test_one_env_is_timed_with_resets_and_cpu_time():
+    rate = time_single(1, 30, seed=1)
+    assert rate.wall > 0
+    assert rate.cpu > 0
 
 
 def test_microbench_env_prints_a_row_per_box_count_and_says_when_gym_pusht_is_not_measured(capsys):
@@ -33,6 +39,15 @@ def test_microbench_env_prints_a_row_per_box_count_and_says_when_gym_pusht_is_no
     assert out[4].strip().startswith("8 boxes (boss-8)")
     assert PUSHT_HINT in out
     assert out[-1].startswith("load average (1 min): ")
+    assert out[3].endswith("x)")  # the speed-ups over the copies one at a time
+
+
+def test_microbench_env_without_vector_envs_prints_their_columns_nowhere(capsys):
+    args = ["microbench", "env", "--boxes", "1", "--steps", "5", "--repeat", "1", "--no-expert", "--no-vector"]
+    assert main(args) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "VectorEnv" not in out[2]
+    assert out[3].split() == ["1", "box", "(generated)", *out[3].split()[3:6]]
 
 
 def test_the_gym_pusht_measurement_reports_a_python_that_cannot_run_it():
