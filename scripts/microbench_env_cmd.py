@@ -34,8 +34,9 @@ def register(sub: Any) -> None:
                    help="steps per environment copy (default 2000)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of resets and actions (default 0)")
     p.add_argument("--repeat", type=positive_int, default=3, metavar="R",
-                   help="rounds of every measurement (default 3; one env and gym-pusht: the best kept; vector envs:"
-                   " the median of their blocks of 250 steps)")  # fmt: skip
+                   help="rounds of every measurement (default 3; one env and gym-pusht: the best kept, and their"
+                   " ratio the median of the rounds' ratios; vector envs: the median of their blocks of 250"
+                   " steps)")  # fmt: skip
     p.add_argument("--no-vector", dest="vector", action="store_false", help="skip the two-copy vector envs")
     p.add_argument("--expert", default="boss-8#0", metavar="TARGET",
                    help="instance of the expert episode (default boss-8#0)")  # fmt: skip
@@ -70,11 +71,11 @@ def run_env(args: argparse.Namespace) -> int:
     load_start = load_average()
     singles: dict[int, list[Rate]] = {n: [] for n in args.boxes}
     pusht = []
-    for _ in range(args.repeat):  # gym-pusht's rounds interleaved with ours: both see the same load
-        for n in args.boxes:
-            singles[n].append(time_single(n, args.steps, args.seed))
+    for _ in range(args.repeat):  # gym-pusht's rounds interleaved with ours: each pair sees the same machine
         if args.pusht_python:
             pusht.append(time_pusht(args.pusht_python, args.steps, args.seed))
+        for n in args.boxes:
+            singles[n].append(time_single(n, args.steps, args.seed))
     best = {n: max(singles[n], key=lambda r: r.wall) for n in args.boxes}
     names = f" {'x2 one at a time':>16} {'AsyncVectorEnv x2':>19} {'PushVectorEnv x2':>19} {'x2 at once':>19}"
     vector_head = names if args.vector else ""
@@ -106,8 +107,11 @@ def run_env(args: argparse.Namespace) -> int:
         print(f"gym-pusht {top.versions['gym_pusht']} (gym_pusht/PushT-v0, state observations, pymunk"
               f" {top.versions['pymunk']}), random actions: {top.rate.wall:.0f} steps/s ({top.rate.cpu:.0f} per CPU"
               f" s), {top.rate.resets} resets")  # fmt: skip
-        ratios = ", ".join(f"{setting_for(n)[0]} {best[n].wall / top.rate.wall:.2f}x" for n in args.boxes)
-        print(f"Push-v0 / gym-pusht, steps/s: {ratios}")
+        paired = {
+            n: np.median([s.wall / p.rate.wall for s, p in zip(singles[n], pusht, strict=True)]) for n in args.boxes
+        }
+        ratios = ", ".join(f"{setting_for(n)[0]} {paired[n]:.2f}x" for n in args.boxes)
+        print(f"Push-v0 / gym-pusht, steps/s (median over the rounds of the ratio within a round): {ratios}")
     else:
         print(PUSHT_HINT)
     print(f"load average (1 min): {load_start} at the start, {load_average()} at the end")
