@@ -20,6 +20,7 @@ block.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -124,16 +125,17 @@ def _step_alone(env_id: str, kwargs: dict[str, Any], seed: int, conn: Any) -> No
     env = _make(env_id, kwargs)
     env.reset(seed=seed)
     ended = False
-    while (actions := conn.recv()) is not None:
-        start = time.perf_counter()
-        for a in actions:
-            if ended:
-                env.reset()
-                ended = False
-            else:
-                _, _, terminated, truncated, _ = env.step(a)
-                ended = bool(terminated or truncated)
-        conn.send((start, time.perf_counter()))
+    with contextlib.suppress(KeyboardInterrupt, EOFError):  # Ctrl-C reaches the caller too, which reports it
+        while (actions := conn.recv()) is not None:
+            start = time.perf_counter()
+            for a in actions:
+                if ended:
+                    env.reset()
+                    ended = False
+                else:
+                    _, _, terminated, truncated, _ = env.step(a)
+                    ended = bool(terminated or truncated)
+            conn.send((start, time.perf_counter()))
     env.close()
 
 
@@ -167,8 +169,11 @@ class _LonePair:
     def close(self) -> None:
         """Stop the two processes."""
         for pipe, process in zip(self.pipes, self.processes, strict=True):
-            pipe.send(None)
-            process.join()
+            with contextlib.suppress(BrokenPipeError, OSError):
+                pipe.send(None)
+            process.join(timeout=5)
+            if process.is_alive():
+                process.terminate()
 
 
 def _two_copies(kind: str, n_boxes: int, seed: int, env_id: str) -> Any:
@@ -222,7 +227,8 @@ def time_vectors(n_boxes: int, steps: int, seed: int = 0, repeat: int = 1, block
                     rates[kind].append(Rate(2 * len(actions) / wall))
     finally:
         for two in copies.values():
-            two.close()
+            with contextlib.suppress(OSError):  # after Ctrl-C the workers may be gone: report the interrupt
+                two.close()
     return rates
 
 
