@@ -273,7 +273,8 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
     def __init__(self, env_id: str = "relopush/Push-v0", num_envs: int = 2, workers: int | None = None,
                  context: str | None = None, spin_s: float | None = None, **kwargs: Any) -> None:  # fmt: skip
         check_range("PushVectorEnv", "num_envs", num_envs, 1, integer=True)
-        cores = len(os.sched_getaffinity(0))
+        # The cores this process may run on (Linux); elsewhere the machine's.
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
         if workers is None:
             workers = max(0, min(num_envs - 1, cores - 1))
         check_range("PushVectorEnv", "workers", workers, 0, num_envs - 1, integer=True)

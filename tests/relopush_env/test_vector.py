@@ -1,3 +1,5 @@
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -139,9 +141,9 @@ def test_a_worker_that_died_is_reported_by_the_next_step():
     envs.close()
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads process states from /proc")
 def test_workers_end_when_their_caller_dies_without_closing_them(tmp_path):
     import subprocess
-    import sys
     import time
 
     script = (
