@@ -262,7 +262,9 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         **kwargs: Keyword arguments of ``gymnasium.make`` for every copy (JSON-able, e.g. ``scenario="boss-8"``).
 
     Raises:
-        ConfigError: ``num_envs`` below 1, or ``workers`` out of range.
+        ConfigError: ``num_envs`` below 1, ``workers`` out of range, or ``spin_s`` outside 0-1 s.
+        RuntimeError: From ``step`` or ``reset``: a worker's error (with its traceback), or a worker process that
+            has exited.
 
     Example:
         >>> envs = PushVectorEnv("relopush/Push-v0", num_envs=4, scenario="boss-8")
