@@ -164,11 +164,10 @@ def _broken() -> Future[Any]:
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and terminate the workers now (an interrupt must not wait for them)."""
-    processes = list(getattr(pool, "_processes", {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in processes:
+    """Terminate the workers now (an interrupt must not wait for their tasks) and cancel what has not started."""
+    for p in list(getattr(pool, "_processes", {}).values()):
         if p.is_alive():
             p.terminate()
-    for p in processes:
-        p.join(timeout=5.0)
+    # The pool's manager thread reaps the workers too: joining them here raced with it and could leave a worker
+    # reaped but not yet marked as ended. Waiting for the pool is quick now that they are terminated.
+    pool.shutdown(wait=True, cancel_futures=True)
