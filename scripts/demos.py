@@ -25,7 +25,7 @@ from agents.demos import (
 from relopush_env.errors import RelopushError
 from relopush_env.files import exclusive, prepare_dir
 from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.tables import read_table, write_table
+from scripts.benchmarks.tables import pending, read_table, write_table
 
 #: Columns of index.csv.
 INDEX_COLUMNS = (
@@ -128,17 +128,19 @@ def record_demos(
     index = out / "index.csv"
     with exclusive(index):
         rows = {r["key"]: r for r in read_table(index, INDEX_COLUMNS, "demonstrations index")}
-        todo = []
-        for task in tasks:
-            old = rows.get(task.key)
-            npz, meta = episode_files(folder, task.key)
-            if old is None or (old["recorded"] == "1" and not (npz.is_file() and meta.is_file())):
-                todo.append(task)
-            elif old["task_digest"] != task.digest():
-                raise RelopushError(
-                    f"{index}: episode {task.key} was recorded with other settings (environment, scenario, expert "
-                    "or planner); use another folder"
-                )
+        todo = pending(
+            tasks,
+            rows,
+            key=lambda task: task.key,
+            redo=lambda task, old: (
+                old["recorded"] == "1" and not all(f.is_file() for f in episode_files(folder, task.key))
+            ),
+            same_inputs=lambda task, old: old["task_digest"] == task.digest(),
+            conflict=lambda task: (
+                f"{index}: episode {task.key} was recorded with other settings (environment, "
+                "scenario, expert or planner); use another folder"
+            ),
+        )
 
         def record(task: DemoTask, result: EpisodeResult) -> None:
             if result.episode is not None:

@@ -21,7 +21,7 @@ from relopush_env.files import exclusive, prepare_dir
 from relopush_env.scenario import Scenario
 from scripts.batch import Backend, Batch, counted, run_batch
 from scripts.benchmarks.planners import expand_suites
-from scripts.benchmarks.tables import Row, read_table, write_table
+from scripts.benchmarks.tables import Row, pending, read_table, write_table
 
 #: Columns of index.csv.
 INDEX_COLUMNS = (
@@ -134,17 +134,19 @@ def run_traces(
     index = out / "index.csv"
     with exclusive(index):
         rows = {r["instance"]: r for r in read_table(index, INDEX_COLUMNS, "trace index")}
-        todo = []
-        for sc in scenarios:
-            job = TraceJob(sc, config, out / trace_file_name(sc.name))
-            old = rows.get(sc.name)
-            if old is None or not job.path.is_file():
-                todo.append(job)
-            elif (old["scenario_digest"], old["planner_digest"]) != (sc.digest(), config_digest(config)):
-                raise RelopushError(
-                    f"{index}: {sc.name} was traced from another scenario or planner configuration of the same "
-                    "name; use another folder"
-                )
+        todo = pending(
+            [TraceJob(sc, config, out / trace_file_name(sc.name)) for sc in scenarios],
+            rows,
+            key=lambda job: job.scenario.name,
+            redo=lambda job, _: not job.path.is_file(),
+            same_inputs=lambda job, old: (
+                (old["scenario_digest"], old["planner_digest"]) == (job.scenario.digest(), config_digest(config))
+            ),
+            conflict=lambda job: (
+                f"{index}: {job.scenario.name} was traced from another scenario or planner "
+                "configuration of the same name; use another folder"
+            ),
+        )
 
         def record(job: TraceJob, row: Row) -> None:
             rows[job.scenario.name] = row

@@ -22,7 +22,17 @@ from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.render import save_bench_picture
 from scripts.batch import Backend, Batch, counted, run_batch
 from scripts.benchmarks.planners import expand_suites, family_of
-from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, median, read_table, write_table
+from scripts.benchmarks.tables import (
+    Row,
+    floats,
+    fmt,
+    instance_order,
+    mean,
+    median,
+    pending,
+    read_table,
+    write_table,
+)
 
 
 @dataclass(frozen=True)
@@ -151,18 +161,16 @@ def run_evaluation(
     table = out / "evaluation.csv"
     with exclusive(table):
         rows = {(r["instance"], r["agent"]): r for r in read_table(table, EVALUATION_COLUMNS, "evaluation")}
-        todo = []
-        for sc in scenarios:
-            for agent in parsed:
-                job = EvalJob(sc, agent, physics, scorer)
-                old = rows.get(job.key)
-                if old is None:
-                    todo.append(job)
-                elif (old["scenario_digest"], old["agent_digest"]) != job.digests():
-                    raise RelopushError(
-                        f"{table}: the row of {sc.name} / {agent.name} was made from another scenario or agent of "
-                        "the same name; use another folder"
-                    )
+        todo = pending(
+            [EvalJob(sc, agent, physics, scorer) for sc in scenarios for agent in parsed],
+            rows,
+            key=lambda job: job.key,
+            same_inputs=lambda job, old: (old["scenario_digest"], old["agent_digest"]) == job.digests(),
+            conflict=lambda job: (
+                f"{table}: the row of {' / '.join(job.key)} was made from another scenario or "
+                "agent of the same name; use another folder"
+            ),
+        )
 
         def record(job: EvalJob, row: Row) -> None:
             rows[job.key] = row
@@ -201,16 +209,17 @@ def run_low_level_evaluation(
     table = out / "low_level.csv"
     with exclusive(table):
         rows = {r["agent"]: r for r in read_table(table, LOW_LEVEL_COLUMNS, "low-level evaluation")}
-        todo = []
-        for job in parsed:
-            old = rows.get(job.agent)
-            if old is None or not old["success_rate"]:
-                todo.append(job)
-            elif old["agent_digest"] != job.digest():
-                raise RelopushError(
-                    f"{table}: the row of {job.agent} was made from other episodes or another model of the same "
-                    "name; use another folder"
-                )
+        todo = pending(
+            parsed,
+            rows,
+            key=lambda job: job.agent,
+            redo=lambda _, old: not old["success_rate"],
+            same_inputs=lambda job, old: old["agent_digest"] == job.digest(),
+            conflict=lambda job: (
+                f"{table}: the row of {job.agent} was made from other episodes or another model "
+                "of the same name; use another folder"
+            ),
+        )
 
         def record(job: LowLevelJob, row: Row) -> None:
             rows[job.agent] = row

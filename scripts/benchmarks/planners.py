@@ -27,7 +27,17 @@ from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
 from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, median, read_table, write_table
+from scripts.benchmarks.tables import (
+    Row,
+    floats,
+    fmt,
+    instance_order,
+    mean,
+    median,
+    pending,
+    read_table,
+    write_table,
+)
 
 #: Columns of results.csv: DESIGN section 3, then the validator's verdict and the identity of the inputs (digests
 #: of the scenario's content and of the planner configuration, so that a rerun resumes only identical runs).
@@ -236,17 +246,16 @@ def run_bench(
         names = [c.name for c in configs]
         if len(set(names)) != len(names):
             raise RelopushError(f"two planners share a name: {', '.join(names)}")
-        todo = []
-        for job in jobs_all:
-            old = rows.get(job.key)
-            if old is None:
-                todo.append(job)
-            elif (old["scenario_digest"], old["planner_digest"]) != job.digests():
-                instance, planner = job.key
-                raise RelopushError(
-                    f"{results}: the row of {instance} / {planner} was made from another scenario or planner "
-                    "configuration of the same name; use another folder (or delete the row)"
-                )
+        todo = pending(
+            jobs_all,
+            rows,
+            key=lambda job: job.key,
+            same_inputs=lambda job, old: (old["scenario_digest"], old["planner_digest"]) == job.digests(),
+            conflict=lambda job: (
+                f"{results}: the row of {' / '.join(job.key)} was made from another scenario or "
+                "planner configuration of the same name; use another folder (or delete the row)"
+            ),
+        )
 
         def record(job: BenchJob, row: Row) -> None:
             rows[job.key] = row

@@ -13,14 +13,35 @@ import csv
 import io
 import math
 import statistics
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text
 
 Row = dict[str, str]
+J = TypeVar("J")
+
+
+def pending(jobs: Iterable[J], rows: Mapping[Any, Row], key: Callable[[J], Any], same_inputs: Callable[[J, Row], bool],
+            conflict: Callable[[J], str], redo: Callable[[J, Row], bool] | None = None) -> list[J]:  # fmt: skip
+    """The jobs a resumable table still has to run.
+
+    Those without a row run, and those whose row ``redo`` says to make again (a failed row, a lost output file).
+
+    Raises:
+        RelopushError: A job has a row made from other inputs (``same_inputs`` false); ``conflict(job)`` is the
+            text, naming the table, the row and what to do.
+    """
+    todo = []
+    for job in jobs:
+        old = rows.get(key(job))
+        if old is None or (redo is not None and redo(job, old)):
+            todo.append(job)
+        elif not same_inputs(job, old):
+            raise RelopushError(conflict(job))
+    return todo
 
 
 def instance_order(row: Row) -> tuple[str, int, str, int, str]:
