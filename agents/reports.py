@@ -171,11 +171,6 @@ class ExecutionReport:
         return max((s.robot_error_xy for s in self.steps if s.completed), default=0.0)
 
     @property
-    def max_step_error_yaw(self) -> float:
-        """Largest heading error at a completed step's final pose, radians."""
-        return max((s.robot_error_yaw for s in self.steps if s.completed), default=0.0)
-
-    @property
     def mean_error_xy(self) -> float:
         """Mean final centre error over the boxes, metres."""
         return float(np.mean([b.error_xy for b in self.boxes])) if self.boxes else 0.0

@@ -24,11 +24,6 @@ SearchMode = Literal["dfs", "greedy", "plrs"]
 LazyMode = Literal["off", "bounds", "learned"]
 MotionModel = Literal["pt_graph", "hybrid_astar", "dubins"]
 
-#: The planners of DESIGN 5.8, by name; each has ``configs/planner/<name>.yaml``.
-PLANNER_NAMES = (
-    "boss", "boss-lazy", "boss-learned", "relopush", "relopush-b", "relopush-bo", "mp-only", "plrs-push",
-)  # fmt: skip
-
 
 @dataclass(frozen=True)
 class PlannerConfig:
@@ -98,5 +93,5 @@ def load_planner_config(name_or_path: str | Path, **overrides: object) -> Planne
 
 
 def planner_names() -> tuple[str, ...]:
-    """Names of the shipped planner configurations."""
+    """Names of the shipped planners: the files ``configs/planner/<name>.yaml`` (the one list of them)."""
     return available_configs("planner")

@@ -156,7 +156,3 @@ class WorldState:
         obstacles = Obstacles.from_poses(self.poses[others], problem.sizes[others])
         free = footprints_free(poses.reshape(-1, 3), problem.spec.footprint, obstacles, problem.bounds, clearance)
         return np.asarray(free.reshape(4, -1).all(axis=1))
-
-    def with_robot(self, robot: ArrayLike) -> WorldState:
-        """The same boxes with the robot elsewhere."""
-        return WorldState(self.poses, self.delivered, _frozen(robot))

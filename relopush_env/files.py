@@ -13,6 +13,7 @@ import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import IO
 
 from relopush_env.errors import RelopushError
 
@@ -117,7 +118,9 @@ def exclusive(path: str | Path) -> Iterator[None]:
     """Hold an exclusive lock on ``path`` (through ``path.lock`` beside it) for the ``with`` block.
 
     Resumable jobs rewrite their whole table after every row from what they hold in memory; two jobs writing the
-    same table would drop each other's rows, so the second one is refused at once.
+    same table would drop each other's rows, so the second one is refused at once. The lock file is removed when
+    the block ends (a finished run leaves nothing behind); a run that opened it just before it was removed sees
+    that the file it locked is no longer the one at the path and takes the new one.
 
     Raises:
         RelopushError: Another process holds the lock.
@@ -127,18 +130,35 @@ def exclusive(path: str | Path) -> Iterator[None]:
 
     target = Path(path)
     lock = target.with_name(target.name + ".lock")
-    try:
-        fh = open(lock, "a", encoding="utf-8")  # noqa: SIM115 -- closed by the with statement below
-    except OSError as exc:
-        raise OutputError(f"{lock}: cannot create the lock file: {describe_os_error(exc)}") from None
-    with fh:
+    while True:
+        try:
+            fh = open(lock, "a", encoding="utf-8")  # noqa: SIM115 -- closed below
+        except OSError as exc:
+            raise OutputError(f"{lock}: cannot create the lock file: {describe_os_error(exc)}") from None
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            fh.close()
             raise RelopushError(
                 f"{target} is being written by another run (lock {lock}); wait for it to end or use another folder"
             ) from None
+        if _same_file(fh, lock):
+            break
+        fh.close()  # removed by the run that held it between our open and our lock: lock the new one
+    with fh:
         try:
             yield
         finally:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(lock)  # while still locked, so that no other run holds this lock file
             fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _same_file(fh: IO[str], path: Path) -> bool:
+    """Whether the open file ``fh`` is the file now at ``path``."""
+    try:
+        at_path = os.stat(path)
+    except FileNotFoundError:
+        return False
+    mine = os.fstat(fh.fileno())
+    return (mine.st_dev, mine.st_ino) == (at_path.st_dev, at_path.st_ino)

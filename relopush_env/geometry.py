@@ -31,10 +31,6 @@ class Pose(NamedTuple):
     y: float
     yaw: float
 
-    def as_array(self) -> FloatArray:
-        """The pose as a float array ``[x, y, yaw]``."""
-        return np.array(self, dtype=float)
-
 
 class Bounds(NamedTuple):
     """An axis-aligned rectangle ``[x_min, x_max] x [y_min, y_max]`` in metres."""

@@ -121,13 +121,6 @@ def draw_scenario(ax: Axes, scenario: Scenario, robot_pose: FloatArray | None = 
     draw_robot(ax, pose, scenario.robot_spec)
 
 
-def figure_png(fig: Figure) -> bytes:
-    """PNG bytes of a figure."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", bbox_inches="tight")
-    return buf.getvalue()
-
-
 def save_figure(fig: Figure, path: str | Path) -> Path:
     """Write a figure to ``path`` (format from the suffix: png, pdf, svg), atomically."""
     p = Path(path)

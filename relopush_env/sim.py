@@ -306,13 +306,6 @@ class _Recorder:
     #: A box whose joints were out of the solver was touched (a broken invariant; -1 when none).
     dormant_touched: int = -1
 
-    def start_substep(self) -> None:
-        self.substep_depth = 0.0
-        if self.substep_touched:
-            self.substep_touched.clear()
-        if self.substep_wall:
-            self.substep_wall.clear()
-
     def squeezed(self, jam_depth: float) -> bool:
         """Whether a box the car touched in this substep is pressed into a wall deeper than ``jam_depth``."""
         wall = self.substep_wall

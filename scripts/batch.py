@@ -5,8 +5,10 @@ runner calls ``finish(task, result)`` in the driver process as each task ends, s
 resumable table after every task (only the driver writes). What it guarantees:
 
 * **Failures are rows, never lost work**: an exception inside a task becomes ``fail(task, reason)``; a worker
-  process that dies (killed, out of memory) is replaced and its task retried once; a task that fails twice
-  becomes ``fail(task, reason)``.
+  process that dies (killed, out of memory) is replaced and the task it was running retried once (the other
+  tasks are not charged); a task whose worker dies twice becomes ``fail(task, reason)``.
+* **Workers end with the driver**: a worker notices within a second that its driver is gone (even after
+  ``kill -9``) and exits.
 * **Ctrl-C stops within a second or two**: tasks not started are cancelled, running workers are terminated,
   every task finished before the interrupt has been handed to ``finish``; the ``KeyboardInterrupt`` then reaches
   the caller (the command line prints how many finished and exits 130; a rerun resumes).
@@ -18,13 +20,17 @@ cluster with ``address``).
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import threading
+import time
 import traceback
+from collections import deque
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from multiprocessing import get_context
+from multiprocessing import connection, get_context
+from multiprocessing.connection import Connection
 from typing import Any, Generic, Literal, TypeVar
 
 T = TypeVar("T")
@@ -115,59 +121,113 @@ def _run_in_pool(batch: Batch[T, R], jobs: int) -> None:
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     attempts = [0] * len(batch.tasks)
-    todo = list(range(len(batch.tasks)))
-    while todo:
-        pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=get_context("spawn"))
-        running: dict[Future[tuple[bool, R | str]], int] = {}
-        try:
-            submitted = 0
-            try:
-                for i in todo:
-                    attempts[i] += 1
-                    running[pool.submit(run_guarded, batch.work, batch.tasks[i])] = i
-                    submitted += 1
-            except BrokenProcessPool:
-                # A worker died while tasks were still being handed out: the rest were never submitted.
-                running[_broken()] = todo[submitted]
-                running.update({_broken(): j for j in todo[submitted + 1 :]})
-            todo = []
-            while running:
-                finished, _ = wait(running, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    i = running.pop(fut)
-                    try:
-                        outcome = fut.result()
-                    except BrokenProcessPool:
-                        # A worker died: every task still in this pool goes to a fresh one (once more each).
-                        lost = [i, *running.values()]
-                        running.clear()
-                        for j in lost:
-                            if attempts[j] < ATTEMPTS:
-                                todo.append(j)
-                            else:
-                                reason = f"error: the worker process died {ATTEMPTS} times running it"
-                                settle(batch, batch.tasks[j], (False, reason))
-                        break
+    todo = deque(range(len(batch.tasks)))
+    idle: list[_Worker] = []
+    busy: dict[_Worker, int] = {}
+    try:
+        while todo or busy:
+            idle = [w for w in idle if w.alive()]  # one killed while it waited is replaced, not given a task
+            while todo and len(idle) + len(busy) < jobs:
+                idle.append(_Worker(batch.work))
+            while todo and idle:
+                worker, i = idle.pop(), todo.popleft()
+                attempts[i] += 1
+                worker.start(batch.tasks[i])
+                busy[worker] = i
+            for worker in _ended(list(busy)):
+                i = busy.pop(worker)
+                outcome = worker.outcome()
+                if outcome is not None:
+                    idle.append(worker)
                     settle(batch, batch.tasks[i], outcome)
-        except BaseException:
-            _stop(pool)
-            raise
-        pool.shutdown(wait=True)
-        todo.sort()
+                elif attempts[i] < ATTEMPTS:
+                    todo.appendleft(i)  # its worker died (killed, out of memory): once more, in a fresh worker
+                else:
+                    settle(
+                        batch, batch.tasks[i], (False, f"error: the worker process died {ATTEMPTS} times running it")
+                    )
+    finally:
+        # Normal end: the idle workers are told to exit. An interrupt or an error: every worker is terminated
+        # (a task must not be waited for), whatever it was doing.
+        for worker in [*idle, *busy]:
+            worker.close(terminate=bool(busy))
 
 
-def _broken() -> Future[Any]:
-    """A future that failed as the tasks of a broken pool fail."""
-    fut: Future[Any] = Future()
-    fut.set_exception(BrokenProcessPool("a worker process died"))
-    return fut
+class _Worker:
+    """One worker process of the pool, running one task at a time sent through its own pipe.
+
+    A death is charged to the task this worker held and to no other (a pool that breaks as a whole would charge
+    every task in flight). The worker ignores Ctrl-C (the driver terminates it) and exits on its own when the
+    driver is gone.
+    """
+
+    def __init__(self, work: Callable[[Any], Any]) -> None:
+        ctx = get_context("spawn")
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_serve, args=(child, work, os.getpid()), daemon=True)
+        self.process.start()
+        child.close()
+
+    def alive(self) -> bool:
+        if self.process.is_alive():
+            return True
+        self.process.join()
+        self.conn.close()
+        return False
+
+    def start(self, task: Any) -> None:
+        # Already dead: its sentinel reports it, and the task is charged like any other death.
+        with contextlib.suppress(BrokenPipeError, ConnectionResetError):
+            self.conn.send(task)
+
+    def outcome(self) -> tuple[bool, Any] | None:
+        """The outcome the worker sent, or ``None`` when it died before sending one."""
+        try:
+            if self.conn.poll():
+                out: tuple[bool, Any] = self.conn.recv()
+                return out
+        except (EOFError, OSError):
+            pass
+        self.process.join()
+        self.conn.close()
+        return None
+
+    def close(self, terminate: bool) -> None:
+        if terminate and self.process.is_alive():
+            self.process.terminate()
+        else:
+            with contextlib.suppress(OSError):
+                self.conn.send(None)
+        self.process.join()
+        self.conn.close()
 
 
-def _stop(pool: ProcessPoolExecutor) -> None:
-    """Terminate the workers now (an interrupt must not wait for their tasks) and cancel what has not started."""
-    for p in list(getattr(pool, "_processes", {}).values()):
-        if p.is_alive():
-            p.terminate()
-    # The pool's manager thread reaps the workers too: joining them here raced with it and could leave a worker
-    # reaped but not yet marked as ended. Waiting for the pool is quick now that they are terminated.
-    pool.shutdown(wait=True, cancel_futures=True)
+def _ended(workers: list[_Worker]) -> list[_Worker]:
+    """The workers that sent an outcome or died (waits for at least one)."""
+    waitables: dict[Any, _Worker] = {}
+    for w in workers:
+        waitables[w.conn] = w
+        waitables[w.process.sentinel] = w
+    ready = connection.wait(list(waitables))
+    return list(dict.fromkeys(waitables[r] for r in ready))
+
+
+def _serve(conn: Connection, work: Callable[[Any], Any], driver: int) -> None:
+    """A worker's loop: run the tasks it is sent until told to stop (``None``) or the driver is gone."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with, args=(driver,), daemon=True).start()
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        conn.send(run_guarded(work, task))
+
+
+def _exit_with(driver: int) -> None:
+    """Exit this worker soon after the driver process ends (killed with ``kill -9`` too)."""
+    while os.getppid() == driver:
+        time.sleep(0.5)
+    os._exit(1)

@@ -31,3 +31,10 @@ def always_die(_: str) -> str:
 def slow(n: int) -> int:
     time.sleep(0.5)
     return n
+
+
+def report_pid_then_sleep(folder: str) -> int:
+    """Write this worker's pid into ``folder`` and sleep far longer than any test waits."""
+    Path(folder, f"{os.getpid()}.pid").write_text("")
+    time.sleep(600)
+    return os.getpid()

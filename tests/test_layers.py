@@ -72,3 +72,26 @@ def test_one_module_touches_each_backend(module, home):
     users = [str(p.relative_to(ROOT)) for pkg in PACKAGES for p in _modules(pkg) if module in {
         m.split(".")[0] for m in _imports(p)}]  # fmt: skip
     assert users == [home]
+
+
+def test_importing_the_planner_loads_no_gymnasium_and_relopush_env_still_registers():
+    """The planner runs without Gymnasium; ``import relopush_env`` still registers the ids, before or after it."""
+    import subprocess
+    import sys
+
+    modules = sorted(
+        ".".join(p.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__") for p in _modules("planner")
+    )
+    code = (
+        "import importlib, sys\n"
+        f"for m in {modules!r}: importlib.import_module(m)\n"
+        "heavy = sorted(m for m in ('gymnasium', 'pymunk', 'torch', 'matplotlib') if m in sys.modules)\n"
+        "import relopush_env\n"
+        "before = 'gymnasium' in sys.modules\n"
+        "import gymnasium\n"
+        "print(heavy, before, 'relopush/Push-v0' in gymnasium.envs.registry)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.split() == ["[]", "False", "True"]
+    late = "import gymnasium, relopush_env; print('relopush/Rearrange-v0' in gymnasium.envs.registry)"
+    assert subprocess.run([sys.executable, "-c", late], capture_output=True, text=True, check=True).stdout == "True\n"

@@ -250,10 +250,6 @@ class ConfigurationSpace:
         """Poses ``(M, 3)`` the lookup guarantees free with the clearance (conservative: may miss free poses)."""
         return np.asarray(self.classify(poses) == FREE)
 
-    def lookup_hit(self, poses: ArrayLike) -> BoolArray:
-        """Poses ``(M, 3)`` the lookup guarantees in collision (conservative: may miss colliding poses)."""
-        return np.asarray(self.classify(poses) == HIT)
-
     def exact_depth(self, poses: ArrayLike, relaxed: ArrayLike | None = None) -> FloatArray:
         """Exact separating-axis collision depth with the clearance, metres.
 

@@ -573,13 +573,6 @@ class TransitWorld:
             return poses[:, :2]
         return poses[:, :2] + a * np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
 
-    def grid_distances(self, goal: ArrayLike) -> FloatArray:
-        """King-move counts ``(ny, nx)`` from every heuristic-grid cell to the goal's cell (inf: unreachable).
-
-        Cached per goal cell (of the goal's reference point, which lies in a free cell for every collision-free goal).
-        """
-        return self.goal_distances(goal)[0]
-
     def goal_distances(self, goal: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """King-move counts from every heuristic-grid cell to the goal's cell, cached per goal cell.
 

@@ -3,6 +3,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+from helpers import DATA
 
 from agents.rl import SacHerConfig, evaluate_success, load_sac_her, reference_policies, train_sac_her
 from relopush_env.errors import ConfigError
@@ -93,7 +94,7 @@ def test_egocentric_features_are_the_goals_in_the_robot_frame():
 
     extractor_class = agents.rl.EgocentricExtractor
     assert extractor_class.__module__ == "agents.rl"
-    env = gym.make("relopush/Push-v0", scenario="tests/data/two_boxes.yaml", max_boxes=3)
+    env = gym.make("relopush/Push-v0", scenario=str(DATA / "two_boxes.yaml"), max_boxes=3)
     obs, _ = env.reset(seed=0)
     extractor = extractor_class(env.observation_space)
     features = extractor({k: torch.as_tensor(v[None]) for k, v in obs.items()})[0].numpy()
@@ -101,7 +102,7 @@ def test_egocentric_features_are_the_goals_in_the_robot_frame():
     assert features.shape == (extractor.features_dim,)
     assert np.array_equal(features[:n_obs], obs["observation"])
     ego = features[n_obs + 2 * n_goal :].reshape(3, 4)
-    sc = load_scenario("tests/data/two_boxes.yaml")
+    sc = load_scenario(str(DATA / "two_boxes.yaml"))
     robot = np.asarray(sc.robot.pose)
     goals, boxes = sc.goal_poses(), sc.box_poses()
     assert np.allclose(ego[:2, :2], relative(robot, goals)[:, :2], atol=1e-5)

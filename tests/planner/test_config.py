@@ -3,7 +3,7 @@
 import pytest
 
 from planner.blocking import BlockerConfig
-from planner.config import PLANNER_NAMES, PlannerConfig, load_planner_config
+from planner.config import PlannerConfig, load_planner_config, planner_names
 from planner.motion.collision import CollisionConfig
 from planner.motion.regrasp import RegraspConfig
 from planner.motion.transit import TransitConfig
@@ -18,7 +18,7 @@ MODES = {"boss": "seeded", "boss-lazy": "seeded", "boss-learned": "seeded", "rel
          "relopush-b": "straight", "relopush-bo": "optimized", "mp-only": "none", "plrs-push": "none"}  # fmt: skip
 
 
-@pytest.mark.parametrize("name", PLANNER_NAMES)
+@pytest.mark.parametrize("name", planner_names())
 def test_shipped_planners_carry_their_prerelocation_mode(name):
     cfg = load_planner_config(name)
     assert cfg.prerelocation.mode == MODES[name]

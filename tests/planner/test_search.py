@@ -7,7 +7,7 @@ import pytest
 from helpers import assert_valid, data_scenario
 
 from planner.baselines import plan, resolve_planner
-from planner.config import PLANNER_NAMES
+from planner.config import planner_names
 from planner.pt_graph import PTGraphBuilder
 from planner.search import Search
 from relopush_env.geometry import arc_length
@@ -154,5 +154,5 @@ def test_plan_lengths_are_path_lengths():
 
 
 def test_every_planner_name_resolves():
-    for name in PLANNER_NAMES:
+    for name in planner_names():
         assert resolve_planner(name).name == name

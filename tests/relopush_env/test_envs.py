@@ -9,6 +9,7 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 import pytest
+from helpers import DATA
 
 import relopush_env
 import relopush_env.render as render
@@ -24,7 +25,7 @@ from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace, lo
 PRESET_IDS = ("relopush/PushFew-v0", "relopush/PushFewDense-v0", "relopush/PushFewCurriculum-v0")
 ENV_IDS = ("relopush/Push-v0", "relopush/PushOne-v0", *PRESET_IDS)
 SPEC = load_robot_spec("mushr")
-TWO_BOXES = "tests/data/two_boxes.yaml"
+TWO_BOXES = str(DATA / "two_boxes.yaml")
 
 
 class StubWindow:

@@ -135,3 +135,30 @@ def test_exclusive_refuses_a_second_holder_and_releases(tmp_path):
     # Two open files of the lock in one process conflict too.
     with pytest.raises(RelopushError), exclusive(table), exclusive(table):
         pass
+    assert not (tmp_path / "results.csv.lock").exists()
+
+
+def test_exclusive_leaves_no_lock_file_and_a_removed_lock_is_taken_anew(tmp_path, monkeypatch):
+    import relopush_env.files as files
+
+    table = tmp_path / "results.csv"
+    lock = tmp_path / "results.csv.lock"
+    with exclusive(table):
+        assert lock.exists()
+    assert not lock.exists()
+    # Another run removed the lock file between our open and our flock: the file we locked is stale, so the lock is
+    # taken on the new file at the path (else two runs could each hold "the" lock).
+    real_same = files._same_file
+    calls = []
+
+    def stale_once(fh, path):
+        calls.append(path)
+        if len(calls) == 1:
+            return False
+        return real_same(fh, path)
+
+    monkeypatch.setattr(files, "_same_file", stale_once)
+    with exclusive(table):
+        assert lock.exists()
+        assert len(calls) == 2
+    assert not lock.exists()

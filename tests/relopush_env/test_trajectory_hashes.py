@@ -8,9 +8,10 @@ purpose re-records them (``python tests/relopush_env/test_trajectory_hashes.py``
 why in its commit.
 
 The hashes hold for the Pymunk (Chipmunk) build, the numpy version and the processor architecture they were
-recorded with (``RECORDED_WITH``): another build may round differently, so the comparison is skipped there (the
-coverage of the runs is still checked, and ``tests/relopush_env/test_sim.py`` compares the dormant-box solver with
-the plain one on any machine).
+recorded with (``RECORDED_WITH``): another build may round differently. constraints.txt pins those versions, so the
+comparison always runs where the project is installed as documented; in an environment of other versions it fails
+and says so (it never skips). On another processor architecture the comparison is skipped with the reason in the
+summary; ``tests/relopush_env/test_sim.py`` compares the dormant-box solver with the plain one on any machine.
 """
 
 from __future__ import annotations
@@ -239,9 +240,10 @@ def test_runs_cover_resets_wall_stops_jams_and_pushing(results):
 
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_trajectory_hash_matches_the_recorded_one(results, name):
+    if platform.machine() != RECORDED_WITH["machine"]:
+        pytest.skip(f"hashes recorded on {RECORDED_WITH['machine']}, this is {platform.machine()}")
     here = {"pymunk": version("pymunk"), "numpy": version("numpy"), "machine": platform.machine()}
-    if here != RECORDED_WITH:
-        pytest.skip(f"hashes recorded with {RECORDED_WITH}, this is {here}")
+    assert here == RECORDED_WITH, "install with -c constraints.txt, or re-record the hashes for these versions"
     assert results[name][0] == RECORDED[name]
 
 

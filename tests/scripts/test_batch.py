@@ -29,9 +29,9 @@ def test_every_task_ends_in_finish_and_exceptions_become_failures(jobs):
 
 
 def test_a_dead_worker_is_replaced_and_its_task_retried_once(tmp_path):
-    once = str(tmp_path / "once")
-    got = collect([once, "a", "b"], batch_tasks.die_once, 2)
-    assert got[once] == "survived"
+    markers = [str(tmp_path / name) for name in ("once", "a", "b")]
+    got = collect(markers, batch_tasks.die_once, 2)
+    assert got == dict.fromkeys(markers, "survived")
     always = collect(["x", "y"], batch_tasks.always_die, 2)
     assert all(v == "failed: error: the worker process died 2 times running it" for v in always.values())
 
@@ -91,11 +91,49 @@ def test_ray_gives_the_rows_of_the_process_pool(local_ray, tmp_path):
 
 
 def test_ray_retries_a_dead_worker_once_and_turns_failures_into_rows(local_ray, tmp_path):
-    once = str(tmp_path / "once")
-    got = collect([once, "a"], batch_tasks.die_once, 2, "ray")
-    assert got == {once: "survived", "a": "survived"} or got[once] == "survived"
+    markers = [str(tmp_path / name) for name in ("once", "a")]
+    got = collect(markers, batch_tasks.die_once, 2, "ray")
+    assert got == dict.fromkeys(markers, "survived")
     always = collect(["x"], batch_tasks.always_die, 2, "ray")
     assert always["x"].startswith("failed: error: the Ray task failed twice")
     raised = collect([3, 4], batch_tasks.fail_on_three, 2, "ray")
     assert raised[3].startswith("failed: error: ValueError: three is not allowed")
     assert raised[4] == 4
+
+
+def test_workers_exit_when_their_driver_is_killed(tmp_path):
+    import os
+    import subprocess
+    import time
+    from pathlib import Path
+
+    tests_dir = Path(batch_tasks.__file__).parent
+    code = (
+        f"import sys; sys.path.insert(0, {str(tests_dir)!r})\n"
+        "import batch_tasks\n"
+        "from scripts.batch import Batch, run_batch\n"
+        f"run_batch(Batch([{str(tmp_path)!r}] * 2, batch_tasks.report_pid_then_sleep, print, print), 2)\n"
+    )
+    driver = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(tmp_path.glob("*.pid"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        pids = [int(p.stem) for p in tmp_path.glob("*.pid")]
+        assert len(pids) == 2
+    finally:
+        driver.kill()
+        driver.wait()
+
+    def alive(pid):  # an exited worker that no one has reaped yet (a zombie) counts as gone
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        status = Path(f"/proc/{pid}/status")
+        return not (status.exists() and "\nState:\tZ" in status.read_text())
+
+    deadline = time.monotonic() + 30  # they poll for their driver every 0.5 s
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(alive(p) for p in pids)
