@@ -47,7 +47,7 @@ import tempfile
 import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +55,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.execution import ExpertConfig, Role, load_expert_config
+from planner.config import PlannerConfig
 from planner.motion.dubins import shortest_length
 from planner.motion.push_pose import contact_pose
 from planner.motion.transit import TransitConfig
@@ -275,12 +276,12 @@ def make_demo_env(env_id: str, env_kwargs: Mapping[str, Any]) -> gym.Env[Any, An
 
 def _plan(task: DemoTask, scenario: Scenario) -> tuple[Scenario, Plan]:
     """The scenario the planner is given, and its plan."""
-    from planner.baselines import plan as run_planner
-    from planner.baselines import resolve_planner
+    from planner.registry import plan as run_planner
+    from planner.registry import resolve_planner
 
     if task.push_one is not None:
         cfg = task.push_one
-        planner = replace(resolve_planner(cfg.planner, cfg.time_limit_s), transit=cfg.transit)
+        planner = _with_transit(resolve_planner(cfg.planner, cfg.time_limit_s), cfg.transit)
         # The easiest orientations first; the next one when the planner finds no way (a goal by a wall).
         tried: list[tuple[Scenario, Plan]] = []
         for yaw in goal_yaws(scenario, cfg.yaw_samples)[: cfg.yaw_tries]:
@@ -290,6 +291,18 @@ def _plan(task: DemoTask, scenario: Scenario) -> tuple[Scenario, Plan]:
                 break
         return tried[-1]
     return scenario, run_planner(scenario, task.planner, task.time_limit_s)
+
+
+def _with_transit(config: PlannerConfig, transit: TransitConfig) -> PlannerConfig:
+    """``config`` with other transit settings (PushOne's short manoeuvres).
+
+    Raises:
+        ConfigError: A planner without transit settings.
+    """
+    if "transit" not in {f.name for f in fields(config)}:
+        raise ConfigError(f"planner {config.name!r} has no transit settings (algorithm: {config.algorithm})")
+    changes: dict[str, Any] = {"transit": transit}  # a field of the algorithm's own configuration class
+    return replace(config, **changes)
 
 
 def record_episode(task: DemoTask) -> EpisodeResult:

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from agents.scorer import scorer_for
-from planner.baselines import plan, resolve_planner
+from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
 from relopush_env.config import config_digest
 from relopush_env.errors import ConfigError

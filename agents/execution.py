@@ -373,7 +373,7 @@ class _Replanner:
 
     def replan(self, world: PushWorld, plan_no: int, after_step: int, why: str) -> Plan | None:
         """A new plan from the physical state, or None (the reason is in the last :class:`Replan`)."""
-        from planner.baselines import plan as run_planner
+        from planner.registry import plan as run_planner
 
         scenario = self.planning_scenario(world, len(self.replans) + 1)
         t0 = time.perf_counter()

@@ -408,7 +408,7 @@ class ExpertPolicy:
 
     def _start(self, base: PushEnv) -> _PolicyRun:
         """A new execution in the episode of ``base``, planned unless a plan was given."""
-        from planner.baselines import plan as run_planner
+        from planner.registry import plan as run_planner
 
         t0 = time.perf_counter()
         world = base.world

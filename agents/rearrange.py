@@ -43,12 +43,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from planner.baselines import resolve_planner
-from planner.config import PlannerConfig
+from planner.config import PtGraphConfig
 from planner.context import PlanningContext
 from planner.features import BOX_FEATURES, BoxFeatures, box_features
 from planner.plans import Plan, PushStep, TransitStep, path_length, path_metrics
-from planner.search import BudgetExceededError, Realised, Search
+from planner.registry import Budget, BudgetExceededError, resolve_planner
+from planner.search import Realised, Search
 from planner.world import Problem, WorldState
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
@@ -144,7 +144,7 @@ class _Problem:
     kept for the whole run); what repeats is kept in the environment's options cache instead.
     """
 
-    def __init__(self, scenario: Scenario, planner: PlannerConfig) -> None:
+    def __init__(self, scenario: Scenario, planner: PtGraphConfig) -> None:
         self.scenario = scenario
         self.context = PlanningContext.create(scenario, planner)
         self.search = Search(self.context)
@@ -182,7 +182,13 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
             }
         )
         self._cache: OrderedDict[tuple[str, bytes], Options] = OrderedDict()
-        self._planner = resolve_planner(self.config.planner)
+        planner = resolve_planner(self.config.planner)
+        if not isinstance(planner, PtGraphConfig):
+            raise ConfigError(
+                f"Rearrange-v0: planner {planner.name!r} has no candidates to choose from (algorithm: "
+                f"{planner.algorithm}); use a PT-graph planner such as boss"
+            )
+        self._planner = planner
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
         self._options: Options | None = None
@@ -394,7 +400,7 @@ def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s
     """Build every box's candidates in ``state`` and realise each box's cheapest one that works."""
     ctx = problem.context
     search = problem.search
-    search.start_clock(time_limit_s)
+    search.budget = Budget(time_limit_s)
     node = ctx.builder.node(state)
     features = box_features(node, depth)
     realised: dict[int, Realised | None] = {}

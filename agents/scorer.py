@@ -32,7 +32,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from planner.config import PlannerConfig
+from planner.config import PlannerConfig, PtGraphConfig
 from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, candidate_features
 from planner.pt_graph import Candidate
 from planner.scoring import SearchNode
@@ -721,4 +721,4 @@ def scorer_for(config: PlannerConfig, path: str | None = None) -> LearnedScorer 
     Raises:
         RelopushError: The model folder cannot be loaded, or torch is missing.
     """
-    return load_scorer(path) if config.lazy == "learned" else None
+    return load_scorer(path) if isinstance(config, PtGraphConfig) and config.needs_scorer else None

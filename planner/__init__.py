@@ -10,7 +10,8 @@ Two layers (docs/design.md, section 4):
   the MP-only baseline (:mod:`planner.mp_only`) and plRS-Push (:mod:`planner.plrs`);
 
 and the contract every planner shares: plans (:mod:`planner.plans`), the independent validator
-(:mod:`planner.validate`) and the planner configurations (:mod:`planner.config`).
+(:mod:`planner.validate`), the planner registry (:mod:`planner.registry`: the ``Planner`` protocol, the time
+``Budget``, planners by name) and the configurations (:mod:`planner.config`).
 
 Example::
 
@@ -27,16 +28,22 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from planner.baselines import plan, resolve_planner
     from planner.plans import Plan, PushStep, TransitStep, load_plan, save_plan
+    from planner.registry import Budget, Planner, make_planner, plan, resolve_planner
     from planner.validate import validate_plan
 
-__all__ = ["Plan", "PushStep", "TransitStep", "load_plan", "plan", "resolve_planner", "save_plan", "validate_plan"]
+__all__ = [
+    "Budget", "Plan", "Planner", "PushStep", "TransitStep", "load_plan", "make_planner", "plan", "resolve_planner",
+    "save_plan", "validate_plan",
+]  # fmt: skip
 
 # Resolved on first use, so that importing a motion-layer module (or the validator) does not load the search.
 _EXPORTS = {
-    "plan": "planner.baselines",
-    "resolve_planner": "planner.baselines",
+    "Budget": "planner.registry",
+    "Planner": "planner.registry",
+    "make_planner": "planner.registry",
+    "plan": "planner.registry",
+    "resolve_planner": "planner.registry",
     "Plan": "planner.plans",
     "PushStep": "planner.plans",
     "TransitStep": "planner.plans",

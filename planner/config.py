@@ -1,45 +1,62 @@
-"""Planner configurations: one frozen dataclass, one YAML file per named planner (``configs/planner/*.yaml``).
+"""Planner configurations: the fields every planner has, and the typed settings of the PT-graph planners.
 
-The planners of DESIGN 5.8 share the code and differ by configuration: the search (DFS with backtracking, greedy,
-or plRS's search over box orders with buffers), the prerelocation mode, and the motion model (PT-graph of Dubins
-pushes, direct Dubins pushes for plRS-Push, or hybrid A* pushes for the MP-only baseline).
+Each planner is one YAML file ``configs/planner/<name>.yaml`` loaded by :func:`planner.registry.load_planner_config`
+into the configuration class of its ``algorithm:`` (docs/design.md 5.8): :class:`PtGraphConfig` here for
+ReloPush-BOSS and the ReloPush ablations (``algorithm: pt-graph``), :class:`planner.plrs.config.PlrsPushConfig` for
+plRS-Push and :class:`planner.mp_only.MPOnlyConfig` for the MP-only baseline.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal, get_args
 
 from planner.blocking import BlockerConfig
 from planner.motion.collision import CollisionConfig
 from planner.motion.transit import TransitConfig
-from planner.plrs import PlrsConfig
 from planner.prerelocation import PrerelocationConfig
 from planner.pt_graph import GraphConfig
-from relopush_env.config import available_configs, check_choice, check_range, load_config
+from relopush_env.config import check_choice, check_range
 from relopush_env.errors import ConfigError
 
-SearchMode = Literal["dfs", "greedy", "plrs"]
+SearchMode = Literal["dfs", "greedy"]
 LazyMode = Literal["off", "bounds", "learned"]
-MotionModel = Literal["pt_graph", "hybrid_astar", "dubins"]
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Everything that defines a planner.
+    """What every planner configuration has; each algorithm derives its own typed configuration from it.
 
     Attributes:
         name: Planner name written into plans and results.
-        search: ``dfs`` (cost-ordered depth-first search with backtracking), ``greedy`` (first feasible
-            candidate at each depth, no backtracking) or ``plrs`` (plRS-Push: depth-first search over box orders,
-            blocking boxes pushed to buffers; :mod:`planner.plrs`).
-        motion: ``pt_graph`` (Dubins pushes over the PT-graph), ``hybrid_astar`` (MP-only: every push planned
-            by hybrid A* at ``r_push``, forward only, no graph) or ``dubins`` (plRS-Push: one direct Dubins push
-            per delivery, no graph); ``dubins`` goes with ``search: plrs`` and only with it.
+        algorithm: The algorithm that runs the planner (``pt-graph``, ``plrs``, ``mp-only``, or the module path of
+            an algorithm of your own; :mod:`planner.registry`). Each configuration class defaults it to its own.
         time_limit_s: Planning time budget, seconds (120 in the published experiments).
+    """
+
+    name: str
+    algorithm: str = ""
+    time_limit_s: float = 120.0
+
+    def __post_init__(self) -> None:
+        check_range(f"planner {self.name!r}", "time_limit_s", self.time_limit_s, 0.0, open_low=True)
+
+    def _check_algorithm(self, expected: str) -> None:
+        """Refuse a configuration of this class that names another algorithm (the registry builds by the name)."""
+        if self.algorithm != expected:
+            raise ConfigError(f"planner {self.name!r}: algorithm must be {expected!r} for its settings, got "
+                              f"{self.algorithm!r}")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PtGraphConfig(PlannerConfig):
+    """The PT-graph planners (``algorithm: pt-graph``): ReloPush-BOSS, ReloPush and their ablations.
+
+    Attributes:
+        search: ``dfs`` (cost-ordered depth-first search with backtracking) or ``greedy`` (first feasible
+            candidate at each depth, no backtracking).
         restart_backtracks: Backtracks a DFS pass may spend before it restarts with the box most often found
-            unreachable promoted (doubled at every restart; 0: one plain DFS pass). See ``Search``.
+            unreachable promoted (doubled at every restart; 0: one plain DFS pass). See ``planner.search.Search``.
         lazy: Candidate construction at a node (DESIGN 5.7): ``off`` builds every box's candidates;
             ``bounds`` builds boxes in order of a lower bound of their cost and stops once the cheapest known
             candidate beats every remaining bound (the same plans as ``off``); ``learned`` builds the boxes a
@@ -51,13 +68,10 @@ class PlannerConfig:
             search settings.
         blockers: Blocking-box relocation settings.
         transit: Transit (robot without a box) planner settings.
-        plrs: plRS-Push settings (buffers, recursion limits; ``search: plrs`` only).
     """
 
-    name: str
+    algorithm: str = "pt-graph"
     search: SearchMode = "dfs"
-    motion: MotionModel = "pt_graph"
-    time_limit_s: float = 120.0
     restart_backtracks: int = 16
     lazy: LazyMode = "off"
     learned_top_k: int = 1
@@ -66,32 +80,17 @@ class PlannerConfig:
     prerelocation: PrerelocationConfig = field(default_factory=PrerelocationConfig)
     blockers: BlockerConfig = field(default_factory=BlockerConfig)
     transit: TransitConfig = field(default_factory=TransitConfig)
-    plrs: PlrsConfig = field(default_factory=PlrsConfig)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
+        self._check_algorithm("pt-graph")
         owner = f"planner {self.name!r}"
         check_choice(owner, "search", self.search, get_args(SearchMode))
-        check_choice(owner, "motion", self.motion, get_args(MotionModel))
         check_choice(owner, "lazy", self.lazy, get_args(LazyMode))
-        check_range(owner, "time_limit_s", self.time_limit_s, 0.0, open_low=True)
         check_range(owner, "restart_backtracks", self.restart_backtracks, 0, integer=True)
         check_range(owner, "learned_top_k", self.learned_top_k, 1, integer=True)
-        if (self.search == "plrs") != (self.motion == "dubins"):
-            raise ConfigError(
-                f"{owner}: search 'plrs' goes with motion 'dubins' and only with it, got search {self.search!r}"
-                f" and motion {self.motion!r}"
-            )
 
-
-def load_planner_config(name_or_path: str | Path, **overrides: object) -> PlannerConfig:
-    """Load a planner configuration by name (``boss``, ``relopush``, ...) or from a YAML file.
-
-    Raises:
-        ConfigError: Unknown name (the message lists the shipped ones), malformed file, unknown key, wrong type.
-    """
-    return load_config(PlannerConfig, "planner", name_or_path, **overrides)
-
-
-def planner_names() -> tuple[str, ...]:
-    """Names of the shipped planners: the files ``configs/planner/<name>.yaml`` (the one list of them)."""
-    return available_configs("planner")
+    @property
+    def needs_scorer(self) -> bool:
+        """Whether the planner ranks boxes with a learned scorer (``lazy: learned``)."""
+        return self.lazy == "learned"

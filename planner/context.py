@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from planner.config import PlannerConfig
+from planner.config import PtGraphConfig
 from planner.prerelocation import PrerelocationPlanner
 from planner.pt_graph import PTGraphBuilder
 from planner.pushing import PushChecker
@@ -34,14 +34,14 @@ class PlanningContext:
     """
 
     problem: Problem
-    config: PlannerConfig
+    config: PtGraphConfig
     checker: PushChecker
     transits: TransitCache
     prerelocations: PrerelocationPlanner
     builder: PTGraphBuilder
 
     @classmethod
-    def create(cls, scenario: Scenario, config: PlannerConfig) -> PlanningContext:
+    def create(cls, scenario: Scenario, config: PtGraphConfig) -> PlanningContext:
         """Fresh caches for planning ``scenario`` with ``config``."""
         problem = Problem.from_scenario(scenario)
         checker = PushChecker(problem, config.collision)

@@ -14,17 +14,16 @@ covers the planning region of the push (the workspace near the boxes, the goal a
 
 from __future__ import annotations
 
-import math
-import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from planner.config import PlannerConfig
 from planner.motion.dubins import shortest_length
 from planner.motion.push_pose import arrival_headings, box_from_robot, contact_pose, robot_behind
-from planner.motion.transit import TransitWorld, plan_transit, planning_region
-from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
+from planner.motion.transit import TransitConfig, TransitWorld, plan_transit, planning_region
+from planner.plans import Plan, PushStep, Step, TransitStep
+from planner.registry import Algorithm, Budget, Failure, PlanningCall
 from planner.transit_cache import TransitCache
 from planner.world import Problem, WorldState
 from relopush_env.geometry import FloatArray, Pose
@@ -33,6 +32,23 @@ from relopush_env.scenario import Scenario
 
 #: (side, arrival) pairs tried per box, shortest obstacle-free Dubins length first.
 MP_TRIES = 4
+
+
+@dataclass(frozen=True)
+class MPOnlyConfig(PlannerConfig):
+    """The MP-only baseline (``algorithm: mp-only``).
+
+    Attributes:
+        transit: Hybrid A* settings of both kinds of motion: transits as they are, pushes forward only at
+            ``r_push`` with the box on the bumper.
+    """
+
+    algorithm: str = "mp-only"
+    transit: TransitConfig = field(default_factory=TransitConfig)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._check_algorithm("mp-only")
 
 
 def pushing_spec(spec: RobotSpec, box_size: FloatArray, side: int) -> RobotSpec:
@@ -50,52 +66,33 @@ def pushing_spec(spec: RobotSpec, box_size: FloatArray, side: int) -> RobotSpec:
     )
 
 
-class _OutOfTimeError(Exception):
-    """The time budget is spent (internal; becomes a failed plan)."""
-
-
-class MPOnly:
+class MPOnly(PlanningCall):
     """One planning call of the MP-only baseline."""
 
-    def __init__(self, scenario: Scenario, config: PlannerConfig) -> None:
-        """Bind the scenario and the configuration (its ``transit`` settings serve both kinds of motion)."""
-        self.scenario = scenario
+    def __init__(self, scenario: Scenario, config: MPOnlyConfig, budget: Budget | None = None) -> None:
+        """Bind the scenario and the configuration (its ``transit`` settings serve both kinds of motion).
+
+        ``budget`` defaults to the configuration's, from now.
+        """
+        super().__init__(scenario, config.name, budget or Budget(config.time_limit_s))
         self.config = config
         self.problem = Problem.from_scenario(scenario)
         self.transits = TransitCache(self.problem, config.transit)
-        self.transits.deadline = self._check_time
+        self.transits.deadline = self.budget.check
         self.push_config = replace(config.transit, reverse=False)
-        self.n_expanded = 0
-        self._deadline = math.inf
 
-    def _check_time(self) -> None:
-        if time.perf_counter() > self._deadline:
-            raise _OutOfTimeError
-
-    def run(self) -> Plan:
-        """Plan greedily within the time budget."""
-        t0 = time.perf_counter()
-        self._deadline = t0 + self.config.time_limit_s
-        name = self.config.name
-        refused = refusal(self.scenario, name)
-        if refused is not None:
-            return refused
+    def search(self) -> list[Step] | Failure:
+        """Deliver the boxes greedily (the skeleton is :meth:`PlanningCall.run`)."""
         state = self.problem.initial_state()
         steps: list[Step] = []
         while not state.done:
-            try:
-                self._check_time()
-                moved = self._deliver_one(state)
-            except _OutOfTimeError:
-                reason = f"time limit of {self.config.time_limit_s:g} s reached"
-                return failed_plan(self.scenario, name, reason, time.perf_counter() - t0, 0, self.n_expanded)
+            self.budget.check()
+            moved = self._deliver_one(state)
             if isinstance(moved, str):
-                reason = f"no box can be pushed to its goal ({moved})"
-                return failed_plan(self.scenario, name, reason, time.perf_counter() - t0, 0, self.n_expanded)
+                return Failure(f"no box can be pushed to its goal ({moved})")
             new_steps, state = moved
             steps.extend(new_steps)
-        metrics = path_metrics(steps, 0, self.n_expanded)
-        return Plan(self.scenario.name, name, True, None, time.perf_counter() - t0, metrics, tuple(steps))
+        return steps
 
     def _order(self, state: WorldState) -> list[int]:
         und = state.undelivered
@@ -126,13 +123,13 @@ class MPOnly:
         obstacles = state.obstacles(p).corners[others]
         reason = "no collision-free push"
         for idx in np.argsort(lengths, kind="stable")[:MP_TRIES]:
-            self._check_time()
+            self.budget.check()
             k, offset, start, end = rows[int(idx)]
             anchors = np.concatenate([state.poses[:, :2], np.array([goal[:2], start[:2], end[:2]])])
             region = planning_region(p.bounds, anchors, self.push_config.region_margin)
             spec = pushing_spec(p.spec, p.sizes[box], k)
-            world = TransitWorld(p.bounds, obstacles, spec, self.push_config, region=region, deadline=self._check_time)
-            push = plan_transit(world, start, end, deadline=self._check_time)
+            world = TransitWorld(p.bounds, obstacles, spec, self.push_config, region=region, deadline=self.budget.check)
+            push = plan_transit(world, start, end, deadline=self.budget.check)
             self.n_expanded += push.n_expanded
             if push.path is None:
                 reason = f"push search: {push.reason}"
@@ -149,6 +146,15 @@ class MPOnly:
         return reason
 
 
-def plan_mp_only(scenario: Scenario, config: PlannerConfig) -> Plan:
-    """Plan a scenario with the MP-only baseline."""
-    return MPOnly(scenario, config).run()
+@dataclass(frozen=True)
+class MPOnlyPlanner:
+    """The MP-only baseline as a :class:`~planner.registry.Planner`."""
+
+    config: MPOnlyConfig
+
+    def plan(self, scenario: Scenario, budget: Budget) -> Plan:
+        """Plan ``scenario`` within ``budget``."""
+        return MPOnly(scenario, self.config, budget).run()
+
+
+ALGORITHM = Algorithm("mp-only", MPOnlyConfig, MPOnlyPlanner, (), "greedy, every push planned by hybrid A* at r_push")

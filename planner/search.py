@@ -18,8 +18,6 @@ CandidateScorer` may order boxes and candidates (``lazy: learned`` needs one), a
 
 from __future__ import annotations
 
-import math
-import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -28,13 +26,14 @@ import numpy as np
 
 from planner.agenda import Agenda, ScoreCandidates, box_bound_free, waves
 from planner.blocking import find_relocations
-from planner.config import PlannerConfig
+from planner.config import PtGraphConfig
 from planner.context import PlanningContext
 from planner.features import box_features, candidate_features
 from planner.motion.push_pose import box_from_robot
-from planner.plans import Plan, PushStep, Step, TransitStep, failed_plan, path_length, path_metrics, refusal
+from planner.plans import Plan, PushStep, Step, TransitStep, path_length
 from planner.pt_graph import Candidate, NodeGraph
 from planner.pushing import Push, batch_of
+from planner.registry import Algorithm, Budget, Failure, PlanningCall
 from planner.scoring import CandidateScorer, SearchNode, checked_scores
 from planner.trace import CandidateRecord, NodeRecord, Outcome
 from planner.transit_cache import Approach
@@ -67,10 +66,6 @@ class _RestartError(Exception):
     """A search pass spent its backtracking budget (internal: the search restarts with learned priorities)."""
 
 
-class BudgetExceededError(Exception):
-    """The search ran out of its time budget (internal; becomes a failed plan)."""
-
-
 @dataclass(frozen=True, eq=False)
 class Realised:
     """A candidate turned into plan steps.
@@ -88,11 +83,15 @@ def _pose(a: FloatArray) -> Pose:
     return Pose(float(a[0]), float(a[1]), float(a[2]))
 
 
-class Search:
+class Search(PlanningCall):
     """One planning call of the PT-graph planners (``boss``, ``relopush``, ``relopush-b``, ``relopush-bo``)."""
 
     def __init__(
-        self, context: PlanningContext, scorer: CandidateScorer | None = None, trace: TraceCallback | None = None
+        self,
+        context: PlanningContext,
+        scorer: CandidateScorer | None = None,
+        trace: TraceCallback | None = None,
+        budget: Budget | None = None,
     ) -> None:
         """Search with the caches of ``context`` (one planning call).
 
@@ -100,6 +99,8 @@ class Search:
             context: The problem and its cached collaborators.
             scorer: Orders boxes and candidates (lower scores first); required by ``lazy: learned``.
             trace: Receives a record of every expanded node when the search ends.
+            budget: The time budget (default: the configuration's, from now); a caller that asks the search
+                for pieces (:meth:`realise`) may replace ``self.budget`` before each question.
 
         Raises:
             ConfigError: ``lazy: learned`` without a scorer, or a scorer with ``lazy: bounds`` (whose order must
@@ -113,8 +114,8 @@ class Search:
             )
         if config.lazy == "bounds" and scorer is not None:
             raise ConfigError(f"planner {config.name!r} (lazy: bounds) keeps the cost order: it takes no scorer")
+        super().__init__(context.scenario, config.name, budget or Budget(config.time_limit_s))
         self.context = context
-        self.scenario = context.scenario
         self.config = config
         self.scorer = scorer
         self.trace = trace
@@ -124,8 +125,6 @@ class Search:
         self.checker = context.checker
         self.transits = context.transits
         self.builder = context.builder
-        self.n_expanded = 0
-        self.n_backtracks = 0
         #: Boxes promoted by restarts, tried first at every node.
         self.promoted: list[int] = []
         self._dead_ends: Counter[int] = Counter()
@@ -134,7 +133,6 @@ class Search:
         self._hopeless_cache: dict[tuple[int, bytes], bool] = {}
         self._solo: dict[int, PlanningContext] = {}
         self.last_failure = "no candidate"
-        self._deadline = math.inf
         # Transit worlds and searches check the budget inside their builds (a large room must not outlast it).
         self.transits.deadline = self.check_time
 
@@ -142,43 +140,26 @@ class Search:
     def create(
         cls,
         scenario: Scenario,
-        config: PlannerConfig,
+        config: PtGraphConfig,
         scorer: CandidateScorer | None = None,
         trace: TraceCallback | None = None,
+        budget: Budget | None = None,
     ) -> Search:
         """A search of ``scenario`` with fresh caches (see :meth:`__init__`)."""
-        return cls(PlanningContext.create(scenario, config), scorer, trace)
+        return cls(PlanningContext.create(scenario, config), scorer, trace, budget)
 
     # ----------------------------------------------------------------------------------------------- entry
 
-    def run(self) -> Plan:
-        """Plan, within the configured time budget; never raises for an infeasible or timed-out instance."""
-        t0 = time.perf_counter()
-        self.start_clock(self.config.time_limit_s)
-        name = self.config.name
-        refused = refusal(self.scenario, name)
-        if refused is not None:
-            return refused
+    def search(self) -> list[Step] | Failure:
+        """The steps of a plan, or why the search found none (the skeleton is :meth:`PlanningCall.run`)."""
         steps: list[Step] = []
-        try:
-            ok = self._search_with_restarts(steps)
-        except BudgetExceededError:
-            reason = f"time limit of {self.config.time_limit_s:g} s reached"
-            result = failed_plan(
-                self.scenario, name, reason, time.perf_counter() - t0, self.n_backtracks, self.n_expanded
-            )
-        else:
-            elapsed = time.perf_counter() - t0
-            if ok:
-                metrics = path_metrics(steps, self.n_backtracks, self.n_expanded)
-                result = Plan(self.scenario.name, name, True, None, elapsed, metrics, tuple(steps))
-            else:
-                reason = (
-                    f"no feasible rearrangement found ({self.n_expanded} nodes expanded; last: {self.last_failure})"
-                )
-                result = failed_plan(self.scenario, name, reason, elapsed, self.n_backtracks, self.n_expanded)
-        self._emit_trace(result)
-        return result
+        if self._search_with_restarts(steps):
+            return steps
+        return Failure(f"no feasible rearrangement found ({self.n_expanded} nodes expanded; last: {self.last_failure})")
+
+    def finish(self, plan: Plan) -> None:
+        """Hand the trace over once the plan is known."""
+        self._emit_trace(plan)
 
     def _emit_trace(self, result: Plan) -> None:
         """Hand every node record to the trace callback, with the cost-to-go of the nodes on the plan's path."""
@@ -240,14 +221,9 @@ class Search:
             self._hopeless_cache[key] = known
         return known
 
-    def start_clock(self, seconds: float) -> None:
-        """Start the time budget: from now on :meth:`check_time` raises once ``seconds`` have passed."""
-        self._deadline = time.perf_counter() + seconds
-
     def check_time(self) -> None:
-        """Raise :class:`BudgetExceededError` when the budget is spent."""
-        if time.perf_counter() > self._deadline:
-            raise BudgetExceededError
+        """Raise :class:`~planner.registry.BudgetExceededError` when the budget is spent."""
+        self.budget.check()
 
     # ----------------------------------------------------------------------------------------------- search
 
@@ -483,3 +459,28 @@ class Search:
         ignore = np.zeros((len(batch), self.problem.n), dtype=bool)
         ignore[:, cand.box] = True
         return bool(self.checker.check(batch, state.poses, ignore).free().all())
+
+
+@dataclass(frozen=True)
+class PtGraphPlanner:
+    """The PT-graph planners as a :class:`~planner.registry.Planner`: one :class:`Search` per scenario.
+
+    Attributes:
+        config: The planner's settings.
+        scorer: Orders boxes and candidates (required by ``lazy: learned``, refused by ``lazy: bounds``).
+        trace: Receives a record of every expanded node when each planning call ends.
+    """
+
+    config: PtGraphConfig
+    scorer: CandidateScorer | None = None
+    trace: TraceCallback | None = None
+
+    def plan(self, scenario: Scenario, budget: Budget) -> Plan:
+        """Plan ``scenario`` within ``budget``."""
+        return Search.create(scenario, self.config, self.scorer, self.trace, budget).run()
+
+
+ALGORITHM = Algorithm(
+    "pt-graph", PtGraphConfig, PtGraphPlanner, ("scorer", "trace"),
+    "cost-ordered DFS over PT-graph candidates (ReloPush-BOSS, ReloPush and the ablations)",
+)  # fmt: skip

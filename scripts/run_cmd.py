@@ -175,8 +175,8 @@ def run_demo(args: argparse.Namespace) -> int:
     """Plan, execute, summarise, write plan.json, plan.png and episode.gif."""
     from agents.expert import load_expert_config
     from agents.recording import save_animation
-    from planner.baselines import plan as run_planner
     from planner.plans import save_plan
+    from planner.registry import plan as run_planner
     from planner.validate import validate_plan
     from relopush_env.files import check_output_file
     from relopush_env.render import save_plan_picture

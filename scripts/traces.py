@@ -12,8 +12,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from planner.baselines import plan, resolve_planner
-from planner.config import PlannerConfig
+from planner.config import PtGraphConfig
+from planner.registry import plan, resolve_planner
 from planner.trace import NodeRecord, SearchTrace
 from relopush_env.config import config_digest
 from relopush_env.errors import RelopushError
@@ -48,7 +48,7 @@ class TraceJob:
     """
 
     scenario: Scenario
-    config: PlannerConfig
+    config: PtGraphConfig
     path: Path
 
 
@@ -117,13 +117,14 @@ def run_traces(
     """Trace a PT-graph planner on instance suites, one file per instance (see the module docstring).
 
     Raises:
-        RelopushError: Bad suite or planner, an MP-only planner (no search to trace), an empty selection, an output
-            folder that cannot be written, or a folder traced with another planner configuration.
+        RelopushError: Bad suite or planner, a planner that is not a PT-graph planner (no search to trace), an
+            empty selection, an output folder that cannot be written, or a folder traced with another planner
+            configuration.
     """
     config = resolve_planner(planner, time_limit_s)
-    if config.motion != "pt_graph":
-        raise RelopushError(f"planner {config.name!r} has no search to trace (motion: {config.motion})")
-    if config.lazy == "learned":
+    if not isinstance(config, PtGraphConfig):
+        raise RelopushError(f"planner {config.name!r} has no search to trace (algorithm: {config.algorithm})")
+    if config.needs_scorer:
         raise RelopushError(
             f"planner {config.name!r}: trace the planner a scorer learns from (boss), not a learned one"
         )

@@ -2,8 +2,8 @@
 # candidate cost, and a node stops building once the cheapest known candidate beats every remaining bound. The
 # same plans as boss; the non-learned baseline of boss-learned.
 name: boss-lazy
+algorithm: pt-graph
 search: dfs
 prerelocation: {mode: seeded}
-motion: pt_graph
 time_limit_s: 120.0
 lazy: bounds

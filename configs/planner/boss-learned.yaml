@@ -2,9 +2,9 @@
 # candidates are built; the best learned_top_k are built first, further waves double them (complete as boss).
 # Needs a scorer: the command line loads the shipped model (agents/data/scorer) unless --scorer names another.
 name: boss-learned
+algorithm: pt-graph
 search: dfs
 prerelocation: {mode: seeded}
-motion: pt_graph
 time_limit_s: 120.0
 lazy: learned
 learned_top_k: 1

@@ -3,7 +3,5 @@
 # Dubins push at r_push); a box in the way is first pushed to a buffer pose off the blocked path (recursively
 # clearing its own blockers); delivered boxes never move again. No prerelocation.
 name: plrs-push
-search: plrs
-prerelocation: {mode: none}
-motion: dubins
+algorithm: plrs
 time_limit_s: 120.0

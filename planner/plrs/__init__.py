@@ -5,11 +5,11 @@ search over box orders in which each box is pushed directly to its goal (a Dubin
 transit to it); a box in the way of a push is first pushed to a buffer pose off the blocked path (recursively
 clearing that box's own blockers), and delivered boxes never move again.
 
-* :mod:`.config`: :class:`PlrsConfig`, the settings (``PlannerConfig.plrs``);
+* :mod:`.config`: :class:`PlrsPushConfig`, its configuration (``algorithm: plrs``);
 * :mod:`.buffers`: buffer poses (seeded samples and straight slides) and the swept footprints they keep clear of;
-* :mod:`.search`: the search (:class:`~planner.plrs.search.PlrsSearch`, :func:`~planner.plrs.search.plan_plrs`).
+* :mod:`.search`: the search (:class:`~planner.plrs.search.PlrsSearch`) and its ``ALGORITHM``.
 """
 
-from planner.plrs.config import PlrsConfig
+from planner.plrs.config import PlrsPushConfig
 
-__all__ = ["PlrsConfig"]
+__all__ = ["PlrsPushConfig"]

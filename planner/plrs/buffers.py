@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from planner.motion.collision import CollisionConfig, Obstacles, footprints_free
 from planner.motion.dubins import shortest_length
 from planner.motion.push_pose import arrival_headings, box_from_robot, contact_pose, push_heading, robot_behind
-from planner.plrs.config import PlrsConfig
+from planner.plrs.config import PlrsPushConfig
 from planner.pushing import Push, PushBatch, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.geometry import BoolArray, FloatArray, Rect, rect_corners, rects_overlap, wrap_angle
@@ -79,7 +79,9 @@ def overlaps_any(corners: FloatArray, zone: FloatArray, clearance: float) -> Boo
 class BufferSampler:
     """Candidate buffer pushes of blocking boxes for one planning problem."""
 
-    def __init__(self, problem: Problem, collision: CollisionConfig, config: PlrsConfig, approach_room: float) -> None:
+    def __init__(
+        self, problem: Problem, collision: CollisionConfig, config: PlrsPushConfig, approach_room: float
+    ) -> None:
         """Bind the problem, the clearances, the settings and the approach room of a side; sample the buffers.
 
         Args:

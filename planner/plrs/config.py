@@ -2,16 +2,24 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from planner.config import PlannerConfig
+from planner.motion.collision import CollisionConfig
+from planner.motion.transit import TransitConfig
+from planner.pt_graph import GraphConfig
 from relopush_env.config import check_fields
 
 
 @dataclass(frozen=True)
-class PlrsConfig:
-    """plRS-Push settings (metres).
+class PlrsPushConfig(PlannerConfig):
+    """plRS-Push (``algorithm: plrs``; metres).
 
     Attributes:
+        collision: Swept-check settings of pushes.
+        transit: Transit (robot without a box) planner settings.
+        approach_room: A box's first push from a side needs the robot to fit this far straight behind that
+            side's pre-push pose, metres (the PT-graph's ``graph.approach_room``).
         seed: Seed of the ``numpy.random.Generator`` that samples the buffer poses (once per planning call, so
             the same scenario always gets the same buffers).
         buffer_samples: Buffer poses ``(x, y, yaw)`` sampled uniformly over the workspace; each is a target of
@@ -30,6 +38,10 @@ class PlrsConfig:
         keep_out_clearance: Gap between a box in its buffer and the swept footprints it clears.
     """
 
+    algorithm: str = "plrs"
+    collision: CollisionConfig = field(default_factory=CollisionConfig)
+    transit: TransitConfig = field(default_factory=TransitConfig)
+    approach_room: float = GraphConfig.approach_room
     seed: int = 0
     buffer_samples: int = 256
     slide_step: float = 0.1
@@ -42,7 +54,10 @@ class PlrsConfig:
     keep_out_clearance: float = 0.05
 
     def __post_init__(self) -> None:
-        owner = "plrs"
+        super().__post_init__()
+        self._check_algorithm("plrs")
+        owner = f"planner {self.name!r}"
+        check_fields(self, owner, ("approach_room",), 0.0)
         check_fields(self, owner, ("seed",), 0, integer=True)
         check_fields(self, owner, ("buffer_samples", "max_clears", "pushes_per_box", "buffers_per_blocker",
                                    "check_chunk"), 1, integer=True)  # fmt: skip

@@ -26,26 +26,21 @@ from a seeded generator, every order has a stable tie-break).
 
 from __future__ import annotations
 
-import math
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
-from planner.config import PlannerConfig
-from planner.context import PlanningContext
 from planner.motion.push_pose import arrival_headings, box_from_robot
-from planner.plans import Plan, PushRole, PushStep, Step, TransitStep, failed_plan, path_metrics, refusal
+from planner.plans import Plan, PushRole, PushStep, Step, TransitStep
 from planner.plrs.buffers import BufferSampler, first_in_way, swept_corners
-from planner.pushing import Push, PushBatch, batch_of, make_pushes
-from planner.world import WorldState
+from planner.plrs.config import PlrsPushConfig
+from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
+from planner.registry import Algorithm, Budget, Failure, PlanningCall
+from planner.transit_cache import TransitCache
+from planner.world import Problem, WorldState
 from relopush_env.geometry import BoolArray, FloatArray, Pose
 from relopush_env.scenario import Scenario
-
-
-class _BudgetExceededError(Exception):
-    """The time budget is spent (internal; becomes a failed plan)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,59 +73,30 @@ def _pose(a: FloatArray) -> Pose:
     return Pose(float(a[0]), float(a[1]), float(a[2]))
 
 
-class PlrsSearch:
+class PlrsSearch(PlanningCall):
     """One planning call of plRS-Push."""
 
-    def __init__(self, context: PlanningContext) -> None:
-        """Search with the caches of ``context`` (its push checker and transit cache)."""
-        self.context = context
-        self.problem = context.problem
-        self.scenario = context.scenario
-        self.config = context.config
-        self.settings = context.config.plrs
-        self.checker = context.checker
-        self.transits = context.transits
-        self.buffers = BufferSampler(
-            self.problem, self.config.collision, self.settings, self.config.graph.approach_room
-        )
-        self.n_expanded = 0
-        self.n_backtracks = 0
+    def __init__(self, scenario: Scenario, config: PlrsPushConfig, budget: Budget | None = None) -> None:
+        """A search of ``scenario`` with fresh caches (its push checks and transits).
+
+        ``budget`` defaults to the configuration's, from now.
+        """
+        super().__init__(scenario, config.name, budget or Budget(config.time_limit_s))
+        self.config = config
+        self.problem = Problem.from_scenario(scenario)
+        self.checker = PushChecker(self.problem, config.collision)
+        self.transits = TransitCache(self.problem, config.transit)
+        self.transits.deadline = self.budget.check
+        self.buffers = BufferSampler(self.problem, config.collision, config, config.approach_room)
         self.last_failure = "no box left to deliver"
         self._dead: set[bytes] = set()
-        self._deadline = math.inf
 
-    @classmethod
-    def create(cls, scenario: Scenario, config: PlannerConfig) -> PlrsSearch:
-        """A search of ``scenario`` with fresh caches."""
-        return cls(PlanningContext.create(scenario, config))
-
-    # ----------------------------------------------------------------------------------------------- entry
-
-    def run(self) -> Plan:
-        """Plan within the configured time budget; never raises for an infeasible or timed-out instance."""
-        t0 = time.perf_counter()
-        self._deadline = t0 + self.config.time_limit_s
-        name = self.config.name
-        refused = refusal(self.scenario, name)
-        if refused is not None:
-            return refused
+    def search(self) -> list[Step] | Failure:
+        """The steps of a plan, or why the search found none (the skeleton is :meth:`PlanningCall.run`)."""
         steps: list[Step] = []
-        try:
-            ok = self._dfs(self.problem.initial_state(), steps)
-        except _BudgetExceededError:
-            reason = f"time limit of {self.config.time_limit_s:g} s reached"
-            return failed_plan(self.scenario, name, reason, time.perf_counter() - t0, self.n_backtracks,
-                               self.n_expanded)  # fmt: skip
-        elapsed = time.perf_counter() - t0
-        if not ok:
-            reason = f"no feasible rearrangement found ({self.n_expanded} nodes expanded; last: {self.last_failure})"
-            return failed_plan(self.scenario, name, reason, elapsed, self.n_backtracks, self.n_expanded)
-        metrics = path_metrics(steps, self.n_backtracks, self.n_expanded)
-        return Plan(self.scenario.name, name, True, None, elapsed, metrics, tuple(steps))
-
-    def _check_time(self) -> None:
-        if time.perf_counter() > self._deadline:
-            raise _BudgetExceededError
+        if self._dfs(self.problem.initial_state(), steps):
+            return steps
+        return Failure(f"no feasible rearrangement found ({self.n_expanded} nodes expanded; last: {self.last_failure})")
 
     def _id(self, box: int) -> str:
         return self.scenario.objects[box].id
@@ -144,7 +110,7 @@ class PlrsSearch:
         key = state.key()
         if key in self._dead:
             return False
-        self._check_time()
+        self.budget.check()
         self.n_expanded += 1
         for box, options in self._order(state):
             moves = self._deliver(state, box, options)
@@ -186,7 +152,7 @@ class PlrsSearch:
         """
         ranked = []
         for box in state.undelivered:
-            self._check_time()
+            self.budget.check()
             found = self.options(state, box)
             key = (2, 0.0, box) if not found else (int(bool(found[0].blockers)), found[0].push.length, box)
             ranked.append((key, box, found))
@@ -218,7 +184,7 @@ class PlrsSearch:
     def _push_to_goal(self, state: WorldState, box: int, options: list[Option]) -> Moves | str:
         """The first of the best ``pushes_per_box`` direct pushes that can be carried out."""
         last = "every push to its goal leaves the workspace or hits a delivered box"
-        for option in options[: self.settings.pushes_per_box]:
+        for option in options[: self.config.pushes_per_box]:
             moves = self._execute(state, option.push, "delivery", np.zeros((0, 4, 2)), frozenset({box}), 0)
             if not isinstance(moves, str):
                 return moves
@@ -230,7 +196,7 @@ class PlrsSearch:
     def _approachable(self, state: WorldState, box: int) -> BoolArray:
         """Sides of ``box`` the robot can approach (the PT-graph's approach room, DESIGN 5.4)."""
         cfg = self.config
-        return state.approachable(self.problem, box, cfg.graph.approach_room, cfg.collision.robot_clearance)
+        return state.approachable(self.problem, box, cfg.approach_room, cfg.collision.robot_clearance)
 
     def _classify(
         self, state: WorldState, batch: PushBatch, protected: frozenset[int]
@@ -259,12 +225,12 @@ class PlrsSearch:
             protected: Boxes that must not move (the pushed box and those whose clearing is under way).
             depth: Blocker levels above this push (its blockers are cleared at ``depth + 1``).
         """
-        cfg = self.settings
+        cfg = self.config
         steps: list[Step] = []
         s = state
         single = batch_of([push])
         for attempt in range(cfg.max_clears + 1):
-            self._check_time()
+            self.budget.check()
             usable, hits = self._classify(s, single, protected)
             if not usable[0]:
                 return "the push leaves the workspace or hits a box that may not move"
@@ -312,13 +278,13 @@ class PlrsSearch:
         workspace or hits a delivered or guarded box is skipped, and so is a buffer from which the box has no
         direct push to its goal (it would be a dead end).
         """
-        cfg = self.settings
+        cfg = self.config
         batch = self.buffers.candidates(state, box, self._approachable(state, box), keep_out)
         if batch is None:
             return
         tried = 0
         for lo in range(0, len(batch), cfg.check_chunk):
-            self._check_time()
+            self.budget.check()
             part = batch.take(np.arange(lo, min(len(batch), lo + cfg.check_chunk)))
             usable, hits = self._classify(state, part, guard)
             free = [i for i in range(len(part)) if usable[i] and not hits[i]]
@@ -348,6 +314,17 @@ class PlrsSearch:
         return step, state.moved(push.box, end, path[-1], delivered=(role == "delivery"))
 
 
-def plan_plrs(scenario: Scenario, config: PlannerConfig) -> Plan:
-    """Plan a scenario with plRS-Push."""
-    return PlrsSearch.create(scenario, config).run()
+@dataclass(frozen=True)
+class PlrsPlanner:
+    """plRS-Push as a :class:`~planner.registry.Planner`: one :class:`PlrsSearch` per scenario."""
+
+    config: PlrsPushConfig
+
+    def plan(self, scenario: Scenario, budget: Budget) -> Plan:
+        """Plan ``scenario`` within ``budget``."""
+        return PlrsSearch(scenario, self.config, budget).run()
+
+
+ALGORITHM = Algorithm(
+    "plrs", PlrsPushConfig, PlrsPlanner, (), "plRS-Push: DFS over box orders, direct pushes, blockers to buffers"
+)

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agents.scorer import scorer_for
-from planner.baselines import plan, resolve_planner
-from planner.config import PlannerConfig
+from planner.config import PlannerConfig, PtGraphConfig
 from planner.plans import Plan, save_plan
+from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
 from relopush_env.config import config_digest
 from relopush_env.errors import RelopushError
@@ -91,7 +91,8 @@ class BenchJob:
     def digests(self) -> tuple[str, str]:
         """Digests of the scenario's content and of the planner configuration (with the scorer, if any)."""
         config = self.config
-        planner = config_digest(config) + (f":{self.scorer}" if config.lazy == "learned" and self.scorer else "")
+        learned = isinstance(config, PtGraphConfig) and config.needs_scorer
+        planner = config_digest(config) + (f":{self.scorer}" if learned and self.scorer else "")
         return self.scenario.digest(), planner
 
 

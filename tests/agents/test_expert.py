@@ -7,8 +7,8 @@ import pytest
 from helpers import DATA, assert_valid, data_scenario, twenty_box_scenario
 
 from agents.expert import ExpertConfig, ExpertPolicy, execute_plan, load_expert_config, make_expert_env
-from planner.baselines import plan as run_planner
 from planner.plans import Plan, PushStep, TransitStep, failed_plan, load_plan, path_metrics
+from planner.registry import plan as run_planner
 from relopush_env.errors import ConfigError, RelopushError, ScenarioError
 from relopush_env.geometry import Pose
 from relopush_env.scenario import GOAL_TOL_XY, GOAL_TOL_YAW, Goal
@@ -229,7 +229,7 @@ def test_failed_or_foreign_plans_are_refused(straight):
 def test_failed_replan_mid_plan_carries_on_with_the_old_plan(monkeypatch):
     # The first push stops 0.1 m short of b1's goal but claims the goal; the replan after it finds nothing, so the
     # robot comes back along its retreat, delivers b2 with the old plan, and the replan at its end finishes b1.
-    import planner.baselines
+    import planner.registry
 
     sc = data_scenario("two_straight")
     short = replace(sc, goals=(Goal("b1", Pose(2.9, 1.5, 0.0)), sc.goals[1]))
@@ -239,7 +239,7 @@ def test_failed_replan_mid_plan_carries_on_with_the_old_plan(monkeypatch):
     assert isinstance(push, PushStep)
     claims = PushStep(push.object, push.role, push.path, push.object_start, sc.goals[0].pose)
     plan = with_steps(made, [first, claims, *rest])
-    real = planner.baselines.plan
+    real = planner.registry.plan
     calls = []
 
     def first_fails(scenario, planner_name, time_limit_s=None, **kwargs):
@@ -248,7 +248,7 @@ def test_failed_replan_mid_plan_carries_on_with_the_old_plan(monkeypatch):
             return failed_plan(scenario, "boss", "no plan (test)", 0.0)
         return real(scenario, planner_name, time_limit_s, **kwargs)
 
-    monkeypatch.setattr(planner.baselines, "plan", first_fails)
+    monkeypatch.setattr(planner.registry, "plan", first_fails)
     report = execute_plan(sc, plan)
     assert calls == ["two-straight@replan1", "two-straight@replan2"]
     assert report.success

@@ -23,9 +23,9 @@ from agents.scorer import (
     train_scorer,
 )
 from planner import plan
-from planner.baselines import resolve_planner
 from planner.context import PlanningContext
 from planner.features import CANDIDATE_FEATURES, box_features
+from planner.registry import resolve_planner
 from planner.scoring import SearchNode
 from planner.trace import SearchTrace
 from relopush_env.errors import ConfigError, RelopushError

@@ -3,22 +3,40 @@
 import pytest
 
 from planner.blocking import BlockerConfig
-from planner.config import PlannerConfig, load_planner_config, planner_names
+from planner.config import PlannerConfig, PtGraphConfig
 from planner.motion.collision import CollisionConfig
 from planner.motion.regrasp import RegraspConfig
 from planner.motion.transit import TransitConfig
+from planner.mp_only import MPOnlyConfig
+from planner.plrs import PlrsPushConfig
 from planner.prerelocation import PrerelocationConfig
 from planner.pt_graph import GraphConfig
+from planner.registry import load_planner_config, planner_names
 from planner.validate import ValidationTolerances
 from relopush_env.config import from_mapping
 from relopush_env.errors import ConfigError
 
-#: The mode of each shipped planner (DESIGN 5.8).
+#: The configuration class of each shipped planner (its ``algorithm:``; DESIGN 5.8).
+CLASSES = {"boss": PtGraphConfig, "boss-lazy": PtGraphConfig, "boss-learned": PtGraphConfig,
+           "relopush": PtGraphConfig, "relopush-b": PtGraphConfig, "relopush-bo": PtGraphConfig,
+           "mp-only": MPOnlyConfig, "plrs-push": PlrsPushConfig}  # fmt: skip
+#: The prerelocation mode of each shipped PT-graph planner.
 MODES = {"boss": "seeded", "boss-lazy": "seeded", "boss-learned": "seeded", "relopush": "straight",
-         "relopush-b": "straight", "relopush-bo": "optimized", "mp-only": "none", "plrs-push": "none"}  # fmt: skip
+         "relopush-b": "straight", "relopush-bo": "optimized"}  # fmt: skip
+
+
+def test_every_shipped_planner_is_listed_here():
+    assert set(planner_names()) == set(CLASSES)
 
 
 @pytest.mark.parametrize("name", planner_names())
+def test_shipped_planners_load_into_their_algorithms_class(name):
+    cfg = load_planner_config(name)
+    assert type(cfg) is CLASSES[name]
+    assert cfg.name == name
+
+
+@pytest.mark.parametrize("name", sorted(MODES))
 def test_shipped_planners_carry_their_prerelocation_mode(name):
     cfg = load_planner_config(name)
     assert cfg.prerelocation.mode == MODES[name]
@@ -27,12 +45,15 @@ def test_shipped_planners_carry_their_prerelocation_mode(name):
 
 
 def test_the_mode_lives_in_the_prerelocation_settings():
-    cfg = from_mapping(PlannerConfig, {"name": "x", "prerelocation": {"mode": "straight", "n_keep": 3}})
+    cfg = from_mapping(PtGraphConfig, {"name": "x", "prerelocation": {"mode": "straight", "n_keep": 3}})
     assert (cfg.prerelocation.mode, cfg.prerelocation.n_keep) == ("straight", 3)
     with pytest.raises(ConfigError, match=r"key 'prerelocation': expected PrerelocationConfig, got str 'seeded'"):
-        from_mapping(PlannerConfig, {"name": "x", "prerelocation": "seeded"})
-    with pytest.raises(ConfigError, match="unknown key 'prerelocations' for PlannerConfig"):
-        from_mapping(PlannerConfig, {"name": "x", "prerelocations": {}})
+        from_mapping(PtGraphConfig, {"name": "x", "prerelocation": "seeded"})
+    with pytest.raises(ConfigError, match="unknown key 'prerelocations' for PtGraphConfig"):
+        from_mapping(PtGraphConfig, {"name": "x", "prerelocations": {}})
+    # The settings of one algorithm are unknown keys of another's.
+    with pytest.raises(ConfigError, match="unknown key 'prerelocation' for MPOnlyConfig"):
+        from_mapping(MPOnlyConfig, {"name": "x", "prerelocation": {"mode": "none"}})
 
 
 @pytest.mark.parametrize(
@@ -64,13 +85,18 @@ def test_the_mode_lives_in_the_prerelocation_settings():
         ),
         (lambda: PlannerConfig("p", time_limit_s=0.0), "planner 'p': time_limit_s must be a number > 0, got 0.0"),
         (
-            lambda: PlannerConfig("p", restart_backtracks=-1),
+            lambda: PtGraphConfig("p", restart_backtracks=-1),
             "planner 'p': restart_backtracks must be an integer >= 0, got -1",
         ),
         (
-            lambda: PlannerConfig("p", search="bfs"),  # type: ignore[arg-type]
-            "planner 'p': search must be one of dfs, greedy, plrs, got 'bfs'",
+            lambda: PtGraphConfig("p", search="plrs"),  # type: ignore[arg-type]
+            "planner 'p': search must be one of dfs, greedy, got 'plrs'",
         ),
+        (
+            lambda: PtGraphConfig("p", algorithm="mp-only"),
+            "planner 'p': algorithm must be 'pt-graph' for its settings, got 'mp-only'",
+        ),
+        (lambda: MPOnlyConfig("p", time_limit_s=-1.0), "planner 'p': time_limit_s must be a number > 0, got -1.0"),
         (lambda: CollisionConfig(sample_step=0.1), "collision: sample_step must be a number in (0, 0.05], got 0.1"),
         (lambda: CollisionConfig(chunk=0), "collision: chunk must be an integer >= 1, got 0"),
         (lambda: TransitConfig(sample_step=0.06), "transit: sample_step must be a number in (0, 0.05], got 0.06"),

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from helpers import data_scenario
 
-from planner.baselines import resolve_planner
 from planner.context import PlanningContext
 from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, box_features, candidate_features
+from planner.registry import resolve_planner
 from relopush_env.scenario import load_scenario
 
 

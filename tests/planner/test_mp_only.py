@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from helpers import assert_valid, data_scenario
 
-from planner.baselines import plan
 from planner.mp_only import pushing_spec
+from planner.registry import plan
 from relopush_env.robot import load_robot_spec
 
 
@@ -42,8 +42,8 @@ def test_mp_only_in_a_large_room_plans_within_bounded_grids():
     # its goal and the robot (within 6 m), not the room.
     from dataclasses import replace
 
-    from planner.config import load_planner_config
     from planner.mp_only import MPOnly
+    from planner.registry import load_planner_config
     from relopush_env.scenario import Workspace
 
     sc = data_scenario("straight_push")

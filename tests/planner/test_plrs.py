@@ -6,21 +6,19 @@ import numpy as np
 import pytest
 from helpers import assert_valid, data_scenario
 
-from planner.baselines import plan, resolve_planner
-from planner.config import PlannerConfig
 from planner.motion.collision import CollisionConfig
-from planner.plrs import PlrsConfig
+from planner.plrs import PlrsPushConfig
 from planner.plrs.buffers import BufferSampler, first_in_way, swept_corners
 from planner.plrs.search import PlrsSearch
 from planner.pushing import make_pushes
+from planner.registry import plan, resolve_planner
 from planner.world import Problem
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import overlap_depth, rect_corners
 
 
 def _config(**plrs):
-    config = resolve_planner("plrs-push", 60)
-    return replace(config, plrs=replace(config.plrs, **plrs))
+    return replace(resolve_planner("plrs-push", 60), **plrs)
 
 
 def _pushes(result):
@@ -76,7 +74,7 @@ def test_every_returned_plan_is_valid_and_keeps_delivered_boxes():
 def test_a_box_without_a_direct_push_goes_to_a_buffer_of_its_own():
     # goal_occupied: b stands on a's goal and neither has a direct push at the start.
     sc = data_scenario("goal_occupied")
-    search = PlrsSearch.create(sc, resolve_planner("plrs-push"))
+    search = PlrsSearch(sc, resolve_planner("plrs-push"))
     state = search.problem.initial_state()
     assert all(not search.options(state, box) for box in range(search.problem.n))
     result = search.run()
@@ -91,7 +89,7 @@ def test_a_box_without_a_direct_push_goes_to_a_buffer_of_its_own():
 def test_buffer_candidates_keep_clear_of_the_path_and_are_seeded():
     sc = data_scenario("buffer_swap")
     problem = Problem.from_scenario(sc)
-    config = PlrsConfig()
+    config = PlrsPushConfig("plrs-push")
     sampler = BufferSampler(problem, CollisionConfig(), config, 0.4)
     state = problem.initial_state()
     a_push = make_pushes(problem, [0], [0], state.poses[0][None], problem.goals[0][None], [0.0]).push(0)
@@ -154,19 +152,17 @@ def test_plrs_honours_its_time_budget():
 
 
 def test_plrs_settings_are_checked():
-    with pytest.raises(ConfigError, match="plrs: buffer_samples must be an integer >= 1, got 0"):
-        PlrsConfig(buffer_samples=0)
-    with pytest.raises(ConfigError, match="plrs: max_depth must be an integer >= 0, got -1"):
-        PlrsConfig(max_depth=-1)
-    with pytest.raises(ConfigError, match=r"plrs: slide_step must be a number > 0, got 0\.0"):
-        PlrsConfig(slide_step=0.0)
-    with pytest.raises(ConfigError, match="search 'plrs' goes with motion 'dubins' and only with it"):
-        PlannerConfig(name="x", search="plrs")
-    with pytest.raises(ConfigError, match="got search 'dfs' and motion 'dubins'"):
-        PlannerConfig(name="x", motion="dubins")
+    with pytest.raises(ConfigError, match="planner 'x': buffer_samples must be an integer >= 1, got 0"):
+        PlrsPushConfig("x", buffer_samples=0)
+    with pytest.raises(ConfigError, match="planner 'x': max_depth must be an integer >= 0, got -1"):
+        PlrsPushConfig("x", max_depth=-1)
+    with pytest.raises(ConfigError, match=r"planner 'x': slide_step must be a number > 0, got 0\.0"):
+        PlrsPushConfig("x", slide_step=0.0)
+    with pytest.raises(ConfigError, match="planner 'x': algorithm must be 'plrs' for its settings, got 'pt-graph'"):
+        PlrsPushConfig("x", algorithm="pt-graph")
 
 
 def test_plrs_takes_no_scorer():
     sc = data_scenario("buffer_swap")
-    with pytest.raises(ConfigError, match="no candidates to score or trace"):
+    with pytest.raises(ConfigError, match=r"planner 'plrs-push' \(algorithm: plrs\) takes no trace"):
         plan(sc, "plrs-push", trace=lambda record: None)

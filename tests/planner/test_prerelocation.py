@@ -145,7 +145,7 @@ def test_a_box_on_the_goal_is_a_blocker_of_the_final_push():
 def test_goal_occupied_scenario_is_solved_and_valid():
     from helpers import assert_valid
 
-    from planner.baselines import plan
+    from planner.registry import plan
 
     sc = data_scenario("goal_occupied")
     result = plan(sc, "boss", time_limit_s=600)
@@ -247,7 +247,7 @@ def test_uninformed_objective_sees_the_walls_but_not_the_other_boxes():
 def test_the_uninformed_terms_move_the_optimum_off_the_no_prerelocation_point():
     from helpers import assert_valid
 
-    from planner.baselines import plan
+    from planner.registry import plan
 
     # A box 0.8 m from a goal turned 0.73 rad, next to a wall: the direct push loops out of the workspace.
     sc = data_scenario("turn_near_wall")
@@ -273,7 +273,7 @@ def test_the_uninformed_terms_move_the_optimum_off_the_no_prerelocation_point():
 def test_optimized_planner_plans_its_prerelocation():
     from helpers import assert_valid
 
-    from planner.baselines import plan
+    from planner.registry import plan
 
     sc = data_scenario("optimized")
     result = plan(sc, "relopush-bo", time_limit_s=600)
@@ -305,7 +305,7 @@ def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, r
 
     from helpers import assert_valid
 
-    from planner.baselines import resolve_planner
+    from planner.registry import resolve_planner
     from planner.search import Search
 
     sc = data_scenario("prerelocation_pair")
@@ -326,7 +326,7 @@ def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, r
 def test_reuse_keeps_the_prerelocations_whose_pushes_stay_free(monkeypatch):
     from dataclasses import replace
 
-    from planner.baselines import resolve_planner
+    from planner.registry import resolve_planner
     from planner.search import Search
 
     sc = data_scenario("prerelocation_pair")
@@ -397,7 +397,7 @@ def test_no_prerelocation_ends_on_the_goal_or_starts_where_the_box_stands():
 def test_a_prerelocation_candidate_is_two_real_pushes():
     from helpers import assert_valid
 
-    from planner.baselines import resolve_planner
+    from planner.registry import resolve_planner
     from planner.search import Search
 
     sc = data_scenario("goal_on_grid")

@@ -1,7 +1,7 @@
 import pytest
 from helpers import data_scenario
 
-from planner.baselines import resolve_planner
+from planner.registry import resolve_planner
 from planner.search import Search
 
 

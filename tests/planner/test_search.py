@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from helpers import assert_valid, data_scenario
 
-from planner.baselines import plan, resolve_planner
-from planner.config import planner_names
 from planner.pt_graph import PTGraphBuilder
+from planner.registry import plan, planner_names, resolve_planner
 from planner.search import Search
 from relopush_env.geometry import arc_length
 

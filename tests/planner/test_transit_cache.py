@@ -58,7 +58,7 @@ def test_straight_run_is_sampled_within_the_contract():
 def test_icra_plan_is_valid():
     from helpers import assert_valid
 
-    from planner.baselines import plan
+    from planner.registry import plan
     from relopush_env.scenario import load_scenario
 
     sc = load_scenario("icra-3#0")

@@ -183,9 +183,9 @@ def test_errors_of_the_class_checks_name_the_file(tmp_path):
         load_config(RobotSpec, "robot", path)
     assert str(info.value) == f"{path}: robot 'mine': width must be a number > 0, got -1.0"
     # ... also for a nested configuration, named by its key.
-    from planner.config import load_planner_config
+    from planner.registry import load_planner_config
 
-    planner = _config_file(tmp_path, "name: p\ntransit:\n  heading_bins: 0\n", "planner.yaml")
+    planner = _config_file(tmp_path, "name: p\nalgorithm: pt-graph\ntransit:\n  heading_bins: 0\n", "planner.yaml")
     with pytest.raises(ConfigError) as info:
         load_planner_config(planner)
     assert str(info.value) == (f"{planner}: key 'transit': transit: heading_bins must be an integer >= 1, got 0")
@@ -197,13 +197,15 @@ def test_yaml_exponent_floats_are_numbers(tmp_path):
     path = _config_file(tmp_path, MUSHR + "speed_push: 28e-2\nspeed_forward: 3.5E-1\nspeed_reverse: .3e0\n")
     spec = load_config(RobotSpec, "robot", path)
     assert (spec.speed_push, spec.speed_forward, spec.speed_reverse) == (0.28, 0.35, 0.3)
-    from planner.config import load_planner_config
+    from planner.registry import load_planner_config
 
-    planner = _config_file(tmp_path, "name: p\ntime_limit_s: 1e9\ntransit:\n  max_expansions: 100\n", "p.yaml")
+    planner = _config_file(
+        tmp_path, "name: p\nalgorithm: pt-graph\ntime_limit_s: 1e9\ntransit:\n  max_expansions: 100\n", "p.yaml"
+    )
     config = load_planner_config(planner)
     assert config.time_limit_s == 1e9
     assert config.transit.max_expansions == 100
     assert isinstance(config.transit.max_expansions, int)
-    quoted = _config_file(tmp_path, "name: p\ntime_limit_s: '1e9'\n", "q.yaml")
+    quoted = _config_file(tmp_path, "name: p\nalgorithm: mp-only\ntime_limit_s: '1e9'\n", "q.yaml")
     with pytest.raises(ConfigError, match="key 'time_limit_s': expected float, got str '1e9'"):
         load_planner_config(quoted)

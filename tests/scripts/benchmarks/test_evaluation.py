@@ -43,10 +43,10 @@ def test_a_rerun_resumes_and_other_inputs_are_refused(evaluated, tmp_path):
     again = run_evaluation(SUITES, ["boss", "random"], out)
     assert (again.ran, again.skipped) == (0, 4)
     mine = tmp_path / "mine.yaml"
-    mine.write_text("name: mine\nsearch: greedy\nprerelocation: {mode: straight}\nmotion: pt_graph\n")
+    mine.write_text("name: mine\nalgorithm: pt-graph\nsearch: greedy\nprerelocation: {mode: straight}\n")
     first = run_evaluation(SUITES[:1], [str(mine)], out)
     assert first.ran == 1
-    mine.write_text("name: mine\nsearch: dfs\nprerelocation: {mode: straight}\nmotion: pt_graph\n")  # edited
+    mine.write_text("name: mine\nalgorithm: pt-graph\nsearch: dfs\nprerelocation: {mode: straight}\n")  # edited
     with pytest.raises(RelopushError, match="another scenario or agent"):
         run_evaluation(SUITES[:1], [str(mine)], out)
 
