@@ -41,6 +41,12 @@ PushRole = Literal["delivery", "prerelocation", "relocation"]
 #: The push roles of DESIGN section 3, in the order plans and pictures list them.
 PUSH_ROLES: tuple[PushRole, ...] = get_args(PushRole)
 
+FailureKind = Literal["invalid", "time_limit", "dead_end", "unsolvable"]
+#: Why a planner found no plan, as a class (docs/design.md 3.2): the scenario violates the model; the budget ran
+#: out; the search ran out of options (a dead end: the planner's failure); a certificate proves that no planner can
+#: solve the instance.
+FAILURE_KINDS: tuple[FailureKind, ...] = get_args(FailureKind)
+
 #: Largest magnitude of a coordinate or angle in a plan (the scenario's bound, ``relopush_env.scenario``).
 MAX_MAGNITUDE = SCENARIO_MAX_MAGNITUDE
 
@@ -245,11 +251,12 @@ class Plan:
     Attributes:
         scenario: Name of the scenario the plan solves.
         planner: Name of the planner (``boss``, ``relopush``, ...).
-        success: Whether the planner found a plan; a failed plan carries a ``reason``.
+        success: Whether the planner found a plan; a failed plan carries a ``reason`` and a ``failure``.
         reason: Why planning failed (``None`` on success).
         planning_time_s: Wall-clock planning time, seconds.
         metrics: Lengths and counts (see :class:`PlanMetrics`).
         steps: Transits and pushes, executed in order from the scenario's robot pose.
+        failure: The class of the failure (:data:`FAILURE_KINDS`; ``None`` on success).
     """
 
     scenario: str
@@ -259,6 +266,7 @@ class Plan:
     planning_time_s: float
     metrics: PlanMetrics
     steps: tuple[Step, ...] = field(default=())
+    failure: FailureKind | None = None
 
     def __post_init__(self) -> None:
         for key in ("scenario", "planner"):
@@ -269,6 +277,8 @@ class Plan:
         object.__setattr__(self, "success", bool(self.success))
         if self.reason is not None and not isinstance(self.reason, str):
             raise PlanError(f"reason: expected a string or null, got {self.reason!r}")
+        if self.failure is not None and self.failure not in FAILURE_KINDS:
+            raise PlanError(f"failure: expected one of {', '.join(FAILURE_KINDS)} or null, got {self.failure!r}")
         t = self.planning_time_s
         if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t) or t < 0.0:
             raise PlanError(f"planning_time_s: expected a finite number >= 0, got {t!r}")
@@ -311,6 +321,7 @@ class Plan:
             "planner": self.planner,
             "success": self.success,
             "reason": self.reason,
+            "failure": self.failure,
             "planning_time_s": self.planning_time_s,
             "metrics": self.metrics.to_dict(),
             "steps": steps,
@@ -347,10 +358,13 @@ class Plan:
             data: Parsed JSON (the DESIGN section 3 format).
             where: Prefix of error messages (the file name).
 
+        A plan written before failures had classes has no ``failure`` key: a failed one gets the class its reason
+        names (``invalid scenario: ...``, ``time limit of ...``, else a dead end).
+
         Raises:
             PlanError: Naming the field, e.g. ``plan.json: steps[3].path[17][2]: expected a finite number``.
         """
-        d = _mapping(data, where, _PLAN_KEYS)
+        d = _mapping(data, where, _PLAN_KEYS, optional=("failure",))
         scenario = _string(d["scenario"], f"{where}: scenario")
         planner = _string(d["planner"], f"{where}: planner")
         success = d["success"]
@@ -359,6 +373,11 @@ class Plan:
         reason = d["reason"]
         if reason is not None and not isinstance(reason, str):
             raise PlanError(f"{where}: reason: expected a string or null, got {_show(reason)}")
+        failure = d["failure"] if "failure" in d else (None if success else _older_failure(reason))
+        if failure is not None and failure not in FAILURE_KINDS:
+            raise PlanError(
+                f"{where}: failure: expected one of {', '.join(FAILURE_KINDS)} or null, got {_show(failure)}"
+            )
         t = _number(d["planning_time_s"], f"{where}: planning_time_s")
         if t < 0.0:
             raise PlanError(f"{where}: planning_time_s: expected a number >= 0, got {t!r}")
@@ -380,7 +399,15 @@ class Plan:
         if not isinstance(raw_steps, list | tuple):
             raise PlanError(f"{where}: steps: expected a list, got {_show(raw_steps)}")
         steps = tuple(_step_from_dict(s, f"{where}: steps[{i}]") for i, s in enumerate(raw_steps))
-        return cls(scenario, planner, success, reason, t, metrics, steps)
+        return cls(scenario, planner, success, reason, t, metrics, steps, failure)
+
+
+def _older_failure(reason: Any) -> FailureKind:
+    """The class of a failed plan written before failures had classes, from its reason."""
+    text = reason if isinstance(reason, str) else ""
+    if text.startswith("invalid scenario: "):
+        return "invalid"
+    return "time_limit" if text.startswith("time limit of ") else "dead_end"
 
 
 _PLAN_KEYS = ("scenario", "planner", "success", "reason", "planning_time_s", "metrics", "steps")
@@ -396,12 +423,13 @@ def _show(value: Any) -> str:
     return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
 
 
-def _mapping(value: Any, what: str, keys: Sequence[str]) -> Mapping[str, Any]:
+def _mapping(value: Any, what: str, keys: Sequence[str], optional: Sequence[str] = ()) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
         raise PlanError(f"{what}: expected a mapping, got {_show(value)}")
     for key in value:
-        if key not in keys:
-            raise PlanError(f"{what}: unknown key {_show(key).partition(' ')[2]} (known keys: {', '.join(keys)})")
+        if key not in keys and key not in optional:
+            known = ", ".join((*keys, *optional))
+            raise PlanError(f"{what}: unknown key {_show(key).partition(' ')[2]} (known keys: {known})")
     for key in keys:
         if key not in value:
             raise PlanError(f"{what}: missing key {key!r}")
@@ -499,8 +527,10 @@ def failed_plan(
     planning_time_s: float,
     n_backtracks: int = 0,
     n_expanded: int = 0,
+    *,
+    failure: FailureKind,
 ) -> Plan:
-    """A plan that reports failure: no steps, zero lengths, the search counts and the reason.
+    """A plan that reports failure: no steps, zero lengths, the search counts, the reason and its class.
 
     Args:
         scenario: The scenario or its name.
@@ -509,12 +539,13 @@ def failed_plan(
         planning_time_s: Time spent, seconds.
         n_backtracks: Times the search undid a choice.
         n_expanded: Search nodes expanded.
+        failure: The class of the failure (:data:`FAILURE_KINDS`).
     """
     if not isinstance(reason, str) or not reason:
         raise PlanError(f"reason: a failed plan needs a non-empty reason, got {reason!r}")
     name = scenario if isinstance(scenario, str) else scenario.name
     metrics = PlanMetrics(0.0, 0.0, 0.0, 0, 0, n_backtracks, n_expanded)
-    return Plan(name, planner, False, reason, planning_time_s, metrics, ())
+    return Plan(name, planner, False, reason, planning_time_s, metrics, (), failure)
 
 
 def refusal(scenario: Scenario, planner: str) -> Plan | None:
@@ -523,7 +554,9 @@ def refusal(scenario: Scenario, planner: str) -> Plan | None:
     ``None`` for a valid scenario. Planners call it first: a plan in an invalid world could not pass the validator.
     """
     problems = scenario.problems()
-    return failed_plan(scenario, planner, "invalid scenario: " + "; ".join(problems), 0.0) if problems else None
+    if not problems:
+        return None
+    return failed_plan(scenario, planner, "invalid scenario: " + "; ".join(problems), 0.0, failure="invalid")
 
 
 def save_plan(plan: Plan, path: str | Path) -> Path:

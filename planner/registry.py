@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from planner.config import PlannerConfig
-from planner.plans import Plan, Step, failed_plan, path_metrics, refusal
+from planner.plans import FailureKind, Plan, Step, failed_plan, path_metrics, refusal
 from relopush_env.config import available_configs, check_range, from_mapping, read_yaml_mapping, resolve_config
 from relopush_env.errors import ConfigError
 from relopush_env.scenario import Scenario
@@ -112,9 +112,10 @@ class Algorithm:
 
 @dataclass(frozen=True)
 class Failure:
-    """Why a search found no plan (its one-line reason)."""
+    """Why a search found no plan: its one-line reason and its class (a dead end unless a search knows better)."""
 
     reason: str
+    kind: FailureKind = "dead_end"
 
 
 class PlanningCall(ABC):
@@ -146,10 +147,11 @@ class PlanningCall(ABC):
         try:
             found = self.search()
         except BudgetExceededError:
-            found = Failure(f"time limit of {self.budget.seconds:g} s reached")
+            found = Failure(f"time limit of {self.budget.seconds:g} s reached", "time_limit")
         elapsed = self.budget.elapsed()
         if isinstance(found, Failure):
-            result = failed_plan(self.scenario, self.name, found.reason, elapsed, self.n_backtracks, self.n_expanded)
+            result = failed_plan(self.scenario, self.name, found.reason, elapsed, self.n_backtracks, self.n_expanded,
+                                 failure=found.kind)  # fmt: skip
         else:
             metrics = path_metrics(found, self.n_backtracks, self.n_expanded)
             result = Plan(self.scenario.name, self.name, True, None, elapsed, metrics, tuple(found))

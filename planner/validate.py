@@ -56,6 +56,7 @@ from relopush_env.scenario import Scenario
 RULES: dict[str, str] = {
     "scenario-name": "the plan names this scenario",
     "reason": "a failed plan gives a reason; a successful plan gives none",
+    "failure": "a failed plan names the class of its failure; a successful plan names none",
     "failed-steps": "a failed plan carries no steps (a plan that reports failure is no solution)",
     "continuity": "each step starts where the previous ended (the first at the scenario's robot pose)",
     "spacing": f"consecutive samples at most {MAX_SAMPLE_SPACING:g} m apart",
@@ -576,11 +577,15 @@ def validate_plan(scenario: Scenario, plan: Plan, tolerances: ValidationToleranc
     if not plan.success:
         if not plan.reason:
             out.append(Violation(None, None, "reason", "a failed plan must give a reason"))
+        if plan.failure is None:
+            out.append(Violation(None, None, "failure", "a failed plan must name the class of its failure"))
         if plan.steps:
             out.append(Violation(None, None, "failed-steps", f"a failed plan carries no steps, got {len(plan.steps)}"))
         return report()
     if plan.reason is not None:
         out.append(Violation(None, None, "reason", f"a successful plan gives no reason, got {plan.reason!r}"))
+    if plan.failure is not None:
+        out.append(Violation(None, None, "failure", f"a successful plan has no failure class, got {plan.failure!r}"))
 
     world = _Replay(scenario, tol)
     spec = world.spec

@@ -5,9 +5,12 @@ independent validator's verdict on the returned plan: 1 valid, 0 invalid, empty 
 as instances finish (each write atomic), so an interrupted run loses nothing and a rerun skips the rows already
 there (resume). Instances run in parallel worker processes, one instance per process; a failure or an exception
 in one instance becomes a row with its reason, never the end of the run. Every plan is kept as
-``DIR/plans/<instance>__<planner>.json``. ``DIR/summary.md`` tabulates each family (success rate, median and
-mean planning time, mean lengths over successes) beside the authors' reference figures where they exist
-(``relopush_env/data/benchmarks/reference``), and ``DIR/summary.png`` draws the same.
+``DIR/plans/<instance>__<planner>.json``. A failed row names the class of its failure (``failure``: time limit,
+dead end, unsolvable instance, invalid scenario, or ``error`` when the task itself failed) beside its reason and
+its search counts. ``DIR/summary.md`` tabulates each family (success rate, median and mean planning time, mean
+lengths over successes) beside the authors' reference figures where they exist
+(``relopush_env/data/benchmarks/reference``), and counts its failures by class; ``DIR/summary.png`` draws the
+successes.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from pathlib import Path
 
 from agents.scorer import scorer_for
 from planner.config import PlannerConfig, PtGraphConfig
-from planner.plans import Plan, save_plan
+from planner.plans import FAILURE_KINDS, Plan, save_plan
 from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
 from relopush_env.config import config_digest
@@ -39,13 +42,18 @@ from scripts.benchmarks.tables import (
     write_table,
 )
 
-#: Columns of results.csv: DESIGN section 3, then the validator's verdict and the identity of the inputs (digests
-#: of the scenario's content and of the planner configuration, so that a rerun resumes only identical runs).
+#: The failure class of a row whose task raised or whose worker died (beside the planners' own classes).
+ERROR = "error"
+
+#: Columns of results.csv: DESIGN section 3 (with the failure class after the reason), then the validator's verdict
+#: and the identity of the inputs (digests of the scenario's content and of the planner configuration, so that a
+#: rerun resumes only identical runs).
 RESULT_COLUMNS = (
     "instance",
     "planner",
     "success",
     "reason",
+    "failure",
     "planning_time_s",
     "push_length_m",
     "transit_length_m",
@@ -115,6 +123,7 @@ def row_of(plan_: Plan, valid: bool | None) -> Row:
         "planner": plan_.planner,
         "success": "1" if plan_.success else "0",
         "reason": plan_.reason or "",
+        "failure": plan_.failure or "",
         "planning_time_s": f"{plan_.planning_time_s:.3f}",
         "push_length_m": f"{m.push_length_m:.4f}",
         "transit_length_m": f"{m.transit_length_m:.4f}",
@@ -147,7 +156,7 @@ def failure_row(job: BenchJob, reason: str) -> Row:
     """The row of a job that raised or whose worker died."""
     row = dict.fromkeys(RESULT_COLUMNS, "")
     instance, planner = job.key
-    row.update(instance=instance, planner=planner, success="0", reason=reason)
+    row.update(instance=instance, planner=planner, success="0", reason=reason, failure=ERROR)
     return _with_digests(row, job)
 
 
@@ -368,6 +377,7 @@ def summary_markdown(rows: Sequence[Row]) -> str:
                     f" {fmt(s.mean_prerelocations)} | {fmt(s.mean_relocations)} |"
                 )
         lines.append("")
+        lines += failure_lines([r for r in rows if family_of(r["instance"]) == fam])
     lines += [
         "Times are planning times of successful instances; lengths are means over successes. The reference rows",
         "are the authors' C++ planner on the same instances (its total length omits transits inside multi-edge",
@@ -375,6 +385,34 @@ def summary_markdown(rows: Sequence[Row]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def failure_lines(rows: Sequence[Row]) -> list[str]:
+    """The failures of one family's rows by class and planner (nothing when every row succeeded).
+
+    A class per failed row: ``time_limit``, ``dead_end`` (the search ran out of options), ``unsolvable`` (a
+    certificate proves that no planner can solve the instance), ``invalid`` (the scenario violates the model), or
+    ``error`` (the task raised or its worker died); with the median search nodes and backtracks of the failures.
+    """
+    failed = [r for r in rows if r["success"] != "1"]
+    if not failed:
+        return []
+    classes = (*FAILURE_KINDS, ERROR)
+    lines = [
+        "| planner | failed | "
+        + " | ".join(c.replace("_", " ") for c in classes)
+        + " | median nodes | median backtracks |",
+        "|---|---|" + "---|" * (len(classes) + 2),
+    ]
+    for planner in dict.fromkeys(r["planner"] for r in failed):
+        mine = [r for r in failed if r["planner"] == planner]
+        counts = [sum(1 for r in mine if r["failure"] == c) for c in classes]
+        lines.append(
+            f"| {planner} | {len(mine)} | "
+            + " | ".join(str(n) for n in counts)
+            + f" | {fmt(median(floats(mine, 'n_expanded')), 0)} | {fmt(median(floats(mine, 'n_backtracks')), 0)} |"
+        )
+    return ["Failures:", "", *lines, ""]
 
 
 def write_summary(out_dir: Path, rows: Sequence[Row]) -> None:

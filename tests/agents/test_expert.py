@@ -218,7 +218,7 @@ def test_driving_into_the_wall_is_an_environment_failure(straight):
 def test_failed_or_foreign_plans_are_refused(straight):
     sc, plan = straight
     with pytest.raises(RelopushError, match="planning failed: no way"):
-        execute_plan(sc, failed_plan(sc, "boss", "no way", 0.0))
+        execute_plan(sc, failed_plan(sc, "boss", "no way", 0.0, failure="dead_end"))
     push = plan.steps[1]
     assert isinstance(push, PushStep)
     alien = PushStep("zz", push.role, push.path, push.object_start, push.object_end)
@@ -245,7 +245,7 @@ def test_failed_replan_mid_plan_carries_on_with_the_old_plan(monkeypatch):
     def first_fails(scenario, planner_name, time_limit_s=None, **kwargs):
         calls.append(scenario.name)
         if len(calls) == 1:
-            return failed_plan(scenario, "boss", "no plan (test)", 0.0)
+            return failed_plan(scenario, "boss", "no plan (test)", 0.0, failure="dead_end")
         return real(scenario, planner_name, time_limit_s, **kwargs)
 
     monkeypatch.setattr(planner.registry, "plan", first_fails)

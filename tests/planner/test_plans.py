@@ -47,7 +47,7 @@ def sample_plan():
 
 
 def assert_same_plan(a, b):
-    for key in ("scenario", "planner", "success", "reason", "planning_time_s", "metrics"):
+    for key in ("scenario", "planner", "success", "reason", "failure", "planning_time_s", "metrics"):
         assert getattr(a, key) == getattr(b, key), key
     assert len(a.steps) == len(b.steps)
     for sa, sb in zip(a.steps, b.steps, strict=True):
@@ -147,13 +147,15 @@ def test_path_metrics_counts_roles_and_sums_lengths():
 
 def test_failed_plan():
     sc = load_scenario("boss-8#0")
-    plan = failed_plan(sc, "boss", "time budget of 120 s exhausted", 120.5, n_backtracks=7, n_expanded=99)
+    plan = failed_plan(
+        sc, "boss", "time budget of 120 s exhausted", 120.5, n_backtracks=7, n_expanded=99, failure="time_limit"
+    )
     assert (plan.scenario, plan.planner, plan.success, plan.reason) == ("boss-8#0", "boss", False, plan.reason)
     assert plan.steps == ()
     assert plan.metrics == PlanMetrics(0.0, 0.0, 0.0, 0, 0, 7, 99)
-    assert failed_plan("x", "relopush", "no candidate", 0.0).scenario == "x"
+    assert failed_plan("x", "relopush", "no candidate", 0.0, failure="dead_end").scenario == "x"
     with pytest.raises(PlanError, match="reason"):
-        failed_plan("x", "boss", "", 1.0)
+        failed_plan("x", "boss", "", 1.0, failure="dead_end")
 
 
 # --------------------------------------------------------------------------------------------------- json
@@ -166,13 +168,14 @@ def test_json_round_trip_is_exact():
     assert_same_plan(plan, back)
     assert back.to_json() == text
     assert_same_plan(
-        failed_plan("s", "p", "why", 0.5), Plan.from_dict(json.loads(failed_plan("s", "p", "why", 0.5).to_json()))
+        failed_plan("s", "p", "why", 0.5, failure="unsolvable"),
+        Plan.from_dict(json.loads(failed_plan("s", "p", "why", 0.5, failure="unsolvable").to_json())),
     )
 
 
 def test_json_layout_follows_the_contract():
     data = json.loads(sample_plan().to_json())
-    assert list(data) == ["scenario", "planner", "success", "reason", "planning_time_s", "metrics", "steps"]
+    assert list(data) == ["scenario", "planner", "success", "reason", "failure", "planning_time_s", "metrics", "steps"]
     assert list(data["metrics"]) == ["push_length_m", "transit_length_m", "total_length_m", "n_prerelocations",
                                      "n_relocations", "n_backtracks", "n_expanded"]  # fmt: skip
     transit, push, _ = data["steps"]
@@ -185,7 +188,33 @@ def test_json_layout_follows_the_contract():
     assert len(push["path"][0]) == 3
     assert len(push["object_end"]) == 3
     assert data["reason"] is None
+    assert data["failure"] is None
     assert data["success"] is True
+
+
+@pytest.mark.parametrize(
+    ("reason", "kind"),
+    [
+        ("invalid scenario: b1 overlaps b2", "invalid"),
+        ("time limit of 120 s reached", "time_limit"),
+        ("no way", "dead_end"),
+    ],
+)
+def test_a_failed_plan_of_an_earlier_version_gets_the_class_its_reason_names(reason, kind):
+    data = json.loads(failed_plan("s", "p", reason, 0.5, failure="unsolvable").to_json())
+    del data["failure"]
+    assert Plan.from_dict(data).failure == kind
+    data["success"], data["reason"] = True, None
+    assert Plan.from_dict(data).failure is None
+
+
+def test_failure_classes_are_checked():
+    with pytest.raises(PlanError, match="failure: expected one of invalid, time_limit, dead_end, unsolvable or null"):
+        failed_plan("s", "p", "why", 0.5, failure="bored")  # type: ignore[arg-type]
+    data = json.loads(failed_plan("s", "p", "why", 0.5, failure="dead_end").to_json())
+    data["failure"] = "bored"
+    with pytest.raises(PlanError, match="plan: failure: expected one of"):
+        Plan.from_dict(data)
 
 
 def test_save_and_load(tmp_path):

@@ -221,7 +221,7 @@ def test_wrong_scenario_name():
 
 
 def test_failed_plan_is_checked_for_form_only():
-    plan = Plan("one", "hand", False, "time budget exhausted", 120.0, path_metrics(()), ())
+    plan = Plan("one", "hand", False, "time budget exhausted", 120.0, path_metrics(()), (), "time_limit")
     report = validate_plan(one_box(), plan)
     assert report.ok
     assert not report.plan_success
@@ -238,6 +238,11 @@ def test_failed_plan_is_checked_for_form_only():
     assert rules == {"reason"}
     rules, _ = fired(one_box(), dataclasses.replace(one_box_plan(), reason="because"))
     assert rules == {"reason"}
+    # ... and the class of its failure, and a successful plan names none.
+    rules, _ = fired(one_box(), dataclasses.replace(plan, failure=None))
+    assert rules == {"failure"}
+    rules, _ = fired(one_box(), dataclasses.replace(one_box_plan(), failure="dead_end"))
+    assert rules == {"failure"}
 
 
 def test_metrics_mismatch():
@@ -804,7 +809,9 @@ def test_cli_tolerance_file_and_png(files, tmp_path, capsys):
 
 def test_cli_failed_plan_and_bad_picture_name(tmp_path, files, capsys):
     sc_file, _, _ = files
-    failed = save_plan(failed_plan("two", "boss", "no candidate left", 3.5), tmp_path / "failed.json")
+    failed = save_plan(
+        failed_plan("two", "boss", "no candidate left", 3.5, failure="dead_end"), tmp_path / "failed.json"
+    )
     assert main(["validate", str(sc_file), str(failed)]) == 0
     assert "valid (failed plan: form only): 0 steps" in capsys.readouterr().out
     with pytest.raises(SystemExit) as info:  # argparse rejects the flag before anything runs

@@ -151,7 +151,10 @@ def test_execute_refuses_a_plan_of_another_scenario_unless_forced(tmp_path, caps
 def test_execute_refuses_a_failed_plan_naming_the_file(tmp_path, capsys):
     from planner.plans import failed_plan
 
-    failed = save_plan(failed_plan("straight-push", "boss", "time limit of 5 s reached", 5.0), tmp_path / "f.json")
+    failed = save_plan(
+        failed_plan("straight-push", "boss", "time limit of 5 s reached", 5.0, failure="time_limit"),
+        tmp_path / "f.json",
+    )
     assert main(["execute", STRAIGHT, str(failed)]) == 2
     assert capsys.readouterr().err == (
         f"relopush: error: {failed}: the plan reports failure (time limit of 5 s reached); it has nothing to execute\n"

@@ -1,0 +1,66 @@
+"""relopush bench: rows with the validator's verdict and the class of every failure, summary.md, resume."""
+
+import pytest
+from helpers import DATA
+
+from scripts.benchmarks.planners import ERROR, failure_lines, run_bench
+
+SOLVED = str(DATA / "straight_push.json")
+INFEASIBLE = str(DATA / "infeasible.json")
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    return run_bench([SOLVED, INFEASIBLE], ["boss", "relopush"], out), out
+
+
+def _row(outcome, instance, planner):
+    (row,) = [r for r in outcome.rows if r["instance"] == instance and r["planner"] == planner]
+    return row
+
+
+def test_solved_rows_are_valid_and_name_no_failure(bench):
+    outcome, _ = bench
+    row = _row(outcome, "straight-push", "boss")
+    assert (row["success"], row["valid"], row["failure"], row["reason"]) == ("1", "1", "", "")
+
+
+def test_failed_rows_name_their_class_with_the_search_counts(bench):
+    outcome, out = bench
+    for planner in ("boss", "relopush"):
+        row = _row(outcome, "infeasible", planner)
+        assert (row["success"], row["failure"]) == ("0", "dead_end")
+        assert row["reason"]
+        assert int(row["n_expanded"]) >= 1
+        assert row["n_backtracks"] != ""
+    summary = (out / "summary.md").read_text()
+    assert "Failures:" in summary
+    assert "| planner | failed | invalid | time limit | dead end | unsolvable | error |" in summary
+    assert "| boss | 1 | 0 | 0 | 1 | 0 | 0 |" in summary
+
+
+def test_a_spent_budget_is_a_time_limit_row(tmp_path):
+    outcome = run_bench([str(DATA / "prerelocation.json")], ["boss"], tmp_path, time_limit_s=1e-6)
+    (row,) = outcome.rows
+    assert (row["success"], row["failure"]) == ("0", "time_limit")
+    assert row["reason"] == "time limit of 1e-06 s reached"
+
+
+def test_a_task_that_failed_is_an_error_row():
+    rows = [{"instance": "x#0", "planner": "boss", "success": "0", "failure": ERROR, "n_expanded": "",
+             "n_backtracks": ""}]  # fmt: skip
+    lines = failure_lines(rows)
+    assert lines[0] == "Failures:"
+    assert "| boss | 1 | 0 | 0 | 0 | 0 | 1 | - | - |" in lines
+
+
+def test_a_family_without_failures_has_no_failure_table():
+    assert failure_lines([{"instance": "x#0", "planner": "boss", "success": "1"}]) == []
+
+
+def test_a_rerun_resumes(bench):
+    outcome, out = bench
+    again = run_bench([SOLVED, INFEASIBLE], ["boss", "relopush"], out)
+    assert (again.ran, again.skipped) == (0, 4)
+    assert [dict(r) for r in again.rows] == [dict(r) for r in outcome.rows]
