@@ -20,6 +20,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 
+from relopush_env.checks import as_float, check_keys, describe
 from relopush_env.errors import ConfigError
 from relopush_env.reading import parse_yaml, read_text
 
@@ -67,16 +68,12 @@ def check_range(
         expected = f"{kind} {'<' if open_high else '<='} {high:g}"
     else:
         expected = f"a finite {kind[2:].lstrip()}" if not integer else kind
-    ok = not isinstance(value, bool) and isinstance(value, int if integer else int | float)
-    if ok:
-        try:
-            v = float(value)
-        except OverflowError:  # an integer beyond the float range
-            v = math.inf
-        ok = math.isfinite(v)
-        ok = ok and (low is None or (v > low if open_low else v >= low))
-        ok = ok and (high is None or (v < high if open_high else v <= high))
-    if not ok:
+    v = as_float(value, int if integer else (int, float))
+    if v is None or not (
+        math.isfinite(v)
+        and (low is None or (v > low if open_low else v >= low))
+        and (high is None or (v < high if open_high else v <= high))
+    ):
         raise ConfigError(f"{owner}: {field} must be {expected}, got {value!r}")
 
 
@@ -195,11 +192,8 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "<mapping>"
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where}: expected a mapping for {cls.__name__}, got {type(data).__name__}")
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    unknown = [k for k in data if k not in fields]
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown key {unknown[0]!r} for {cls.__name__} (known keys: {', '.join(sorted(fields))})"
-        )
+    # Missing keys are checked field by field below, so that a bad value of an earlier field is reported first.
+    check_keys(data, where, sorted(fields), (), ConfigError, of=f" for {cls.__name__}", shown=repr)
     hints = get_type_hints(cls)
     kwargs: dict[str, Any] = {}
     for name, f in fields.items():
@@ -253,14 +247,9 @@ def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp))
 
 
-def _describe(value: Any) -> str:
-    text = repr(value)
-    return f"{type(value).__name__} {text if len(text) <= 40 else text[:37] + '...'}"
-
-
 def _convert(value: Any, tp: Any, where: str) -> Any:
     origin = get_origin(tp)
-    expected = f"{where}: expected {_type_name(tp)}, got {_describe(value)}"
+    expected = f"{where}: expected {_type_name(tp)}, got {describe(value)}"
     if tp is Any:
         return value
     if origin in (typing.Union, types.UnionType):
@@ -285,19 +274,16 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
     if tp is int:
         if isinstance(value, int) and not isinstance(value, bool):
             if not -MAX_INT <= value <= MAX_INT:
-                raise ConfigError(f"{where}: expected an integer of magnitude below 2**63, got {_describe(value)}")
+                raise ConfigError(f"{where}: expected an integer of magnitude below 2**63, got {describe(value)}")
             return value
         raise ConfigError(expected)
     if tp is float:
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            try:
-                v = float(value)
-            except OverflowError:
-                v = math.inf
-            if not math.isfinite(v):
-                raise ConfigError(f"{where}: expected a finite number, got {_describe(value)}")
-            return v
-        raise ConfigError(expected)
+        v = as_float(value, (int, float))
+        if v is None:
+            raise ConfigError(expected)
+        if not math.isfinite(v):
+            raise ConfigError(f"{where}: expected a finite number, got {describe(value)}")
+        return v
     if tp is str:
         if isinstance(value, str):
             return value
