@@ -20,7 +20,9 @@ import numpy as np
 
 from relopush_env.config import available_configs, check_range, load_config
 from relopush_env.errors import ConfigError, ScenarioError
-from relopush_env.scenario import GeneratorConfig, GoalPlacement, Scenario, generate_scenario, select_indices
+from relopush_env.scenario.generator import GeneratorConfig, GoalPlacement, generate_scenario
+from relopush_env.scenario.model import Scenario
+from relopush_env.scenario.selection import select_indices
 
 Purpose = Literal["training", "evaluation"]
 

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from relopush_env.robot import RobotSpec
-    from relopush_env.scenario import Scenario
+    from relopush_env.scenario.model import Scenario
 
 #: One colour per box, cycled.
 BOX_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",

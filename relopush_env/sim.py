@@ -113,7 +113,7 @@ from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import FloatArray, wrap_angle
 from relopush_env.robot import RobotSpec
-from relopush_env.scenario import Scenario
+from relopush_env.scenario.model import Scenario
 
 # Pymunk collision types of the three kinds of shapes.
 ROBOT = 1

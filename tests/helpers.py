@@ -1,12 +1,21 @@
 """Helpers shared by the tests (tests/ is on pytest's pythonpath)."""
 
+import json
 from pathlib import Path
+from typing import Any
+
+import pytest
 
 from planner.plans import Plan
 from planner.validate import validate_plan
 from relopush_env.scenario import Scenario, load_scenario
 
 DATA = Path(__file__).resolve().parent / "data"
+
+#: Two boxes in one line of the legacy format of the published benchmarks (relopush_env/data/benchmarks/README.md).
+LEGACY_LINE = (
+    "mo:b1,1.0,2.0,0.1,4;b2,2.5,3.0,1.02e-06,4!robot:0.5,0.4,0!goal:d1,3.0,1.0,0.5,4;d2,0.6,4.6,0,4!assign:b1,d2;b2,d1"
+)
 
 
 def data_scenario(name: str) -> Scenario:
@@ -36,3 +45,23 @@ def twenty_box_scenario() -> Scenario:
     sc = generate_scenario(np.random.default_rng(1), config, name="twenty")
     goals = tuple(g if i < 2 else Goal(g.object, sc.objects[i].pose) for i, g in enumerate(sc.goals))
     return replace(sc, goals=goals).require_valid()
+
+
+def one_box_data() -> dict[str, Any]:
+    """The mapping of tests/data/one_box.json, to change before writing it back."""
+    data: dict[str, Any] = json.loads((DATA / "one_box.json").read_text())
+    return data
+
+
+def write_scenario(tmp_path: Path, data: Any, name: str = "s.json") -> Path:
+    """Write scenario data (a mapping as JSON, or text as it is) to ``tmp_path / name``."""
+    p = tmp_path / name
+    p.write_text(json.dumps(data) if not isinstance(data, str) else data)
+    return p
+
+
+def one_line(exc_info: pytest.ExceptionInfo[BaseException]) -> str:
+    """The message of a raised error, which must be a single line."""
+    text = str(exc_info.value)
+    assert "\n" not in text
+    return text

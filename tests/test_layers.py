@@ -74,6 +74,67 @@ def test_one_module_touches_each_backend(module, home):
     assert users == [home]
 
 
+def test_scenarios_import_no_physics_drawing_or_environments():
+    # geometry <- scenario <- sim <- envs: the scenario package sits below the simulation, the drawing and the envs.
+    forbidden = ("relopush_env.sim", "relopush_env.envs", "relopush_env.render", "pymunk", "gymnasium",
+                 "matplotlib", "PIL")  # fmt: skip
+    assert _offending("relopush_env/scenario", forbidden) == []
+
+
+def test_relopush_env_imports_the_scenario_modules_directly():
+    # The package namespace re-exports its modules for users; a module importing it would depend on all of them.
+    packages = {"relopush_env.scenario"}
+    bad = [f"{p.relative_to(ROOT)} imports {m}" for p in _modules("relopush_env") for m in _imports(p) if m in packages]
+    assert bad == []
+
+
+def _name(path: Path) -> str:
+    return ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+
+
+def _imports_on_load(path: Path) -> set[str]:
+    """The modules a file imports when it is loaded: module-level statements, type-checking imports excluded."""
+    out: set[str] = set()
+
+    def visit(body: list[ast.stmt]) -> None:
+        for node in body:
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                out.add(node.module)
+                out.update(f"{node.module}.{a.name}" for a in node.names)  # ``from package import module``
+            elif isinstance(node, ast.Import):
+                out.update(a.name for a in node.names)
+            elif isinstance(node, ast.If):
+                visit(node.orelse if "TYPE_CHECKING" in ast.unparse(node.test) else node.body + node.orelse)
+            elif isinstance(node, ast.Try):
+                visit(node.body + node.orelse + node.finalbody + [s for h in node.handlers for s in h.body])
+
+    visit(ast.parse(path.read_text(encoding="utf-8")).body)
+    return out
+
+
+def test_relopush_env_has_no_import_cycles():
+    """Loading any module of relopush_env never needs a module that is still loading (the lazy imports aside)."""
+    paths = {_name(p): p for p in _modules("relopush_env")}
+    deps: dict[str, set[str]] = {}
+    for name, path in paths.items():
+        # Importing a.b.c runs the packages a and a.b first; a module's own packages are already loading.
+        needed = {".".join(m.split(".")[:k]) for m in _imports_on_load(path) for k in range(1, m.count(".") + 2)}
+        deps[name] = {m for m in needed if m in paths and not name.startswith(m + ".") and m != name}
+    state: dict[str, str] = {}
+
+    def cycle_from(name: str, trail: list[str]) -> list[str]:
+        state[name] = "loading"
+        for dep in sorted(deps[name]):
+            if state.get(dep) == "loading":
+                return [*trail, name, dep]
+            if dep not in state and (found := cycle_from(dep, [*trail, name])):
+                return found
+        state[name] = "done"
+        return []
+
+    assert [c for name in sorted(paths) if name not in state and (c := cycle_from(name, []))] == []
+
+
 def test_importing_the_planner_loads_no_gymnasium_and_relopush_env_still_registers():
     """The planner runs without Gymnasium; ``import relopush_env`` still registers the ids, before or after it."""
     import subprocess

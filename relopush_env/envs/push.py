@@ -20,14 +20,9 @@ from relopush_env.config import check_fields, check_range, from_mapping, read_ya
 from relopush_env.envs.goals import SLOT, at_goal_flags, encode_goals, failure_flags, goal_errors, symmetry_order
 from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
 from relopush_env.geometry import wrap_angle
-from relopush_env.scenario import (
-    GOAL_TOL_XY,
-    GOAL_TOL_YAW,
-    GeneratorConfig,
-    Scenario,
-    generate_scenario,
-    load_scenarios,
-)
+from relopush_env.scenario.generator import GeneratorConfig, generate_scenario
+from relopush_env.scenario.loading import load_scenarios
+from relopush_env.scenario.model import GOAL_TOL_XY, GOAL_TOL_YAW, Scenario
 from relopush_env.sim import DriveReport, PushWorld, SimConfig
 
 RewardType = Literal["sparse", "dense"]

@@ -27,7 +27,7 @@ from relopush_env.envs.push import EnvConfig, PushEnv
 from relopush_env.errors import ConfigError, ScenarioError
 from relopush_env.geometry import FloatArray, Pose, outside_depth, rect_corners, rects_overlap, wrap_angle
 from relopush_env.robot import load_robot_spec
-from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace
+from relopush_env.scenario.model import Box, Goal, RobotStart, Scenario, Workspace
 
 
 @dataclass(frozen=True)
