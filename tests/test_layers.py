@@ -64,14 +64,23 @@ def test_agents_import_no_scripts():
     assert _offending("agents", ("scripts",)) == []
 
 
+# Drawing backends are imported inside relopush_env/render/ only: the world drawing, the charts, and the figure
+# writer they share (a type-checking import of matplotlib's Figure counts too).
+RENDER = "relopush_env/render"
+
+
 @pytest.mark.parametrize(
-    ("module", "home"),
-    [("pymunk", "relopush_env/sim.py"), ("matplotlib", "relopush_env/render.py"), ("PIL", "relopush_env/render.py")],
+    ("module", "homes"),
+    [
+        ("pymunk", ["relopush_env/sim.py"]),
+        ("matplotlib", [f"{RENDER}/charts.py", f"{RENDER}/figures.py", f"{RENDER}/world.py"]),
+        ("PIL", [f"{RENDER}/world.py"]),
+    ],
 )
-def test_one_module_touches_each_backend(module, home):
+def test_each_backend_is_imported_by_its_home_modules_only(module, homes):
     users = [str(p.relative_to(ROOT)) for pkg in PACKAGES for p in _modules(pkg) if module in {
         m.split(".")[0] for m in _imports(p)}]  # fmt: skip
-    assert users == [home]
+    assert users == homes
 
 
 def test_scenarios_import_no_physics_drawing_or_environments():
@@ -81,9 +90,21 @@ def test_scenarios_import_no_physics_drawing_or_environments():
     assert _offending("relopush_env/scenario", forbidden) == []
 
 
-def test_relopush_env_imports_the_scenario_modules_directly():
-    # The package namespace re-exports its modules for users; a module importing it would depend on all of them.
-    packages = {"relopush_env.scenario"}
+def test_drawing_imports_no_physics_or_environments():
+    # The environments draw their frames with the render package; it draws the data it is given.
+    assert _offending(RENDER, ("relopush_env.sim", "relopush_env.envs", "pymunk", "gymnasium")) == []
+
+
+def test_charts_draw_nothing_of_the_world_and_the_palette_needs_no_backend():
+    charts = _imports(ROOT / RENDER / "charts.py")
+    assert not {m for m in charts if m.startswith(("relopush_env.scenario", "relopush_env.render.world"))}
+    palette = _imports(ROOT / RENDER / "colours.py")
+    assert palette <= {"__future__"}
+
+
+def test_relopush_env_imports_the_scenario_and_render_modules_directly():
+    # The package namespaces re-export their modules for users; a module importing one would depend on all of them.
+    packages = {"relopush_env.scenario", "relopush_env.render"}
     bad = [f"{p.relative_to(ROOT)} imports {m}" for p in _modules("relopush_env") for m in _imports(p) if m in packages]
     assert bad == []
 
@@ -156,3 +177,16 @@ def test_importing_the_planner_loads_no_gymnasium_and_relopush_env_still_registe
     assert out.stdout.split() == ["[]", "False", "True"]
     late = "import gymnasium, relopush_env; print('relopush/Rearrange-v0' in gymnasium.envs.registry)"
     assert subprocess.run([sys.executable, "-c", late], capture_output=True, text=True, check=True).stdout == "True\n"
+
+
+def test_importing_scenarios_and_drawing_loads_no_backend():
+    """The environments import the render package for their frames; a backend loads only when something is drawn."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, relopush_env.render, relopush_env.scenario\n"
+        "print(sorted(m for m in ('matplotlib', 'PIL', 'pymunk', 'gymnasium', 'torch') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout == "[]\n"

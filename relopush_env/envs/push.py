@@ -471,7 +471,7 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
-        from relopush_env.render import FrameWindow, render_frame
+        from relopush_env.render.world import FrameWindow, render_frame
 
         world = self.world
         frame = render_frame(world.scenario, world.robot_pose, world.box_poses(), scale=self.config.render_scale)

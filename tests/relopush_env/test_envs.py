@@ -48,7 +48,7 @@ class StubWindow:
 @pytest.fixture
 def stub_window(monkeypatch):
     StubWindow.instances = []
-    monkeypatch.setattr(render, "FrameWindow", StubWindow)
+    monkeypatch.setattr(render.world, "FrameWindow", StubWindow)  # where the environments look it up
     return StubWindow
 
 
@@ -484,7 +484,7 @@ def test_rgb_array_frames():
     # The robot body (grey) is drawn at its pose: rear axle (0.5, 0.4) -> body centre 0.1275 m ahead.
     x, y = 0.5 + 0.1275, 0.4
     u, v = round((x + 0.26) * 50), round((5.2 + 0.26 - y) * 50)
-    assert tuple(frame[v, u]) == render._blend(render.ROBOT_COLOUR, 0.6)
+    assert tuple(frame[v, u]) == render.blend(render.ROBOT_COLOUR, 0.6)
     env.step(np.array([1.0, 0.0], dtype=np.float32))
     assert not np.array_equal(env.render(), frame)
 

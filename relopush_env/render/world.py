@@ -1,14 +1,14 @@
-"""All drawing of the project: scenario and plan pictures, episode frames, curves and benchmark charts.
+"""Drawing the world: scenario and plan pictures (matplotlib), episode frames (PIL) and frame windows.
 
-The only module that draws (style guide): other modules hand it data. Matplotlib runs on the Agg backend, so
-no display is needed.
+Other modules hand these functions data (a scenario, a plan, poses) and get a picture file, an RGB frame or a
+window back. Matplotlib runs on the Agg backend for pictures, so no display is needed; both backends are
+imported by the functions that use them.
 """
 
 from __future__ import annotations
 
-import io
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, cast
@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING, Any, Protocol, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from relopush_env.files import atomic_write_bytes
 from relopush_env.geometry import FloatArray, compose, relative
+from relopush_env.render.colours import ROBOT_COLOUR, blend, box_colour
+from relopush_env.render.figures import save_figure
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -25,16 +26,6 @@ if TYPE_CHECKING:
 
     from relopush_env.robot import RobotSpec
     from relopush_env.scenario.model import Scenario
-
-#: One colour per box, cycled.
-BOX_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-               "#bcbd22", "#17becf", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173")  # fmt: skip
-ROBOT_COLOUR = "#444444"
-
-
-def box_colour(index: int) -> str:
-    """The drawing colour of the box at that index."""
-    return BOX_COLOURS[index % len(BOX_COLOURS)]
 
 
 def new_figure(scenario: Scenario, width_in: float = 6.0) -> tuple[Figure, Axes]:
@@ -119,14 +110,6 @@ def draw_scenario(ax: Axes, scenario: Scenario, robot_pose: FloatArray | None = 
         draw_box(ax, scenario, i)
     pose = np.asarray(scenario.robot.pose if robot_pose is None else robot_pose, dtype=float)
     draw_robot(ax, pose, scenario.robot_spec)
-
-
-def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Write a figure to ``path`` (format from the suffix: png, pdf, svg), atomically."""
-    p = Path(path)
-    buf = io.BytesIO()
-    fig.savefig(buf, format=p.suffix.lstrip(".").lower() or "png", bbox_inches="tight")
-    return atomic_write_bytes(p, buf.getvalue())
 
 
 def save_scenario_picture(scenario: Scenario, path: str | Path, title: str | None = None) -> Path:
@@ -305,13 +288,6 @@ def save_plan_picture(scenario: Scenario, plan_like: PlanLike, path: str | Path,
 # bumper and a white heading arrow.
 
 
-def _blend(colour: str, alpha: float) -> tuple[int, int, int]:
-    """An RGB colour ``#rrggbb`` blended with alpha over a white background."""
-    rgb = (int(colour[1:3], 16), int(colour[3:5], 16), int(colour[5:7], 16))
-    r, g, b = (round(alpha * c + (1.0 - alpha) * 255.0) for c in rgb)
-    return r, g, b
-
-
 @cache
 def _frame_font(size: int) -> Any:
     from PIL import ImageFont
@@ -359,7 +335,7 @@ def render_frame(
     font = _frame_font(max(6, round(0.07 * scale))) if labels else None
     dash = 0.03
     for i, (box, goal) in enumerate(zip(scenario.objects, scenario.goals, strict=True)):
-        colour = _blend(box_colour(i), 1.0)
+        colour = blend(box_colour(i), 1.0)
         g = np.asarray(goal.pose, dtype=float)
         corners = box.corners(g)
         for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
@@ -372,7 +348,7 @@ def render_frame(
             draw.text(px([g[0], g[1] - box.size[1]])[0], goal.object, fill=colour, font=font, anchor="mt")
     for i, box in enumerate(scenario.objects):
         p = poses[i]
-        draw.polygon(px(box.corners(p)), fill=_blend(box_colour(i), 0.85), outline=(0, 0, 0), width=1)
+        draw.polygon(px(box.corners(p)), fill=blend(box_colour(i), 0.85), outline=(0, 0, 0), width=1)
         for k in range(4):
             psi = p[2] + k * 0.5 * math.pi
             h = box.half_extent(k)
@@ -384,7 +360,7 @@ def render_frame(
     spec = scenario.robot_spec
     r = np.asarray(scenario.robot.pose if robot_pose is None else robot_pose, dtype=float)
     body = spec.footprint.corners(r)
-    draw.polygon(px(body), fill=_blend(ROBOT_COLOUR, 0.6), outline=(0, 0, 0), width=1)
+    draw.polygon(px(body), fill=blend(ROBOT_COLOUR, 0.6), outline=(0, 0, 0), width=1)
     draw.line(px(body[1:3]), fill=(0, 0, 0), width=max(2, round(0.03 * scale)))
     c, s = math.cos(r[2]), math.sin(r[2])
     tip = r[:2] + 0.3 * np.array([c, s])
@@ -435,78 +411,3 @@ class FrameWindow:
     def close(self) -> None:
         """Close the window."""
         self._plt.close(self._fig)
-
-
-def save_curve_picture(
-    x: ArrayLike, y: ArrayLike, path: str | Path, xlabel: str, ylabel: str, title: str | None = None
-) -> Path:
-    """Draw one curve (e.g. a success rate over training steps) and write it to ``path``, atomically."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(5.0, 3.2), dpi=110)
-    ax = fig.add_subplot(1, 1, 1)
-    ax.plot(np.asarray(x, dtype=float), np.asarray(y, dtype=float), "o-", color=BOX_COLOURS[0], ms=3)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3)
-    if title:
-        ax.set_title(title, fontsize=9)
-    return save_figure(fig, path)
-
-
-def save_curves_picture(
-    curves: Mapping[str, tuple[Sequence[float], Sequence[float]]],
-    path: str | Path,
-    xlabel: str,
-    title: str | None = None,
-) -> Path:
-    """Draw several curves, one panel each, over a shared x axis (e.g. a training loss and a validation score)."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(5.0, 1.2 + 2.0 * len(curves)), dpi=110)
-    axes = fig.subplots(len(curves), 1, sharex=True, squeeze=False)[:, 0]
-    for i, (ax, (label, (x, y))) in enumerate(zip(axes, curves.items(), strict=True)):
-        ax.plot(np.asarray(x, dtype=float), np.asarray(y, dtype=float), "o-", color=box_colour(i), ms=3)
-        ax.set_ylabel(label, fontsize=8)
-        ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel(xlabel)
-    if title:
-        axes[0].set_title(title, fontsize=9)
-    fig.tight_layout()
-    return save_figure(fig, path)
-
-
-# --------------------------------------------------------------------------------------------------- benchmarks
-
-#: A benchmark aggregate to draw: (family, planner, success rate in [0, 1], median planning time s, mean push m).
-BenchBar = tuple[str, str, float, float, float]
-
-
-def save_bench_picture(bars: list[BenchBar], path: str | Path) -> Path:
-    """Grouped bars per family and planner: success rate, median planning time (log scale), mean push length."""
-    from matplotlib.figure import Figure
-
-    families = list(dict.fromkeys(b[0] for b in bars))
-    planners = list(dict.fromkeys(b[1] for b in bars))
-    values = {(b[0], b[1]): b[2:] for b in bars}
-    fig = Figure(figsize=(max(6.0, 1.3 * len(families) + 3.0), 8.0), dpi=110)
-    axes = fig.subplots(3, 1, sharex=True)
-    width = 0.8 / max(1, len(planners))
-    x = np.arange(len(families), dtype=float)
-    titles = ("success rate", "median planning time of successes [s]", "mean pushing length of successes [m]")
-    for row, (ax, title) in enumerate(zip(axes, titles, strict=True)):
-        for j, planner in enumerate(planners):
-            ys = [values.get((f, planner), (math.nan,) * 3)[row] for f in families]
-            ax.bar(x + (j - (len(planners) - 1) / 2) * width, ys, width, label=planner, color=box_colour(j))
-        ax.set_title(title, fontsize=9)
-        ax.grid(axis="y", alpha=0.3)
-    axes[0].set_ylim(0.0, 1.05)
-    times = [b[3] for b in bars if b[3] > 0]
-    if times:
-        # Bars on a log axis grow from its bottom: put it a decade below the fastest so heights compare.
-        axes[1].set_yscale("log")
-        axes[1].set_ylim(10.0 ** math.floor(math.log10(min(times)) - 1.0), 2.0 * max(times))
-    axes[0].legend(fontsize=7, ncol=min(5, len(planners)), loc="lower left")
-    axes[-1].set_xticks(x, families)
-    fig.tight_layout()
-    return save_figure(fig, path)

@@ -1,0 +1,91 @@
+"""Charts: training curves and benchmark bars (matplotlib), none of them a picture of the world.
+
+Curves of training runs (:func:`save_curve_picture`, :func:`save_curves_picture`) and the grouped bars of a
+benchmark (:func:`save_bench_picture`), each written to a file atomically. Matplotlib is imported by the
+functions that draw, so importing this module loads no drawing backend.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from relopush_env.render.colours import BOX_COLOURS, box_colour
+from relopush_env.render.figures import save_figure
+
+
+def save_curve_picture(
+    x: ArrayLike, y: ArrayLike, path: str | Path, xlabel: str, ylabel: str, title: str | None = None
+) -> Path:
+    """Draw one curve (e.g. a success rate over training steps) and write it to ``path``, atomically."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.0, 3.2), dpi=110)
+    ax = fig.add_subplot(1, 1, 1)
+    ax.plot(np.asarray(x, dtype=float), np.asarray(y, dtype=float), "o-", color=BOX_COLOURS[0], ms=3)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=9)
+    return save_figure(fig, path)
+
+
+def save_curves_picture(
+    curves: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+    path: str | Path,
+    xlabel: str,
+    title: str | None = None,
+) -> Path:
+    """Draw several curves, one panel each, over a shared x axis (e.g. a training loss and a validation score)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.0, 1.2 + 2.0 * len(curves)), dpi=110)
+    axes = fig.subplots(len(curves), 1, sharex=True, squeeze=False)[:, 0]
+    for i, (ax, (label, (x, y))) in enumerate(zip(axes, curves.items(), strict=True)):
+        ax.plot(np.asarray(x, dtype=float), np.asarray(y, dtype=float), "o-", color=box_colour(i), ms=3)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(xlabel)
+    if title:
+        axes[0].set_title(title, fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+#: A benchmark aggregate to draw: (family, planner, success rate in [0, 1], median planning time s, mean push m).
+BenchBar = tuple[str, str, float, float, float]
+
+
+def save_bench_picture(bars: list[BenchBar], path: str | Path) -> Path:
+    """Grouped bars per family and planner: success rate, median planning time (log scale), mean push length."""
+    from matplotlib.figure import Figure
+
+    families = list(dict.fromkeys(b[0] for b in bars))
+    planners = list(dict.fromkeys(b[1] for b in bars))
+    values = {(b[0], b[1]): b[2:] for b in bars}
+    fig = Figure(figsize=(max(6.0, 1.3 * len(families) + 3.0), 8.0), dpi=110)
+    axes = fig.subplots(3, 1, sharex=True)
+    width = 0.8 / max(1, len(planners))
+    x = np.arange(len(families), dtype=float)
+    titles = ("success rate", "median planning time of successes [s]", "mean pushing length of successes [m]")
+    for row, (ax, title) in enumerate(zip(axes, titles, strict=True)):
+        for j, planner in enumerate(planners):
+            ys = [values.get((f, planner), (math.nan,) * 3)[row] for f in families]
+            ax.bar(x + (j - (len(planners) - 1) / 2) * width, ys, width, label=planner, color=box_colour(j))
+        ax.set_title(title, fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].set_ylim(0.0, 1.05)
+    times = [b[3] for b in bars if b[3] > 0]
+    if times:
+        # Bars on a log axis grow from its bottom: put it a decade below the fastest so heights compare.
+        axes[1].set_yscale("log")
+        axes[1].set_ylim(10.0 ** math.floor(math.log10(min(times)) - 1.0), 2.0 * max(times))
+    axes[0].legend(fontsize=7, ncol=min(5, len(planners)), loc="lower left")
+    axes[-1].set_xticks(x, families)
+    fig.tight_layout()
+    return save_figure(fig, path)
