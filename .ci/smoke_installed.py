@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 import relopush_env
-from agents.scorer import load_scorer, scorer_for
+from agents.learning.scorer import load_scorer, scorer_for
 from planner import plan, validate_plan
 from planner.config import load_planner_config, planner_names
 from relopush_env.scenario import load_scenario

@@ -1,9 +1,9 @@
 """Expert demonstrations as Minari datasets (DESIGN 6b): the planner-driven expert recorded step by step.
 
 Each episode is one reset of ``relopush/Push-v0`` (a scenario of a suite) or ``relopush/PushOne-v0`` (the
-environment's own random placement of a seed), driven by :class:`agents.expert.ExpertPolicy` along a planner plan
-until the episode terminates, truncates, or the expert's execution ends. Every step is kept exactly as ``step``
-returned it:
+environment's own random placement of a seed), driven by :class:`agents.control.expert.ExpertPolicy` along a
+planner plan until the episode terminates, truncates, or the expert's execution ends. Every step is kept exactly as
+``step`` returned it:
 
 * ``observations``: the Dict observation, one entry more than actions (the reset's first);
 * ``actions`` float32 ``(T, 2)``, ``rewards``, ``terminations``, ``truncations``;
@@ -21,7 +21,7 @@ actions from that reset in ``dataset.recover_environment()`` reproduces every ob
 **PushOne** (:class:`PushOneExpertConfig`): the goal is a position, so the planner gets the goal orientation of the
 shortest direct push (:func:`easiest_goal_yaw`), a transit search tuned for short manoeuvres and a tracker with
 brisk speed ramps, so that the expert finishes within the 50-step limit (README has its success rate). Training
-seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds (``agents.rl`` evaluates from
+seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds (``agents.learning.rl`` evaluates from
 1,000,000 and 2,000,000) and are refused.
 
 **Atomic and resumable** (``relopush demos``, :mod:`scripts.demos`): every finished episode is written to
@@ -54,7 +54,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.execution import ExpertConfig, Role, load_expert_config
+from agents.control.execution import ExpertConfig, Role, load_expert_config
 from planner.config import PlannerConfig
 from planner.motion.dubins import shortest_length
 from planner.motion.push_pose import contact_pose
@@ -72,7 +72,7 @@ ROLES: tuple[Role, ...] = ("transit", "delivery", "prerelocation", "relocation",
 NO_ACTION = -1
 #: Environments demonstrations are recorded in.
 DEMO_ENVS = ("relopush/Push-v0", "relopush/PushOne-v0")
-#: Seeds of PushOne episodes from here on are kept for evaluation (agents.rl evaluates from 1,000,000).
+#: Seeds of PushOne episodes from here on are kept for evaluation (agents.learning.rl evaluates from 1,000,000).
 EVAL_SEEDS_FROM = 1_000_000
 #: Namespace of the dataset ids.
 NAMESPACE = "relopush"
@@ -311,7 +311,7 @@ def record_episode(task: DemoTask) -> EpisodeResult:
     Raises:
         RelopushError: The environment is not a push environment.
     """
-    from agents.expert import ExpertPolicy
+    from agents.control.expert import ExpertPolicy
 
     env = make_demo_env(task.env_id, task.env_kwargs)
     try:
@@ -660,7 +660,8 @@ def build_dataset(
                                 buffers,
                                 env=env,
                                 eval_env=env,
-                                algorithm_name="relopush expert: planner plans tracked in physics (agents.expert)",
+                                algorithm_name="relopush expert: planner plans tracked in physics "
+                                "(agents.control.expert)",
                                 author="relopush",
                                 code_permalink="agents/demos.py of the relopush package",
                                 description=_description(env_id),

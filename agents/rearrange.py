@@ -25,7 +25,7 @@ also end when a macro step cannot be planned within ``time_limit_s``.
 ## Execution
 
 ``execution="analytic"`` (default) applies the realised steps to the planner's world state. ``"physics"`` also
-executes them in ``relopush/Push-v0`` with the expert (:class:`agents.expert.ExpertPolicy`, open loop per macro
+executes them in ``relopush/Push-v0`` with the expert (:class:`agents.control.expert.ExpertPolicy`, open loop per macro
 step) and continues from the physical box poses; ``info["physics"]`` holds the steps and the contact losses.
 
 Every planner call is deterministic, and the options of a state (features, per-box realisations) are cached
@@ -353,7 +353,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
     # ----------------------------------------------------------------------------------------------- physics
 
     def _start_physics(self, scenario: Scenario) -> None:
-        from agents.expert import ExpertPolicy, load_expert_config, make_expert_env
+        from agents.control.expert import ExpertPolicy, load_expert_config, make_expert_env
 
         if self._physics is None:
             env = make_expert_env(max_boxes=max(16, len(scenario.objects)))

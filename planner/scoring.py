@@ -10,7 +10,7 @@ At every node the search (:mod:`planner.search`) builds a :class:`SearchNode` an
 Scores sort ascending, like costs: the lowest is tried first. The scorer only orders; the search keeps the
 precedence rules that make it complete (restart promotions and conflict-directed moves come before any score,
 see :class:`planner.search.Search`) and tries every candidate before it gives up on a node. Scorers live above
-the planner (a torch model in ``agents/scorer.py``); this module is numpy only.
+the planner (a torch model in ``agents/learning/scorer.py``); this module is numpy only.
 """
 
 from __future__ import annotations

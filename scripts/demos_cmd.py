@@ -65,8 +65,8 @@ def run_demos_cmd(args: argparse.Namespace) -> int:
     """Record with a progress bar and print what the dataset holds."""
     from tqdm import tqdm
 
+    from agents.control.execution import load_expert_config
     from agents.demos import check_env_id, load_push_one_expert_config, push_one_tasks, push_tasks
-    from agents.execution import load_expert_config
     from relopush_env.errors import RelopushError
     from scripts.demos import record_demos
 
@@ -101,7 +101,7 @@ def run_train_bc_cmd(args: argparse.Namespace) -> int:
     """Train, print the held-out success rate, say where the model is."""
     from tqdm import tqdm
 
-    from agents.bc import load_bc_config, train_bc
+    from agents.learning.bc import load_bc_config, train_bc
 
     config = load_bc_config(args.config)
     command = "relopush " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train-bc"] else ""

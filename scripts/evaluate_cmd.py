@@ -9,8 +9,8 @@ from relopush_env.errors import RelopushError
 from scripts.args import add_batch_arguments, check_batch_arguments, name_list, positive_int
 from scripts.scenario_cmd import TARGET_HELP
 
-#: The environment of the low-level comparison (agents.low_level.LOW_LEVEL_ENV; spelled out so that the command
-#: line loads no agent code before it runs).
+#: The environment of the low-level comparison (agents.evaluation.low_level.LOW_LEVEL_ENV; spelled out so that the
+#: command line loads no agent code before it runs).
 LOW_LEVEL_ENV = "relopush/PushOne-v0"
 
 

@@ -34,9 +34,9 @@ def register(sub: Any) -> None:
     s = sub.add_parser(
         "train-scorer",
         help="train the learned candidate scorer on search traces",
-        description="Train the set model of agents/scorer.py on a folder of traces (relopush traces) and write "
-        "DIR/scorer.pt (state_dict), DIR/scorer.json (architecture, feature normalisation, settings, the data and "
-        "this command, validation metrics: top-1/top-3 agreement with the planner's choices) and DIR/curve.png. "
+        description="Train the set model of agents/learning/scorer.py on a folder of traces (relopush traces) and "
+        "write DIR/scorer.pt (state_dict), DIR/scorer.json (architecture, feature normalisation, settings, the data "
+        "and this command, validation metrics: top-1/top-3 agreement with the planner's choices) and DIR/curve.png. "
         "Deterministic for the seed of the configuration.",
     )
     s.add_argument("--traces", required=True, metavar="DIR", help="folder of trace files")
@@ -88,7 +88,7 @@ def run_train_scorer_cmd(args: argparse.Namespace) -> int:
     """Train, print the validation metrics, say where the model is."""
     from tqdm import tqdm
 
-    from agents.scorer import load_scorer_config, train_scorer
+    from agents.learning.scorer import load_scorer_config, train_scorer
 
     config = load_scorer_config(args.config)
     command = "relopush " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train-scorer"] else ""
@@ -113,7 +113,7 @@ def run_train_scorer_cmd(args: argparse.Namespace) -> int:
 
 def run_train_rearrange_cmd(args: argparse.Namespace) -> int:
     """Train, printing each evaluation."""
-    from agents.task_policy import CurvePoint, load_rearrange_train_config, train_rearrange
+    from agents.learning.task_policy import CurvePoint, load_rearrange_train_config, train_rearrange
 
     overrides = {
         k: v for k, v in (("total_steps", args.total_steps), ("max_minutes", args.max_minutes)) if v is not None

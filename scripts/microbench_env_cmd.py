@@ -25,7 +25,7 @@ def register(sub: Any) -> None:
         "one at a time (each alone in a process of its own; the baseline of the speed-ups), in AsyncVectorEnv, in "
         "PushVectorEnv with one worker, and at once (the two lone processes together: the machine's ceiling); "
         "time an expert episode (a ReloPush-BOSS plan "
-        "executed by agents.expert.execute_plan); and, with --pusht-python, gym-pusht's "
+        "executed by agents.control.expert.execute_plan); and, with --pusht-python, gym-pusht's "
         "PushT-v0 (state observations) in that Python in the same run. Episode ends reset inside the timing.",
     )
     p.add_argument("--boxes", type=_counts, default=(1, 8, 13), metavar="N,N,..",
@@ -100,7 +100,7 @@ def run_env(args: argparse.Namespace) -> int:
         ex = bench_expert(args.expert, args.seed)
         outcome = "success" if ex.success else "failed"
         print(f"expert: {ex.target}, ReloPush-BOSS plan (planned in {ex.plan_s:.1f} s, not timed) executed by"
-              f" agents.expert.execute_plan, replanning off: {ex.actions} steps ({outcome}), {ex.rate.wall:.0f}"
+              f" agents.control.expert.execute_plan, replanning off: {ex.actions} steps ({outcome}), {ex.rate.wall:.0f}"
               f" steps/s ({ex.rate.cpu:.0f} per CPU s)")  # fmt: skip
     if pusht:
         top = max(pusht, key=lambda p: p.rate.wall)

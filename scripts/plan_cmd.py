@@ -66,7 +66,7 @@ def _order(plan: Any) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Plan, validate, summarise, write; 0 when a plan was found, 1 otherwise."""
-    from agents.scorer import scorer_for
+    from agents.learning.scorer import scorer_for
     from planner.plans import save_plan
     from planner.registry import plan, resolve_planner
     from planner.validate import validate_plan

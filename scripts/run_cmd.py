@@ -1,7 +1,7 @@
 """``relopush execute``, ``relopush demo`` and ``relopush execute-bench``: plans executed in physics.
 
-``execute`` runs a plan file in ``relopush/Push-v0`` with the expert (:mod:`agents.expert`); ``demo`` is the main
-job (``make run``): plan a scenario, execute the plan, write the plan, its picture and an animation of the
+``execute`` runs a plan file in ``relopush/Push-v0`` with the expert (:mod:`agents.control.expert`); ``demo`` is the
+main job (``make run``): plan a scenario, execute the plan, write the plan, its picture and an animation of the
 episode; ``execute-bench`` executes every plan a ``relopush bench`` run kept. Exit status: 0 when every box ended
 at its goal, 1 when not (or planning failed), 2 for bad input.
 """
@@ -97,7 +97,7 @@ def register(sub: Any) -> None:
 
 
 def _expert_config(args: argparse.Namespace) -> Any:
-    from agents.expert import load_expert_config
+    from agents.control.expert import load_expert_config
 
     overrides = {"replan": False} if args.no_replan else {}
     return load_expert_config(args.config, **overrides)
@@ -120,8 +120,8 @@ def _execute_recorded(
     scenario: Any, plan: Any, config: Any, seed: int, record: bool, max_boxes: int | None = None
 ) -> tuple[Any, Any]:
     """Execute, recording frames when asked; returns the report and the recorder (or None)."""
-    from agents.expert import execute_plan, make_expert_env
-    from agents.recording import FrameRecorder
+    from agents.control.expert import execute_plan, make_expert_env
+    from agents.control.recording import FrameRecorder
 
     env_kwargs = _env_kwargs(scenario, max_boxes)
     if not record:
@@ -140,10 +140,10 @@ def run_execute(args: argparse.Namespace) -> int:
     """Execute a plan file, print the report, write the animations; 0 on success, 1 otherwise.
 
     Every output is checked before anything runs; a failed plan, or one that looks made for another scenario
-    (:func:`agents.expert.plan_mismatch`), is refused (the latter unless ``--force``).
+    (:func:`agents.control.expert.plan_mismatch`), is refused (the latter unless ``--force``).
     """
-    from agents.expert import plan_mismatch
-    from agents.recording import check_video_path, save_animation
+    from agents.control.expert import plan_mismatch
+    from agents.control.recording import check_video_path, save_animation
     from planner.plans import load_plan
     from relopush_env.files import check_output_file
     from relopush_env.scenario import load_scenario
@@ -173,8 +173,8 @@ def run_execute(args: argparse.Namespace) -> int:
 
 def run_demo(args: argparse.Namespace) -> int:
     """Plan, execute, summarise, write plan.json, plan.png and episode.gif."""
-    from agents.expert import load_expert_config
-    from agents.recording import save_animation
+    from agents.control.expert import load_expert_config
+    from agents.control.recording import save_animation
     from planner.plans import save_plan
     from planner.registry import plan as run_planner
     from planner.validate import validate_plan

@@ -1,4 +1,4 @@
-"""Train SAC + HER on ``relopush/PushOne-v0`` or a preset and write its success-rate curve (a shell over agents.rl).
+"""Train SAC + HER on ``relopush/PushOne-v0`` or a preset and write its success-rate curve (agents.learning.rl).
 
 Run as ``python -m scripts.train_pushone --steps 60000 --out out/pushone``, or with ``--env relopush/PushFew-v0``
 (``PushFewDense-v0``; ``PushFewCurriculum-v0 --eval-env relopush/PushFew-v0``) for the RL presets; not part of the
@@ -28,7 +28,7 @@ def _json_mapping(text: str) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the flags, train, print the curve; return the exit status."""
-    from agents.rl import CurvePoint, SacHerConfig, evaluate_success, reference_policies, train_sac_her
+    from agents.learning.rl import CurvePoint, SacHerConfig, evaluate_success, reference_policies, train_sac_her
     from relopush_env.errors import RelopushError
 
     defaults = SacHerConfig()
@@ -79,7 +79,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.evaluate or args.baselines:
             eval_id, eval_kwargs = config.evaluation_env
             if args.evaluate:
-                from agents.rl import load_sac_her
+                from agents.learning.rl import load_sac_her
 
                 model = load_sac_her(args.evaluate, eval_id, eval_kwargs)
                 policies = {"model": lambda o: model.predict(o, deterministic=True)[0]}

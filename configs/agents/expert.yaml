@@ -1,5 +1,5 @@
-# The planner as an expert in physics (agents.expert.ExpertConfig). Metres, radians, seconds.
-tracking:                   # agents.tracking.TrackerConfig: rear-wheel feedback path tracker
+# The planner as an expert in physics (agents.control.expert.ExpertConfig). Metres, radians, seconds.
+tracking:                   # agents.control.tracking.TrackerConfig: rear-wheel feedback path tracker
   k_heading: 3.0            # 1/m, curvature per radian of heading error
   k_lateral: 2.25           # 1/m^2, curvature per metre of offset (k_heading^2 / 4: critically damped)
   accel: 0.5                # m/s^2, speed ramp-up from rest

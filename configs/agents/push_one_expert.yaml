@@ -11,7 +11,7 @@ transit:                    # planner.motion.transit.TransitConfig of the plan (
   approach_lengths: [0.1]   # m: a short forward run into the pre-push pose
   reverse_penalty: 1.0      # reversing costs what driving forward does: the shortest manoeuvre wins
   switch_penalty: 0.1       # m per gear change
-expert:                     # agents.execution.ExpertConfig (the rest: its defaults, configs/agents/expert.yaml)
+expert:                     # agents.control.execution.ExpertConfig (the rest: its defaults, configs/agents/expert.yaml)
   tracking:
     accel: 3.0              # m/s^2 speed ramp-up (0.5 for multi-box plans, where boxes must not slide on)
     decel: 3.0              # m/s^2 braking (a box sliding on past the goal ends no PushOne episode badly)

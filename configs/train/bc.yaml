@@ -1,8 +1,8 @@
-# Behaviour cloning (agents/bc.py): the actor of an SB3 SAC + HER model trained on expert demonstrations
+# Behaviour cloning (agents/learning/bc.py): the actor of an SB3 SAC + HER model trained on expert demonstrations
 # (relopush demos). See README "Demonstrations and behaviour cloning".
 seed: 0
 net_arch: [256, 256]        # hidden widths of the actor (and of SAC's critics)
-egocentric: true            # the networks also see the goals in the robot frame (agents.rl.EgocentricExtractor)
+egocentric: true            # the networks also see the goals in the robot frame (agents.learning.rl.EgocentricExtractor)
 epochs: 150
 batch_size: 256
 learning_rate: 0.001

@@ -1,4 +1,4 @@
-# MaskablePPO on relopush/Rearrange-v0 (agents/task_policy.py), warm-started by cloning the planner's choices.
+# MaskablePPO on relopush/Rearrange-v0 (agents/learning/task_policy.py), warm-started by cloning the planner's choices.
 # Training instances: the pool of env_kwargs (configs/env/rearrange.yaml by default: gen-train-6-8#0:64); the
 # evaluations use instances never trained on. These are the settings of run 2 in BENCHMARKS.md ("Planners and
 # policies"): one cloned episode per training instance, then a short PPO phase (about 6 minutes on 2 cores).

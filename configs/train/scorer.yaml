@@ -1,4 +1,4 @@
-# The learned candidate scorer of boss-learned (agents/scorer.py): a set model over the boxes of a search node,
+# The learned candidate scorer of boss-learned (agents/learning/scorer.py): a set model over the boxes of a search node,
 # trained on search traces (relopush traces). See README "Learned scoring".
 seed: 0
 width: 32

@@ -87,7 +87,7 @@ class PushOneEnv(PushEnv):
 
     The one-box version of ``relopush/Push-v0`` (see :class:`~relopush_env.envs.push.PushEnv` for the world, the
     spaces and the reward), in a 3 x 3 m workspace, sized so that SAC with hindsight experience replay learns it
-    on a CPU (``agents.rl``). Only the box centre must reach the goal (within 0.05 m); its orientation is free.
+    on a CPU (``agents.learning.rl``). Only the box centre must reach the goal (within 0.05 m); its orientation is free.
 
     ## Action Space
 

@@ -5,8 +5,8 @@
   resets as a random policy meets them. Then two copies on the same work (total steps per second of both), in
   the ways of :data:`VECTOR_KINDS`: one at a time, ``gymnasium.vector.AsyncVectorEnv``,
   :class:`relopush_env.envs.vector.PushVectorEnv` with one worker process, and two lone processes at once.
-* **Expert episode**: a plan of the ReloPush-BOSS planner executed by :func:`agents.expert.execute_plan` (pushing
-  and driving, as demonstrations are made), replanning off; environment steps over the wall time of the
+* **Expert episode**: a plan of the ReloPush-BOSS planner executed by :func:`agents.control.expert.execute_plan`
+  (pushing and driving, as demonstrations are made), replanning off; environment steps over the wall time of the
   execution (planning excluded).
 * **gym-pusht**: ``gym_pusht/PushT-v0`` with state observations and random actions, in a separate Python whose
   environment has gym-pusht (it pins Pymunk 6, so it cannot share the project's environment), run as a
@@ -258,7 +258,7 @@ class ExpertSpeed:
 
 def bench_expert(target: str = "boss-8#0", seed: int = 0, time_limit_s: float = 120.0) -> ExpertSpeed:
     """Plan ``target`` with ReloPush-BOSS and time its execution by the expert (replanning off)."""
-    from agents.expert import execute_plan, load_expert_config
+    from agents.control.expert import execute_plan, load_expert_config
     from planner import plan
     from relopush_env.errors import RelopushError
     from relopush_env.scenario import load_scenario

@@ -1,8 +1,8 @@
 """Planners and policies side by side (``relopush evaluate``): the batch, ``evaluation.csv`` and ``report.md``.
 
-The per-instance work is :func:`agents.evaluate.evaluate_job`; this module runs it for every (instance, agent)
-through the batch runner (resumable table keyed by instance and agent, checked by digests), then writes
-``report.md`` (a table per family: success, decision time median and p90, mean pushing and total length over
+The per-instance work is :func:`agents.evaluation.task_level.evaluate_job`; this module runs it for every
+(instance, agent) through the batch runner (resumable table keyed by instance and agent, checked by digests), then
+writes ``report.md`` (a table per family: success, decision time median and p90, mean pushing and total length over
 successes, executed success with ``--physics``) and ``report.png`` (success, median decision time, mean push).
 """
 
@@ -15,8 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.evaluate import EVALUATION_COLUMNS, Agent, EvalJob, evaluate_job, failure_row
-from agents.low_level import LOW_LEVEL_COLUMNS, LowLevelJob, evaluate_low_level, failed_row, low_level_markdown
+from agents.evaluation.low_level import (
+    LOW_LEVEL_COLUMNS,
+    LowLevelJob,
+    evaluate_low_level,
+    failed_row,
+    low_level_markdown,
+)
+from agents.evaluation.task_level import EVALUATION_COLUMNS, Agent, EvalJob, evaluate_job, failure_row
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.render import save_bench_picture
@@ -198,7 +204,7 @@ def run_low_level_evaluation(
 ) -> EvaluationOutcome:
     """Run every low-level agent on the same PushOne-v0 episodes; write low_level.csv and low_level.md.
 
-    One task and one row per agent (:mod:`agents.low_level`); a rerun keeps the rows of the same agent and
+    One task and one row per agent (:mod:`agents.evaluation.low_level`); a rerun keeps the rows of the same agent and
     episodes, runs failed rows again and refuses rows made from other inputs under the same agent name.
 
     Raises:

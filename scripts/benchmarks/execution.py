@@ -2,8 +2,8 @@
 
 A planner benchmark folder (``relopush bench --out DIR``, :mod:`scripts.benchmarks.planners`) holds
 ``DIR/results.csv`` and every plan as ``DIR/plans/<instance>__<planner>.json``. :func:`run_execution_bench` executes
-each successful plan with the expert (:func:`agents.expert.execute_plan`) and writes one row per (instance, planner)
-to ``DIR/execution.csv`` as it finishes (atomically; a rerun skips the rows already there), then
+each successful plan with the expert (:func:`agents.control.expert.execute_plan`) and writes one row per (instance,
+planner) to ``DIR/execution.csv`` as it finishes (atomically; a rerun skips the rows already there), then
 ``DIR/execution.md``: per family, how many plans reached every goal in physics, the final box errors, how often
 replanning was needed, contact losses and nudged boxes. With replanning disabled the files are
 ``execution-open-loop.csv`` and ``execution-open-loop.md``, so both modes can sit side by side.
@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.expert import ExecutionReport, ExpertConfig, execute_plan, load_expert_config
+from agents.control.expert import ExecutionReport, ExpertConfig, execute_plan, load_expert_config
 from planner.plans import load_plan
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive

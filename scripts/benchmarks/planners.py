@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.scorer import scorer_for
+from agents.learning.scorer import scorer_for
 from planner.config import PlannerConfig, PtGraphConfig
 from planner.plans import Plan, save_plan
 from planner.registry import plan, resolve_planner

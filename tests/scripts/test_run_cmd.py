@@ -3,7 +3,7 @@ import imageio_ffmpeg
 import numpy as np
 from helpers import DATA, twenty_box_scenario
 
-import agents.recording
+import agents.control.recording
 from planner.plans import Plan, TransitStep, load_plan, path_metrics, save_plan
 from relopush_env.render import render_frame
 from relopush_env.scenario import load_scenario, save_scenario
@@ -67,7 +67,7 @@ def test_execute_exit_codes(tmp_path, capsys, monkeypatch):
     assert "no such file" in capsys.readouterr().err
     assert main(["execute", STRAIGHT, str(bad_path), "--gif", str(tmp_path / "x.png")]) == 2
     assert "--gif: expected a .gif file name" in capsys.readouterr().err
-    monkeypatch.setattr(agents.recording, "mp4_available", lambda: False)
+    monkeypatch.setattr(agents.control.recording, "mp4_available", lambda: False)
     assert main(["execute", STRAIGHT, str(bad_path), "--mp4", str(tmp_path / "x.mp4")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
@@ -161,7 +161,7 @@ def test_execute_refuses_a_failed_plan_naming_the_file(tmp_path, capsys):
 def test_plan_mismatch_accepts_the_plans_own_scenario(tmp_path):
     from dataclasses import replace
 
-    from agents.expert import plan_mismatch
+    from agents.control.expert import plan_mismatch
     from planner.plans import PushStep
 
     sc = load_scenario(STRAIGHT)

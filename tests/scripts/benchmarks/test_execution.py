@@ -3,7 +3,7 @@ import csv
 import pytest
 from helpers import DATA, twenty_box_scenario
 
-from agents.expert import load_expert_config
+from agents.control.expert import load_expert_config
 from relopush_env.errors import RelopushError
 from relopush_env.scenario import save_scenario
 from scripts.benchmarks.execution import EXECUTION_COLUMNS, execution_files, run_execution_bench

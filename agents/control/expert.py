@@ -5,12 +5,12 @@ with normalised actions only (``PushEnv.command_to_action``); it reads the true 
 ``env.unwrapped.world`` (robot and box poses, velocities) and never moves anything itself. :class:`ExpertPolicy`
 is the same expert as a policy: the caller steps the environment and asks it for every next action.
 
-* **Transits** are cut into gear segments at their cusps (:func:`agents.tracking.split_at_cusps`) and driven
+* **Transits** are cut into gear segments at their cusps (:func:`agents.control.tracking.split_at_cusps`) and driven
   forward at ``speed_forward`` and in reverse at ``speed_reverse`` with the free steering limit, stopping at every
   cusp. **Pushes** are driven forward at ``speed_push`` with the steering limited to ``steer_limit_push`` (the
   planner assumes radius >= ``r_push`` while pushing; DESIGN section 2). The tracker
-  (:class:`~agents.tracking.PathTracker`) brakes towards the end of every segment and stops on its final pose; the
-  pose error there is reported per step.
+  (:class:`~agents.control.tracking.PathTracker`) brakes towards the end of every segment and stops on its final
+  pose; the pose error there is reported per step.
 * **Pushes are watched**: the box pose in the robot frame is compared with the attachment the plan assumes (the
   box pose in the frame of the first push pose). An action after which the bumper no longer touches the box
   (the sim's bumper contacts) starts a *contact loss*; a box that slides more than ``slip_abort_xy`` across the
@@ -54,8 +54,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.execution import Command, Execution, ExpertConfig, Role, load_expert_config
-from agents.reports import BoxOutcome, EndReason, ExecutionReport, Replan, StepOutcome
+from agents.control.execution import Command, Execution, ExpertConfig, Role, load_expert_config
+from agents.control.reports import BoxOutcome, EndReason, ExecutionReport, Replan, StepOutcome
 from planner.plans import Plan, PushStep
 from relopush_env.envs.push import EnvConfig, PushEnv, PushEnvConfig, load_env_config
 from relopush_env.errors import ConfigError, RelopushError

@@ -4,7 +4,7 @@ import pytest
 
 pytest.importorskip("torch")
 
-from agents.scorer import VALIDATION, load_model
+from agents.learning.scorer import VALIDATION, load_model
 
 
 def test_the_shipped_model_reproduces_its_recorded_metrics():

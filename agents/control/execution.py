@@ -1,6 +1,6 @@
 """The engine of the expert: one execution of a plan in ``relopush/Push-v0``, as a stream of commands.
 
-How the expert drives, watches pushes, checks drift, backs off and replans is told in :mod:`agents.expert`; this
+How the expert drives, watches pushes, checks drift, backs off and replans is told in :mod:`agents.control.expert`; this
 module is the machinery, one job per part:
 
 * :class:`_Motion` turns tracker commands into normalised actions, drives one segment, waits for rest;
@@ -8,15 +8,16 @@ module is the machinery, one job per part:
 * :class:`_DriftCheck` compares the boxes with where a plan expects them and with their goals;
 * :class:`_Retreat` finds the way back from the boxes before a replan;
 * :class:`_Replanner` replans from the physical state;
-* :class:`_Ledger` keeps the step outcomes and box tallies and writes the :class:`~agents.reports.ExecutionReport`;
+* :class:`_Ledger` keeps the step outcomes and box tallies and writes the
+  :class:`~agents.control.reports.ExecutionReport`;
 * :class:`Execution` is the loop over plan steps that ties them together.
 
 The engine never steps the environment itself: :meth:`Execution.run` is a generator that yields one
 :class:`Command` per action and is sent back, after the caller applied it, ``True`` when the episode goes on or
 ``False`` when it ended (the execution then records the step it was in and returns). It reads the state it
 needs from ``env.unwrapped.world`` (poses, velocities) and ``env.unwrapped.last_report`` (bumper contacts), so
-the same engine serves :func:`agents.expert.execute_plan` (which steps the env) and
-:class:`agents.expert.ExpertPolicy` (whose caller does).
+the same engine serves :func:`agents.control.expert.execute_plan` (which steps the env) and
+:class:`agents.control.expert.ExpertPolicy` (whose caller does).
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ from typing import Any, Literal, TypeVar
 
 import numpy as np
 
-from agents.reports import BoxOutcome, EndReason, ExecutionReport, Replan, StepOutcome
-from agents.tracking import PathTracker, Segment, TrackerConfig, push_segment, split_at_cusps
+from agents.control.reports import BoxOutcome, EndReason, ExecutionReport, Replan, StepOutcome
+from agents.control.tracking import PathTracker, Segment, TrackerConfig, push_segment, split_at_cusps
 from planner.plans import Plan, PushStep, TransitStep
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.envs.goals import encode_goals, slots_at_goal
@@ -465,7 +466,7 @@ class _Ledger:
 
 
 class Execution:
-    """The loop of one execution: the steps of a plan, drift checks, retreat, replanning (:mod:`agents.expert`).
+    """The loop of one execution: the steps of a plan, drift checks, retreat, replanning (:mod:`agents.control.expert`).
 
     Args:
         base: The unwrapped push environment, reset to the scenario's start.
@@ -596,7 +597,7 @@ class Execution:
     # ------------------------------------------------------------------ the loop
 
     def run(self, plan: Plan) -> Commands[None]:
-        """Execute the plan, replanning on drift (:mod:`agents.expert`); the outcome is in :meth:`report`."""
+        """Execute the plan, replanning on drift (:mod:`agents.control.expert`); the outcome is in :meth:`report`."""
         current, plan_no, start, checks = plan, 0, 0, self.replanner.may_replan
         expected = self.scenario.box_poses()
         while True:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from helpers import DATA
 
-from agents.rl import SacHerConfig, evaluate_success, load_sac_her, reference_policies, train_sac_her
+from agents.learning.rl import SacHerConfig, evaluate_success, load_sac_her, reference_policies, train_sac_her
 from relopush_env.errors import ConfigError
 
 # PushOne with the robot aligned behind the box and the goal straight ahead: driving straight always succeeds.
@@ -88,12 +88,12 @@ def test_egocentric_features_are_the_goals_in_the_robot_frame():
     import gymnasium as gym
     import torch
 
-    import agents.rl
+    import agents.learning.rl
     from relopush_env.geometry import relative
     from relopush_env.scenario import load_scenario
 
-    extractor_class = agents.rl.EgocentricExtractor
-    assert extractor_class.__module__ == "agents.rl"
+    extractor_class = agents.learning.rl.EgocentricExtractor
+    assert extractor_class.__module__ == "agents.learning.rl"
     env = gym.make("relopush/Push-v0", scenario=str(DATA / "two_boxes.yaml"), max_boxes=3)
     obs, _ = env.reset(seed=0)
     extractor = extractor_class(env.observation_space)

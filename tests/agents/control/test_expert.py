@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from helpers import DATA, assert_valid, data_scenario, twenty_box_scenario
 
-from agents.expert import ExpertConfig, ExpertPolicy, execute_plan, load_expert_config, make_expert_env
+from agents.control.expert import ExpertConfig, ExpertPolicy, execute_plan, load_expert_config, make_expert_env
 from planner.plans import Plan, PushStep, TransitStep, failed_plan, load_plan, path_metrics
 from planner.registry import plan as run_planner
 from relopush_env.errors import ConfigError, RelopushError, ScenarioError

@@ -197,7 +197,7 @@ _EXTRACTOR: Any = None
 
 
 def __getattr__(name: str) -> Any:
-    # Saved models name the extractor class by reference (agents.rl.EgocentricExtractor); build it on demand.
+    # Saved models name the extractor class by reference (agents.learning.rl.EgocentricExtractor); build it on demand.
     if name == "EgocentricExtractor":
         return _egocentric_extractor()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

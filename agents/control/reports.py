@@ -1,6 +1,6 @@
 """What an execution of a plan in physics reports: per step, per box, per replan, and the whole (DESIGN section 3).
 
-:func:`agents.expert.execute_plan` returns an :class:`ExecutionReport`; ``relopush execute`` prints its
+:func:`agents.control.expert.execute_plan` returns an :class:`ExecutionReport`; ``relopush execute`` prints its
 :meth:`~ExecutionReport.summary` and ``relopush execute-bench`` writes one row of it per plan.
 """
 
@@ -39,7 +39,7 @@ class StepOutcome:
         box_error_yaw: Pushes: orientation error modulo the box symmetry, radians; else 0.
         contact_losses: Pushes: times the box left the bumper.
         max_slip: Pushes: largest offset of the box across the bumper from the plan's attachment, metres.
-        nudged: Boxes other than the pushed one that moved more than ``agents.execution.NUDGE_M`` (1 mm) during
+        nudged: Boxes other than the pushed one that moved more than ``agents.control.execution.NUDGE_M`` (1 mm) during
             the step (touched by the robot's body or by the pushed box).
         time_s: Simulated time the step took, seconds.
         n_actions: Environment steps it took.

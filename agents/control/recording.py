@@ -1,6 +1,6 @@
 """Episode animations: frames of the environment's ``rgb_array`` render, evenly spaced in simulated time.
 
-:class:`FrameRecorder` is an observer for :func:`agents.expert.execute_plan`: it keeps one frame every
+:class:`FrameRecorder` is an observer for :func:`agents.control.expert.execute_plan`: it keeps one frame every
 ``period_s`` of simulated time. An episode's length is not known in advance, so when more than ``max_frames``
 frames are kept it drops every other one and doubles the period: the frames stay evenly spaced in time and the
 memory bounded (``max_frames`` frames of ``H x W x 3`` bytes). :func:`save_animation` writes them as a GIF (Pillow)

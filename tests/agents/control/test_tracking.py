@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.tracking import PathTracker, Segment, TrackerConfig, push_segment, split_at_cusps
+from agents.control.tracking import PathTracker, Segment, TrackerConfig, push_segment, split_at_cusps
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import wrap_angle
 from relopush_env.robot import load_robot_spec, simple_car_step

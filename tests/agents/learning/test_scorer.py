@@ -10,7 +10,7 @@ pytest.importorskip("torch")
 
 import torch
 
-from agents.scorer import (
+from agents.learning.scorer import (
     META,
     WEIGHTS,
     LearnedScorer,

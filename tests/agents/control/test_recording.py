@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from helpers import data_scenario
 
-import agents.recording
-from agents.expert import make_expert_env
-from agents.recording import FrameRecorder, check_video_path, even_frames, save_animation
+import agents.control.recording
+from agents.control.expert import make_expert_env
+from agents.control.recording import FrameRecorder, check_video_path, even_frames, save_animation
 from relopush_env.errors import RelopushError
 
 
@@ -59,7 +59,7 @@ def test_bad_video_names_and_missing_backend(tmp_path):
 
 
 def test_mp4_without_imageio_ffmpeg_is_refused(tmp_path, monkeypatch):
-    monkeypatch.setattr(agents.recording, "mp4_available", lambda: False)
+    monkeypatch.setattr(agents.control.recording, "mp4_available", lambda: False)
     with pytest.raises(RelopushError, match=r"needs the imageio-ffmpeg package \(pip install imageio-ffmpeg\)"):
         save_animation([np.zeros((4, 4, 3), np.uint8)], tmp_path / "a.mp4")
     assert list(tmp_path.iterdir()) == []

@@ -1,10 +1,10 @@
 """Behaviour cloning (DESIGN 6b): the actor of an SB3 SAC + HER model trained on expert demonstrations.
 
-The policy is the actor of the SAC agent that :func:`agents.rl.make_sac_her` builds for the dataset's environment
-(``MultiInputPolicy``, the egocentric features of :mod:`agents.rl` by default), so the result is an ordinary SB3
-model: ``SAC.load`` (or :func:`agents.rl.load_sac_her`) opens ``model.zip`` and can keep training it with SAC +
-HER from the cloned policy (a warm start). Training is supervised on the recorded steps of a demonstrations
-folder (:mod:`agents.demos`), by default of the episodes the expert completed:
+The policy is the actor of the SAC agent that :func:`agents.learning.rl.make_sac_her` builds for the dataset's
+environment (``MultiInputPolicy``, the egocentric features of :mod:`agents.learning.rl` by default), so the result is
+an ordinary SB3 model: ``SAC.load`` (or :func:`agents.learning.rl.load_sac_her`) opens ``model.zip`` and can keep
+training it with SAC + HER from the cloned policy (a warm start). Training is supervised on the recorded steps of a
+demonstrations folder (:mod:`agents.demos`), by default of the episodes the expert completed:
 
 * the deterministic action ``tanh(mu(o))`` regresses on the expert's action (mean squared error);
 * the actor's log standard deviation is fitted by the Gaussian likelihood of the expert's pre-squash action
@@ -16,7 +16,7 @@ segment and starts again, and a policy of the observation alone cannot tell the 
 both it learns their average and stalls; README has the figures). Episodes are split into training and validation
 episodes; the success rate of the deterministic policy is
 measured every ``eval_every`` epochs on ``curve_episodes`` seeds from ``curve_seed`` and at the end on
-``eval_episodes`` held-out seeds from ``eval_seed`` (:func:`agents.rl.evaluate_success`; demonstrations of
+``eval_episodes`` held-out seeds from ``eval_seed`` (:func:`agents.learning.rl.evaluate_success`; demonstrations of
 ``relopush/PushOne-v0`` come from seeds below 1,000,000, see :data:`agents.demos.EVAL_SEEDS_FROM`). Training is
 deterministic for a seed (``torch.use_deterministic_algorithms`` while it runs).
 """
@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from agents.demos import EVAL_SEEDS_FROM, episode_metadata, find_dataset, load_demos
-from agents.rl import Evaluation, SacHerConfig, evaluate_success, load_sac_her, make_sac_her
+from agents.learning.rl import Evaluation, SacHerConfig, evaluate_success, load_sac_her, make_sac_her
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
@@ -55,7 +55,8 @@ class BcConfig:
     Attributes:
         seed: Seed of the network initialisation, the validation split and the batch order.
         net_arch: Hidden layer widths of the actor (and of SAC's critics).
-        egocentric: Whether the networks also see the goals in the robot frame (``agents.rl.EgocentricExtractor``).
+        egocentric: Whether the networks also see the goals in the robot frame
+            (``agents.learning.rl.EgocentricExtractor``).
         epochs: Passes over the training steps.
         batch_size: Steps per gradient step.
         learning_rate: Adam step size.

@@ -11,7 +11,8 @@ pytest.importorskip("h5py")
 
 import torch
 
-from agents.bc import (
+from agents.demos import push_one_tasks
+from agents.learning.bc import (
     ACTION_EDGE,
     CURVE_CSV,
     CURVE_PNG,
@@ -24,7 +25,6 @@ from agents.bc import (
     read_demonstrations,
     train_bc,
 )
-from agents.demos import push_one_tasks
 from relopush_env.errors import ConfigError, RelopushError
 from scripts.cli import main
 from scripts.demos import record_demos

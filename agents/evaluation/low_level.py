@@ -6,7 +6,7 @@ An agent is named by a string:
   the settings of the demonstrations);
 * ``sac:PATH``: an SB3 SAC model (``model.zip`` of ``scripts.train_pushone`` or of ``relopush train-bc``),
   deterministic actions;
-* ``random``, ``straight``, ``steer-to-goal``: the scripted references of :func:`agents.rl.reference_policies`.
+* ``random``, ``straight``, ``steer-to-goal``: the scripted references of :func:`agents.learning.rl.reference_policies`.
 
 Every agent runs the same episodes (seeds ``first_seed, first_seed + 1, ...``); one agent is one task of the batch
 runner and one row: success rate, mean return and length, and for the expert the episodes it found no plan for.
@@ -24,13 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from agents.demos import DemoTask, load_push_one_expert_config, record_episode
-from agents.rl import evaluate_success, load_sac_her, reference_policies
+from agents.learning.rl import evaluate_success, load_sac_her, reference_policies
 from relopush_env.config import config_digest
 from relopush_env.errors import ConfigError
 
 #: The environment of the low-level comparison.
 LOW_LEVEL_ENV = "relopush/PushOne-v0"
-#: Scripted agents (:func:`agents.rl.reference_policies`).
+#: Scripted agents (:func:`agents.learning.rl.reference_policies`).
 SCRIPTED = ("random", "straight", "steer-to-goal")
 
 Row = dict[str, str]

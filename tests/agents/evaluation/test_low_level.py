@@ -4,8 +4,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents.low_level import LOW_LEVEL_COLUMNS, LOW_LEVEL_ENV, LowLevelJob, evaluate_low_level
-from agents.rl import evaluate_success, reference_policies
+from agents.evaluation.low_level import LOW_LEVEL_COLUMNS, LOW_LEVEL_ENV, LowLevelJob, evaluate_low_level
+from agents.learning.rl import evaluate_success, reference_policies
 from relopush_env.errors import ConfigError, RelopushError
 from scripts import evaluate_cmd
 from scripts.benchmarks.evaluation import run_low_level_evaluation

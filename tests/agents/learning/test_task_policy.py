@@ -7,8 +7,7 @@ from helpers import DATA, data_scenario
 
 pytest.importorskip("sb3_contrib")
 
-from agents.rearrange import RearrangeEnv
-from agents.task_policy import (
+from agents.learning.task_policy import (
     evaluate_chooser,
     load_rearrange_train_config,
     load_task_policy,
@@ -18,6 +17,7 @@ from agents.task_policy import (
     run_episode,
     train_rearrange,
 )
+from agents.rearrange import RearrangeEnv
 from relopush_env.errors import ConfigError
 
 
@@ -73,7 +73,7 @@ def test_bad_settings_are_refused():
 
 
 def test_relopush_evaluate_plays_a_policy_in_the_slots_it_was_trained_with(run, tmp_path):
-    from agents.evaluate import policy_slots
+    from agents.evaluation.task_level import policy_slots
     from scripts.benchmarks.evaluation import run_evaluation
 
     assert policy_slots(load_task_policy(run.out_dir)) == 4

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.scorer import scorer_for
+from agents.learning.scorer import scorer_for
 from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
 from relopush_env.config import config_digest
@@ -174,7 +174,7 @@ def _planner_row(job: EvalJob) -> dict[str, str]:
             valid=validate_plan(job.scenario, result).ok,
         )
         if job.physics:
-            from agents.expert import execute_plan
+            from agents.control.expert import execute_plan
 
             report = execute_plan(job.scenario, result)
             errors = [b.error_xy for b in report.boxes]
@@ -222,13 +222,13 @@ def policy_slots(model: Any) -> int:
 
 @cache
 def _model(path: str) -> Any:
-    from agents.task_policy import load_task_policy
+    from agents.learning.task_policy import load_task_policy
 
     return load_task_policy(path)
 
 
 def _task_row(job: EvalJob) -> dict[str, str]:
-    from agents.task_policy import model_chooser, planner_chooser, random_chooser, run_episode
+    from agents.learning.task_policy import model_chooser, planner_chooser, random_chooser, run_episode
 
     kind = job.agent.kind
     env = _task_env(job.physics)
