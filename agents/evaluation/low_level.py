@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.demos import DemoTask, load_push_one_expert_config, record_episode
+from agents.evaluation.stats import Row
 from agents.learning.rl import evaluate_success, load_sac_her, reference_policies
 from relopush_env.config import config_digest
 from relopush_env.errors import ConfigError
@@ -32,8 +33,6 @@ from relopush_env.errors import ConfigError
 LOW_LEVEL_ENV = "relopush/PushOne-v0"
 #: Scripted agents (:func:`agents.learning.rl.reference_policies`).
 SCRIPTED = ("random", "straight", "steer-to-goal")
-
-Row = dict[str, str]
 
 #: Columns of low_level.csv.
 LOW_LEVEL_COLUMNS = (

@@ -1,19 +1,16 @@
-"""Planners and policies side by side (``relopush evaluate``): the batch, ``evaluation.csv`` and ``report.md``.
+"""Planners and policies side by side (``relopush evaluate``): the batches and their resumable tables.
 
-The per-instance work is :func:`agents.evaluation.task_level.evaluate_job`; this module runs it for every
+The per-instance work is :func:`agents.evaluation.task_level.evaluate_job`; :func:`run_evaluation` runs it for every
 (instance, agent) through the batch runner (resumable table keyed by instance and agent, checked by digests), then
-writes ``report.md`` (a table per family: success, decision time median and p90, mean pushing and total length over
-successes, executed success with ``--physics``) and ``report.png`` (success, median decision time, mean push).
+writes the report of :mod:`agents.evaluation.report` (``report.md``, ``report.png``). :func:`run_low_level_evaluation`
+does the same for the low-level agents of :mod:`agents.evaluation.low_level` (``low_level.csv``, ``low_level.md``).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from agents.evaluation.low_level import (
     LOW_LEVEL_COLUMNS,
@@ -22,106 +19,14 @@ from agents.evaluation.low_level import (
     failed_row,
     low_level_markdown,
 )
+from agents.evaluation.report import write_report
+from agents.evaluation.stats import instance_order
 from agents.evaluation.task_level import EVALUATION_COLUMNS, Agent, EvalJob, evaluate_job, failure_row
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive, prepare_dir
-from relopush_env.render import save_bench_picture
 from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.planners import expand_suites, family_of
-from scripts.benchmarks.tables import (
-    Row,
-    floats,
-    fmt,
-    instance_order,
-    mean,
-    median,
-    pending,
-    read_table,
-    write_table,
-)
-
-
-@dataclass(frozen=True)
-class AgentStats:
-    """Aggregates of one agent on one family.
-
-    Attributes:
-        family: Family name.
-        agent: Agent name.
-        n: Instances.
-        successes: Instances solved.
-        median_time_s: Median decision time over successes.
-        p90_time_s: 90th percentile of the decision time over successes.
-        mean_push_m: Mean pushing length over successes.
-        mean_total_m: Mean total length over successes.
-        median_wall_s: Median wall-clock time of the whole instance over successes (for a task-level policy,
-            the planner's realisation of every choice included).
-        executed: Instances executed in physics.
-        executed_successes: Executions that left every box at its goal.
-    """
-
-    family: str
-    agent: str
-    n: int
-    successes: int
-    median_time_s: float
-    p90_time_s: float
-    mean_push_m: float
-    mean_total_m: float
-    median_wall_s: float
-    executed: int
-    executed_successes: int
-
-
-def agent_stats(rows: Sequence[Row]) -> list[AgentStats]:
-    """Per (family, agent) aggregates, in order of first appearance."""
-    groups: dict[tuple[str, str], list[Row]] = {}
-    for r in rows:
-        groups.setdefault((family_of(r["instance"]), r["agent"]), []).append(r)
-    out = []
-    for (family, agent), rs in groups.items():
-        ok = [r for r in rs if r["success"] == "1"]
-        times = floats(ok, "decision_time_s")
-        out.append(
-            AgentStats(
-                family, agent, len(rs), len(ok), median(times),
-                float(np.percentile(times, 90)) if times else math.nan,
-                mean(floats(ok, "push_length_m")), mean(floats(ok, "total_length_m")),
-                median(floats(ok, "wall_time_s")),
-                sum(1 for r in rs if r["executed"] == "1"), sum(1 for r in rs if r["executed_success"] == "1"),
-            )
-        )  # fmt: skip
-    return out
-
-
-def report_markdown(rows: Sequence[Row]) -> str:
-    """report.md: a table per family, one line per agent."""
-    stats = agent_stats(sorted(rows, key=instance_order))
-    physics = any(s.executed for s in stats)
-    lines = ["# Evaluation", ""]
-    head = "| agent | solved | median time [s] | p90 time [s] | median wall [s] | push [m] | total [m] |"
-    sep = "|---|---|---|---|---|---|---|"
-    if physics:
-        head += " executed ok |"
-        sep += "---|"
-    for family in dict.fromkeys(s.family for s in stats):
-        lines += [f"## {family}", "", head, sep]
-        for s in (x for x in stats if x.family == family):
-            line = (
-                f"| {s.agent} | {s.successes}/{s.n} | {fmt(s.median_time_s, 2)} | {fmt(s.p90_time_s, 2)} |"
-                f" {fmt(s.median_wall_s, 2)} | {fmt(s.mean_push_m)} | {fmt(s.mean_total_m)} |"
-            )
-            if physics:
-                line += f" {s.executed_successes}/{s.executed} |"
-            lines.append(line)
-        lines.append("")
-    lines += [
-        "Time: the planning time of a planner, the time a task-level policy took to choose (learned, random) or the",
-        "planner took to make its choices (planner-choice); wall: everything, the planner's realisation of every",
-        "choice included. Lengths: means over successes.",
-        "",
-    ]
-    return "\n".join(lines)
+from scripts.benchmarks.planners import expand_suites
+from scripts.benchmarks.tables import Row, pending, read_table, write_table
 
 
 @dataclass(frozen=True)
@@ -184,11 +89,7 @@ def run_evaluation(
 
         run_batch(Batch(todo, evaluate_job, counted(record, len(todo), progress), failure_row), jobs, backend, address)
         all_rows = tuple(sorted(rows.values(), key=instance_order))
-        atomic_write_text(out / "report.md", report_markdown(all_rows))
-        save_bench_picture(
-            [(s.family, s.agent, s.successes / s.n, s.median_time_s, s.mean_push_m) for s in agent_stats(all_rows)],
-            out / "report.png",
-        )
+        write_report(out, all_rows)
         return EvaluationOutcome(all_rows, len(todo), len(scenarios) * len(parsed) - len(todo), out)
 
 

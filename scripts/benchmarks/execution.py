@@ -17,13 +17,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agents.control.expert import ExecutionReport, ExpertConfig, execute_plan, load_expert_config
+from agents.evaluation.stats import family_of, floats, fmt, instance_order, mean
 from planner.plans import load_plan
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive
 from relopush_env.scenario import Scenario, load_scenario
 from scripts.batch import Backend, Batch, run_batch
-from scripts.benchmarks.planners import expand_suites, family_of, plan_file_name, read_results
-from scripts.benchmarks.tables import Row, floats, fmt, instance_order, mean, read_table, write_table
+from scripts.benchmarks.planners import expand_suites, plan_file_name, read_results
+from scripts.benchmarks.tables import Row, read_table, write_table
 
 #: Columns of execution.csv.
 EXECUTION_COLUMNS = (

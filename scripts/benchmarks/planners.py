@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from agents.evaluation.stats import count, fmt, groups, instance_order
 from agents.learning.scorer import scorer_for
 from planner.config import PlannerConfig, PtGraphConfig
 from planner.plans import Plan, save_plan
@@ -27,17 +28,7 @@ from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text, exclusive, prepare_dir
 from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
 from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.tables import (
-    Row,
-    floats,
-    fmt,
-    instance_order,
-    mean,
-    median,
-    pending,
-    read_table,
-    write_table,
-)
+from scripts.benchmarks.tables import Row, pending, read_table, write_table
 
 #: Columns of results.csv: DESIGN section 3, then the validator's verdict and the identity of the inputs (digests
 #: of the scenario's content and of the planner configuration, so that a rerun resumes only identical runs).
@@ -94,11 +85,6 @@ class BenchJob:
         learned = isinstance(config, PtGraphConfig) and config.needs_scorer
         planner = config_digest(config) + (f":{self.scorer}" if learned and self.scorer else "")
         return self.scenario.digest(), planner
-
-
-def family_of(instance: str) -> str:
-    """The family part of an instance name (``boss-8#3`` -> ``boss-8``)."""
-    return instance.split("#", 1)[0]
 
 
 def plan_file_name(instance: str, planner: str) -> str:
@@ -306,31 +292,23 @@ class FamilyStats:
 
 def family_stats(rows: Iterable[Row]) -> list[FamilyStats]:
     """Per (family, planner) aggregates, in order of first appearance."""
-    groups: dict[tuple[str, str], list[Row]] = {}
-    for r in rows:
-        groups.setdefault((family_of(r["instance"]), r["planner"]), []).append(r)
-    out = []
-    for (fam, planner), rs in groups.items():
-        ok = [r for r in rs if r["success"] == "1"]
-
-        times = floats(ok, "planning_time_s")
-        out.append(
-            FamilyStats(
-                fam,
-                planner,
-                len(rs),
-                len(ok),
-                sum(1 for r in ok if r.get("valid") == "1"),
-                median(times),
-                mean(times),
-                mean(floats(ok, "push_length_m")),
-                mean(floats(ok, "transit_length_m")),
-                mean(floats(ok, "total_length_m")),
-                mean(floats(ok, "n_prerelocations")),
-                mean(floats(ok, "n_relocations")),
-            )
+    return [
+        FamilyStats(
+            g.family,
+            g.who,
+            g.n,
+            g.successes,
+            count(g.ok, "valid"),
+            g.median("planning_time_s"),
+            g.mean("planning_time_s"),
+            g.mean("push_length_m"),
+            g.mean("transit_length_m"),
+            g.mean("total_length_m"),
+            g.mean("n_prerelocations"),
+            g.mean("n_relocations"),
         )
-    return out
+        for g in groups(rows, "planner")
+    ]
 
 
 def reference_rows() -> list[Row]:

@@ -1,22 +1,22 @@
-"""Shared code of the benchmark harnesses: result tables, aggregates, number formatting and the machine line.
+"""Shared code of the benchmark harnesses: result tables and the machine line.
 
 Result tables are CSV files of text rows, written atomically and read back to resume.
 
 A row is a mapping of column name to text. A table is identified by its header: reading a file whose header is
 not the expected one is an error (a results folder of another version, or another kind of table), never a
-silent mix-up. Rows about instances sort by (family, instance index, planner), so files diff cleanly.
+silent mix-up. Rows about instances sort by (family, instance index, planner), so files diff cleanly. Their
+aggregates (families, success counts, medians and means over successes) are :mod:`agents.evaluation.stats`.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-import math
-import statistics
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
+from agents.evaluation.stats import instance_order
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text
 
@@ -42,15 +42,6 @@ def pending(jobs: Iterable[J], rows: Mapping[Any, Row], key: Callable[[J], Any],
         elif not same_inputs(job, old):
             raise RelopushError(conflict(job))
     return todo
-
-
-def instance_order(row: Row) -> tuple[str, int, str, int, str]:
-    """Sort key of a row about an instance: family (``boss-8`` before ``boss-10``), index, planner or agent."""
-    family, _, index = row["instance"].partition("#")
-    stem = family.rstrip("0123456789")
-    number = family[len(stem) :]
-    who = row.get("planner", row.get("agent", ""))
-    return stem, int(number) if number else -1, family, int(index) if index.isdigit() else -1, who
 
 
 def read_table(path: Path, columns: Sequence[str], what: str) -> list[Row]:
@@ -102,23 +93,3 @@ def machine_line(**versions: str) -> str:
         pass
     extra = "".join(f", {name} {version}" for name, version in versions.items())
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}{extra}"
-
-
-def floats(rows: Iterable[Row], key: str) -> list[float]:
-    """The non-empty values of a column as floats."""
-    return [float(r[key]) for r in rows if r.get(key, "") != ""]
-
-
-def mean(values: Sequence[float]) -> float:
-    """The mean, NaN for no values."""
-    return statistics.fmean(values) if values else math.nan
-
-
-def median(values: Sequence[float]) -> float:
-    """The median, NaN for no values."""
-    return statistics.median(values) if values else math.nan
-
-
-def fmt(value: float, digits: int = 1, scale: float = 1.0) -> str:
-    """A table cell: ``value * scale`` with ``digits`` decimals, ``-`` for NaN."""
-    return "-" if math.isnan(value) else f"{value * scale:.{digits}f}"
