@@ -13,7 +13,8 @@ import gymnasium as gym
 import numpy as np
 
 import relopush_env
-from agents.learning.scorer import load_scorer, scorer_for
+from agents.learning.policies import load_policy
+from agents.learning.scorer import scorer_for
 from planner import plan, validate_plan
 from planner.config import load_planner_config, planner_names
 from relopush_env.scenario import load_scenario
@@ -35,7 +36,7 @@ def main() -> None:
         assert result.success == (name != "mp-only"), (name, result.reason)
         outcome = f"{result.metrics.push_length_m:.2f} m pushed" if result.success else f"failed ({result.reason})"
         print(f"plan icra-3#0 {name}: {outcome}, {report.summary()}")
-    load_scorer()
+    load_policy("scorer")
     ids = [env_id for env_id, *_ in relopush_env.ENVIRONMENTS]
     for env_id in ids:
         kwargs = {"scenario": "icra-3#0:2"} if env_id == "relopush/Rearrange-v0" else {}

@@ -110,7 +110,7 @@ class Search(PlanningCall):
         if config.lazy == "learned" and scorer is None:
             raise ConfigError(
                 f"planner {config.name!r} (lazy: learned) ranks boxes with a learned scorer: pass one "
-                "(agents.learning.scorer.load_scorer(), or `relopush plan --scorer PATH`)"
+                "(agents.learning.policies.load_policy('scorer'), or `relopush plan --scorer PATH`)"
             )
         if config.lazy == "bounds" and scorer is not None:
             raise ConfigError(f"planner {config.name!r} (lazy: bounds) keeps the cost order: it takes no scorer")

@@ -79,9 +79,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.evaluate or args.baselines:
             eval_id, eval_kwargs = config.evaluation_env
             if args.evaluate:
-                from agents.learning.rl import load_sac_her
+                from agents.learning.policies import load_policy
 
-                model = load_sac_her(args.evaluate, eval_id, eval_kwargs)
+                model = load_policy("sac", args.evaluate, eval_id, eval_kwargs)
                 policies = {"model": lambda o: model.predict(o, deterministic=True)[0]}
             else:
                 policies = reference_policies(args.seed)

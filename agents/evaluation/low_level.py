@@ -4,8 +4,8 @@ An agent is named by a string:
 
 * ``expert``: the planner's plan for the episode's box executed by the expert (``configs/agents/push_one_expert.yaml``,
   the settings of the demonstrations);
-* ``sac:PATH``: an SB3 SAC model (``model.zip`` of ``scripts.train_pushone`` or of ``relopush train-bc``),
-  deterministic actions;
+* ``sac:PATH``: an SB3 SAC model (``model.zip`` of ``relopush train-sac`` or of ``relopush train-bc``, or the
+  folder holding it), deterministic actions;
 * ``random``, ``straight``, ``steer-to-goal``: the scripted references of :func:`agents.learning.rl.reference_policies`.
 
 Every agent runs the same episodes (seeds ``first_seed, first_seed + 1, ...``); one agent is one task of the batch
@@ -25,7 +25,8 @@ import numpy as np
 
 from agents.demos import DemoTask, load_push_one_expert_config, record_episode
 from agents.evaluation.stats import Row
-from agents.learning.rl import evaluate_success, load_sac_her, reference_policies
+from agents.learning.policies import load_policy, model_file
+from agents.learning.rl import evaluate_success, reference_policies
 from relopush_env.config import config_digest
 from relopush_env.errors import ConfigError
 
@@ -68,13 +69,11 @@ class LowLevelJob:
         """A job, its agent checked.
 
         Raises:
-            ConfigError: An unknown agent, or a ``sac:`` path that is not a file.
+            ConfigError: An unknown agent.
+            ModelError: A ``sac:`` path that holds no model.
         """
         if agent.startswith("sac:"):
-            path = Path(agent[4:])
-            zip_path = path / "model.zip" if path.is_dir() else path
-            if not zip_path.is_file():
-                raise ConfigError(f"agent {agent!r}: {zip_path} is not a model file")
+            model_file("sac", agent[4:])
         elif agent != "expert" and agent not in SCRIPTED:
             choices = ", ".join(("expert", "sac:PATH", *SCRIPTED))
             raise ConfigError(f"agent {agent!r}: not a low-level agent ({choices})")
@@ -83,10 +82,7 @@ class LowLevelJob:
     @property
     def model_file(self) -> Path | None:
         """The model of a ``sac:`` agent."""
-        if not self.agent.startswith("sac:"):
-            return None
-        path = Path(self.agent[4:])
-        return path / "model.zip" if path.is_dir() else path
+        return model_file("sac", self.agent[4:]) if self.agent.startswith("sac:") else None
 
     def digest(self) -> str:
         """What makes the row: the agent (its model's bytes, the expert's settings) and the episodes."""
@@ -125,7 +121,7 @@ def _mean(values: list[float] | list[int]) -> float:
 
 
 def _model_policy(path: Path) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
-    model = load_sac_her(str(path), LOW_LEVEL_ENV, {})
+    model = load_policy("sac", path, LOW_LEVEL_ENV, {})
 
     def act(obs: dict[str, np.ndarray]) -> np.ndarray:
         return np.asarray(model.predict(obs, deterministic=True)[0])

@@ -21,11 +21,11 @@ import math
 import time
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from agents.learning.policies import load_policy, model_file
 from agents.learning.scorer import scorer_for
 from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
@@ -79,12 +79,12 @@ class Agent:
         """Parse ``boss``, ``maskable-ppo:PATH``, ``planner-choice`` or ``random``.
 
         Raises:
-            ConfigError: An unknown planner or a missing model, named.
+            ConfigError: An unknown planner, named.
+            ModelError: A missing model, named.
         """
         if name.startswith("maskable-ppo:"):
             path = name.split(":", 1)[1]
-            if not Path(path).exists():
-                raise ConfigError(f"agent {name!r}: no model at {path}")
+            model_file("maskable-ppo", path)
             return cls(name, "maskable-ppo", path)
         if name in TASK_AGENTS:
             return cls(name, name, "")
@@ -96,9 +96,7 @@ class Agent:
         if self.kind == "planner":
             return config_digest(resolve_planner(self.path))
         if self.kind == "maskable-ppo":
-            p = Path(self.path)
-            data = (p / "model.zip" if p.is_dir() else p).read_bytes()
-            return hashlib.sha256(data).hexdigest()[:16]
+            return hashlib.sha256(model_file("maskable-ppo", self.path).read_bytes()).hexdigest()[:16]
         return self.kind
 
 
@@ -222,9 +220,7 @@ def policy_slots(model: Any) -> int:
 
 @cache
 def _model(path: str) -> Any:
-    from agents.learning.task_policy import load_task_policy
-
-    return load_task_policy(path)
+    return load_policy("maskable-ppo", path)
 
 
 def _task_row(job: EvalJob) -> dict[str, str]:

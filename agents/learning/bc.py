@@ -2,9 +2,10 @@
 
 The policy is the actor of the SAC agent that :func:`agents.learning.rl.make_sac_her` builds for the dataset's
 environment (``MultiInputPolicy``, the egocentric features of :mod:`agents.learning.rl` by default), so the result is
-an ordinary SB3 model: ``SAC.load`` (or :func:`agents.learning.rl.load_sac_her`) opens ``model.zip`` and can keep
-training it with SAC + HER from the cloned policy (a warm start). Training is supervised on the recorded steps of a
-demonstrations folder (:mod:`agents.demos`), by default of the episodes the expert completed:
+an ordinary SB3 model: ``SAC.load`` (or :func:`agents.learning.policies.load_policy` of kind ``bc``) opens
+``model.zip`` and can keep training it with SAC + HER from the cloned policy (a warm start). Training is supervised
+on the recorded steps of a demonstrations folder (:mod:`agents.demos`), by default of the episodes the expert
+completed:
 
 * the deterministic action ``tanh(mu(o))`` regresses on the expert's action (mean squared error);
 * the actor's log standard deviation is fitted by the Gaussian likelihood of the expert's pre-squash action
@@ -37,13 +38,15 @@ from typing import Any
 import numpy as np
 
 from agents.demos import EVAL_SEEDS_FROM, episode_metadata, find_dataset, load_demos
-from agents.learning.rl import Evaluation, SacHerConfig, evaluate_success, load_sac_her, make_sac_her
+from agents.learning.policies import KINDS, torch_module
+from agents.learning.rl import Evaluation, SacHerConfig, evaluate_success, make_sac_her
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
 
-#: File names of a behaviour-cloning model folder.
-MODEL, META, CURVE_CSV, CURVE_PNG = "model.zip", "bc.json", "curve.csv", "curve.png"
+#: File names of a behaviour-cloning model folder (the model's, agents.learning.policies.KINDS, and its curve's).
+MODEL, META = KINDS["bc"].files
+CURVE_CSV, CURVE_PNG = "curve.csv", "curve.png"
 #: Actions are clipped this far inside [-1, 1] before ``atanh`` (the expert often drives at full speed or steering).
 ACTION_EDGE = 5e-3
 
@@ -248,14 +251,6 @@ class BcResult:
     train_time_s: float
 
 
-def _torch() -> Any:
-    try:
-        import torch
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise RelopushError(f"behaviour cloning needs torch (pip install 'relopush[rl]'): {exc}") from None
-    return torch
-
-
 def sac_config(config: BcConfig, env_id: str, env_kwargs: dict[str, Any]) -> SacHerConfig:
     """The SAC + HER settings of the model a behaviour-cloning run builds (and SAC keeps training)."""
     return SacHerConfig(env_id=env_id, env_kwargs=env_kwargs, net_arch=config.net_arch, egocentric=config.egocentric,
@@ -318,7 +313,7 @@ def train_bc(
         RelopushError: No usable dataset, episodes of the evaluation data, or an output folder that cannot be
             written.
     """
-    torch = _torch()
+    torch = torch_module("behaviour cloning")
     cfg = config or load_bc_config()
     out = prepare_dir(out_dir)
     demos = read_demonstrations(dataset, cfg)
@@ -443,20 +438,3 @@ def _save_curve_picture(
     title = (f"BC on {demos.env_id}: {demos.n_episodes} episodes, {len(demos.train)} training steps; final success "
              f"{final.success_rate:.3f} on {final.episodes} held-out episodes")  # fmt: skip
     save_curves_picture(panels, path, "epoch", title=title)
-
-
-# --------------------------------------------------------------------------------------------------- use
-
-
-def load_bc_model(out_dir: str | Path) -> Any:
-    """The SB3 SAC model of a behaviour-cloning folder, with its environment (it can keep training).
-
-    Raises:
-        RelopushError: No model there.
-    """
-    folder = Path(out_dir)
-    meta_path = folder / META
-    if not (meta_path.is_file() and (folder / MODEL).is_file()):
-        raise RelopushError(f"{folder}: no behaviour-cloning model ({MODEL} and {META}; relopush train-bc --out)")
-    meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    return load_sac_her(folder / MODEL, meta["env_id"], meta["env_kwargs"])

@@ -5,7 +5,8 @@ The goal-conditioned environments (``relopush/PushOne-v0``, the presets ``relopu
 :class:`~stable_baselines3.HerReplayBuffer` relabels goals from the stored transitions. The helpers here build the
 agent from a :class:`SacHerConfig`, evaluate the success rate of a policy on fixed seeds (also by box count), and
 train with a success-rate curve written as CSV and PNG. A curriculum environment trains on its own schedule and
-is evaluated on a fixed task (``eval_env_id``). Torch and SB3 are imported lazily (the ``rl`` extra).
+is evaluated on a fixed task (``eval_env_id``). A saved ``model.zip`` loads with
+:func:`agents.learning.policies.load_policy` (kind ``sac``). Torch and SB3 are imported lazily (the ``rl`` extra).
 """
 
 from __future__ import annotations
@@ -22,8 +23,9 @@ from typing import Any, Literal
 
 import numpy as np
 
+from agents.learning.policies import require_extra
 from relopush_env.envs.goals import SLOT
-from relopush_env.errors import ConfigError, RelopushError
+from relopush_env.errors import ConfigError
 from relopush_env.files import atomic_write_bytes, atomic_write_text
 from relopush_env.robot import load_robot_spec
 
@@ -158,7 +160,7 @@ def _egocentric_extractor() -> Any:
     global _EXTRACTOR
     if _EXTRACTOR is not None:
         return _EXTRACTOR
-    _require_sb3()
+    require_extra("reinforcement learning", "stable_baselines3")
     import torch
     from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
@@ -203,16 +205,6 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _require_sb3() -> Any:
-    try:
-        import stable_baselines3
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise RelopushError(
-            f"reinforcement learning needs the 'rl' extra (pip install 'relopush[rl]'): {exc}"
-        ) from None
-    return stable_baselines3
-
-
 def make_sac_her(env: Any, config: SacHerConfig) -> Any:
     """A SAC agent with a HER replay buffer on a goal-conditioned environment (``MultiInputPolicy``).
 
@@ -220,7 +212,7 @@ def make_sac_her(env: Any, config: SacHerConfig) -> Any:
         env: A Gymnasium environment or an SB3 vectorised environment.
         config: Training settings.
     """
-    sb3 = _require_sb3()
+    sb3 = require_extra("reinforcement learning", "stable_baselines3")
     import torch
 
     torch.set_num_threads(config.threads)
@@ -248,18 +240,6 @@ def make_sac_her(env: Any, config: SacHerConfig) -> Any:
         device="cpu",
         verbose=0,
     )
-
-
-def load_sac_her(
-    path: str | Path, env_id: str = "relopush/PushOne-v0", env_kwargs: Mapping[str, Any] | None = None
-) -> Any:
-    """Load a SAC + HER model saved by :func:`train_sac_her` (HER needs the environment to relabel goals)."""
-    sb3 = _require_sb3()
-    import gymnasium as gym
-
-    import relopush_env  # noqa: F401  (registers the environments)
-
-    return sb3.SAC.load(str(path), env=gym.make(env_id, **dict(env_kwargs or {})), device="cpu")
 
 
 def evaluate_success(
@@ -356,7 +336,7 @@ def train_sac_her(
 
     import relopush_env  # noqa: F401  (registers the environments)
 
-    _require_sb3()
+    require_extra("reinforcement learning", "stable_baselines3")
     from stable_baselines3.common.callbacks import BaseCallback
 
     eval_id, eval_kwargs = config.evaluation_env

@@ -25,13 +25,14 @@ import math
 import platform
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
+from agents.learning.policies import CORRUPT, KINDS, ModelError, load_policy, model_file, read_json, torch_module
+from agents.learning.policies import unreadable as unreadable_model
 from planner.config import PlannerConfig, PtGraphConfig
 from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, candidate_features
 from planner.pt_graph import Candidate
@@ -43,8 +44,12 @@ from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_di
 from relopush_env.geometry import FloatArray
 from relopush_env.render import save_curves_picture
 
-#: File names of a saved model folder: weights, record, the validation nodes its metrics were measured on.
-WEIGHTS, META, VALIDATION = "scorer.pt", "scorer.json", "validation.npz"
+#: File names of a saved model folder: record, weights (agents.learning.policies.KINDS), the validation nodes its
+#: metrics were measured on.
+META, WEIGHTS = KINDS["scorer"].files
+VALIDATION = "validation.npz"
+#: What needs torch, in the message when it is missing.
+NEEDS_TORCH = "the learned scorer"
 #: Version of the saved-model format.
 MODEL_VERSION = 2
 
@@ -110,14 +115,6 @@ class ScorerConfig:
 def load_scorer_config(name_or_path: str | Path = "scorer", **overrides: Any) -> ScorerConfig:
     """Load a :class:`ScorerConfig` from ``configs/train/<name>.yaml`` or a YAML file."""
     return load_config(ScorerConfig, "train", name_or_path, **overrides)
-
-
-def _torch() -> Any:
-    try:
-        import torch
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise RelopushError(f"the learned scorer needs torch (pip install 'relopush[rl]'): {exc}") from None
-    return torch
 
 
 # --------------------------------------------------------------------------------------------------- data
@@ -285,7 +282,7 @@ def _stats(examples: Sequence[Example]) -> _Stats:
 
 def build_model(config: ScorerConfig, stats: _Stats) -> Any:
     """The torch module of the scorer (see the module docstring)."""
-    torch = _torch()
+    torch = torch_module(NEEDS_TORCH)
     nn = torch.nn
 
     class SetScorer(nn.Module):  # type: ignore[misc,name-defined]
@@ -327,7 +324,7 @@ def build_model(config: ScorerConfig, stats: _Stats) -> Any:
 
 def _batch(examples: Sequence[Example]) -> dict[str, Any]:
     """Padded tensors of a batch of nodes."""
-    torch = _torch()
+    torch = torch_module(NEEDS_TORCH)
     n = max(len(e.boxes) for e in examples)
     m = max(len(e.candidates) for e in examples)
     B = len(examples)
@@ -402,7 +399,7 @@ class Metrics:
 
 def evaluate_model(model: Any, examples: Sequence[Example], stats: _Stats, order: str) -> Metrics:
     """Agreement of a model with the planner's choices on some nodes, its boxes ranked by ``order``."""
-    torch = _torch()
+    torch = torch_module(NEEDS_TORCH)
     if not examples:
         return Metrics(0, *[math.nan] * 7)
     model.eval()
@@ -497,7 +494,7 @@ def train_scorer(
     Raises:
         RelopushError: No usable traces, or an output folder that cannot be written.
     """
-    torch = _torch()
+    torch = torch_module(NEEDS_TORCH)
     cfg = config or load_scorer_config()
     out = prepare_dir(out_dir)
     instances = read_traces(traces, cfg.nodes_per_trace)
@@ -632,29 +629,32 @@ class SavedModel:
 
 
 def load_model(path: str | Path | None = None) -> SavedModel:
-    """Load a model folder (default: the shipped model); weights are read with ``weights_only=True``.
+    """Read a model folder (default: the shipped model); weights are read with ``weights_only=True``.
+
+    :func:`agents.learning.policies.load_policy` (kind ``scorer``) makes the planner's scorer of one.
 
     Raises:
-        RelopushError: Missing files, another format version, or features that differ from this featuriser's.
+        ModelError: Missing or unreadable files, another format version, or features that differ from this
+            featuriser's.
     """
-    torch = _torch()
-    folder = Path(path) if path is not None else default_model_dir()
+    torch = torch_module(NEEDS_TORCH)
+    folder = model_file("scorer", path if path is not None else default_model_dir())
     meta_file, weights = folder / META, folder / WEIGHTS
-    if not meta_file.is_file() or not weights.is_file():
-        raise RelopushError(f"{folder}: not a scorer model folder (needs {META} and {WEIGHTS})")
-    try:
-        meta = json.loads(meta_file.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise RelopushError(f"{meta_file}: unreadable: {exc}") from None
+    meta = read_json("scorer", meta_file)
     if meta.get("version") != MODEL_VERSION:
-        raise RelopushError(f"{meta_file}: version: expected {MODEL_VERSION}, got {meta.get('version')!r}")
+        raise ModelError(f"{meta_file}: version: expected {MODEL_VERSION}, got {meta.get('version')!r}")
     if tuple(meta.get("box_features", ())) != BOX_FEATURES or tuple(meta.get("candidate_features", ())) != (
         CANDIDATE_FEATURES
     ):
-        raise RelopushError(f"{meta_file}: trained on other features than this featuriser's; train it again")
-    config = ScorerConfig(**meta["config"])
-    model = build_model(config, _Stats(**meta["stats"]))
-    model.load_state_dict(torch.load(weights, weights_only=True))
+        raise ModelError(f"{meta_file}: trained on other features than this featuriser's; train it again")
+    try:
+        model = build_model(ScorerConfig(**meta["config"]), _Stats(**meta["stats"]))
+    except (KeyError, TypeError, ConfigError) as exc:
+        raise unreadable_model("scorer", meta_file, exc) from None
+    try:
+        model.load_state_dict(torch.load(weights, weights_only=True))
+    except CORRUPT as exc:
+        raise unreadable_model("scorer", weights, exc) from None
     model.eval()
     return SavedModel(folder, model, meta)
 
@@ -668,7 +668,7 @@ class LearnedScorer:
     def __init__(self, saved: SavedModel) -> None:
         """Wrap a loaded model."""
         self.saved = saved
-        self._torch = _torch()
+        self._torch = torch_module(NEEDS_TORCH)
         self._order = str(saved.meta["config"]["box_order"])
         self._node: tuple[object, Any] | None = None
 
@@ -707,18 +707,16 @@ class LearnedScorer:
         return np.asarray(-logits.numpy().astype(float), dtype=float)
 
 
-@cache
-def load_scorer(path: str | None = None) -> LearnedScorer:
-    """A :class:`LearnedScorer` of a model folder (default: the shipped model), cached per path and process."""
-    torch = _torch()
-    torch.set_num_threads(1)
-    return LearnedScorer(load_model(path))
-
-
 def scorer_for(config: PlannerConfig, path: str | None = None) -> LearnedScorer | None:
     """The scorer of a ``lazy: learned`` planner (the model folder ``path``, default the shipped one), else None.
 
+    The scorer is :func:`agents.learning.policies.load_policy` of kind ``scorer`` (one per folder and process).
+
     Raises:
-        RelopushError: The model folder cannot be loaded, or torch is missing.
+        ModelError: The model folder cannot be loaded.
+        RelopushError: Torch is missing.
     """
-    return load_scorer(path) if isinstance(config, PtGraphConfig) and config.needs_scorer else None
+    if not (isinstance(config, PtGraphConfig) and config.needs_scorer):
+        return None
+    scorer: LearnedScorer = load_policy("scorer", path)
+    return scorer

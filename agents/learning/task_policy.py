@@ -6,7 +6,8 @@ realises, :meth:`agents.rearrange.Options.planner_choice`) on rollouts of the sa
 from the planner's behaviour and improves on it with the reward (shorter drives, fewer dead ends). Progress is
 measured on evaluation instances the policy never trains on (``gen-eval-6-8`` by default): success rate and
 pushing length, against the planner's choice and a random choice among the realisable boxes, written as a curve.
-Deterministic for a seed; the run stops at ``total_steps`` or ``max_minutes``, whichever comes first.
+Deterministic for a seed; the run stops at ``total_steps`` or ``max_minutes``, whichever comes first. The saved
+``model.zip`` loads with :func:`agents.learning.policies.load_policy` (kind ``maskable-ppo``).
 """
 
 from __future__ import annotations
@@ -23,9 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from agents.learning.policies import require_extra, torch_module
 from agents.rearrange import RearrangeEnv
 from relopush_env.config import check_fields, check_range, load_config
-from relopush_env.errors import ConfigError, RelopushError
+from relopush_env.errors import ConfigError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
 from relopush_env.render import save_curves_picture
 from relopush_env.scenario import Scenario, load_scenarios
@@ -91,15 +93,6 @@ def load_rearrange_train_config(name_or_path: str | Path = "rearrange", **overri
     return load_config(RearrangeTrainConfig, "train", name_or_path, **overrides)
 
 
-def _require() -> tuple[Any, Any]:
-    try:
-        import torch
-        from sb3_contrib import MaskablePPO
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise RelopushError(f"MaskablePPO needs the 'rl' extra (pip install 'relopush[rl]'): {exc}") from None
-    return torch, MaskablePPO
-
-
 # --------------------------------------------------------------------------------------------------- choosers
 
 
@@ -131,16 +124,6 @@ def model_chooser(model: Any) -> Chooser:
         return int(action)
 
     return choose
-
-
-def load_task_policy(path: str | Path) -> Any:
-    """A MaskablePPO model saved by :func:`train_rearrange` (its ``model.zip``, or the folder holding it)."""
-    _, MaskablePPO = _require()
-    p = Path(path)
-    zip_path = p / "model.zip" if p.is_dir() else p
-    if not zip_path.is_file():
-        raise RelopushError(f"{path}: no MaskablePPO model (expected model.zip)")
-    return MaskablePPO.load(str(zip_path), device="cpu")
 
 
 # --------------------------------------------------------------------------------------------------- evaluation
@@ -320,7 +303,8 @@ def train_rearrange(
     Raises:
         RelopushError: Missing extra, a bad configuration, an output folder that cannot be written.
     """
-    torch, MaskablePPO = _require()
+    torch = torch_module("MaskablePPO")
+    MaskablePPO = require_extra("MaskablePPO", "sb3_contrib").MaskablePPO
     cfg = config or load_rearrange_train_config()
     out = prepare_dir(out_dir)
     t0 = time.perf_counter()

@@ -5,6 +5,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from agents.evaluation.low_level import LOW_LEVEL_COLUMNS, LOW_LEVEL_ENV, LowLevelJob, evaluate_low_level
+from agents.learning.policies import ModelError
 from agents.learning.rl import evaluate_success, reference_policies
 from relopush_env.errors import ConfigError, RelopushError
 from scripts import evaluate_cmd
@@ -43,7 +44,7 @@ def test_the_expert_runs_the_same_episodes(tmp_path):
 def test_bad_agents_are_named():
     with pytest.raises(ConfigError, match="'walk': not a low-level agent"):
         LowLevelJob.parse("walk", 1, SEED)
-    with pytest.raises(ConfigError, match="is not a model file"):
+    with pytest.raises(ModelError, match=r"^/nonexistent/model.zip: no SAC \+ HER model \(expected model.zip; "):
         LowLevelJob.parse("sac:/nonexistent/model.zip", 1, SEED)
 
 

@@ -21,10 +21,10 @@ from agents.learning.bc import (
     BcConfig,
     actor_losses,
     load_bc_config,
-    load_bc_model,
     read_demonstrations,
     train_bc,
 )
+from agents.learning.policies import load_policy
 from relopush_env.errors import ConfigError, RelopushError
 from scripts.cli import main
 from scripts.demos import record_demos
@@ -70,7 +70,7 @@ def test_training_writes_a_model_its_curve_and_its_figures(trained):
 def test_training_is_deterministic(demos, trained, tmp_path):
     again = train_bc(demos, tmp_path, TINY)
     assert again.curve == trained.curve
-    a, b = actor_state(load_bc_model(trained.out_dir)), actor_state(load_bc_model(again.out_dir))
+    a, b = actor_state(load_policy("bc", trained.out_dir)), actor_state(load_policy("bc", again.out_dir))
     assert a.keys() == b.keys()
     assert all(torch.equal(a[k], b[k]) for k in a)
     other = train_bc(demos, tmp_path / "seed", BcConfig(**{**TINY.__dict__, "seed": 1}))
@@ -79,7 +79,7 @@ def test_training_is_deterministic(demos, trained, tmp_path):
 
 def test_the_saved_model_is_the_trained_actor(demos, trained):
     # The validation MSE of the last epoch was measured on the final weights: the saved model reproduces it.
-    model = load_bc_model(trained.out_dir)
+    model = load_policy("bc", trained.out_dir)
     data = read_demonstrations(demos, TINY)
     assert len(data.validation) > 0
     predicted = np.stack([
@@ -93,7 +93,7 @@ def test_the_saved_model_is_the_trained_actor(demos, trained):
 def test_sac_keeps_training_the_saved_model(trained):
     from stable_baselines3 import SAC
 
-    model = load_bc_model(trained.out_dir)
+    model = load_policy("bc", trained.out_dir)
     assert isinstance(model, SAC)
     assert model.learning_starts == TINY.learning_starts
     before = actor_state(model)

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from helpers import DATA
 
-from agents.learning.rl import SacHerConfig, evaluate_success, load_sac_her, reference_policies, train_sac_her
+from agents.learning.policies import load_policy
+from agents.learning.rl import SacHerConfig, evaluate_success, reference_policies, train_sac_her
 from relopush_env.errors import ConfigError
 
 # PushOne with the robot aligned behind the box and the goal straight ahead: driving straight always succeeds.
@@ -79,7 +80,7 @@ def test_short_training_writes_the_curve_and_a_loadable_model(tmp_path):
     from scripts.train_pushone import main
 
     assert main(["--evaluate", str(result.model_path), "--eval-episodes", "1"]) == 0
-    model = load_sac_her(result.model_path)
+    model = load_policy("sac", result.model_path)
     assert model.num_timesteps == 120
     assert evaluate_success(lambda o: model.predict(o, deterministic=True)[0], "relopush/PushOne-v0", {}, 1).episodes
 

@@ -10,6 +10,7 @@ pytest.importorskip("torch")
 
 import torch
 
+from agents.learning.policies import ModelError
 from agents.learning.scorer import (
     META,
     WEIGHTS,
@@ -118,7 +119,7 @@ def test_a_model_of_other_features_is_refused(model_dir, tmp_path):
     (tmp_path / WEIGHTS).write_bytes((model_dir / WEIGHTS).read_bytes())
     with pytest.raises(RelopushError, match="other features"):
         load_model(tmp_path)
-    with pytest.raises(RelopushError, match="not a scorer model folder"):
+    with pytest.raises(ModelError, match="missing: no learned scorer"):
         load_model(tmp_path / "missing")
 
 

@@ -7,10 +7,10 @@ from helpers import DATA, data_scenario
 
 pytest.importorskip("sb3_contrib")
 
+from agents.learning.policies import load_policy
 from agents.learning.task_policy import (
     evaluate_chooser,
     load_rearrange_train_config,
-    load_task_policy,
     model_chooser,
     planner_chooser,
     random_chooser,
@@ -48,7 +48,7 @@ def test_a_tiny_run_writes_its_folder(run):
 
 
 def test_cloning_the_planner_reproduces_its_choices(run):
-    model = load_task_policy(run.out_dir)
+    model = load_policy("maskable-ppo", run.out_dir)
     env = RearrangeEnv(scenario=str(DATA / "blocker.json"), max_boxes=4)
     cloned = evaluate_chooser(env, model_chooser(model), [data_scenario("blocker")])
     assert cloned.success_rate == 1.0
@@ -76,7 +76,7 @@ def test_relopush_evaluate_plays_a_policy_in_the_slots_it_was_trained_with(run, 
     from agents.evaluation.task_level import policy_slots
     from scripts.benchmarks.evaluation import run_evaluation
 
-    assert policy_slots(load_task_policy(run.out_dir)) == 4
+    assert policy_slots(load_policy("maskable-ppo", run.out_dir)) == 4
     outcome = run_evaluation([str(DATA / "blocker.json")], [f"maskable-ppo:{run.out_dir}", "planner-choice"], tmp_path)
     rows = {r["agent"].split(":")[0]: r for r in outcome.rows}
     assert rows["maskable-ppo"]["success"] == "1", rows["maskable-ppo"]["reason"]

@@ -3,6 +3,7 @@ import csv
 import pytest
 from helpers import DATA
 
+from agents.learning.policies import ModelError
 from relopush_env.errors import ConfigError, RelopushError
 from scripts.benchmarks.evaluation import run_evaluation
 
@@ -54,7 +55,7 @@ def test_a_rerun_resumes_and_other_inputs_are_refused(evaluated, tmp_path):
 def test_bad_agents_and_empty_suites_are_named():
     with pytest.raises(ConfigError, match="no planner configuration 'bosss'"):
         run_evaluation(SUITES, ["bosss"], "unused")
-    with pytest.raises(ConfigError, match="no model"):
+    with pytest.raises(ModelError, match="/nonexistent: no MaskablePPO model"):
         run_evaluation(SUITES, ["maskable-ppo:/nonexistent"], "unused")
     with pytest.raises(RelopushError, match="name no instance"):
         run_evaluation(["boss-8#0:0"], ["boss"], "unused")

@@ -1,0 +1,108 @@
+"""Loading trained models by kind and path: where each kind lives, and one error format for what cannot load."""
+
+import json
+import re
+import shutil
+import sys
+
+import pytest
+
+from agents.learning.policies import KINDS, ModelError, load_policy, model_file, require_extra
+from agents.learning.scorer import LearnedScorer, default_model_dir, scorer_for
+from planner.registry import resolve_planner
+from relopush_env.errors import RelopushError
+
+
+def test_sb3_models_are_model_zip_named_directly_or_in_their_folder(tmp_path):
+    (tmp_path / "model.zip").write_bytes(b"")
+    (tmp_path / "best.zip").write_bytes(b"")
+    for kind in ("sac", "maskable-ppo"):
+        assert model_file(kind, tmp_path) == tmp_path / "model.zip"
+        assert model_file(kind, tmp_path / "best.zip") == tmp_path / "best.zip"
+
+
+def test_folder_models_need_every_file(tmp_path):
+    (tmp_path / "model.zip").write_bytes(b"")
+    with pytest.raises(ModelError, match="no behaviour-cloning model"):
+        model_file("bc", tmp_path)
+    (tmp_path / "bc.json").write_text("{}")
+    assert model_file("bc", tmp_path) == tmp_path
+    assert model_file("scorer", default_model_dir()) == default_model_dir()
+
+
+@pytest.mark.parametrize(
+    ("kind", "expected"),
+    [
+        ("sac", "no SAC + HER model (expected model.zip; relopush train-sac --out or relopush train-bc --out)"),
+        ("bc", "no behaviour-cloning model (expected model.zip and bc.json; relopush train-bc --out)"),
+        ("maskable-ppo", "no MaskablePPO model (expected model.zip; relopush train-rearrange --out)"),
+        ("scorer", "no learned scorer (expected scorer.json and scorer.pt; relopush train-scorer --out)"),
+    ],
+)
+def test_a_missing_model_is_one_line_naming_the_path_the_files_and_the_command(kind, expected, tmp_path):
+    assert set(KINDS) == {"sac", "bc", "maskable-ppo", "scorer"}
+    for path in (tmp_path, tmp_path / "nothing"):
+        with pytest.raises(ModelError) as caught:
+            model_file(kind, path)
+        assert str(caught.value) == f"{path}: {expected}"
+        with pytest.raises(ModelError, match="^" + str(path)):
+            load_policy(kind, path)
+
+
+@pytest.mark.parametrize("kind", ["sac", "bc", "maskable-ppo"])
+def test_only_the_scorer_has_a_default_model(kind):
+    with pytest.raises(ModelError, match=f"^no path of a {re.escape(KINDS[kind].what)} given$"):
+        load_policy(kind)
+
+
+@pytest.mark.parametrize(("kind", "what"), [("sac", "SAC \\+ HER model"), ("maskable-ppo", "MaskablePPO model")])
+def test_a_corrupt_model_zip_is_unreadable(kind, what, tmp_path):
+    pytest.importorskip("sb3_contrib")
+    (tmp_path / "model.zip").write_bytes(b"not a zip file")
+    with pytest.raises(ModelError, match=f"^{tmp_path / 'model.zip'}: unreadable {what}: "):
+        load_policy(kind, tmp_path)
+
+
+def test_a_corrupt_behaviour_cloning_record_is_unreadable(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    (tmp_path / "model.zip").write_bytes(b"not a zip file")
+    (tmp_path / "bc.json").write_text("{not json")
+    with pytest.raises(ModelError, match=r"bc\.json: unreadable behaviour-cloning model: "):
+        load_policy("bc", tmp_path)
+    (tmp_path / "bc.json").write_text(json.dumps({"env_id": "relopush/PushOne-v0", "env_kwargs": {}}))
+    with pytest.raises(ModelError, match=r"model\.zip: unreadable behaviour-cloning model: "):
+        load_policy("bc", tmp_path)
+
+
+def test_a_corrupt_scorer_is_unreadable(tmp_path):
+    pytest.importorskip("torch")
+    shutil.copy(default_model_dir() / "scorer.json", tmp_path / "scorer.json")
+    (tmp_path / "scorer.pt").write_bytes(b"not weights")
+    with pytest.raises(ModelError, match=r"scorer\.pt: unreadable learned scorer: "):
+        load_policy("scorer", tmp_path)
+    meta = json.loads((tmp_path / "scorer.json").read_text())
+    del meta["stats"]
+    (tmp_path / "scorer.json").write_text(json.dumps(meta))
+    with pytest.raises(ModelError, match=r"scorer\.json: unreadable learned scorer: 'stats'"):
+        load_policy("scorer", tmp_path)
+    (tmp_path / "scorer.json").write_text("[1, 2]")
+    with pytest.raises(ModelError, match=r"scorer\.json: unreadable learned scorer: expected a JSON object, got list"):
+        load_policy("scorer", tmp_path)
+
+
+def test_the_shipped_scorer_is_loaded_once_per_process():
+    pytest.importorskip("torch")
+    scorer = load_policy("scorer")
+    assert isinstance(scorer, LearnedScorer)
+    assert load_policy("scorer") is scorer
+    assert scorer_for(resolve_planner("boss-learned")) is scorer
+    assert scorer_for(resolve_planner("boss")) is None
+
+
+def test_a_missing_extra_names_what_needs_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "sb3_contrib", None)  # import sb3_contrib now raises ImportError
+    with pytest.raises(RelopushError, match=r"^MaskablePPO needs the 'rl' extra \(pip install 'relopush\[rl\]'\): "):
+        require_extra("MaskablePPO", "sb3_contrib")
+    monkeypatch.setitem(sys.modules, "torch", None)
+    with pytest.raises(RelopushError, match=r"^the learned scorer needs the 'rl' extra"):
+        load_policy("scorer", "unused")
