@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
+from typing import Any
 
 
 def non_negative_int(text: str) -> int:
@@ -52,6 +54,17 @@ def name_list(text: str) -> list[str]:
     if not text.strip() or any(not n for n in names):
         raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
     return names
+
+
+def json_mapping(text: str) -> dict[str, Any]:
+    """A JSON object given on the command line (environment keyword arguments)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
+    return value
 
 
 def add_batch_arguments(parser: argparse.ArgumentParser) -> None:

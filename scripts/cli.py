@@ -22,11 +22,13 @@ from scripts import (
     plan_cmd,
     run_cmd,
     scenario_cmd,
+    train_sac_cmd,
     validate_cmd,
 )
 
 #: Modules that contribute sub-commands, in the order ``--help`` lists them.
-COMMANDS = (scenario_cmd, plan_cmd, validate_cmd, run_cmd, learning_cmd, demos_cmd, evaluate_cmd, microbench_cmd)
+COMMANDS = (scenario_cmd, plan_cmd, validate_cmd, run_cmd, learning_cmd, train_sac_cmd, demos_cmd, evaluate_cmd,
+            microbench_cmd)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

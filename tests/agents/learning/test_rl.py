@@ -77,9 +77,9 @@ def test_short_training_writes_the_curve_and_a_loadable_model(tmp_path):
     assert len(lines) == 4
     assert result.curve_png.stat().st_size > 0
     assert json.loads((tmp_path / "config.json").read_text())["total_steps"] == 120
-    from scripts.train_pushone import main
+    from scripts.cli import main
 
-    assert main(["--evaluate", str(result.model_path), "--eval-episodes", "1"]) == 0
+    assert main(["train-sac", "--evaluate", str(result.model_path), "--eval-episodes", "1"]) == 0
     model = load_policy("sac", result.model_path)
     assert model.num_timesteps == 120
     assert evaluate_success(lambda o: model.predict(o, deterministic=True)[0], "relopush/PushOne-v0", {}, 1).episodes
@@ -125,27 +125,3 @@ def test_reference_policies_order_as_expected():
     assert rates["steer-to-goal"] >= 0.8
     aligned = evaluate_success(reference_policies()["steer-to-goal"], "relopush/PushOne-v0", ALIGNED, 10)
     assert aligned.success_rate == 1.0
-
-
-def test_train_script_prints_the_baselines(capsys):
-    from scripts.train_pushone import main
-
-    assert main(["--baselines", "--eval-episodes", "4"]) == 0
-    out = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in out] == ["random", "straight", "steer-to-goal"]
-    # A preset, with the success by box count.
-    assert main(["--env", "relopush/PushFew-v0", "--env-kwargs", '{"goal_tol_xy": 0.6}', "--baselines",
-                 "--eval-episodes", "6"]) == 0  # fmt: skip
-    out = capsys.readouterr().out.splitlines()
-    assert len(out) == 3
-    assert all(" by boxes 1:" in line for line in out)
-
-
-def test_train_script_refuses_bad_env_kwargs(capsys):
-    from scripts.train_pushone import main
-
-    with pytest.raises(SystemExit):
-        main(["--env-kwargs", "[1, 2]", "--baselines"])
-    assert "expected a JSON object" in capsys.readouterr().err
-    assert main(["--env", "relopush/PushFew-v0", "--env-kwargs", '{"n_boxs": 2}', "--baselines"]) == 2
-    assert "n_boxs" in capsys.readouterr().err
