@@ -64,6 +64,27 @@ def test_agents_import_no_scripts():
     assert _offending("agents", ("scripts",)) == []
 
 
+def _agents_imports(path: Path) -> set[str]:
+    """The modules of ``agents`` a file imports (the package itself left out)."""
+    return {m for m in _imports(path) if m.startswith("agents.")}
+
+
+def test_agents_control_imports_nothing_else_of_agents():
+    bad = [f"{p.relative_to(ROOT)} imports {m}" for p in _modules("agents/control") for m in _agents_imports(p)
+           if not m.startswith("agents.control")]  # fmt: skip
+    assert bad == []
+
+
+def test_the_task_environment_and_the_demonstrations_import_only_control_of_agents():
+    top = [ROOT / "agents" / "rearrange.py", ROOT / "agents" / "demos.py"]
+    bad = [f"{p.name} imports {m}" for p in top for m in _agents_imports(p) if not m.startswith("agents.control")]
+    assert bad == []
+
+
+def test_agents_learning_imports_no_evaluation():
+    assert _offending("agents/learning", ("agents.evaluation",)) == []
+
+
 @pytest.mark.parametrize(
     ("module", "home"),
     [("pymunk", "relopush_env/sim.py"), ("matplotlib", "relopush_env/render.py"), ("PIL", "relopush_env/render.py")],
