@@ -16,7 +16,7 @@ import relopush_env
 from agents.learning.policies import load_policy
 from agents.learning.scorer import scorer_for
 from planner import plan, validate_plan
-from planner.config import load_planner_config, planner_names
+from planner.registry import load_planner_config, planner_names
 from relopush_env.scenario import load_scenario
 
 
