@@ -64,7 +64,7 @@ from relopush_env.config import check_range, config_digest, load_config
 from relopush_env.errors import ConfigError, RelopushError
 from relopush_env.files import atomic_write_bytes, atomic_write_text
 from relopush_env.geometry import HALF_PI, Pose, outside_depth, wrap_angle
-from relopush_env.scenario import Goal, Scenario
+from relopush_env.scenario import Goal, Scenario, load_suites
 
 #: What an action was for, by the code stored in ``infos["role"]``.
 ROLES: tuple[Role, ...] = ("transit", "delivery", "prerelocation", "relocation", "retreat", "return", "settle")
@@ -474,20 +474,8 @@ def push_tasks(
     Raises:
         RelopushError: An unknown suite, an empty selection, two scenarios of one name, or ``max_boxes`` too small.
     """
-    from relopush_env.scenario import load_scenarios
-
     cfg = expert or load_expert_config()
-    picked: list[tuple[Scenario, str]] = []
-    seen: dict[str, str] = {}
-    for suite in suites:
-        found = load_scenarios(suite)
-        for sc in found[:limit] if limit is not None else found:
-            if seen.setdefault(sc.name, sc.digest()) != sc.digest():
-                raise RelopushError(f"{suite}: two different scenarios are both named {sc.name!r}; rename one")
-            if all(sc.name != other.name for other, _ in picked):
-                picked.append((sc, reset_target(sc, suite)))
-    if not picked:
-        raise RelopushError(f"the suites {' '.join(suites)} name no instance")
+    picked = [(m.scenario, reset_target(m.scenario, m.suite)) for m in load_suites(suites, limit)]
     most = max(len(sc.objects) for sc, _ in picked)
     boxes = max(16, most) if max_boxes is None else max_boxes
     if boxes < most:

@@ -69,13 +69,11 @@ def pushing_spec(spec: RobotSpec, box_size: FloatArray, side: int) -> RobotSpec:
 class MPOnly(PlanningCall):
     """One planning call of the MP-only baseline."""
 
-    def __init__(self, scenario: Scenario, config: MPOnlyConfig, budget: Budget | None = None) -> None:
-        """Bind the scenario and the configuration (its ``transit`` settings serve both kinds of motion).
+    config: MPOnlyConfig
 
-        ``budget`` defaults to the configuration's, from now.
-        """
-        super().__init__(scenario, config.name, budget or Budget(config.time_limit_s))
-        self.config = config
+    def __init__(self, scenario: Scenario, config: MPOnlyConfig, budget: Budget | None = None) -> None:
+        """Bind the scenario and the configuration (its ``transit`` settings serve both kinds of motion)."""
+        super().__init__(scenario, config, budget)
         self.problem = Problem.from_scenario(scenario)
         self.transits = TransitCache(self.problem, config.transit)
         self.transits.deadline = self.budget.check

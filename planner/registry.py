@@ -125,10 +125,12 @@ class PlanningCall(ABC):
     ``self.budget.check()`` inside their loops; :meth:`run` does the rest.
     """
 
-    def __init__(self, scenario: Scenario, name: str, budget: Budget) -> None:
+    def __init__(self, scenario: Scenario, config: PlannerConfig, budget: Budget | None = None) -> None:
+        """One call planning ``scenario`` with ``config`` within ``budget`` (default: the configuration's, from now)."""
         self.scenario = scenario
-        self.name = name
-        self.budget = budget
+        self.config = config
+        self.name = config.name
+        self.budget = budget or Budget(config.time_limit_s)
         self.n_expanded = 0
         self.n_backtracks = 0
 

@@ -86,6 +86,8 @@ def _pose(a: FloatArray) -> Pose:
 class Search(PlanningCall):
     """One planning call of the PT-graph planners (``boss``, ``relopush``, ``relopush-b``, ``relopush-bo``)."""
 
+    config: PtGraphConfig
+
     def __init__(
         self,
         context: PlanningContext,
@@ -114,9 +116,8 @@ class Search(PlanningCall):
             )
         if config.lazy == "bounds" and scorer is not None:
             raise ConfigError(f"planner {config.name!r} (lazy: bounds) keeps the cost order: it takes no scorer")
-        super().__init__(context.scenario, config.name, budget or Budget(config.time_limit_s))
+        super().__init__(context.scenario, config, budget)
         self.context = context
-        self.config = config
         self.scorer = scorer
         self.trace = trace
         self._records: list[NodeRecord] = []

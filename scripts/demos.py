@@ -23,9 +23,9 @@ from agents.demos import (
     save_episode,
 )
 from relopush_env.errors import RelopushError
-from relopush_env.files import exclusive, prepare_dir
-from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.tables import pending, read_table, write_table
+from relopush_env.files import prepare_dir
+from scripts.batch import Backend
+from scripts.tables import Table, open_table
 
 #: Columns of index.csv.
 INDEX_COLUMNS = (
@@ -126,35 +126,34 @@ def record_demos(
     out = prepare_dir(out_dir)
     folder = prepare_dir(out / "episodes")
     index = out / "index.csv"
-    with exclusive(index):
-        rows = {r["key"]: r for r in read_table(index, INDEX_COLUMNS, "demonstrations index")}
-        todo = pending(
-            tasks,
-            rows,
-            key=lambda task: task.key,
-            redo=lambda task, old: (
-                old["recorded"] == "1" and not all(f.is_file() for f in episode_files(folder, task.key))
-            ),
-            same_inputs=lambda task, old: old["task_digest"] == task.digest(),
-            conflict=lambda task: (
-                f"{index}: episode {task.key} was recorded with other settings (environment, "
-                "scenario, expert or planner); use another folder"
-            ),
-        )
+    table: Table[DemoTask] = Table(
+        index,
+        INDEX_COLUMNS,
+        "demonstrations index",
+        key=lambda task: task.key,
+        row_key=lambda row: row["key"],
+        redo=lambda task, old: old["recorded"] == "1" and not all(f.is_file() for f in episode_files(folder, task.key)),
+        same_inputs=lambda task, old: old["task_digest"] == task.digest(),
+        conflict=lambda task: (
+            f"{index}: episode {task.key} was recorded with other settings (environment, "
+            "scenario, expert or planner); use another folder"
+        ),
+    )
 
-        def record(task: DemoTask, result: EpisodeResult) -> None:
-            if result.episode is not None:
-                save_episode(folder, result.episode)
-            rows[task.key] = _row(task, result)
-            write_table(index, rows.values(), INDEX_COLUMNS)
+    def saved(task: DemoTask, result: EpisodeResult) -> dict[str, str]:
+        if result.episode is not None:
+            save_episode(folder, result.episode)
+        return _row(task, result)
 
-        run_batch(Batch(todo, record_episode, counted(record, len(todo), progress), _failed), jobs, backend, address)
-        keys = [t.key for t in tasks if rows[t.key]["recorded"] == "1"]
+    with open_table(table) as held:
+        run = held.run(tasks, record_episode, _failed, to_row=saved, n_jobs=jobs, backend=backend, address=address,
+                       progress=progress)  # fmt: skip
+        keys = [t.key for t in tasks if run.rows[t.key]["recorded"] == "1"]
         failed = len(tasks) - len(keys)
         if not keys:
-            return DemosOutcome(len(todo), len(tasks) - len(todo), failed, 0, 0, 0, None, None, out)
+            return DemosOutcome(run.ran, run.skipped, failed, 0, 0, 0, None, None, out)
+        # Still holding the table: no other run adds episodes while the dataset is made of them.
         dataset = build_dataset(out, ds_id, env_id, dict(tasks[0].env_kwargs), keys)
-        steps = sum(int(rows[k]["steps"]) for k in keys)
-        successes = sum(rows[k]["success"] == "1" for k in keys)
-        return DemosOutcome(len(todo), len(tasks) - len(todo), failed, len(keys), steps, successes, ds_id, dataset,
-                            out)  # fmt: skip
+    steps = sum(int(run.rows[k]["steps"]) for k in keys)
+    successes = sum(run.rows[k]["success"] == "1" for k in keys)
+    return DemosOutcome(run.ran, run.skipped, failed, len(keys), steps, successes, ds_id, dataset, out)

@@ -221,9 +221,8 @@ def run_execute_bench(args: argparse.Namespace) -> int:
     config = _expert_config(args)
     with tqdm(desc="execute", unit="plan", disable=args.no_progress) as bar:
 
-        def progress(done: int, total: int, instance: str) -> None:
+        def progress(done: int, total: int) -> None:
             bar.total = total
-            bar.set_postfix_str(instance)
             bar.update(done - bar.n)
 
         outcome = run_execution_bench(

@@ -17,11 +17,10 @@ from planner.registry import plan, resolve_planner
 from planner.trace import NodeRecord, SearchTrace
 from relopush_env.config import config_digest
 from relopush_env.errors import RelopushError
-from relopush_env.files import exclusive, prepare_dir
-from relopush_env.scenario import Scenario
-from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.planners import expand_suites
-from scripts.benchmarks.tables import Row, pending, read_table, write_table
+from relopush_env.files import prepare_dir
+from relopush_env.scenario import Scenario, load_suites
+from scripts.batch import Backend
+from scripts.tables import Row, Table, open_table
 
 #: Columns of index.csv.
 INDEX_COLUMNS = (
@@ -128,31 +127,27 @@ def run_traces(
         raise RelopushError(
             f"planner {config.name!r}: trace the planner a scorer learns from (boss), not a learned one"
         )
-    scenarios = expand_suites(suites, limit)
-    if not scenarios:
-        raise RelopushError(f"the suites {' '.join(suites)} name no instance")
+    scenarios = [m.scenario for m in load_suites(suites, limit)]
     out = prepare_dir(out_dir)
     index = out / "index.csv"
-    with exclusive(index):
-        rows = {r["instance"]: r for r in read_table(index, INDEX_COLUMNS, "trace index")}
-        todo = pending(
-            [TraceJob(sc, config, out / trace_file_name(sc.name)) for sc in scenarios],
-            rows,
-            key=lambda job: job.scenario.name,
-            redo=lambda job, _: not job.path.is_file(),
-            same_inputs=lambda job, old: (
-                (old["scenario_digest"], old["planner_digest"]) == (job.scenario.digest(), config_digest(config))
-            ),
-            conflict=lambda job: (
-                f"{index}: {job.scenario.name} was traced from another scenario or planner "
-                "configuration of the same name; use another folder"
-            ),
-        )
-
-        def record(job: TraceJob, row: Row) -> None:
-            rows[job.scenario.name] = row
-            write_table(index, rows.values(), INDEX_COLUMNS)
-
-        run_batch(Batch(todo, trace_instance, counted(record, len(todo), progress), _failed), jobs, backend, address)
-        solved = sum(1 for r in rows.values() if r["success"] == "1")
-        return TracesOutcome(len(todo), len(scenarios) - len(todo), solved, out)
+    table: Table[TraceJob] = Table(
+        index,
+        INDEX_COLUMNS,
+        "trace index",
+        key=lambda job: job.scenario.name,
+        row_key=lambda row: row["instance"],
+        redo=lambda job, _: not job.path.is_file(),
+        same_inputs=lambda job, old: (
+            (old["scenario_digest"], old["planner_digest"]) == (job.scenario.digest(), config_digest(config))
+        ),
+        conflict=lambda job: (
+            f"{index}: {job.scenario.name} was traced from another scenario or planner "
+            "configuration of the same name; use another folder"
+        ),
+    )
+    jobs_all = [TraceJob(sc, config, out / trace_file_name(sc.name)) for sc in scenarios]
+    with open_table(table) as held:
+        run = held.run(jobs_all, trace_instance, _failed, n_jobs=jobs, backend=backend, address=address,
+                       progress=progress)  # fmt: skip
+    solved = sum(1 for r in run.rows.values() if r["success"] == "1")
+    return TracesOutcome(run.ran, run.skipped, solved, out)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -159,7 +159,7 @@ def failed_row(job: LowLevelJob, reason: str) -> Row:
                   "first_seed": str(job.first_seed)}  # fmt: skip
 
 
-def low_level_markdown(rows: list[Row]) -> str:
+def low_level_markdown(rows: Sequence[Row]) -> str:
     """low_level.md: one line per agent."""
     lines = [
         f"# Low-level policies on {LOW_LEVEL_ENV}",

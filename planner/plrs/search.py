@@ -76,13 +76,11 @@ def _pose(a: FloatArray) -> Pose:
 class PlrsSearch(PlanningCall):
     """One planning call of plRS-Push."""
 
-    def __init__(self, scenario: Scenario, config: PlrsPushConfig, budget: Budget | None = None) -> None:
-        """A search of ``scenario`` with fresh caches (its push checks and transits).
+    config: PlrsPushConfig
 
-        ``budget`` defaults to the configuration's, from now.
-        """
-        super().__init__(scenario, config.name, budget or Budget(config.time_limit_s))
-        self.config = config
+    def __init__(self, scenario: Scenario, config: PlrsPushConfig, budget: Budget | None = None) -> None:
+        """A search of ``scenario`` with fresh caches (its push checks and transits)."""
+        super().__init__(scenario, config, budget)
         self.problem = Problem.from_scenario(scenario)
         self.checker = PushChecker(self.problem, config.collision)
         self.transits = TransitCache(self.problem, config.transit)

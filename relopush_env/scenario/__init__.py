@@ -20,14 +20,21 @@ The package re-exports the public names of its modules, each of one part:
 * :mod:`~relopush_env.scenario.selection`: the ``#i`` / ``#start:stop`` selection of a target
   (:func:`select_indices`);
 * :mod:`~relopush_env.scenario.loading`: :func:`load_scenarios`, :func:`load_scenario`,
-  :func:`load_scenario_file`, :func:`save_scenario`;
+  :func:`load_scenario_file`, :func:`save_scenario`, :func:`load_suites` (the instances of a batch command);
 * :mod:`~relopush_env.scenario.generator`: random instances (:class:`GeneratorConfig`, :func:`generate_scenario`).
 """
 
 from relopush_env.scenario.catalogue import BOSS_WORKSPACE, FAMILIES, ICRA_WORKSPACE, Family, benchmarks_dir
 from relopush_env.scenario.generator import GeneratorConfig, GoalPlacement, generate_scenario
 from relopush_env.scenario.legacy import parse_legacy_line, read_legacy_file
-from relopush_env.scenario.loading import load_scenario, load_scenario_file, load_scenarios, save_scenario
+from relopush_env.scenario.loading import (
+    SuiteInstance,
+    load_scenario,
+    load_scenario_file,
+    load_scenarios,
+    load_suites,
+    save_scenario,
+)
 from relopush_env.scenario.model import (
     DEFAULT_BOX_SIZE,
     GOAL_TOL_XY,
@@ -62,6 +69,7 @@ __all__ = [
     "GoalPlacement",
     "RobotStart",
     "Scenario",
+    "SuiteInstance",
     "Workspace",
     "at_goal",
     "benchmarks_dir",
@@ -70,6 +78,7 @@ __all__ = [
     "load_scenario",
     "load_scenario_file",
     "load_scenarios",
+    "load_suites",
     "parse_legacy_line",
     "read_legacy_file",
     "save_scenario",

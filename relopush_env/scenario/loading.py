@@ -8,6 +8,8 @@ scenario of a ``.json`` / ``.yaml`` file, with a selection of instances after a 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -57,6 +59,43 @@ def load_scenarios(target: str | Path) -> list[Scenario]:
     raise ScenarioError(
         f"unknown scenario target {show(text)}: expected a family ({fams}), family#i, or a .json/.yaml/.txt file"
     )
+
+
+@dataclass(frozen=True)
+class SuiteInstance:
+    """An instance of a suite of targets (:func:`load_suites`).
+
+    Attributes:
+        scenario: The instance.
+        suite: The target it was selected by (``boss-8#0:20``, a file).
+    """
+
+    scenario: Scenario
+    suite: str
+
+
+def load_suites(suites: Sequence[str], limit: int | None = None) -> list[SuiteInstance]:
+    """The instances of each suite target (the first ``limit`` of each), in order, each name once.
+
+    Batch commands key their rows and files by instance name, so a name must name one scenario.
+
+    Raises:
+        ScenarioError: A bad target, two different scenarios of the same name, or suites that name no instance.
+    """
+    out: list[SuiteInstance] = []
+    seen: dict[str, str] = {}
+    for target in suites:
+        found = load_scenarios(target)
+        for sc in found[:limit] if limit is not None else found:
+            digest = sc.digest()
+            if sc.name not in seen:
+                seen[sc.name] = digest
+                out.append(SuiteInstance(sc, target))
+            elif seen[sc.name] != digest:
+                raise ScenarioError(f"{target}: two different scenarios are both named {sc.name!r}; rename one")
+    if not out:
+        raise ScenarioError(f"the suites {' '.join(suites)} name no instance")
+    return out
 
 
 def load_scenario(target: str | Path) -> Scenario:

@@ -21,7 +21,7 @@ import numpy as np
 from planner.motion.dubins import shortest, shortest_length
 from relopush_env.errors import RelopushError
 from relopush_env.geometry import Bounds, FloatArray
-from scripts.benchmarks import tables
+from scripts.benchmarks import machine
 
 #: The workspace of the published instances (DESIGN section 3), metres.
 BENCH_WORKSPACE = Bounds(0.0, 0.0, 4.0, 5.2)
@@ -177,4 +177,4 @@ def bench_dubins(pairs: int = 100_000, radius: float = 1.43, seed: int = 0, repe
 
 def machine_line() -> str:
     """One line naming the processor, the core count and the Python and numpy versions."""
-    return tables.machine_line(numpy=np.__version__)
+    return machine.machine_line(numpy=np.__version__)

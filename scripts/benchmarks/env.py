@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from scripts.benchmarks import tables
+from scripts.benchmarks import machine
 
 #: The gym-pusht measurement, run by the other Python: ``-c PUSHT_SCRIPT steps seed``; prints one JSON line.
 PUSHT_SCRIPT = """
@@ -322,4 +322,4 @@ def machine_line() -> str:
     """One line naming the processor, the core count and the Python, Pymunk and Gymnasium versions."""
     from importlib.metadata import version
 
-    return tables.machine_line(pymunk=version("pymunk"), gymnasium=version("gymnasium"))
+    return machine.machine_line(pymunk=version("pymunk"), gymnasium=version("gymnasium"))

@@ -8,7 +8,7 @@ does the same for the low-level agents of :mod:`agents.evaluation.low_level` (``
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,13 +20,11 @@ from agents.evaluation.low_level import (
     low_level_markdown,
 )
 from agents.evaluation.report import write_report
-from agents.evaluation.stats import instance_order
 from agents.evaluation.task_level import EVALUATION_COLUMNS, Agent, EvalJob, evaluate_job, failure_row
-from relopush_env.errors import RelopushError
-from relopush_env.files import atomic_write_text, exclusive, prepare_dir
-from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.planners import expand_suites
-from scripts.benchmarks.tables import Row, pending, read_table, write_table
+from relopush_env.files import atomic_write_text, prepare_dir
+from relopush_env.scenario import load_suites
+from scripts.batch import Backend
+from scripts.tables import Row, Table, instance_table, open_table, sorted_rows
 
 
 @dataclass(frozen=True)
@@ -65,32 +63,17 @@ def run_evaluation(
             of another scenario or agent under the same names.
     """
     parsed = [Agent.parse(a) for a in agents]
-    scenarios = expand_suites(suites, limit)
-    if not scenarios:
-        raise RelopushError(f"the suites {' '.join(suites)} name no instance")
+    scenarios = [m.scenario for m in load_suites(suites, limit)]
     out = prepare_dir(out_dir)
-    table = out / "evaluation.csv"
-    with exclusive(table):
-        rows = {(r["instance"], r["agent"]): r for r in read_table(table, EVALUATION_COLUMNS, "evaluation")}
-        todo = pending(
-            [EvalJob(sc, agent, physics, scorer) for sc in scenarios for agent in parsed],
-            rows,
-            key=lambda job: job.key,
-            same_inputs=lambda job, old: (old["scenario_digest"], old["agent_digest"]) == job.digests(),
-            conflict=lambda job: (
-                f"{table}: the row of {' / '.join(job.key)} was made from another scenario or "
-                "agent of the same name; use another folder"
-            ),
-        )
-
-        def record(job: EvalJob, row: Row) -> None:
-            rows[job.key] = row
-            write_table(table, rows.values(), EVALUATION_COLUMNS)
-
-        run_batch(Batch(todo, evaluate_job, counted(record, len(todo), progress), failure_row), jobs, backend, address)
-        all_rows = tuple(sorted(rows.values(), key=instance_order))
-        write_report(out, all_rows)
-        return EvaluationOutcome(all_rows, len(todo), len(scenarios) * len(parsed) - len(todo), out)
+    path = out / "evaluation.csv"
+    table: Table[EvalJob] = instance_table(path, EVALUATION_COLUMNS, "evaluation", "agent", "agent")
+    jobs_all = [EvalJob(sc, agent, physics, scorer) for sc in scenarios for agent in parsed]
+    with open_table(table) as held:
+        run = held.run(jobs_all, evaluate_job, failure_row, n_jobs=jobs, backend=backend, address=address,
+                       progress=progress)  # fmt: skip
+        rows = sorted_rows(run.rows.values())
+        write_report(out, rows)
+    return EvaluationOutcome(rows, run.ran, run.skipped, out)
 
 
 def run_low_level_evaluation(
@@ -113,28 +96,30 @@ def run_low_level_evaluation(
     """
     parsed = [LowLevelJob.parse(a, episodes, first_seed) for a in agents]
     out = prepare_dir(out_dir)
-    table = out / "low_level.csv"
-    with exclusive(table):
-        rows = {r["agent"]: r for r in read_table(table, LOW_LEVEL_COLUMNS, "low-level evaluation")}
-        todo = pending(
-            parsed,
-            rows,
-            key=lambda job: job.agent,
-            redo=lambda _, old: not old["success_rate"],
-            same_inputs=lambda job, old: old["agent_digest"] == job.digest(),
-            conflict=lambda job: (
-                f"{table}: the row of {job.agent} was made from other episodes or another model "
-                "of the same name; use another folder"
-            ),
-        )
+    path = out / "low_level.csv"
+    table: Table[LowLevelJob] = Table(
+        path,
+        LOW_LEVEL_COLUMNS,
+        "low-level evaluation",
+        key=lambda job: job.agent,
+        row_key=lambda row: row["agent"],
+        redo=lambda _, old: not old["success_rate"],
+        same_inputs=lambda job, old: old["agent_digest"] == job.digest(),
+        conflict=lambda job: (
+            f"{path}: the row of {job.agent} was made from other episodes or another model "
+            "of the same name; use another folder"
+        ),
+        order=None,
+    )
 
-        def record(job: LowLevelJob, row: Row) -> None:
-            rows[job.agent] = row
-            write_table(table, rows.values(), LOW_LEVEL_COLUMNS, order=None)
+    def in_order(rows: Mapping[Hashable, Row]) -> tuple[Row, ...]:
+        """The agents as asked for, then those of earlier runs."""
+        asked = [rows[a] for a in dict.fromkeys(agents) if a in rows]
+        return tuple(asked + [r for a, r in rows.items() if a not in agents])
 
-        run_batch(Batch(todo, evaluate_low_level, counted(record, len(todo), progress), failed_row), jobs, backend,
-                  address)  # fmt: skip
-        ordered = [rows[a] for a in dict.fromkeys(agents) if a in rows]
-        ordered += [r for a, r in rows.items() if a not in agents]
-        atomic_write_text(out / "low_level.md", low_level_markdown(ordered))
-        return EvaluationOutcome(tuple(ordered), len(todo), len(parsed) - len(todo), out)
+    with open_table(table) as held:
+        run = held.run(parsed, evaluate_low_level, failed_row, n_jobs=jobs, backend=backend, address=address,
+                       progress=progress)  # fmt: skip
+        rows = in_order(run.rows)
+        atomic_write_text(out / "low_level.md", low_level_markdown(rows))
+    return EvaluationOutcome(rows, run.ran, run.skipped, out)

@@ -3,7 +3,8 @@
 A planner benchmark folder (``relopush bench --out DIR``, :mod:`scripts.benchmarks.planners`) holds
 ``DIR/results.csv`` and every plan as ``DIR/plans/<instance>__<planner>.json``. :func:`run_execution_bench` executes
 each successful plan with the expert (:func:`agents.control.expert.execute_plan`) and writes one row per (instance,
-planner) to ``DIR/execution.csv`` as it finishes (atomically; a rerun skips the rows already there), then
+planner) to ``DIR/execution.csv`` as it finishes (atomically; a rerun skips the rows made from the same plan file,
+expert settings, seed and box slots, runs the rows whose task failed again, and refuses rows of other inputs), then
 ``DIR/execution.md``: per family, how many plans reached every goal in physics, the final box errors, how often
 replanning was needed, contact losses and nudged boxes. With replanning disabled the files are
 ``execution-open-loop.csv`` and ``execution-open-loop.md``, so both modes can sit side by side.
@@ -11,20 +12,22 @@ replanning was needed, contact losses and nudged boxes. With replanning disabled
 
 from __future__ import annotations
 
+import hashlib
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from agents.control.expert import ExecutionReport, ExpertConfig, execute_plan, load_expert_config
 from agents.evaluation.stats import family_of, floats, fmt, instance_order, mean
 from planner.plans import load_plan
+from relopush_env.config import config_digest
 from relopush_env.errors import RelopushError
-from relopush_env.files import atomic_write_text, exclusive
-from relopush_env.scenario import Scenario, load_scenario
-from scripts.batch import Backend, Batch, run_batch
-from scripts.benchmarks.planners import expand_suites, plan_file_name, read_results
-from scripts.benchmarks.tables import Row, read_table, write_table
+from relopush_env.files import atomic_write_text
+from relopush_env.scenario import Scenario, load_scenario, load_suites
+from scripts.batch import Backend
+from scripts.benchmarks.planners import plan_file_name, read_results
+from scripts.tables import Row, Table, open_table, sorted_rows
 
 #: Columns of execution.csv.
 EXECUTION_COLUMNS = (
@@ -46,6 +49,7 @@ EXECUTION_COLUMNS = (
     "n_actions",
     "sim_time_s",
     "wall_time_s",
+    "inputs_digest",
 )
 
 
@@ -80,24 +84,11 @@ def row_of(instance: str, planner: str, report: ExecutionReport) -> Row:
     }
 
 
-def _failure_row(instance: str, planner: str, reason: str) -> Row:
+def _failed(job: ExecutionJob, reason: str) -> Row:
     row = dict.fromkeys(EXECUTION_COLUMNS, "")
-    row.update(instance=instance, planner=planner, success="0", reason=reason, end="error")
+    row.update(instance=job.instance, planner=job.planner, success="0", reason=reason, end="error",
+               inputs_digest=job.digest())  # fmt: skip
     return row
-
-
-def read_execution(path: Path) -> list[Row]:
-    """Rows of an existing execution CSV (empty if there is none).
-
-    Raises:
-        RelopushError: The file exists with another header.
-    """
-    return read_table(path, EXECUTION_COLUMNS, "execution")
-
-
-def write_execution(path: Path, rows: Iterable[Row]) -> None:
-    """Write an execution CSV atomically, rows sorted by (family, instance index, planner)."""
-    write_table(path, rows, EXECUTION_COLUMNS)
 
 
 @dataclass(frozen=True)
@@ -143,6 +134,16 @@ class ExecutionJob:
     seed: int
     max_boxes: int | None
 
+    def digest(self) -> str:
+        """Digest of what makes the row: the plan file's bytes, the expert settings, the seed and the box slots."""
+        try:
+            plan_bytes = self.plan_file.read_bytes()
+        except OSError:
+            plan_bytes = b""  # a missing plan: its row is an error row, made again once the file is there
+        h = hashlib.sha256(plan_bytes)
+        h.update(f"|{config_digest(self.config)}|{self.seed}|{self.max_boxes}".encode())
+        return h.hexdigest()[:16]
+
 
 def execute_job(job: ExecutionJob) -> Row:
     """Execute one kept plan in physics (a worker's task)."""
@@ -150,7 +151,7 @@ def execute_job(job: ExecutionJob) -> Row:
     scenario = job.scenario if job.scenario is not None else load_scenario(job.instance)
     env_kwargs = {"max_boxes": job.max_boxes} if job.max_boxes is not None else {}
     report = execute_plan(scenario, plan_, job.config, seed=job.seed, env_kwargs=env_kwargs)
-    return row_of(job.instance, job.planner, report)
+    return row_of(job.instance, job.planner, report) | {"inputs_digest": job.digest()}
 
 
 def run_execution_bench(
@@ -158,7 +159,7 @@ def run_execution_bench(
     config: ExpertConfig | None = None,
     seed: int = 0,
     limit: int | None = None,
-    progress: Callable[[int, int, str], object] | None = None,
+    progress: Callable[[int, int], object] | None = None,
     suites: Sequence[str] | None = None,
     max_boxes: int | None = None,
     jobs: int = 1,
@@ -173,7 +174,7 @@ def run_execution_bench(
             open-loop files.
         seed: Seed of every episode's reset.
         limit: Only the first ``limit`` instances of each family (in results order).
-        progress: Called after each plan with (plans done in this call, plans to run in this call, instance).
+        progress: Called after each plan with (plans done in this call, plans to run in this call).
         suites: The scenario targets the benchmark ran on, to find instances by name; default: each instance
             name as a target (``boss-8#3``: the published families).
         max_boxes: Box slots of every episode's environment (default: sized for each scenario, at least 16); a
@@ -186,55 +187,55 @@ def run_execution_bench(
         RelopushError: No results.csv in the folder, an execution CSV of another version, or a bad suite.
     """
     out = Path(out_dir)
-    known = {sc.name: sc for sc in expand_suites(suites, None)} if suites else {}
+    known = {m.scenario.name: m.scenario for m in load_suites(suites)} if suites else {}
     results = out / "results.csv"
     if not results.is_file():
         raise RelopushError(f"{out}: no results.csv (run 'relopush bench --out {out}' first)")
     cfg = config if config is not None else load_expert_config()
     csv_path, md_path = execution_files(out, cfg.replan)
-    with exclusive(csv_path):
-        planned = read_results(results)
-        if limit is not None:
-            kept: list[Row] = []
-            per_family: dict[str, int] = {}
-            for r in sorted(planned, key=instance_order):
-                fam = family_of(r["instance"])
-                if per_family.get(fam, 0) < limit:
-                    kept.append(r)
-                    per_family[fam] = per_family.get(fam, 0) + 1
-            planned = kept
-        rows = {(r["instance"], r["planner"]): r for r in read_execution(csv_path)}
-        todo = [
-            ExecutionJob(
-                r["instance"],
-                r["planner"],
-                out / "plans" / plan_file_name(r["instance"], r["planner"]),
-                known.get(r["instance"]),
-                cfg,
-                seed,
-                max_boxes,
-            )
-            for r in sorted(planned, key=instance_order)
-            if r["success"] == "1" and (r["instance"], r["planner"]) not in rows
-        ]
-        n_ok = sum(1 for r in planned if r["success"] == "1")
-        finished = 0
-
-        def done(job: ExecutionJob, row: Row) -> None:
-            nonlocal finished
-            rows[(job.instance, job.planner)] = row
-            write_execution(csv_path, rows.values())
-            finished += 1
-            if progress is not None:
-                progress(finished, len(todo), job.instance)
-
-        def failed(job: ExecutionJob, reason: str) -> Row:
-            return _failure_row(job.instance, job.planner, reason)
-
-        run_batch(Batch(todo, execute_job, done, failed), jobs, backend, address)
-        all_rows = tuple(sorted(rows.values(), key=instance_order))
+    planned = read_results(results)
+    if limit is not None:
+        kept: list[Row] = []
+        per_family: dict[str, int] = {}
+        for r in sorted(planned, key=instance_order):
+            fam = family_of(r["instance"])
+            if per_family.get(fam, 0) < limit:
+                kept.append(r)
+                per_family[fam] = per_family.get(fam, 0) + 1
+        planned = kept
+    jobs_all = [
+        ExecutionJob(
+            r["instance"],
+            r["planner"],
+            out / "plans" / plan_file_name(r["instance"], r["planner"]),
+            known.get(r["instance"]),
+            cfg,
+            seed,
+            max_boxes,
+        )
+        for r in sorted(planned, key=instance_order)
+        if r["success"] == "1"
+    ]
+    table: Table[ExecutionJob] = Table(
+        csv_path,
+        EXECUTION_COLUMNS,
+        "execution",
+        key=lambda job: (job.instance, job.planner),
+        row_key=lambda row: (row["instance"], row["planner"]),
+        same_inputs=lambda job, old: old["inputs_digest"] == job.digest(),
+        # A row whose task failed (a plan file missing or unreadable) is made again once the cause is gone.
+        redo=lambda _, old: old["end"] == "error",
+        conflict=lambda job: (
+            f"{csv_path}: the row of {job.instance} / {job.planner} was made from another plan or other expert "
+            "settings; use another folder (or delete the row)"
+        ),
+    )
+    with open_table(table) as held:
+        run = held.run(jobs_all, execute_job, _failed, n_jobs=jobs, backend=backend, address=address,
+                       progress=progress)  # fmt: skip
+        all_rows = sorted_rows(run.rows.values())
         atomic_write_text(md_path, execution_markdown(all_rows, planned, cfg))
-        return ExecutionBenchOutcome(all_rows, len(todo), n_ok - len(todo), len(planned) - n_ok, csv_path, md_path)
+    return ExecutionBenchOutcome(all_rows, run.ran, run.skipped, len(planned) - len(jobs_all), csv_path, md_path)
 
 
 @dataclass(frozen=True)

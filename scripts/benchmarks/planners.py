@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.evaluation.stats import count, fmt, groups, instance_order
+from agents.evaluation.stats import count, family_of, floats, fmt, groups, median
 from agents.learning.scorer import scorer_for
 from planner.config import PlannerConfig, PtGraphConfig
 from planner.plans import FAILURE_KINDS, Plan, save_plan
@@ -28,10 +28,10 @@ from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
 from relopush_env.config import config_digest
 from relopush_env.errors import RelopushError
-from relopush_env.files import atomic_write_text, exclusive, prepare_dir
-from relopush_env.scenario import Scenario, benchmarks_dir, load_scenarios
-from scripts.batch import Backend, Batch, counted, run_batch
-from scripts.benchmarks.tables import Row, pending, read_table, write_table
+from relopush_env.files import atomic_write_text, prepare_dir
+from relopush_env.scenario import Scenario, benchmarks_dir, load_suites
+from scripts.batch import Backend
+from scripts.tables import Row, Table, instance_table, open_table, read_table, sorted_rows
 
 #: The failure class of a row whose task raised or whose worker died (beside the planners' own classes).
 ERROR = "error"
@@ -155,31 +155,6 @@ def read_results(path: Path) -> list[Row]:
     return read_table(path, RESULT_COLUMNS, "results")
 
 
-def write_results(path: Path, rows: Iterable[Row]) -> None:
-    """Write results.csv atomically, rows sorted by (family, instance index, planner)."""
-    write_table(path, rows, RESULT_COLUMNS)
-
-
-def expand_suites(suites: Sequence[str], limit: int | None) -> list[Scenario]:
-    """The instances of each suite target (first ``limit`` of each), in order, without duplicates.
-
-    Raises:
-        RelopushError: Two different scenarios share a name (rows and plan files are keyed by it).
-    """
-    out: list[Scenario] = []
-    seen: dict[str, str] = {}
-    for target in suites:
-        found = load_scenarios(target)
-        for sc in found[:limit] if limit is not None else found:
-            digest = sc.digest()
-            if sc.name not in seen:
-                seen[sc.name] = digest
-                out.append(sc)
-            elif seen[sc.name] != digest:
-                raise RelopushError(f"{target}: two different scenarios are both named {sc.name!r}; rename one")
-    return out
-
-
 @dataclass(frozen=True)
 class BenchOutcome:
     """What a benchmark run did.
@@ -231,36 +206,19 @@ def run_bench(
         RelopushError: Bad suite, planner, output folder or mismatched inputs (before anything runs).
     """
     configs = [resolve_planner(p, time_limit_s) for p in planners]
-    scenarios = expand_suites(suites, limit)
-    if not scenarios:
-        raise RelopushError(f"the suites {' '.join(suites)} name no instance")
+    scenarios = [m.scenario for m in load_suites(suites, limit)]
+    names = [c.name for c in configs]
+    if len(set(names)) != len(names):
+        raise RelopushError(f"two planners share a name: {', '.join(names)}")
     out = prepare_dir(out_dir)
     results = out / "results.csv"
-    with exclusive(results):
-        rows = {(r["instance"], r["planner"]): r for r in read_results(results)}
-        jobs_all = [BenchJob(sc, p, time_limit_s, out / "plans", scorer) for sc in scenarios for p in planners]
-        names = [c.name for c in configs]
-        if len(set(names)) != len(names):
-            raise RelopushError(f"two planners share a name: {', '.join(names)}")
-        todo = pending(
-            jobs_all,
-            rows,
-            key=lambda job: job.key,
-            same_inputs=lambda job, old: (old["scenario_digest"], old["planner_digest"]) == job.digests(),
-            conflict=lambda job: (
-                f"{results}: the row of {' / '.join(job.key)} was made from another scenario or "
-                "planner configuration of the same name; use another folder (or delete the row)"
-            ),
-        )
-
-        def record(job: BenchJob, row: Row) -> None:
-            rows[job.key] = row
-            write_results(results, rows.values())
-
-        run_batch(Batch(todo, run_job, counted(record, len(todo), progress), failure_row), jobs, backend, address)
-        all_rows = tuple(sorted(rows.values(), key=instance_order))
-        write_summary(out, all_rows)
-        return BenchOutcome(all_rows, len(todo), len(jobs_all) - len(todo), out)
+    table: Table[BenchJob] = instance_table(results, RESULT_COLUMNS, "results", "planner", "planner configuration")
+    jobs_all = [BenchJob(sc, p, time_limit_s, out / "plans", scorer) for sc in scenarios for p in planners]
+    with open_table(table) as held:
+        run = held.run(jobs_all, run_job, failure_row, n_jobs=jobs, backend=backend, address=address, progress=progress)
+        rows = sorted_rows(run.rows.values())
+        write_summary(out, rows)
+    return BenchOutcome(rows, run.ran, run.skipped, out)
 
 
 # --------------------------------------------------------------------------------------------------- summary

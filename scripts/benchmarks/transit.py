@@ -24,7 +24,7 @@ from planner.motion.push_pose import robot_behind
 from planner.motion.transit import TransitConfig, TransitWorld, plan_transit
 from relopush_env.geometry import HALF_PI, rect_corners
 from relopush_env.scenario import load_scenarios
-from scripts.benchmarks.tables import machine_line
+from scripts.benchmarks.machine import machine_line
 
 
 @dataclass

@@ -10,8 +10,8 @@ from agents.learning.rl import evaluate_success, reference_policies
 from relopush_env.errors import ConfigError, RelopushError
 from scripts import evaluate_cmd
 from scripts.benchmarks.evaluation import run_low_level_evaluation
-from scripts.benchmarks.tables import read_table
 from scripts.cli import main
+from scripts.tables import read_table
 
 SEED = 2_000_000
 

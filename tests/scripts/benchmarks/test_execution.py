@@ -61,6 +61,13 @@ def test_open_loop_files_and_a_missing_plan(bench_dir):
     assert outcome.ran == 2
     assert "open loop" in md_path.read_text()
     assert "straight-push (boss): error" in md_path.read_text()
+    # The plan is back: its error row is made again, the other row kept.
+    again = run_execution_bench(bench_dir, config, limit=1, suites=SUITES)
+    assert (again.ran, again.skipped) == (1, 1)
+    assert {r["instance"]: r["success"] for r in again.rows} == {"straight-push": "1", "prerelocation": "1"}
+    # Rows of other inputs under the same names are refused, not mixed in.
+    with pytest.raises(RelopushError, match="made from another plan or other expert settings"):
+        run_execution_bench(bench_dir, config, seed=1, limit=1, suites=SUITES)
 
 
 def test_needs_a_bench_folder(tmp_path):
