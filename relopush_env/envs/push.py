@@ -410,7 +410,7 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             self.render()
         return obs, reward, terminated, False, info
 
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray | float:
         """Reward of goal pairs ``(..., 5 * max_boxes)``, vectorised (see the class docstring: Rewards).
 
         Args:
@@ -420,7 +420,8 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 ``failure_penalty`` is 0.
 
         Returns:
-            Rewards of the leading shape (a 0-d array for one pair).
+            Rewards of the leading shape, a ``float`` for one pair (as ``step`` returns it); a reward of zero is
+            ``0.0``, never ``-0.0``.
 
         Raises:
             EnvArgumentError: Goal vectors that are not ``5 * max_boxes`` long, or of different shapes; with a
@@ -440,7 +441,8 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f" {np.shape(achieved_goal)} and {np.shape(desired_goal)}"
             )
         errors = goal_errors(achieved_goal, desired_goal)
-        return self._reward(errors, self._at_goal(errors), info)
+        reward = self._reward(errors, self._at_goal(errors), info)
+        return float(reward) if reward.ndim == 0 else reward
 
     def _at_goal(self, errors: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
         """Per slot 1.0 where the box is at its goal (:func:`~relopush_env.envs.goals.slots_at_goal`)."""
@@ -457,14 +459,16 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         cfg = self.config
         dxy, dyaw, real = errors
         n_real = np.maximum(real.sum(axis=-1), 1.0)
+        # Every term is 0.0 minus a cost, not the cost negated: the same bits for a nonzero cost, and 0.0 rather
+        # than -0.0 for none (a delivered state, a step without failure), which prints and hashes as zero.
         if cfg.reward_type == "sparse":
-            goal = -((1.0 - at) * real).sum(axis=-1) / n_real
+            goal = 0.0 - ((1.0 - at) * real).sum(axis=-1) / n_real
         else:
             cost = dxy if cfg.goal_tol_yaw is None else dxy + cfg.dense_yaw_weight * dyaw
-            goal = -(cost * real).sum(axis=-1) / n_real
+            goal = 0.0 - (cost * real).sum(axis=-1) / n_real
         if not cfg.failure_penalty:
             return np.asarray(goal, dtype=float), None
-        return np.asarray(goal, dtype=float), -cfg.failure_penalty * failure_flags(info, goal.shape, required=True)
+        return np.asarray(goal, dtype=float), 0.0 - cfg.failure_penalty * failure_flags(info, goal.shape, required=True)
 
     def render(self) -> np.ndarray | None:
         """The current frame (``rgb_array``), or draw it in the window (``human``)."""

@@ -169,6 +169,35 @@ def test_compute_reward_is_vectorised_and_works_with_empty_info():
     assert env.compute_reward(half, dg, {}) == -0.5
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("penalty", [0.0, 0.5])
+def test_a_reward_of_zero_is_plus_zero_and_one_pair_gives_a_float(env_id, penalty):
+    env = gym.make(env_id, failure_penalty=penalty).unwrapped
+    obs, _ = env.reset(seed=0)
+    ag, dg = obs["achieved_goal"], obs["desired_goal"]
+    one = env.compute_reward(ag, ag, {"failure": False})
+    assert type(one) is float
+    assert math.copysign(1.0, one) == 1.0  # 0.0, not -0.0
+    batch = env.compute_reward(np.stack([ag, ag]), np.stack([ag, dg]), {"failure": np.array([False, False])})
+    assert isinstance(batch, np.ndarray)
+    assert batch.shape == (2,)
+    assert not np.signbit(batch[0])
+    assert batch[1] < 0.0
+
+
+@pytest.mark.parametrize("reward_type", ["sparse", "dense"])
+def test_a_step_with_every_box_at_its_goal_earns_plus_zero(reward_type):
+    sc = push_scenario()
+    delivered = sc.with_state(box_poses=sc.goal_poses())
+    env = gym.make("relopush/Push-v0", reward_type=reward_type, failure_penalty=0.5, detailed_info=True)
+    env.reset(seed=0, options={"scenario": delivered})
+    _, reward, terminated, _, info = env.step(np.zeros(2, dtype=np.float32))
+    assert terminated
+    for value in (reward, info["reward_goal"], info["reward_failure"]):
+        assert type(value) is float
+        assert math.copysign(1.0, value) == 1.0
+
+
 def test_symmetric_goal_orientation_counts_as_reached():
     env = gym.make("relopush/Push-v0", scenario=TWO_BOXES, max_boxes=2).unwrapped
     env.reset(seed=0)
