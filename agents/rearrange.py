@@ -30,6 +30,10 @@ step) and continues from the physical box poses; ``info["physics"]`` holds the s
 
 Every planner call is deterministic, and the options of a state (features, per-box realisations) are cached
 per (scenario, state): a fixed training pool revisits the same states, which then cost nothing.
+
+## Vector environments
+
+``gymnasium.make_vec("relopush/Rearrange-v0", n)`` gives :func:`make_vector_env`, copies in worker processes.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -424,3 +429,21 @@ def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s
     left = sorted(state.undelivered, key=lambda b: (direct[b], b))
     done = [b for b in range(ctx.problem.n) if state.delivered[b]]
     return Options(features, tuple(left + done), realised, costs, timed_out)
+
+
+def make_vector_env(num_envs: int = 1, **kwargs: Any) -> gym.vector.AsyncVectorEnv:
+    """``relopush/Rearrange-v0``'s ``vector_entry_point``: ``num_envs`` copies, each in a worker process.
+
+    A step into a new state is a planner call (0.06-1.7 s on ``gen-eval-6-8`` on the 2-core development machine,
+    against 0.1 ms for a cached state), so the copies plan in parallel and a pipe round trip with pickled infos is
+    small beside it.
+    :class:`relopush_env.envs.vector.PushVectorEnv` cannot carry it: its shared buffers hold the push
+    environments' spaces and infos (a ``(2,)`` action, goal vectors), not slots, features and masks.
+
+    Args:
+        num_envs: Number of copies.
+        **kwargs: Keyword arguments of ``gymnasium.make`` for every copy (``max_episode_steps`` and the keys of
+            :class:`RearrangeConfig`).
+    """
+    make = partial(gym.make, "relopush/Rearrange-v0", **kwargs)
+    return gym.vector.AsyncVectorEnv([make] * num_envs)

@@ -10,7 +10,8 @@ and, most of the time, no wake-up of a sleeping process; only reset arguments, t
 reset and errors go through a pipe. It follows the Gymnasium vector API (next-step autoreset, infos as arrays
 with ``_key`` masks) and returns what :class:`gymnasium.vector.SyncVectorEnv` of the same copies returns, value for
 value; with ``detailed_info`` (the RL presets) that includes the per-slot goal errors as ``(num_envs, max_boxes)``
-arrays and the reward terms.
+arrays and the reward terms. It is the ``vector_entry_point`` of every push environment (:class:`VectorEntryPoint`),
+so ``gymnasium.make_vec("relopush/PushFew-v0", 4)`` returns one.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import os
 import time
 import traceback
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -428,3 +430,29 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         infos["scenario"] = np.array(self._names, dtype=object)
         infos["_scenario"] = every.copy()
         return infos
+
+
+@dataclass(frozen=True)
+class VectorEntryPoint:
+    """The ``vector_entry_point`` of one registered id (``relopush_env.ENVIRONMENTS``): a :class:`PushVectorEnv`.
+
+    ``gymnasium.make_vec(env_id, num_envs)`` calls it with the id's registered keyword arguments, the time limit
+    (``max_episode_steps``) and the caller's keyword arguments, which may include those of :class:`PushVectorEnv`
+    (``workers``, ``context``, ``spin_s``).
+
+    Attributes:
+        env_id: The id whose copies the vector environment steps.
+    """
+
+    env_id: str
+
+    def __call__(self, num_envs: int = 1, **kwargs: Any) -> PushVectorEnv:
+        """``num_envs`` copies of :attr:`env_id` in a :class:`PushVectorEnv`."""
+        return PushVectorEnv(self.env_id, num_envs, **kwargs)
+
+
+make_push = VectorEntryPoint("relopush/Push-v0")
+make_push_one = VectorEntryPoint("relopush/PushOne-v0")
+make_push_few = VectorEntryPoint("relopush/PushFew-v0")
+make_push_few_dense = VectorEntryPoint("relopush/PushFewDense-v0")
+make_push_few_curriculum = VectorEntryPoint("relopush/PushFewCurriculum-v0")

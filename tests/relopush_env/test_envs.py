@@ -75,7 +75,9 @@ def test_registered_with_string_entry_points_and_json_kwargs(env_id):
     spec = gym.spec(env_id)
     assert isinstance(spec.entry_point, str)
     assert spec.entry_point.startswith("relopush_env.envs.")
+    assert spec.vector_entry_point.startswith("relopush_env.envs.vector:")
     json.dumps(spec.kwargs)
+    assert gym.envs.registration.EnvSpec.from_json(spec.to_json()) == spec  # Minari stores specs as JSON
     assert spec.max_episode_steps > 0
     assert relopush_env.__version__
 

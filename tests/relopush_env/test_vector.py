@@ -3,8 +3,9 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+from helpers import DATA
 
-import relopush_env  # noqa: F401  (registers the environments)
+import relopush_env  # registers the environments
 from relopush_env.envs.vector import PushVectorEnv
 from relopush_env.errors import ConfigError, EnvArgumentError
 
@@ -53,6 +54,57 @@ def assert_same(a, b):
     else:
         assert a.dtype == b.dtype, (a.dtype, b.dtype)
         assert a.tolist() == b.tolist()
+
+
+#: Keyword arguments of each id in the vector entry point test: a small Rearrange-v0 (two boxes, cached states).
+SMALL = {"relopush/Rearrange-v0": {"scenario": str(DATA / "blocker.json"), "max_boxes": 4}}
+
+
+def legal_actions(env_id, obs, n):
+    """Every copy's first legal slot (Rearrange-v0), else the same action for every car."""
+    if env_id == "relopush/Rearrange-v0":
+        return np.array([int(np.flatnonzero(obs["realisable"][i])[0]) for i in range(n)])
+    return np.tile(np.array([0.8, 0.3], dtype=np.float32), (n, 1))
+
+
+@pytest.mark.parametrize("env_id", [r.id for r in relopush_env.ENVIRONMENTS])
+def test_every_id_has_a_vector_entry_point_that_make_vec_uses_by_default(env_id):
+    kwargs = SMALL.get(env_id, {})
+    # Rearrange-v0's steps are planner calls: copies in processes (PushVectorEnv carries the push envs only).
+    kind = gym.vector.AsyncVectorEnv if env_id == "relopush/Rearrange-v0" else PushVectorEnv
+    n = 2
+    made = [
+        gym.make_vec(env_id, n, vectorization_mode="vector_entry_point", **kwargs),
+        gym.make_vec(env_id, n, **kwargs),
+    ]
+    slow = gym.make_vec(env_id, n, vectorization_mode="sync", **kwargs)
+    try:
+        for envs in made:
+            assert type(envs) is kind
+            assert envs.spec.id == env_id
+            assert envs.spec.max_episode_steps == gym.spec(env_id).max_episode_steps
+        fast = made[0]
+        # The copies are those of the id (the same observations and rewards as SyncVectorEnv of gym.make(env_id)).
+        first, _ = fast.reset(seed=5)
+        assert_same(first, slow.reset(seed=5)[0])
+        actions = legal_actions(env_id, first, n)
+        for a, b in zip(fast.step(actions)[:4], slow.step(actions)[:4], strict=True):
+            assert_same(a, b)
+    finally:
+        for envs in [*made, slow]:
+            envs.close()
+
+
+def test_the_vector_entry_point_passes_push_vector_env_arguments():
+    envs = gym.make_vec("relopush/PushOne-v0", 2, workers=0, spin_s=0.0, max_episode_steps=3)
+    try:
+        assert envs._workers == []  # every copy in this process
+        envs.reset(seed=0)
+        truncated = [envs.step(np.zeros((2, 2), dtype=np.float32))[3] for _ in range(3)]
+        assert truncated[-1].all()
+        assert not truncated[-2].any()
+    finally:
+        envs.close()
 
 
 def test_bad_arguments_are_refused():
