@@ -10,7 +10,7 @@ PIP_FLAGS ?= -q
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install $(PIP_FLAGS) --upgrade pip
-	$(BIN)/python -m pip install $(PIP_FLAGS) -c constraints.txt -e '.[rl,test,dev,ray]'
+	$(BIN)/python -m pip install $(PIP_FLAGS) -c constraints.txt -e '.[rl,test,dev,ray,rllib]'
 	touch $(STAMP)
 
 ## run: the main job on its built-in default scenario (writes out/demo/)

@@ -211,3 +211,15 @@ def test_importing_scenarios_and_drawing_loads_no_backend():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout == "[]\n"
+
+
+def test_ray_is_imported_by_its_backend_and_the_rllib_adapter_only_and_lazily():
+    import subprocess
+    import sys
+
+    users = sorted(str(p.relative_to(ROOT)) for pkg in PACKAGES for p in _modules(pkg) if "ray" in {
+        m.split(".")[0] for m in _imports(p)})  # fmt: skip
+    assert users == ["agents/rllib.py", "scripts/ray_backend.py"]
+    code = "import sys, agents.rllib, scripts.ray_backend; print('ray' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout == "False\n"
