@@ -96,6 +96,8 @@ RENDER = "relopush_env/render"
         ("pymunk", ["relopush_env/sim.py"]),
         ("matplotlib", [f"{RENDER}/charts.py", f"{RENDER}/figures.py", f"{RENDER}/world.py"]),
         ("PIL", [f"{RENDER}/world.py"]),
+        # Inside functions, the extras' packages (below).
+        ("ray", ["agents/learning/rllib.py", "scripts/ray_backend.py"]),
     ],
 )
 def test_each_backend_is_imported_by_its_home_modules_only(module, homes):
@@ -213,13 +215,10 @@ def test_importing_scenarios_and_drawing_loads_no_backend():
     assert out.stdout == "[]\n"
 
 
-def test_ray_is_imported_by_its_backend_and_the_rllib_adapter_only_and_lazily():
+def test_importing_the_ray_backend_and_the_rllib_adapter_loads_no_ray():
     import subprocess
     import sys
 
-    users = sorted(str(p.relative_to(ROOT)) for pkg in PACKAGES for p in _modules(pkg) if "ray" in {
-        m.split(".")[0] for m in _imports(p)})  # fmt: skip
-    assert users == ["agents/rllib.py", "scripts/ray_backend.py"]
-    code = "import sys, agents.rllib, scripts.ray_backend; print('ray' in sys.modules)"
+    code = "import sys, agents.learning.rllib, scripts.ray_backend; print('ray' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout == "False\n"

@@ -1,4 +1,4 @@
-"""One PPO iteration with action masking on a local Ray, run as a process of its own by tests/agents/test_rllib.py.
+"""One PPO iteration with action masking on a local Ray, run as a process of its own by ``test_rllib.py``.
 
 ``python rllib_iteration.py SCENARIO ENV_RUNNERS`` prints one JSON line: what a Ray worker process saw when it
 made the wrapper from its class (as RLlib's remote env runners do), and the figures of the training iteration.
@@ -10,7 +10,7 @@ import sys
 
 import ray
 
-from agents.rllib import RLlibRearrangeEnv, masked_ppo_config
+from agents.learning.rllib import RLlibRearrangeEnv, masked_ppo_config
 from scripts.ray_backend import local_options
 
 
@@ -24,7 +24,7 @@ def main(scenario: str, env_runners: int) -> None:
     env_config = {"scenario": scenario, "max_boxes": 4}
     ray.init(num_cpus=2, **local_options())
     try:
-        # The class travels by reference: the worker imports agents.rllib, which registers the ids.
+        # The class travels by reference: the worker imports agents.learning.rllib, which registers the ids.
         mask = ray.get(ray.remote(num_cpus=1)(first_mask).remote(RLlibRearrangeEnv, env_config))
         config = (
             masked_ppo_config(env_config)

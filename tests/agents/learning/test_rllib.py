@@ -10,7 +10,7 @@ import pytest
 import ray_processes
 from helpers import DATA
 
-from agents.rllib import RLlibRearrangeEnv, masked_ppo_config
+from agents.learning.rllib import RLlibRearrangeEnv, masked_ppo_config
 from planner.features import BOX_FEATURES
 from relopush_env.errors import RelopushError
 
@@ -88,7 +88,7 @@ def test_one_ppo_iteration_with_action_masking_on_a_local_ray(env_runners, tmp_p
     assert process.returncode == 0, output[-3000:]
     assert left == []  # Ray's own shutdown ended every process it started
     got = json.loads(output.strip().splitlines()[-1])
-    # A Ray worker made the env from the class alone (RLlib's remote env runners do): agents.rllib registers it.
+    # A Ray worker made the env from the class alone, as RLlib's remote env runners do (the module registers it).
     assert got["worker_mask"] == [1.0, 1.0, 0.0, 0.0]
     assert got["steps_sampled"] >= 64
     assert got["steps_trained"] >= 64
