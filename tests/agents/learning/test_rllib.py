@@ -67,8 +67,8 @@ def test_without_rllib_the_config_names_the_extra(monkeypatch):
     "env_runners",
     [
         0,
-        # A remote env runner: an actor process that imports torch and RLlib (42 s more on the loaded 2-core
-        # machine; the default case makes the wrapper in a Ray worker process instead).
+        # A remote env runner: an actor process that imports torch and RLlib, 41-103 s on the 2-core machine at
+        # load 10 against 28-68 s without it; the default case makes the wrapper in a Ray worker process instead.
         pytest.param(1, marks=pytest.mark.slow),
     ],
 )
