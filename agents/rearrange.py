@@ -436,9 +436,8 @@ def make_vector_env(num_envs: int = 1, **kwargs: Any) -> gym.vector.AsyncVectorE
 
     A step into a new state is a planner call (0.06-1.7 s on ``gen-eval-6-8`` on the 2-core development machine,
     against 0.1 ms for a cached state), so the copies plan in parallel and a pipe round trip with pickled infos is
-    small beside it.
-    :class:`relopush_env.envs.vector.PushVectorEnv` cannot carry it: its shared buffers hold the push
-    environments' spaces and infos (a ``(2,)`` action, goal vectors), not slots, features and masks.
+    small beside it. :class:`relopush_env.envs.vector.PushVectorEnv` cannot carry it: its shared buffers hold the
+    push environments' spaces and infos (a ``(2,)`` action, goal vectors), not slots, features and masks.
 
     Args:
         num_envs: Number of copies.
