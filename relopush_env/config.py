@@ -253,6 +253,10 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
     if tp is Any:
         return value
     if origin in (typing.Union, types.UnionType):
+        others = [a for a in get_args(tp) if a is not type(None)]
+        if value is not None and len(others) == 1 and dataclasses.is_dataclass(others[0]):
+            # An optional section given: its own error (a bad key inside it) says more than "expected X or null".
+            return _convert(value, others[0], where)
         for arg in get_args(tp):
             try:
                 return _convert(value, arg, where)

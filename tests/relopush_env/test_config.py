@@ -24,11 +24,14 @@ class Sample:
     many: tuple[int, ...] = ()
     maybe: float | None = None
     inner: Inner = field(default_factory=Inner)
+    section: Inner | None = None
 
 
 def test_from_mapping_converts_losslessly():
     s = from_mapping(Sample, {"name": "x", "ratio": 2, "pair": [1, 2], "many": [1, 2, 3], "inner": {"gain": 3}})
     assert s == Sample("x", ratio=2.0, pair=(1.0, 2.0), many=(1, 2, 3), inner=Inner(3.0))
+    assert from_mapping(Sample, {"name": "x", "section": {"gain": 2}}).section == Inner(2.0)
+    assert from_mapping(Sample, {"name": "x", "section": None}).section is None
     assert isinstance(s.ratio, float)
     assert to_mapping(s)["pair"] == [1.0, 2.0]
 
@@ -49,6 +52,9 @@ def test_from_mapping_converts_losslessly():
         ({"name": "x", "many": [1, "2"]}, r"key 'many'\[1\]: expected int"),
         ({"name": "x", "inner": {"gian": 1.0}}, "unknown key 'gian' for Inner"),
         ({"name": "x", "maybe": "no"}, "key 'maybe': expected float or null"),
+        # An optional section that is given reports its own bad key, not "expected Inner or null".
+        ({"name": "x", "section": {"gian": 1.0}}, "cfg.yaml: key 'section': unknown key 'gian' for Inner"),
+        ({"name": "x", "section": 3}, "key 'section': expected Inner, got int 3"),
     ],
 )
 def test_from_mapping_rejects_with_named_key(data, pattern):
