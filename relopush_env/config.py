@@ -29,7 +29,7 @@ T = TypeVar("T")
 #: Largest magnitude of an integer value (NumPy's int64 holds it).
 MAX_INT = 2**63 - 1
 #: Configuration kinds, each a folder of ``configs/``.
-CONFIG_KINDS = ("robot", "planner", "env", "train", "agents", "families")
+CONFIG_KINDS = ("robot", "planner", "env", "train", "agents", "families", "splits")
 
 
 def check_range(
