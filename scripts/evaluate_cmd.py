@@ -1,99 +1,161 @@
-"""``relopush evaluate``: planners and task-level policies side by side on the same instances."""
+"""``relopush evaluate``: planners and policies side by side on the same rooms or episodes (docs/design.md 6c)."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
+from relopush_env.config import available_configs
 from relopush_env.errors import RelopushError
 from scripts.args import add_batch_arguments, check_batch_arguments, name_list, positive_int
 from scripts.scenario_cmd import TARGET_HELP
 
-#: The environment of the low-level comparison (agents.evaluation.low_level.LOW_LEVEL_ENV; spelled out so that the
-#: command line loads no agent code before it runs).
+#: The environments of the two levels (agents.evaluation.splits.LEVEL_ENVS; spelled out so that the command line
+#: loads no agent code before it runs).
+TASK_ENV = "relopush/Rearrange-v0"
 LOW_LEVEL_ENV = "relopush/PushOne-v0"
+#: The first held-out PushOne-v0 episode seed (agents.evaluation.splits.HELD_OUT_SEEDS_FROM).
+FIRST_SEED = 2_000_000
+
+
+def seed_list(text: str) -> list[int]:
+    """Comma-separated whole numbers >= 0 (``0,1,2``)."""
+    try:
+        seeds = [int(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated whole numbers, got {text!r}") from None
+    if any(s < 0 for s in seeds):
+        raise argparse.ArgumentTypeError(f"expected seeds >= 0, got {text!r}")
+    return seeds
+
+
+def group_spec(text: str) -> tuple[str, list[str]]:
+    """``LABEL=A,B``: a group label and its member agents."""
+    label, sep, members = text.partition("=")
+    if not sep or not label.strip():
+        raise argparse.ArgumentTypeError(f"expected LABEL=AGENT,AGENT, got {text!r}")
+    return label.strip(), name_list(members)
 
 
 def register(sub: Any) -> None:
     """Add ``evaluate`` to the sub-parsers of ``relopush``."""
+    splits = ", ".join(available_configs("splits"))
     e = sub.add_parser(
         "evaluate",
-        help="compare planners and task-level policies on instance suites",
-        description="Evaluate every agent on every instance of the suites and write DIR/evaluation.csv (one row "
-        "per instance and agent: success, decision time, pushing and total length; executed success and final "
-        "errors with --physics), DIR/report.md (a table per family) and DIR/report.png. Agents: planner names "
-        "(boss, boss-learned, relopush-b, ...), maskable-ppo:PATH (a relopush train-rearrange run), "
-        "planner-choice (the planner's first choice at every state, no backtracking) and random (a uniform "
-        "choice among the realisable boxes). A rerun skips the rows already there. With --env relopush/PushOne-v0 "
-        "it compares low-level policies on the same --episodes instead (agents: expert, sac:PATH for a SAC + HER "
-        "or behaviour-cloning model.zip, random, straight, steer-to-goal) and writes DIR/low_level.csv and "
-        "DIR/low_level.md.",
+        # --seed would otherwise be read as an abbreviation of --seeds (it was the first episode seed).
+        allow_abbrev=False,
+        help="compare planners and policies on evaluation splits, with intervals and paired tests",
+        description="Evaluate every agent on every room of the splits or suites (task level) or on every "
+        "episode of a PushOne-v0 split (low level) and report per split: each run's successes with the Wilson "
+        "95 % interval, the spread over seeds and trainings, and the paired comparison with a reference agent "
+        "on the same rooms (both solved, only one, neither, exact McNemar p; lengths and times over the rooms "
+        "both solved). Task level: DIR/evaluation.csv (one row per room, agent and seed), DIR/report.md, "
+        "DIR/report.png; agents: planner names (boss, boss-learned, relopush-b, ...), maskable-ppo:PATH (a "
+        "relopush train-rearrange run, its most likely choice), maskable-ppo-sample:PATH (the same policy "
+        "sampling), planner-choice (the planner's first choice at every state, no backtracking) and random (a "
+        "uniform choice among the realisable boxes). Low level (--env relopush/PushOne-v0 or a low-level split): "
+        "DIR/low_level.csv (one row per episode, agent and seed), DIR/low_level.md, DIR/low_level.png; agents: "
+        "expert, sac:PATH (a SAC + HER or behaviour-cloning model.zip), random, straight, steer-to-goal. "
+        "Stochastic agents (random, maskable-ppo-sample) run once per seed, the others once. A rerun skips the "
+        "rows already there; a report covers every row of DIR on its splits.",
     )
-    e.add_argument("--suite", nargs="+", metavar="TARGET", help="instance suites (task level): " + TARGET_HELP)
-    e.add_argument("--env", choices=("relopush/Rearrange-v0", LOW_LEVEL_ENV), default="relopush/Rearrange-v0",
-                   help="the level compared: task-level choices on instance suites (default) or low-level "
-                   "policies on PushOne-v0 episodes")  # fmt: skip
-    e.add_argument("--episodes", type=positive_int, default=500, metavar="N",
-                   help="PushOne-v0 episodes per agent (default 500)")  # fmt: skip
-    e.add_argument("--seed", type=int, default=2_000_000, metavar="S",
-                   help="seed of the first PushOne-v0 episode (default 2000000, never a training seed)")  # fmt: skip
-    e.add_argument("--agents", type=name_list, required=True, metavar="A,B", help="comma-separated agents")
-    e.add_argument("--limit", type=positive_int, metavar="N", help="only the first N instances of each suite")
+    e.add_argument("--split", nargs="+", metavar="NAME",
+                   help=f"evaluation splits: {splits}, or a split YAML file (README, 'The evaluation "
+                   "protocol'); one low-level split at a time")  # fmt: skip
+    e.add_argument("--suite", nargs="+", metavar="TARGET",
+                   help="instance suites instead of (or beside) splits, a report section each: "
+                   + TARGET_HELP)  # fmt: skip
+    e.add_argument("--env", choices=(TASK_ENV, LOW_LEVEL_ENV),
+                   help="the level compared: task-level choices on rooms (the default) or low-level policies on "
+                   "PushOne-v0 episodes (the default with a low-level split)")  # fmt: skip
+    e.add_argument("--agents", type=name_list, default=[], metavar="A,B",
+                   help="comma-separated agents (group members are added)")  # fmt: skip
+    seeds = e.add_mutually_exclusive_group()
+    seeds.add_argument("--seeds", type=seed_list, metavar="S,S",
+                       help="seeds of the stochastic agents, each its own run (default 0,1,2)")  # fmt: skip
+    seeds.add_argument("--n-seeds", type=positive_int, metavar="N", help="seeds 0 to N-1 of the stochastic agents")
+    e.add_argument("--reference", metavar="AGENT",
+                   help="the deterministic agent every other run is paired with (default boss at the task level, "
+                   "expert at the low level, when it has rows)")  # fmt: skip
+    e.add_argument("--group", type=group_spec, action="append", default=[], metavar="LABEL=A,B",
+                   help="report agents together as LABEL, the mean and spread of their success (several "
+                   "trainings of one method, e.g. ppo=maskable-ppo:s0/model.zip,maskable-ppo:s1/model.zip); "
+                   "repeatable; the members run as agents")  # fmt: skip
+    e.add_argument("--limit", type=positive_int, metavar="N", help="only the first N rooms of each target")
     e.add_argument("--physics", action="store_true",
                    help="also execute each plan (or each macro step) in relopush/Push-v0 with the expert")  # fmt: skip
     e.add_argument("--scorer", metavar="DIR", help="learned scorer of boss-learned (default: the shipped model)")
+    e.add_argument("--episodes", type=positive_int, metavar="N",
+                   help="low level without a split: N PushOne-v0 episodes from --first-seed on")  # fmt: skip
+    e.add_argument("--first-seed", type=int, default=FIRST_SEED, metavar="S",
+                   help=f"seed of the first of --episodes (default {FIRST_SEED}; seeds below it are seeds of "
+                   "demonstrations or training curves)")  # fmt: skip
     e.add_argument("--out", required=True, metavar="DIR", help="output folder (created; reused to resume)")
     add_batch_arguments(e)
     e.set_defaults(handler=run_evaluate_cmd)
+
+
+def _level(args: argparse.Namespace) -> str:
+    """The environment compared: --env, else the splits' level (all the same), else the task level."""
+    from agents.evaluation.splits import load_split
+
+    envs = {load_split(s).env for s in args.split or ()}
+    if len(envs) > 1:
+        raise RelopushError("--split: task-level and low-level splits cannot be evaluated together")
+    env = args.env or next(iter(envs), TASK_ENV)
+    if envs and env not in envs:
+        raise RelopushError(f"--split {' '.join(args.split)}: splits of {envs.pop()}, not of --env {env}")
+    return str(env)
+
+
+def _check_flags(args: argparse.Namespace, low: bool) -> None:
+    """Refuse the flags of the other level."""
+    for name in ("suite", "limit", "physics", "scorer") if low else ("episodes", "first_seed"):
+        value = getattr(args, name)
+        if value != FIRST_SEED if name == "first_seed" else value:
+            flag, level = "--" + name.replace("_", "-"), "task" if low else "low"
+            raise RelopushError(f"{flag} is a flag of the {level} level, not of {LOW_LEVEL_ENV if low else TASK_ENV}")
 
 
 def run_evaluate_cmd(args: argparse.Namespace) -> int:
     """Evaluate with a progress bar and print where the report is."""
     from tqdm import tqdm
 
-    from scripts.benchmarks.evaluation import run_evaluation
+    from scripts.benchmarks.evaluation import DEFAULT_SEEDS, run_evaluation, run_low_level_evaluation
 
     check_batch_arguments(args)
-    if args.env == LOW_LEVEL_ENV:
-        return _run_low_level(args)
-    if not args.suite:
-        raise RelopushError("--suite is needed for the task level (or --env relopush/PushOne-v0)")
+    low = _level(args) == LOW_LEVEL_ENV
+    _check_flags(args, low)
+    groups = dict(args.group)
+    if len(groups) != len(args.group):
+        raise RelopushError("--group: a label given twice")
+    agents = list(dict.fromkeys([*args.agents, *(m for members in groups.values() for m in members)]))
+    if not agents:
+        raise RelopushError("--agents (or --group) names no agent")
+    seeds = args.seeds if args.seeds is not None else (list(range(args.n_seeds)) if args.n_seeds else DEFAULT_SEEDS)
     with tqdm(desc="evaluate", unit="run", disable=args.no_progress) as bar:
 
         def progress(done: int, total: int) -> None:
             bar.total = total
             bar.update(done - bar.n)
 
-        outcome = run_evaluation(
-            args.suite, args.agents, args.out, args.limit, args.physics, args.jobs, progress, args.scorer,
-            args.backend, args.address,
-        )  # fmt: skip
+        common: dict[str, Any] = {"seeds": seeds, "reference": args.reference, "groups": groups, "jobs": args.jobs,
+                                  "progress": progress, "backend": args.backend, "address": args.address}  # fmt: skip
+        if low:
+            if args.split and len(args.split) > 1:
+                raise RelopushError("--split: one low-level split at a time")
+            split = args.split[0] if args.split else None
+            outcome = run_low_level_evaluation(agents, args.out, split=split, episodes=args.episodes,
+                                               first_seed=args.first_seed, **common)  # fmt: skip
+            stem = "low_level"
+        else:
+            outcome = run_evaluation(args.suite or [], agents, args.out, splits=args.split or [], limit=args.limit,
+                                     physics=args.physics, scorer=args.scorer, **common)  # fmt: skip
+            stem = "report"
     solved = sum(1 for r in outcome.rows if r["success"] == "1")
-    print(f"{outcome.ran} run, {outcome.skipped} already done; {solved}/{len(outcome.rows)} solved")
+    print(f"{outcome.ran} run, {outcome.skipped} already done; {solved}/{len(outcome.rows)} rows solved; "
+          f"reference {outcome.reference or 'none'}")  # fmt: skip
     out = outcome.out_dir
-    print(f"wrote {out / 'evaluation.csv'}, {out / 'report.md'}, {out / 'report.png'}")
-    return 0
-
-
-def _run_low_level(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from agents.demos import EVAL_SEEDS_FROM
-    from scripts.benchmarks.evaluation import run_low_level_evaluation
-
-    if args.seed < EVAL_SEEDS_FROM:
-        raise RelopushError(
-            f"--seed {args.seed}: seeds below {EVAL_SEEDS_FROM:,} are training seeds of the demonstrations"
-        )
-    with tqdm(desc="evaluate", unit="agent", disable=args.no_progress) as bar:
-
-        def progress(done: int, total: int) -> None:
-            bar.total = total
-            bar.update(done - bar.n)
-
-        outcome = run_low_level_evaluation(
-            args.agents, args.out, args.episodes, args.seed, args.jobs, progress, args.backend, args.address
-        )
-    print(f"{outcome.ran} run, {outcome.skipped} already done")
-    print(f"wrote {outcome.out_dir / 'low_level.csv'}, {outcome.out_dir / 'low_level.md'}")
+    table = "low_level.csv" if low else "evaluation.csv"
+    print(f"wrote {out / table}, {out / (stem + '.md')}, {out / (stem + '.png')}")
     return 0

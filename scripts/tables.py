@@ -131,8 +131,8 @@ class InstanceJob(Protocol):
     """A job of one instance and one planner or agent (the bench and evaluation tables)."""
 
     @property
-    def key(self) -> tuple[str, str]:
-        """The instance's name and the planner's or agent's."""
+    def key(self) -> tuple[str, ...]:
+        """The instance's name, the planner's or agent's, then the values of the table's other key columns."""
 
     def digests(self) -> tuple[str, str]:
         """Digests of the scenario's content and of the planner's or agent's inputs."""
@@ -141,26 +141,29 @@ class InstanceJob(Protocol):
 IJ = TypeVar("IJ", bound=InstanceJob)
 
 
-def instance_table(path: Path, columns: tuple[str, ...], what: str, who: str, inputs: str) -> Table[IJ]:
-    """The table of one row per (instance, ``who``), resumed when both digests match.
+def instance_table(
+    path: Path, columns: tuple[str, ...], what: str, who: str, inputs: str, more_keys: tuple[str, ...] = ()
+) -> Table[IJ]:
+    """The table of one row per (instance, ``who``, ``more_keys``...), resumed when both digests match.
 
     Args:
         path: The CSV file.
-        columns: Its header, with ``instance``, ``who``, ``scenario_digest`` and ``<who>_digest``.
+        columns: Its header, with ``instance``, ``who``, ``more_keys``, ``scenario_digest`` and ``<who>_digest``.
         what: What it is, for messages (``results``).
         who: The column of the planner or agent (``planner``, ``agent``).
         inputs: What the second digest is of, for the message refusing other inputs (``planner configuration``).
+        more_keys: Further key columns (the ``seed`` of a stochastic agent), in the order of the job's key.
     """
     return Table(
         path,
         columns,
         what,
         key=lambda job: job.key,
-        row_key=lambda row: (row["instance"], row[who]),
+        row_key=lambda row: (row["instance"], row[who], *(row[c] for c in more_keys)),
         same_inputs=lambda job, old: (old["scenario_digest"], old[f"{who}_digest"]) == job.digests(),
         conflict=lambda job: (
-            f"{path}: the row of {' / '.join(job.key)} was made from another scenario or {inputs} of the same name; "
-            "use another folder (or delete the row)"
+            f"{path}: the row of {' / '.join(k for k in job.key if k)} was made from another scenario or {inputs} "
+            "of the same name; use another folder (or delete the row)"
         ),
     )
 

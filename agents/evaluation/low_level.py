@@ -1,4 +1,4 @@
-"""Low-level policies side by side on ``relopush/PushOne-v0`` (``relopush evaluate --env``; docs/design.md 6b).
+"""Low-level policies side by side on ``relopush/PushOne-v0`` (``relopush evaluate --env``; docs/design.md 6b, 6c).
 
 An agent is named by a string:
 
@@ -8,8 +8,12 @@ An agent is named by a string:
   folder holding it), deterministic actions;
 * ``random``, ``straight``, ``steer-to-goal``: the scripted references of :func:`agents.learning.rl.reference_policies`.
 
-Every agent runs the same episodes (seeds ``first_seed, first_seed + 1, ...``); one agent is one task of the batch
-runner and one row: success rate, mean return and length, and for the expert the episodes it found no plan for.
+Every agent runs the same episodes (a low-level split's seeds, or ``--episodes`` from ``--first-seed``). ``random``
+is the one stochastic agent: it runs once per seed of the evaluation, its actions drawn from a generator of the seed
+and the episode's seed; the others are deterministic and run once. Each (agent, seed, episode) is one task of the
+batch runner and one row of ``low_level.csv``: success, return, length, and the reason of an episode without a plan
+(the expert) or of a task that failed; ``low_level.md`` and ``low_level.png`` report them as the task level does
+(:mod:`agents.evaluation.protocol`), paired with the reference (``expert`` by default) episode by episode.
 """
 
 from __future__ import annotations
@@ -19,11 +23,13 @@ import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 
 from agents.demos import DemoTask, load_push_one_expert_config, record_episode
+from agents.evaluation.protocol import Metric, ReportKind
 from agents.evaluation.stats import Row
 from agents.learning.policies import load_policy, model_file
 from agents.learning.rl import evaluate_success, reference_policies
@@ -34,93 +40,141 @@ from relopush_env.errors import ConfigError
 LOW_LEVEL_ENV = "relopush/PushOne-v0"
 #: Scripted agents (:func:`agents.learning.rl.reference_policies`).
 SCRIPTED = ("random", "straight", "steer-to-goal")
+#: Agents that draw random numbers: they run once per seed.
+STOCHASTIC = ("random",)
 
 #: Columns of low_level.csv.
 LOW_LEVEL_COLUMNS = (
     "agent",
+    "seed",
+    "episode_seed",
+    "success",
     "reason",
-    "episodes",
-    "first_seed",
-    "success_rate",
-    "mean_return",
-    "mean_length",
-    "no_plan",
+    "return",
+    "length",
     "wall_time_s",
     "agent_digest",
 )
 
+#: The low level's report: episodes, and the length and return compared over the episodes both solved.
+LOW_LEVEL_REPORT = ReportKind(
+    stem="low_level",
+    title=f"Low-level policies on {LOW_LEVEL_ENV}",
+    unit="episodes",
+    unit_column="episode_seed",
+    metrics=(Metric("length", "length [steps]", "mean", 1), Metric("return", "return", "mean", 2, ratio=False)),
+    intro=(
+        "One row of low_level.csv per episode, agent and seed; every agent runs the same episodes. A run is an",
+        "agent (a deterministic one runs once) or one seed of a stochastic agent. Success: the episodes a run",
+        "solved, with the Wilson 95 % score interval of its rate (per run). Paired: each run against the reference",
+        "on the episodes both ran; length and return over the episodes both solved.",
+    ),
+    notes=(
+        "An episode without a plan (the expert: the box cannot reach its goal from any side) counts as not",
+        "solved; its reason is in low_level.csv. An episode whose task failed is left out until a rerun makes it.",
+        "Length: steps of the episode; ratio: the agent's over the reference's. std: sample standard deviation of",
+        "the runs' success rates, in points.",
+    ),
+)
+
 
 @dataclass(frozen=True)
-class LowLevelJob:
-    """One agent on the episodes of the comparison.
+class LowLevelAgent:
+    """A parsed low-level agent.
 
     Attributes:
-        agent: The agent's name (module docstring).
-        episodes: Episodes.
-        first_seed: Seed of the first episode.
+        name: The agent's name (module docstring).
+        digest: What makes its rows: its model's bytes, the expert's settings.
     """
 
-    agent: str
-    episodes: int
-    first_seed: int
+    name: str
+    digest: str
 
     @classmethod
-    def parse(cls, agent: str, episodes: int, first_seed: int) -> LowLevelJob:
-        """A job, its agent checked.
+    def parse(cls, name: str) -> LowLevelAgent:
+        """An agent, checked, and its digest.
 
         Raises:
             ConfigError: An unknown agent.
             ModelError: A ``sac:`` path that holds no model.
         """
-        if agent.startswith("sac:"):
-            model_file("sac", agent[4:])
-        elif agent != "expert" and agent not in SCRIPTED:
+        if name.startswith("sac:"):
+            model: str | None = hashlib.sha256(model_file("sac", name[4:]).read_bytes()).hexdigest()
+        elif name == "expert" or name in SCRIPTED:
+            model = None
+        else:
             choices = ", ".join(("expert", "sac:PATH", *SCRIPTED))
-            raise ConfigError(f"agent {agent!r}: not a low-level agent ({choices})")
-        return cls(agent, episodes, first_seed)
+            raise ConfigError(f"agent {name!r}: not a low-level agent ({choices})")
+        content = {
+            "agent": name,
+            "model": model,
+            "expert": config_digest(load_push_one_expert_config()) if name == "expert" else None,
+        }
+        return cls(name, hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16])
 
     @property
-    def model_file(self) -> Path | None:
-        """The model of a ``sac:`` agent."""
-        return model_file("sac", self.agent[4:]) if self.agent.startswith("sac:") else None
-
-    def digest(self) -> str:
-        """What makes the row: the agent (its model's bytes, the expert's settings) and the episodes."""
-        model = self.model_file
-        content = {
-            "agent": self.agent,
-            "episodes": self.episodes,
-            "first_seed": self.first_seed,
-            "model": hashlib.sha256(model.read_bytes()).hexdigest() if model is not None else None,
-            "expert": config_digest(load_push_one_expert_config()) if self.agent == "expert" else None,
-        }
-        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
+    def stochastic(self) -> bool:
+        """Whether the agent draws random numbers (it runs once per seed)."""
+        return self.name in STOCHASTIC
 
 
-def _expert(job: LowLevelJob) -> tuple[float, float, float, int]:
-    """Success rate, mean return and length (over the episodes with a plan) and the episodes without a plan."""
+@dataclass(frozen=True)
+class LowLevelJob:
+    """One agent on one episode.
+
+    Attributes:
+        agent: The agent.
+        episode_seed: The episode's seed (its reset's).
+        seed: The seed of a stochastic agent (``None`` for a deterministic one).
+    """
+
+    agent: LowLevelAgent
+    episode_seed: int
+    seed: int | None = None
+
+    @property
+    def key(self) -> tuple[str, str, str]:
+        """The (agent, seed, episode seed) key of the row (the seed empty for a deterministic agent)."""
+        return self.agent.name, "" if self.seed is None else str(self.seed), str(self.episode_seed)
+
+    def row(self, **values: str) -> Row:
+        """The job's row: its key and digest, then ``values``."""
+        row = dict.fromkeys(LOW_LEVEL_COLUMNS, "")
+        row["agent"], row["seed"], row["episode_seed"] = self.key
+        row["agent_digest"] = self.agent.digest
+        return row | values
+
+
+def low_level_jobs(agents: Sequence[LowLevelAgent], episode_seeds: Sequence[int],
+                   seeds: Sequence[int]) -> list[LowLevelJob]:  # fmt: skip
+    """Every job: each agent on each episode, a stochastic agent once per seed."""
+    return [LowLevelJob(a, e, s) for a in agents for s in (seeds if a.stochastic else [None]) for e in episode_seeds]
+
+
+def row_order(row: Row) -> tuple[str, int, int]:
+    """Sort key of low_level.csv: agent, seed (none first), episode seed."""
+    return row["agent"], int(row["seed"]) if row["seed"] else -1, int(row["episode_seed"])
+
+
+def _expert(job: LowLevelJob) -> dict[str, str]:
     cfg = load_push_one_expert_config()
-    successes = no_plan = 0
-    returns: list[float] = []
-    lengths: list[int] = []
-    for seed in range(job.first_seed, job.first_seed + job.episodes):
-        task = DemoTask(f"seed-{seed:07d}", LOW_LEVEL_ENV, {}, seed, None, f"push-one@{seed}", "", cfg.expert,
-                        cfg.planner, cfg.time_limit_s, cfg)  # fmt: skip
-        episode = record_episode(task).episode
-        if episode is None:
-            no_plan += 1
-            continue
-        successes += bool(episode.meta["success"])
-        returns.append(float(episode.rewards.sum()))
-        lengths.append(len(episode.actions))
-    return successes / job.episodes, _mean(returns), _mean(lengths), no_plan
+    seed = job.episode_seed
+    task = DemoTask(f"seed-{seed:07d}", LOW_LEVEL_ENV, {}, seed, None, f"push-one@{seed}", "", cfg.expert,
+                    cfg.planner, cfg.time_limit_s, cfg)  # fmt: skip
+    result = record_episode(task)
+    episode = result.episode
+    if episode is None:
+        return {"success": "0", "reason": result.reason}
+    return {
+        "success": "1" if episode.meta["success"] else "0",
+        "return": f"{float(episode.rewards.sum()):.3f}",
+        "length": str(len(episode.actions)),
+    }
 
 
-def _mean(values: list[float] | list[int]) -> float:
-    return sum(values) / len(values) if values else float("nan")
-
-
+@cache
 def _model_policy(path: Path) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
+    """A SAC model's deterministic policy, loaded once per worker."""
     model = load_policy("sac", path, LOW_LEVEL_ENV, {})
 
     def act(obs: dict[str, np.ndarray]) -> np.ndarray:
@@ -129,52 +183,27 @@ def _model_policy(path: Path) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
     return act
 
 
+def _policy(job: LowLevelJob) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
+    name = job.agent.name
+    if name.startswith("sac:"):
+        return _model_policy(model_file("sac", name[4:]))
+    # The random agent's draws come from its seed and the episode's, so that each (episode, seed) stands alone.
+    draws = int(np.random.SeedSequence([job.seed or 0, job.episode_seed]).generate_state(1)[0])
+    return reference_policies(draws)[name]
+
+
 def evaluate_low_level(job: LowLevelJob) -> Row:
-    """Run one agent on the job's episodes (a worker's task) and return its row."""
+    """Run one agent on one episode (a worker's task) and return its row."""
     t0 = time.perf_counter()
-    if job.agent == "expert":
-        rate, ret, length, no_plan = _expert(job)
+    if job.agent.name == "expert":
+        values = _expert(job)
     else:
-        policy = _model_policy(job.model_file) if job.model_file is not None else reference_policies(0)[job.agent]
-        e = evaluate_success(policy, LOW_LEVEL_ENV, {}, job.episodes, job.first_seed)
-        rate, ret, length, no_plan = e.success_rate, e.mean_return, e.mean_length, 0
-    return {
-        "agent": job.agent,
-        "reason": "",
-        "episodes": str(job.episodes),
-        "first_seed": str(job.first_seed),
-        "success_rate": f"{rate:.4f}",
-        "mean_return": f"{ret:.3f}",
-        "mean_length": f"{length:.2f}",
-        "no_plan": str(no_plan),
-        "wall_time_s": f"{time.perf_counter() - t0:.1f}",
-        "agent_digest": job.digest(),
-    }
+        e = evaluate_success(_policy(job), LOW_LEVEL_ENV, {}, 1, job.episode_seed)
+        values = {"success": "1" if e.success_rate == 1.0 else "0", "return": f"{e.mean_return:.3f}",
+                  "length": f"{e.mean_length:.0f}"}  # fmt: skip
+    return job.row(**values, wall_time_s=f"{time.perf_counter() - t0:.2f}")
 
 
 def failed_row(job: LowLevelJob, reason: str) -> Row:
-    """The row of an agent whose task failed: its reason, no figures (a rerun runs it again)."""
-    row = dict.fromkeys(LOW_LEVEL_COLUMNS, "")
-    return row | {"agent": job.agent, "reason": reason, "episodes": str(job.episodes),
-                  "first_seed": str(job.first_seed)}  # fmt: skip
-
-
-def low_level_markdown(rows: Sequence[Row]) -> str:
-    """low_level.md: one line per agent."""
-    lines = [
-        f"# Low-level policies on {LOW_LEVEL_ENV}",
-        "",
-        "| agent | episodes | success | mean return | mean length | no plan | wall |",
-        "|---|---:|---:|---:|---:|---:|---:|",
-    ]
-    for r in rows:
-        if not r["success_rate"]:
-            lines.append(f"| {r['agent']} | {r['episodes']} | failed: {r['reason']} | | | | |")
-            continue
-        lines.append(
-            f"| {r['agent']} | {r['episodes']} | {100 * float(r['success_rate']):.1f} % | {r['mean_return']} | "
-            f"{r['mean_length']} | {r['no_plan']} | {float(r['wall_time_s']):.0f} s |"
-        )
-    lines += ["", "Seeds from the first_seed of each row on; the expert's return and length are over the episodes it "
-              "had a plan for.", ""]  # fmt: skip
-    return "\n".join(lines)
+    """The row of an episode whose task failed: its reason, no outcome (a rerun runs it again)."""
+    return job.row(reason=reason)

@@ -1,108 +1,37 @@
-"""The report of a task-level evaluation (``relopush evaluate``): ``report.md`` and ``report.png`` (docs/design.md 6b).
+"""The report of a task-level evaluation (``relopush evaluate``): ``report.md`` and ``report.png`` (docs/design.md 6c).
 
-The rows of ``evaluation.csv`` (:mod:`agents.evaluation.task_level`) are aggregated per (family, agent): success,
-decision time median and p90, median wall time, mean pushing and total length over successes, and executed success
-with ``--physics``. ``report.md`` has a table per family; ``report.png`` draws success, median decision time and
-mean push.
+The rows of ``evaluation.csv`` (:mod:`agents.evaluation.task_level`) are reported per section (a split, or a suite
+target) by the protocol's statistics (:mod:`agents.evaluation.protocol`): per run (an agent, or one seed of a
+stochastic agent) its rooms solved with the Wilson 95 % interval, the spread over seeds and over the trainings of a
+group, and the paired comparison with the reference agent on the same rooms: McNemar's table and exact p, and the
+pushing length, the total length and the median decision time over the rooms both solved. ``report.png`` draws the
+success of every agent or group with each run's interval.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
-from dataclasses import dataclass
-from pathlib import Path
+from agents.evaluation.protocol import Metric, ReportKind
 
-import numpy as np
-
-from agents.evaluation.stats import Row, count, fmt, groups, instance_order
-from relopush_env.files import atomic_write_text
-
-
-@dataclass(frozen=True)
-class AgentStats:
-    """Aggregates of one agent on one family.
-
-    Attributes:
-        family: Family name.
-        agent: Agent name.
-        n: Instances.
-        successes: Instances solved.
-        median_time_s: Median decision time over successes.
-        p90_time_s: 90th percentile of the decision time over successes.
-        mean_push_m: Mean pushing length over successes.
-        mean_total_m: Mean total length over successes.
-        median_wall_s: Median wall-clock time of the whole instance over successes (for a task-level policy,
-            the planner's realisation of every choice included).
-        executed: Instances executed in physics.
-        executed_successes: Executions that left every box at its goal.
-    """
-
-    family: str
-    agent: str
-    n: int
-    successes: int
-    median_time_s: float
-    p90_time_s: float
-    mean_push_m: float
-    mean_total_m: float
-    median_wall_s: float
-    executed: int
-    executed_successes: int
-
-
-def agent_stats(rows: Sequence[Row]) -> list[AgentStats]:
-    """Per (family, agent) aggregates, in order of first appearance."""
-    out = []
-    for g in groups(rows, "agent"):
-        times = g.values("decision_time_s")
-        out.append(
-            AgentStats(
-                g.family, g.who, g.n, g.successes, g.median("decision_time_s"),
-                float(np.percentile(times, 90)) if times else math.nan,
-                g.mean("push_length_m"), g.mean("total_length_m"), g.median("wall_time_s"),
-                count(g.rows, "executed"), count(g.rows, "executed_success"),
-            )
-        )  # fmt: skip
-    return out
-
-
-def report_markdown(rows: Sequence[Row]) -> str:
-    """report.md: a table per family, one line per agent."""
-    stats = agent_stats(sorted(rows, key=instance_order))
-    physics = any(s.executed for s in stats)
-    lines = ["# Evaluation", ""]
-    head = "| agent | solved | median time [s] | p90 time [s] | median wall [s] | push [m] | total [m] |"
-    sep = "|---|---|---|---|---|---|---|"
-    if physics:
-        head += " executed ok |"
-        sep += "---|"
-    for family in dict.fromkeys(s.family for s in stats):
-        lines += [f"## {family}", "", head, sep]
-        for s in (x for x in stats if x.family == family):
-            line = (
-                f"| {s.agent} | {s.successes}/{s.n} | {fmt(s.median_time_s, 2)} | {fmt(s.p90_time_s, 2)} |"
-                f" {fmt(s.median_wall_s, 2)} | {fmt(s.mean_push_m)} | {fmt(s.mean_total_m)} |"
-            )
-            if physics:
-                line += f" {s.executed_successes}/{s.executed} |"
-            lines.append(line)
-        lines.append("")
-    lines += [
-        "Time: the planning time of a planner, the time a task-level policy took to choose (learned, random) or the",
-        "planner took to make its choices (planner-choice); wall: everything, the planner's realisation of every",
-        "choice included. Lengths: means over successes.",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def write_report(out_dir: Path, rows: Sequence[Row]) -> None:
-    """Write report.md and report.png of the rows of evaluation.csv (atomically)."""
-    from relopush_env.render import save_bench_picture
-
-    atomic_write_text(out_dir / "report.md", report_markdown(rows))
-    save_bench_picture(
-        [(s.family, s.agent, s.successes / s.n, s.median_time_s, s.mean_push_m) for s in agent_stats(rows)],
-        out_dir / "report.png",
-    )
+#: The task level's report: rooms, and the lengths and time compared over the rooms both solved.
+TASK_REPORT = ReportKind(
+    stem="report",
+    title="Evaluation: planners and task-level policies",
+    unit="rooms",
+    unit_column="instance",
+    metrics=(
+        Metric("push_length_m", "push [m]", "mean", 2),
+        Metric("total_length_m", "total [m]", "mean", 2),
+        Metric("decision_time_s", "median time [s]", "median", 3),
+    ),
+    intro=(
+        "One row of evaluation.csv per room, agent and seed. A run is an agent (a deterministic one runs once) or",
+        "one seed of a stochastic agent. Success: the rooms a run solved, with the Wilson 95 % score interval of",
+        "its rate (per run, never pooled over seeds: the seeds of one room are not independent trials). Paired:",
+        "each run against the reference on the rooms both ran; lengths and times over the rooms both solved.",
+    ),
+    notes=(
+        "Time: the planning time of a planner, the time a task-level policy took to choose (learned, random) or",
+        "the planner took to make its choices (planner-choice). Lengths: means over the rooms both solved; ratio:",
+        "the agent's over the reference's. std: sample standard deviation of the runs' success rates, in points.",
+    ),
+)

@@ -4,11 +4,17 @@ An *agent* is named by a string:
 
 * a planner name or YAML file (``boss``, ``boss-learned``, ``relopush-b``, ...): the planner plans the instance;
 * ``maskable-ppo:PATH``: a task-level policy trained by ``relopush train-rearrange``, choosing the next box in
-  ``relopush/Rearrange-v0`` (the planner realises each choice);
+  ``relopush/Rearrange-v0`` (the planner realises each choice), its most likely action;
+* ``maskable-ppo-sample:PATH``: the same policy sampling its action from its masked distribution;
 * ``planner-choice``: ReloPush-BOSS's own first choice at every state of ``Rearrange-v0`` (no backtracking);
 * ``random``: a uniform choice among the realisable boxes of ``Rearrange-v0``.
 
-Each (instance, agent) is one task of the batch runner and one row of ``evaluation.csv`` (success, reason,
+An agent is *stochastic* when its kind draws random numbers (``random``, ``maskable-ppo-sample``): it runs once per
+seed of the evaluation, its draws seeded by the seed and the room's name, so that each (room, seed) is reproducible
+whatever else runs. The others are deterministic (a planner's search, the planner's choice, a policy's most likely
+action) and run once, with no seed.
+
+Each (instance, agent, seed) is one task of the batch runner and one row of ``evaluation.csv`` (success, reason,
 decision time, pushing/transit/total length, decisions; with ``physics`` also the executed success and final box
 errors, the plan or the macro steps driven by the expert in ``relopush/Push-v0``). Rows carry the digests of
 the scenario and of the agent's files, so a rerun resumes only identical work.
@@ -37,6 +43,7 @@ from relopush_env.scenario import Scenario
 EVALUATION_COLUMNS = (
     "instance",
     "agent",
+    "seed",
     "success",
     "reason",
     "decision_time_s",
@@ -56,8 +63,12 @@ EVALUATION_COLUMNS = (
     "agent_digest",
 )
 
-#: Agent kinds that choose boxes in relopush/Rearrange-v0.
+#: Agent kinds that choose boxes in relopush/Rearrange-v0 without a trained model.
 TASK_AGENTS = ("planner-choice", "random")
+#: Agent kinds of a trained MaskablePPO model (``KIND:PATH``).
+MODEL_KINDS = ("maskable-ppo", "maskable-ppo-sample")
+#: Agent kinds that draw random numbers: they run once per seed.
+STOCHASTIC_KINDS = ("random", "maskable-ppo-sample")
 
 
 @dataclass(frozen=True)
@@ -66,8 +77,8 @@ class Agent:
 
     Attributes:
         name: As given (the ``agent`` column).
-        kind: ``planner``, ``maskable-ppo``, ``planner-choice`` or ``random``.
-        path: The model of a ``maskable-ppo`` agent; the planner name or file of a ``planner`` agent.
+        kind: ``planner``, ``maskable-ppo``, ``maskable-ppo-sample``, ``planner-choice`` or ``random``.
+        path: The model of a MaskablePPO agent; the planner name or file of a ``planner`` agent.
     """
 
     name: str
@@ -76,16 +87,16 @@ class Agent:
 
     @classmethod
     def parse(cls, name: str) -> Agent:
-        """Parse ``boss``, ``maskable-ppo:PATH``, ``planner-choice`` or ``random``.
+        """Parse ``boss``, ``maskable-ppo:PATH``, ``maskable-ppo-sample:PATH``, ``planner-choice`` or ``random``.
 
         Raises:
             ConfigError: An unknown planner, named.
             ModelError: A missing model, named.
         """
-        if name.startswith("maskable-ppo:"):
-            path = name.split(":", 1)[1]
+        kind, _, path = name.partition(":")
+        if kind in MODEL_KINDS and path:
             model_file("maskable-ppo", path)
-            return cls(name, "maskable-ppo", path)
+            return cls(name, kind, path)
         if name in TASK_AGENTS:
             return cls(name, name, "")
         resolve_planner(name)
@@ -95,31 +106,42 @@ class Agent:
         """A short hash of what defines the agent (its planner configuration, or its model file)."""
         if self.kind == "planner":
             return config_digest(resolve_planner(self.path))
-        if self.kind == "maskable-ppo":
+        if self.kind in MODEL_KINDS:
             return hashlib.sha256(model_file("maskable-ppo", self.path).read_bytes()).hexdigest()[:16]
         return self.kind
+
+    @property
+    def stochastic(self) -> bool:
+        """Whether the agent draws random numbers (it runs once per seed; module docstring)."""
+        return self.kind in STOCHASTIC_KINDS
 
 
 @dataclass(frozen=True)
 class EvalJob:
-    """One (instance, agent) evaluation.
+    """One (instance, agent, seed) evaluation.
 
     Attributes:
         scenario: The instance.
         agent: The agent.
         physics: Also execute in physics.
         scorer: The learned scorer of ``lazy: learned`` planners (``None``: the shipped one).
+        seed: The seed of a stochastic agent (``None`` for a deterministic one).
     """
 
     scenario: Scenario
     agent: Agent
     physics: bool
     scorer: str | None = None
+    seed: int | None = None
 
     @property
-    def key(self) -> tuple[str, str]:
-        """The (instance, agent) key of the row."""
-        return self.scenario.name, self.agent.name
+    def key(self) -> tuple[str, str, str]:
+        """The (instance, agent, seed) key of the row (the seed empty for a deterministic agent)."""
+        return self.scenario.name, self.agent.name, "" if self.seed is None else str(self.seed)
+
+    def draws(self) -> list[int]:
+        """The entropy of a stochastic agent's draws on this room: its seed and a hash of the room's name."""
+        return [self.seed or 0, int(hashlib.sha256(self.scenario.name.encode()).hexdigest()[:8], 16)]
 
     def digests(self) -> tuple[str, str]:
         """The scenario's and the agent's digests (with the physics flag)."""
@@ -128,7 +150,7 @@ class EvalJob:
 
 def _row(job: EvalJob, **values: Any) -> dict[str, str]:
     row = dict.fromkeys(EVALUATION_COLUMNS, "")
-    row["instance"], row["agent"] = job.key
+    row["instance"], row["agent"], row["seed"] = job.key
     row["scenario_digest"], row["agent_digest"] = job.digests()
     for k, v in values.items():
         if isinstance(v, bool):
@@ -228,18 +250,22 @@ def _task_row(job: EvalJob) -> dict[str, str]:
 
     kind = job.agent.kind
     env = _task_env(job.physics)
-    if kind == "maskable-ppo":
+    if kind in MODEL_KINDS:
         model = _model(job.agent.path)
         slots = policy_slots(model)
         if len(job.scenario.objects) > slots:
             raise ConfigError(f"{job.agent.name}: trained for at most {slots} boxes, {job.scenario.name} has "
                               f"{len(job.scenario.objects)}")  # fmt: skip
         env = _task_env(job.physics, slots)
-        choose = model_chooser(model)
+        sample = kind == "maskable-ppo-sample"
+        if sample:
+            # The policy samples with torch's global generator, seeded here for this (room, seed) alone.
+            model.set_random_seed(int(np.random.SeedSequence(job.draws()).generate_state(1)[0]))
+        choose = model_chooser(model, deterministic=not sample)
     elif kind == "planner-choice":
         choose = planner_chooser(env)
     else:
-        choose = random_chooser(int(hashlib.sha256(job.scenario.name.encode()).hexdigest()[:8], 16))
+        choose = random_chooser(job.draws())
     t0 = time.perf_counter()
     episode = run_episode(env, choose, job.scenario)
     elapsed = time.perf_counter() - t0

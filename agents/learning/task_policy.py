@@ -106,8 +106,8 @@ def planner_chooser(env: RearrangeEnv) -> Chooser:
     return choose
 
 
-def random_chooser(seed: int) -> Chooser:
-    """A uniform choice among the realisable slots."""
+def random_chooser(seed: int | Sequence[int]) -> Chooser:
+    """A uniform choice among the realisable slots, drawn from ``numpy.random.default_rng(seed)``."""
     rng = np.random.default_rng(seed)
 
     def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
@@ -116,11 +116,11 @@ def random_chooser(seed: int) -> Chooser:
     return choose
 
 
-def model_chooser(model: Any) -> Chooser:
-    """A trained MaskablePPO model's deterministic choice."""
+def model_chooser(model: Any, deterministic: bool = True) -> Chooser:
+    """A trained MaskablePPO model's choice: its most likely action, or (``deterministic=False``) a sample."""
 
     def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
-        action, _ = model.predict(obs, deterministic=True, action_masks=mask)
+        action, _ = model.predict(obs, deterministic=deterministic, action_masks=mask)
         return int(action)
 
     return choose

@@ -5,7 +5,8 @@ drawing backend (``tests/test_layers.py``). One module per kind of drawing, shar
 
 * :mod:`~relopush_env.render.world`: the world drawn: scenario and plan pictures (matplotlib), RGB episode frames
   (PIL), the window of ``render_mode="human"``;
-* :mod:`~relopush_env.render.charts`: drawings that are not of the world: training curves, benchmark bars;
+* :mod:`~relopush_env.render.charts`: drawings that are not of the world: training curves, benchmark bars, success
+  rates with their intervals;
 * :mod:`~relopush_env.render.colours`: the palette (box and robot colours, RGB over white), backend-free;
 * :mod:`~relopush_env.render.figures`: matplotlib figures written to files, atomically.
 
@@ -14,7 +15,14 @@ imported inside the functions that draw, so ``import relopush_env.render`` loads
 package re-exports the public names of its modules.
 """
 
-from relopush_env.render.charts import BenchBar, save_bench_picture, save_curve_picture, save_curves_picture
+from relopush_env.render.charts import (
+    BenchBar,
+    SuccessBar,
+    save_bench_picture,
+    save_curve_picture,
+    save_curves_picture,
+    save_success_picture,
+)
 from relopush_env.render.colours import BOX_COLOURS, ROBOT_COLOUR, blend, box_colour
 from relopush_env.render.figures import save_figure
 from relopush_env.render.world import (
@@ -48,6 +56,7 @@ __all__ = [
     "FrameWindow",
     "PlanLike",
     "PushLike",
+    "SuccessBar",
     "TransitLike",
     "blend",
     "box_colour",
@@ -66,4 +75,5 @@ __all__ = [
     "save_figure",
     "save_plan_picture",
     "save_scenario_picture",
+    "save_success_picture",
 ]

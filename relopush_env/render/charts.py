@@ -1,7 +1,8 @@
 """Charts: training curves and benchmark bars (matplotlib), none of them a picture of the world.
 
-Curves of training runs (:func:`save_curve_picture`, :func:`save_curves_picture`) and the grouped bars of a
-benchmark (:func:`save_bench_picture`), each written to a file atomically. Matplotlib is imported by the
+Curves of training runs (:func:`save_curve_picture`, :func:`save_curves_picture`), the grouped bars of a
+benchmark (:func:`save_bench_picture`) and the success rates of an evaluation with their intervals
+(:func:`save_success_picture`), each written to a file atomically. Matplotlib is imported by the
 functions that draw, so importing this module loads no drawing backend.
 """
 
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -88,4 +90,63 @@ def save_bench_picture(bars: list[BenchBar], path: str | Path) -> Path:
     axes[0].legend(fontsize=7, ncol=min(5, len(planners)), loc="lower left")
     axes[-1].set_xticks(x, families)
     fig.tight_layout()
+    return save_figure(fig, path)
+
+
+@dataclass(frozen=True)
+class SuccessBar:
+    """One bar of an evaluation picture: an agent (or a group of agents) and its runs.
+
+    Attributes:
+        label: The agent's name or the group's label.
+        rate: The bar's length: the mean success rate over the runs, in [0, 1].
+        runs: Each run's (success rate, lower end, upper end of its interval), in [0, 1].
+    """
+
+    label: str
+    rate: float
+    runs: tuple[tuple[float, float, float], ...]
+
+
+def save_success_picture(sections: Sequence[tuple[str, Sequence[SuccessBar]]], path: str | Path,
+                         interval: str = "Wilson 95 %") -> Path:  # fmt: skip
+    """Horizontal success bars, one panel per section, each run's rate a dot with its interval as a whisker.
+
+    Agents are named on the vertical axis and the legend sits under the panels, so that neither covers a bar
+    however many agents there are; the mean of each bar is written at its right.
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    heights = [max(1, len(bars)) for _, bars in sections]
+    # An agent keeps its colour in every panel.
+    colours = {label: box_colour(i) for i, label in enumerate(dict.fromkeys(b.label for _, bars in sections
+                                                                           for b in bars))}  # fmt: skip
+    fig = Figure(figsize=(7.0, 1.4 + 0.32 * sum(heights) + 0.6 * len(sections)), dpi=110, layout="constrained")
+    axes = fig.subplots(len(sections), 1, sharex=True, squeeze=False, gridspec_kw={"height_ratios": heights})[:, 0]
+    for ax, (title, bars) in zip(axes, sections, strict=True):
+        y = np.arange(len(bars), dtype=float)
+        ax.barh(y, [b.rate for b in bars], 0.7, color=[colours[b.label] for b in bars], alpha=0.35)
+        for yi, bar in zip(y, bars, strict=True):
+            # Several runs (seeds, trainings) spread over the bar's height, each with its own interval.
+            offsets = np.linspace(-0.22, 0.22, len(bar.runs)) if len(bar.runs) > 1 else np.zeros(1)
+            for dy, (rate, low, high) in zip(offsets, bar.runs, strict=True):
+                whisker = ax.errorbar(rate, yi + dy, xerr=[[rate - low], [high - rate]], fmt="o", ms=3.5,
+                                          color="black", elinewidth=1.0, capsize=2.5)  # fmt: skip
+                for artist in whisker.get_children():
+                    artist.set_clip_on(False)  # a rate of 0 or 1 sits on the frame, whole
+            ax.text(1.03, yi, "-" if math.isnan(bar.rate) else f"{100 * bar.rate:.1f} %", va="center", fontsize=7,
+                    transform=ax.get_yaxis_transform())  # fmt: skip
+        ax.set_yticks(y, [b.label for b in bars], fontsize=8)
+        ax.set_ylim(len(bars) - 0.5, -0.5)
+        ax.set_xlim(0.0, 1.0)
+        ax.set_title(title, fontsize=9, loc="left")
+        ax.grid(axis="x", alpha=0.3)
+    axes[-1].set_xlabel("success rate")
+    handles = [
+        Patch(color=box_colour(0), alpha=0.35, label="mean success over the runs"),
+        Line2D([], [], color="black", marker="o", ms=3.5, lw=1.0, label=f"a run (a seed) with its {interval} interval"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=7, frameon=False)
     return save_figure(fig, path)

@@ -83,3 +83,20 @@ def test_relopush_evaluate_plays_a_policy_in_the_slots_it_was_trained_with(run, 
     assert rows["maskable-ppo"]["push_length_m"] == rows["planner-choice"]["push_length_m"]  # the clone's choices
     outcome = run_evaluation([str(DATA / "nonmonotone.json")], [f"maskable-ppo:{run.out_dir}"], tmp_path / "b")
     assert outcome.rows[0]["success"] == "1" or "trained for at most 4 boxes" not in outcome.rows[0]["reason"]
+
+
+def test_a_sampling_policy_runs_once_per_seed_and_each_run_is_reproducible(run, tmp_path):
+    from scripts.benchmarks.evaluation import run_evaluation
+
+    agent = f"maskable-ppo-sample:{run.out_dir}"
+    rooms = [str(DATA / "blocker.json"), str(DATA / "nonmonotone.json")]
+    first = run_evaluation(rooms, [agent], tmp_path / "a", seeds=[0, 1])
+    assert sorted((r["instance"], r["seed"]) for r in first.rows) == [
+        ("blocker", "0"), ("blocker", "1"), ("nonmonotone", "0"), ("nonmonotone", "1")]  # fmt: skip
+    # Seed 1 alone, in another folder after another room: the same choices as in the first run.
+    run_evaluation(rooms[1:], [f"maskable-ppo:{run.out_dir}"], tmp_path / "b")
+    again = run_evaluation(rooms, [agent], tmp_path / "b", seeds=[1])
+    one = {r["instance"]: r for r in first.rows if r["seed"] == "1"}
+    columns = ("success", "push_length_m", "n_decisions")
+    for r in (r for r in again.rows if r["agent"] == agent):
+        assert [r[c] for c in columns] == [one[r["instance"]][c] for c in columns]
