@@ -120,3 +120,12 @@ def test_the_chart_has_a_bar_per_entry_with_each_runs_interval(stats, tmp_path):
     write_protocol_report(tmp_path, TASK_REPORT, [stats])
     assert (tmp_path / "report.md").read_text() == protocol_markdown(TASK_REPORT, [stats])
     assert (tmp_path / "report.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_executed_outcomes_get_their_column_when_rows_were_executed():
+    rows = [_row("r#0", "boss", "1", push="1.0", total="2.0") | {"executed": "1", "executed_success": "1"},
+            _row("r#1", "boss", "1", push="1.0", total="2.0") | {"executed": "1", "executed_success": "0"}]  # fmt: skip
+    stats = section_stats(rows, SECTION, TASK_REPORT, [], "boss")
+    text = protocol_markdown(TASK_REPORT, [stats])
+    assert "| agent | seed | rooms | solved | success | Wilson 95 % | executed ok |" in text
+    assert "| boss | - | 2 | 2 | 100.0 % | [34.2, 100.0] % | 1/2 |" in text
