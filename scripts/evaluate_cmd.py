@@ -1,4 +1,4 @@
-"""``relopush evaluate``: planners and policies side by side on the same rooms or episodes (docs/design.md 6c)."""
+"""``relopush evaluate``: planners and policies side by side on the same rooms or episodes (docs/design.md 6d)."""
 
 from __future__ import annotations
 

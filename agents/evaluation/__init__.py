@@ -1,4 +1,4 @@
-"""Planners and policies compared on the same rooms or episodes (``relopush evaluate``; docs/design.md 6b, 6c).
+"""Planners and policies compared on the same rooms or episodes (``relopush evaluate``; docs/design.md 6b, 6d).
 
 :mod:`~agents.evaluation.splits` names what the protocol evaluates on (rooms per task-level split, episode seeds
 per low-level split); :mod:`~agents.evaluation.task_level` evaluates planners and task-level policies

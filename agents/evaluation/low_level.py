@@ -1,4 +1,4 @@
-"""Low-level policies side by side on ``relopush/PushOne-v0`` (``relopush evaluate --env``; docs/design.md 6b, 6c).
+"""Low-level policies side by side on ``relopush/PushOne-v0`` (``relopush evaluate --env``; docs/design.md 6b, 6d).
 
 An agent is named by a string:
 

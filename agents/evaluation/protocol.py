@@ -1,4 +1,4 @@
-"""The evaluation protocol's statistics of one report section, for either level (docs/design.md 6c).
+"""The evaluation protocol's statistics of one report section, for either level (docs/design.md 6d).
 
 A *section* is what a report covers at once: a split (or a suite target) and its rooms or episodes, the *units*.
 A *run* is one agent with one seed (a deterministic agent has one run, with no seed) and its rows on the units.

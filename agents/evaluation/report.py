@@ -1,4 +1,4 @@
-"""The report of a task-level evaluation (``relopush evaluate``): ``report.md`` and ``report.png`` (docs/design.md 6c).
+"""The report of a task-level evaluation (``relopush evaluate``): ``report.md`` and ``report.png`` (docs/design.md 6d).
 
 The rows of ``evaluation.csv`` (:mod:`agents.evaluation.task_level`) are reported per section (a split, or a suite
 target) by the protocol's statistics (:mod:`agents.evaluation.protocol`): per run (an agent, or one seed of a

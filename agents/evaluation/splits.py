@@ -1,4 +1,4 @@
-"""Evaluation splits: named, documented lists of what the protocol evaluates on, per level (docs/design.md 6c).
+"""Evaluation splits: named, documented lists of what the protocol evaluates on, per level (docs/design.md 6d).
 
 A split is a configuration ``configs/splits/<name>.yaml`` (:class:`SplitConfig`):
 

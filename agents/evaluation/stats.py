@@ -5,7 +5,7 @@ A result row is a mapping of column name to text, one row per instance and plann
 planner or agent (:func:`groups`) and aggregate each group the same way: instances, successes, and medians and
 means over the successes (:class:`Group`); the cells are written by :func:`fmt`.
 
-The evaluation protocol (docs/design.md 6c) adds the statistics of a success rate and of two agents on the same
+The evaluation protocol (docs/design.md 6d) adds the statistics of a success rate and of two agents on the same
 rooms or episodes: the Wilson score interval of a rate (:func:`wilson_interval`), the exact McNemar test of paired
 outcomes (:func:`paired_outcomes`, :func:`mcnemar_p`) and the spread of rates over seeds (:func:`spread`). They are
 computed exactly with the standard library (``scipy.stats.binomtest`` gives the same figures; the tests compare).

@@ -1,4 +1,4 @@
-# Low-level split (docs/design.md 6c): the held-out relopush/PushOne-v0 episodes of BENCHMARKS.md, seeds 2,000,000
+# Low-level split (docs/design.md 6d): the held-out relopush/PushOne-v0 episodes of BENCHMARKS.md, seeds 2,000,000
 # to 2,000,499 (no demonstration, training or training-curve episode uses them).
 name: push-one
 level: low

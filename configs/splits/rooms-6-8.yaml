@@ -1,4 +1,4 @@
-# Task-level split (docs/design.md 6c): the first 100 rooms of gen-eval-6-8, the box counts and the room the
+# Task-level split (docs/design.md 6d): the first 100 rooms of gen-eval-6-8, the box counts and the room the
 # task-level policies train on (gen-train-6-8), drawn from a seed no training family uses.
 name: rooms-6-8
 level: task
