@@ -5,6 +5,7 @@ drawing backend (``tests/test_layers.py``). One module per kind of drawing, shar
 
 * :mod:`~relopush_env.render.world`: the world drawn: scenario and plan pictures (matplotlib), RGB episode frames
   (PIL), the window of ``render_mode="human"``;
+* :mod:`~relopush_env.render.raster`: the top-down images of pixel observations, numpy only, drawn at every step;
 * :mod:`~relopush_env.render.charts`: drawings that are not of the world: training curves, benchmark bars, success
   rates with their intervals;
 * :mod:`~relopush_env.render.colours`: the palette (box and robot colours, RGB over white), backend-free;
@@ -23,8 +24,9 @@ from relopush_env.render.charts import (
     save_curves_picture,
     save_success_picture,
 )
-from relopush_env.render.colours import BOX_COLOURS, ROBOT_COLOUR, blend, box_colour
+from relopush_env.render.colours import BOX_COLOURS, ROBOT_COLOUR, blend, box_colour, rgb, shade
 from relopush_env.render.figures import save_figure
+from relopush_env.render.raster import PixelView, TopDownRaster, fill_convex, fill_disc, fit_view
 from relopush_env.render.world import (
     ROLE_COLOURS,
     TRANSIT_FORWARD_COLOUR,
@@ -54,9 +56,11 @@ __all__ = [
     "TRANSIT_REVERSE_COLOUR",
     "BenchBar",
     "FrameWindow",
+    "PixelView",
     "PlanLike",
     "PushLike",
     "SuccessBar",
+    "TopDownRaster",
     "TransitLike",
     "blend",
     "box_colour",
@@ -66,9 +70,13 @@ __all__ = [
     "draw_robot",
     "draw_scenario",
     "draw_workspace",
+    "fill_convex",
+    "fill_disc",
+    "fit_view",
     "new_figure",
     "plan_end_poses",
     "render_frame",
+    "rgb",
     "save_bench_picture",
     "save_curve_picture",
     "save_curves_picture",
@@ -76,4 +84,5 @@ __all__ = [
     "save_plan_picture",
     "save_scenario_picture",
     "save_success_picture",
+    "shade",
 ]
