@@ -13,3 +13,6 @@ terminate_on_failure: false # true: a stop by a wall or a jammed box ends the ep
 failure_penalty: 0.0        # subtracted from the reward of a step with a failure
 detailed_info: false        # true: per-box goal errors and the reward terms in info
 render_scale: 100.0         # pixels per metre
+obs_type: state             # state (vectors), pixels (a top-down image and the goals) or pixels_agent_pos
+observation_width: 96       # image columns of pixel observations (16-1024)
+observation_height: 96      # image rows

@@ -10,6 +10,9 @@ terminate_on_failure: false # a wall or a jam stops the car; the episode goes on
 failure_penalty: 0.0
 detailed_info: true         # per-box goal errors and the reward terms in info
 render_scale: 100.0
+obs_type: state             # or pixels, pixels_agent_pos (see push.yaml)
+observation_width: 96
+observation_height: 96
 n_boxes: [1, 3]             # box count drawn uniformly per reset (the curriculum's levels, if set)
 curriculum: null            # or {window: episodes, promote_at: success rate}: see push_few_curriculum.yaml
 workspace: [0.0, 0.0, 4.0, 5.2]  # the BOSS room

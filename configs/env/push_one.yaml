@@ -9,6 +9,9 @@ terminate_on_failure: false # a wall stops the car; the episode goes on
 failure_penalty: 0.0
 detailed_info: false        # true: per-box goal errors and the reward terms in info
 render_scale: 100.0
+obs_type: state             # or pixels, pixels_agent_pos (see push.yaml)
+observation_width: 96
+observation_height: 96
 workspace: [0.0, 0.0, 3.0, 3.0]
 box_size: [0.15, 0.15]
 wall_margin: 0.2            # m, box, goal and robot footprint from the walls

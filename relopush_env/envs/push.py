@@ -10,28 +10,35 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, ClassVar, Literal, SupportsFloat, TypeVar
+from typing import Any, ClassVar, Literal, SupportsFloat, TypeVar, get_args
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from relopush_env.config import check_fields, check_range, from_mapping, read_yaml_mapping, resolve_config
+from relopush_env.config import check_choice, check_fields, check_range, from_mapping, read_yaml_mapping, resolve_config
 from relopush_env.envs.goals import SLOT, at_goal_flags, encode_goals, failure_flags, goal_errors, symmetry_order
 from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
 from relopush_env.geometry import wrap_angle
+from relopush_env.render.raster import TopDownRaster
 from relopush_env.scenario.generator import GeneratorConfig, generate_scenario
 from relopush_env.scenario.loading import load_scenarios
 from relopush_env.scenario.model import GOAL_TOL_XY, GOAL_TOL_YAW, Scenario
 from relopush_env.sim import DriveReport, PushWorld, SimConfig
 
 RewardType = Literal["sparse", "dense"]
+#: What an observation holds (the names of gym-pusht): the state vectors, an image, or an image and the robot state.
+ObsType = Literal["state", "pixels", "pixels_agent_pos"]
 C = TypeVar("C", bound="EnvConfig")
 
 #: Observation values before the box slots: robot x, y, cos, sin, speed, yaw rate; workspace bounds.
 ROBOT_OBS = 10
 #: Observation values per box slot.
 BOX_OBS = 10
+#: Robot state values of ``agent_pos`` (``pixels_agent_pos``): the first of ``observation``.
+AGENT_OBS = 6
+#: Least and largest side of an observation image, pixels.
+IMAGE_SIZES = (16, 1024)
 #: Bounds of the observation: coordinates (m; a workspace must lie within), speeds (m/s), angular rates (rad/s).
 POSITION_LIMIT = 100.0
 SPEED_LIMIT = 5.0
@@ -57,6 +64,10 @@ class EnvConfig:
         detailed_info: Whether ``info`` also holds the per-box goal errors (``goal_dist``, ``goal_yaw_error``) and
             the reward terms (``reward_goal``, ``reward_failure``).
         render_scale: Pixels per metre of rendered frames.
+        obs_type: ``state`` (the vectors), ``pixels`` (a top-down image instead of the ``observation`` vector) or
+            ``pixels_agent_pos`` (the image and the robot state); the goals are vectors in every case.
+        observation_width: Image columns (pixel observations).
+        observation_height: Image rows (pixel observations).
         sim: Physical parameters of the world.
     """
 
@@ -70,6 +81,9 @@ class EnvConfig:
     failure_penalty: float = 0.0
     detailed_info: bool = False
     render_scale: float = 100.0
+    obs_type: ObsType = "state"
+    observation_width: int = 96
+    observation_height: int = 96
     sim: SimConfig = field(default_factory=SimConfig)
 
     def __post_init__(self) -> None:
@@ -82,6 +96,8 @@ class EnvConfig:
         if self.goal_tol_yaw is not None:
             check_range("env", "goal_tol_yaw", self.goal_tol_yaw, 0.0, open_low=True)
         check_fields(self, "env", ("dense_yaw_weight", "failure_penalty"), 0.0)
+        check_choice("env", "obs_type", self.obs_type, get_args(ObsType))
+        check_fields(self, "env", ("observation_width", "observation_height"), *IMAGE_SIZES, integer=True)
 
 
 @dataclass(frozen=True)
@@ -164,6 +180,20 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     Slots beyond the scenario's boxes are zeros (``max_boxes`` = 16 by default).
 
+    With ``obs_type="pixels"`` an image replaces the ``observation`` vector; with ``"pixels_agent_pos"`` the robot
+    state comes with it (the names and layout of gym-pusht, but always in a Dict with the goals, which
+    :meth:`compute_reward` and hindsight relabelling need):
+
+    * ``pixels`` ``(observation_height, observation_width, 3)`` ``uint8`` (96 x 96 by default), RGB, channel
+      last, north up: the workspace seen from above, fit into the image with its aspect kept and a margin of wall
+      (:class:`~relopush_env.render.raster.TopDownRaster`): walls dark, floor white, each goal a translucent fill
+      in its box's colour (the goal rectangle, its front face darker, for pose goals; a disc for position goals),
+      each box filled in its colour with its front face (local +x side) darker, the robot footprint grey with a
+      black bumper band. The view is fixed for an episode.
+    * ``agent_pos`` ``(6,)`` float32 (``pixels_agent_pos`` only): robot ``x, y, cos(yaw), sin(yaw)``, speed and
+      yaw rate, the first six values of ``observation``.
+    * ``achieved_goal``, ``desired_goal``: as above.
+
     ## Rewards
 
     :meth:`compute_reward` is the only source of reward (``step`` calls it); it is vectorised and works from
@@ -201,8 +231,8 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     ``None``, ``"rgb_array"`` (``render()`` returns an ``(H, W, 3)`` uint8 frame) or ``"human"`` (a window);
     ``config`` names a file of ``configs/env`` or a YAML path; every other keyword overrides a key of
     :class:`PushEnvConfig` (JSON-able values, e.g. ``scenario="boss-13#7"``, ``scenario=None,
-    generator={"n_boxes": 3}``, ``sim={"floor_friction": 0.5}``). A bad key or value raises
-    :class:`~relopush_env.errors.ConfigError` naming it.
+    generator={"n_boxes": 3}``, ``sim={"floor_friction": 0.5}``, ``obs_type="pixels", observation_width=128,
+    observation_height=128``). A bad key or value raises :class:`~relopush_env.errors.ConfigError` naming it.
 
     ``info`` holds ``is_success``, ``failure``, ``stop`` (``""``, ``"robot_wall"`` or ``"jam"``), ``n_at_goal``,
     ``n_boxes``, contact counts ``bumper_box``, ``body_box``, ``box_wall``, ``box_box`` and the flag
@@ -216,7 +246,7 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     ## Version History
 
     * v0: Initial version; ``terminate_on_failure`` default changed to false (see Episode End), ``detailed_info``
-      added.
+      added, ``obs_type`` added (``state`` by default, the observation of before).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}  # noqa: RUF012
@@ -247,13 +277,21 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         goal_high = np.tile(_GOAL_HIGH, n).astype(np.float32)
         goal_low = -goal_high
         goal_low[SLOT - 1 :: SLOT] = 0.0
-        self.observation_space = spaces.Dict(  # type: ignore[assignment]
-            {
-                "observation": spaces.Box(-obs_high, obs_high, dtype=np.float32),
-                "achieved_goal": spaces.Box(goal_low, goal_high, dtype=np.float32),
-                "desired_goal": spaces.Box(goal_low, goal_high, dtype=np.float32),
-            }
-        )
+        goals = {
+            "achieved_goal": spaces.Box(goal_low, goal_high, dtype=np.float32),
+            "desired_goal": spaces.Box(goal_low, goal_high, dtype=np.float32),
+        }
+        seen: dict[str, spaces.Space[Any]]
+        if cfg.obs_type == "state":
+            seen = {"observation": spaces.Box(-obs_high, obs_high, dtype=np.float32)}
+        else:
+            # Channel last, as gym-pusht's pixels (SB3 transposes images for its CNNs itself).
+            seen = {"pixels": spaces.Box(0, 255, (cfg.observation_height, cfg.observation_width, 3), np.uint8)}
+            if cfg.obs_type == "pixels_agent_pos":
+                agent_high = obs_high[:AGENT_OBS]
+                seen["agent_pos"] = spaces.Box(-agent_high, agent_high, dtype=np.float32)
+        # The goals stay beside the image: compute_reward and hindsight relabelling work on them alone.
+        self.observation_space = spaces.Dict({**seen, **goals})  # type: ignore[assignment]
         self._obs_high = obs_high
         self._obs_low = -obs_high
         self._dt = 1.0 / cfg.control_hz
@@ -261,6 +299,7 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._world: PushWorld | None = None
         self._goal_vector = np.zeros(SLOT * n, dtype=np.float32)
         self._symmetry = np.zeros(0)
+        self._raster: TopDownRaster | None = None
         self.last_report: DriveReport | None = None
         self._window: Any = None
 
@@ -330,6 +369,14 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         """The scenario of the current episode (its start state)."""
         return self.world.scenario
 
+    @property
+    def raster(self) -> TopDownRaster | None:
+        """What draws the pixel observations of the current episode; ``raster.view`` maps the world to the image.
+
+        ``None`` for ``obs_type="state"`` and before the first ``reset``.
+        """
+        return self._raster
+
     def action_to_command(self, action: np.ndarray) -> tuple[float, float]:
         """Speed (m/s) and steering angle (rad) of a normalised action (clipped to ``[-1, 1]``).
 
@@ -365,7 +412,12 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             scenario = self._check_fit(self._scenario_option(opts["scenario"]).require_valid())
         else:
             scenario = self._check_fit(self._draw_scenario())
-        self._world = PushWorld(scenario, self.config.sim)
+        cfg = self.config
+        self._world = PushWorld(scenario, cfg.sim)
+        if cfg.obs_type != "state":
+            # One view per episode: the episode's workspace fit into the image.
+            self._raster = TopDownRaster.for_scenario(scenario, cfg.observation_height, cfg.observation_width,
+                                                      position_goals=cfg.goal_tol_yaw is None)  # fmt: skip
         self._symmetry = np.array([b.symmetry for b in scenario.objects])
         self._order = symmetry_order(self._symmetry)
         self._goal_vector = encode_goals(scenario.goal_poses(), self._symmetry, self.config.max_boxes).astype(
@@ -523,11 +575,13 @@ class PushEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         observation = obs.astype(np.float32)
         np.maximum(observation, self._obs_low, out=observation)
         np.minimum(observation, self._obs_high, out=observation)
-        return {
-            "observation": observation,
-            "achieved_goal": achieved.reshape(-1).astype(np.float32),
-            "desired_goal": self._goal_vector.copy(),
-        }
+        goals = {"achieved_goal": achieved.reshape(-1).astype(np.float32), "desired_goal": self._goal_vector.copy()}
+        if self._raster is None:
+            return {"observation": observation, **goals}
+        seen = {"pixels": self._raster.draw(pose, boxes)}
+        if self.config.obs_type == "pixels_agent_pos":
+            seen["agent_pos"] = observation[:AGENT_OBS].copy()
+        return {**seen, **goals}
 
     def _info(self, report: DriveReport | None, at: np.ndarray) -> dict[str, Any]:
         world = self.world

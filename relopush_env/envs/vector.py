@@ -10,13 +10,16 @@ and, most of the time, no wake-up of a sleeping process; only reset arguments, t
 reset and errors go through a pipe. It follows the Gymnasium vector API (next-step autoreset, infos as arrays
 with ``_key`` masks) and returns what :class:`gymnasium.vector.SyncVectorEnv` of the same copies returns, value for
 value; with ``detailed_info`` (the RL presets) that includes the per-slot goal errors as ``(num_envs, max_boxes)``
-arrays and the reward terms. It is the ``vector_entry_point`` of every push environment (:class:`VectorEntryPoint`),
-so ``gymnasium.make_vec("relopush/PushFew-v0", 4)`` returns one.
+arrays and the reward terms. The observations are whatever Box entries the copies' Dict observation space has
+(:func:`observation_layout`): the state vectors, or with ``obs_type="pixels"`` the ``(H, W, 3)`` uint8 images. It
+is the ``vector_entry_point`` of every push environment (:class:`VectorEntryPoint`), so
+``gymnasium.make_vec("relopush/PushFew-v0", 4)`` returns one.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import multiprocessing as mp
 import os
 import time
@@ -54,15 +57,34 @@ DETAIL_TYPES: dict[str, type] = {"reward_goal": float, "reward_failure": float}
 #: The per-slot entries of ``detailed_info``, ``(max_boxes,)`` float arrays (``(num_envs, max_boxes)`` batched).
 SLOT_INFO = ("goal_dist", "goal_yaw_error")
 STOPS = ("", "robot_wall", "jam")
-_OBS_KEYS = ("observation", "achieved_goal", "desired_goal")
+#: Per observation key, the shape and dtype name of one copy's entry (the Box subspaces of the Dict observation
+#: space: the state vectors, or an image and vectors, as the environment's ``obs_type`` says).
+ObsLayout = dict[str, tuple[tuple[int, ...], str]]
+
+
+def observation_layout(space: gym.Space[Any]) -> ObsLayout:
+    """The shapes and dtypes of a Dict observation space of Box subspaces.
+
+    Raises:
+        EnvArgumentError: Another kind of space (naming the key).
+    """
+    if not isinstance(space, gym.spaces.Dict):
+        raise EnvArgumentError(f"PushVectorEnv: expected a Dict observation space, got {space}")
+    layout = {}
+    for key, sub in space.spaces.items():
+        if not isinstance(sub, gym.spaces.Box):
+            raise EnvArgumentError(f"PushVectorEnv: observation {key!r} must be a Box space, got {sub}")
+        layout[key] = (tuple(int(n) for n in sub.shape), sub.dtype.str)
+    return layout
 
 
 class _Buffers:
     """Numpy views of the shared arrays of all copies."""
 
-    def __init__(self, raw: dict[str, Any], num_envs: int, sizes: dict[str, int]) -> None:
+    def __init__(self, raw: dict[str, Any], num_envs: int, sizes: dict[str, int], layout: ObsLayout) -> None:
         self.actions = np.frombuffer(raw["actions"], dtype=np.float64).reshape(num_envs, 2)
-        self.obs = {k: np.frombuffer(raw[k], dtype=np.float32).reshape(num_envs, sizes[k]) for k in _OBS_KEYS}
+        self.obs = {k: np.frombuffer(raw["obs/" + k], dtype=dtype).reshape(num_envs, *shape)
+                    for k, (shape, dtype) in layout.items()}  # fmt: skip
         self.rewards = np.frombuffer(raw["rewards"], dtype=np.float64)
         self.flags = np.frombuffer(raw["flags"], dtype=np.uint8).reshape(num_envs, 2)
         self.info = np.frombuffer(raw["info"], dtype=np.float64).reshape(num_envs, sizes["info"])
@@ -75,12 +97,12 @@ def _numeric_keys(detailed: bool) -> tuple[str, ...]:
     return keys + tuple(DETAIL_TYPES) if detailed else keys
 
 
-def _allocate(ctx: Any, num_envs: int, sizes: dict[str, int]) -> dict[str, Any]:
+def _allocate(ctx: Any, num_envs: int, sizes: dict[str, int], layout: ObsLayout) -> dict[str, Any]:
     raw = {"actions": ctx.RawArray("d", num_envs * 2), "rewards": ctx.RawArray("d", num_envs),
            "flags": ctx.RawArray("B", num_envs * 2), "info": ctx.RawArray("d", num_envs * sizes["info"]),
            "slots": ctx.RawArray("d", num_envs * len(SLOT_INFO) * sizes["slots"])}  # fmt: skip
-    for key in _OBS_KEYS:
-        raw[key] = ctx.RawArray("f", num_envs * sizes[key])
+    for key, (shape, dtype) in layout.items():
+        raw["obs/" + key] = ctx.RawArray("B", num_envs * math.prod(shape) * np.dtype(dtype).itemsize)
     return raw
 
 
@@ -123,8 +145,8 @@ class _Share:
 
     def _write(self, i: int, obs: dict[str, np.ndarray], reward: float, term: bool, trunc: bool, info: Any) -> None:
         b = self.buffers
-        for key in _OBS_KEYS:
-            b.obs[key][i] = obs[key]
+        for key, values in b.obs.items():
+            values[i] = obs[key]
         b.rewards[i] = reward
         b.flags[i] = (term, trunc)
         if set(info) != self.keys:
@@ -171,7 +193,8 @@ def _acquire(sem: Any, spin_s: float, alive: Callable[[], bool]) -> bool:
 
 
 def _worker(env_id: str, kwargs: dict[str, Any], indices: list[int], raw: dict[str, Any], num_envs: int,
-            sizes: dict[str, int], detailed: bool, link: tuple[Any, Any, Any, Any], spin_s: float) -> None:  # fmt: skip
+            sizes: dict[str, int], layout: ObsLayout, detailed: bool, link: tuple[Any, Any, Any, Any],
+            spin_s: float) -> None:  # fmt: skip
     go, done, codes, conn = link
     parent = os.getppid()
 
@@ -185,7 +208,7 @@ def _worker(env_id: str, kwargs: dict[str, Any], indices: list[int], raw: dict[s
 
     share = None
     try:
-        share = _Share(env_id, kwargs, indices, _Buffers(raw, num_envs, sizes), detailed)
+        share = _Share(env_id, kwargs, indices, _Buffers(raw, num_envs, sizes, layout), detailed)
         reply(_OK)
     except Exception:  # the caller raises it
         reply(_ERROR, traceback.format_exc())
@@ -298,21 +321,20 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         config = getattr(probe.unwrapped, "config", None)
         detailed = bool(getattr(config, "detailed_info", False))
         probe.close()
-        sizes = {k: int(self.single_observation_space[k].shape[0]) for k in _OBS_KEYS}  # type: ignore[index]
+        layout = observation_layout(self.single_observation_space)
         self._numeric = _numeric_keys(detailed)
         self._detailed = detailed
-        sizes["info"] = len(self._numeric)
-        sizes["slots"] = int(getattr(config, "max_boxes", 0)) if detailed else 0
+        sizes = {"info": len(self._numeric), "slots": int(getattr(config, "max_boxes", 0)) if detailed else 0}
         ctx: Any = mp.get_context(context)
-        raw = _allocate(ctx, num_envs, sizes)
-        self._buffers = _Buffers(raw, num_envs, sizes)
+        raw = _allocate(ctx, num_envs, sizes, layout)
+        self._buffers = _Buffers(raw, num_envs, sizes, layout)
         shares = np.array_split(np.arange(num_envs), workers + 1)
         self._workers: list[_Worker] = []
         self._own: _Share | None = None
         self._names = [""] * num_envs
         self._closed = False
         for indices in shares[1:]:
-            args = (env_id, kwargs, indices.tolist(), raw, num_envs, sizes, detailed)
+            args = (env_id, kwargs, indices.tolist(), raw, num_envs, sizes, layout, detailed)
             self._workers.append(_Worker(ctx, args, self._spin_s))
         try:
             self._own = _Share(env_id, kwargs, shares[0].tolist(), self._buffers, detailed)
@@ -412,7 +434,7 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
             self._names[i] = name
 
     def _observations(self) -> dict[str, np.ndarray]:
-        return {key: self._buffers.obs[key].copy() for key in _OBS_KEYS}
+        return {key: values.copy() for key, values in self._buffers.obs.items()}
 
     def _infos(self) -> dict[str, Any]:
         values = self._buffers.info

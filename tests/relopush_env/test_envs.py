@@ -14,7 +14,7 @@ from helpers import DATA
 import relopush_env
 import relopush_env.render as render
 from relopush_env.envs.goals import SLOT
-from relopush_env.envs.push import BOX_OBS, ROBOT_OBS, PushEnv, PushEnvConfig
+from relopush_env.envs.push import AGENT_OBS, BOX_OBS, ROBOT_OBS, PushEnv, PushEnvConfig
 from relopush_env.envs.push_few import CurriculumConfig, PushFewConfig
 from relopush_env.envs.push_one import PushOneConfig
 from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
@@ -24,6 +24,7 @@ from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace, lo
 
 PRESET_IDS = ("relopush/PushFew-v0", "relopush/PushFewDense-v0", "relopush/PushFewCurriculum-v0")
 ENV_IDS = ("relopush/Push-v0", "relopush/PushOne-v0", *PRESET_IDS)
+OBS_TYPES = ("state", "pixels", "pixels_agent_pos")
 SPEC = load_robot_spec("mushr")
 TWO_BOXES = str(DATA / "two_boxes.yaml")
 
@@ -92,14 +93,15 @@ def test_shipped_env_configs_equal_the_dataclass_defaults():
     assert gym.make("relopush/PushFewCurriculum-v0").unwrapped.config == PushFewConfig(curriculum=curriculum)
 
 
+@pytest.mark.parametrize("obs_type", OBS_TYPES)
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_env_checkers_pass_without_warnings(env_id, stub_window):
+def test_env_checkers_pass_without_warnings(env_id, obs_type, stub_window):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gym.make(env_id, render_mode="rgb_array")
+        env = gym.make(env_id, render_mode="rgb_array", obs_type=obs_type)
         # Made through the registry, so every declared render mode (human too, with the stub window) is checked.
         check_env(env.unwrapped, skip_render_check=False)
         sb3_check_env(env.unwrapped, warn=True, skip_render_check=False)
@@ -436,13 +438,13 @@ def test_push_one_placements_are_as_configured():
 
 
 EPISODE_SCRIPT = """
-import hashlib, sys
+import hashlib, json, sys
 import gymnasium as gym
 import numpy as np
 import relopush_env
 
-def run(env_id, seed, steps):
-    env = gym.make(env_id)
+def run(env_id, seed, steps, kwargs="{}"):
+    env = gym.make(env_id, **json.loads(kwargs))
     h = hashlib.sha256()
     rng = np.random.default_rng(seed)
     obs, _ = env.reset(seed=seed)
@@ -457,26 +459,28 @@ def run(env_id, seed, steps):
     return h.hexdigest()
 
 if __name__ == "__main__":
-    print(run(sys.argv[1], int(sys.argv[2]), int(sys.argv[3])))
+    print(run(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]))
 """
 
 
-def run_episode_hash(env_id, seed, steps):
+def run_episode_hash(env_id, seed, steps, kwargs="{}"):
     namespace: dict = {}
     exec(compile(EPISODE_SCRIPT, "<episode>", "exec"), namespace)
-    return namespace["run"](env_id, seed, steps)
+    return namespace["run"](env_id, seed, steps, kwargs)
 
 
 @pytest.mark.parametrize(
-    ("env_id", "steps"),
-    [("relopush/Push-v0", 150), ("relopush/PushOne-v0", 120), ("relopush/PushFew-v0", 150),
-     ("relopush/PushFewCurriculum-v0", 150)],
+    ("env_id", "steps", "kwargs"),
+    [("relopush/Push-v0", 150, {}), ("relopush/PushOne-v0", 120, {}), ("relopush/PushFew-v0", 150, {}),
+     ("relopush/PushFewCurriculum-v0", 150, {}), ("relopush/PushOne-v0", 120, {"obs_type": "pixels"}),
+     ("relopush/PushFew-v0", 150, {"obs_type": "pixels_agent_pos"})],
 )  # fmt: skip
-def test_same_seed_and_actions_give_the_same_trajectory_in_a_fresh_process(env_id, steps):
-    here = run_episode_hash(env_id, 5, steps)
-    assert run_episode_hash(env_id, 5, steps) == here
-    assert run_episode_hash(env_id, 6, steps) != here
-    out = subprocess.run([sys.executable, "-c", EPISODE_SCRIPT, env_id, "5", str(steps)],
+def test_same_seed_and_actions_give_the_same_trajectory_in_a_fresh_process(env_id, steps, kwargs):
+    kw = json.dumps(kwargs)
+    here = run_episode_hash(env_id, 5, steps, kw)
+    assert run_episode_hash(env_id, 5, steps, kw) == here
+    assert run_episode_hash(env_id, 6, steps, kw) != here
+    out = subprocess.run([sys.executable, "-c", EPISODE_SCRIPT, env_id, "5", str(steps), kw],
                          capture_output=True, text=True, check=True)  # fmt: skip
     assert out.stdout.strip() == here
 
@@ -501,6 +505,89 @@ def test_sync_and_async_vector_envs_agree():
         envs.close()
         results.append(h.hexdigest())
     assert results[0] == results[1]
+
+
+# ------------------------------------------------------------------------------------------------ pixel observations
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_pixel_observations_hold_an_image_beside_the_goals(env_id):
+    for obs_type, keys in (("pixels", {"pixels", "achieved_goal", "desired_goal"}),
+                           ("pixels_agent_pos", {"pixels", "agent_pos", "achieved_goal", "desired_goal"})):  # fmt: skip
+        env = gym.make(env_id, obs_type=obs_type)
+        space = env.observation_space
+        assert set(space.spaces) == keys
+        assert space["pixels"] == gym.spaces.Box(0, 255, (96, 96, 3), np.uint8)
+        obs, _ = env.reset(seed=1)
+        for _ in range(3):
+            assert set(obs) == keys
+            assert obs["pixels"].dtype == np.uint8
+            assert space.contains(obs)
+            obs, *_ = env.step(np.array([1.0, 0.5], dtype=np.float32))
+        if obs_type == "pixels_agent_pos":
+            assert space["agent_pos"].shape == (AGENT_OBS,)
+            assert obs["agent_pos"].dtype == np.float32
+
+
+def run_steps(env_id, seed, actions, **kwargs):
+    env = gym.make(env_id, **kwargs)
+    out = [env.reset(seed=seed)]
+    for a in actions:
+        out.append(env.step(a))
+        if out[-1][2] or out[-1][3]:
+            out.append(env.reset())
+    return out
+
+
+@pytest.mark.parametrize("env_id", ["relopush/Push-v0", "relopush/PushOne-v0", "relopush/PushFewDense-v0"])
+def test_pixel_observations_change_neither_goals_rewards_ends_nor_infos(env_id):
+    actions = np.repeat(np.random.default_rng(4).uniform(-1, 1, (12, 2)).astype(np.float32), 8, axis=0)
+    kwargs = {"max_episode_steps": 40}
+    state = run_steps(env_id, 3, actions, **kwargs)
+    pixels = run_steps(env_id, 3, actions, obs_type="pixels_agent_pos", **kwargs)
+    assert len(state) == len(pixels)
+    assert sum(len(r) == 2 for r in state) >= 3  # resets after ends
+    for a, b in zip(state, pixels, strict=True):
+        obs_a, obs_b = a[0], b[0]
+        for key in ("achieved_goal", "desired_goal"):
+            assert obs_a[key].tobytes() == obs_b[key].tobytes()
+        assert obs_b["agent_pos"].tobytes() == obs_a["observation"][:AGENT_OBS].tobytes()
+        assert json.dumps(a[1:], sort_keys=True, default=repr) == json.dumps(b[1:], sort_keys=True, default=repr)
+
+
+def test_the_image_shows_the_robot_and_the_box_where_they_are():
+    env = gym.make("relopush/PushOne-v0", obs_type="pixels", observation_width=160, observation_height=120)
+    obs, _ = env.reset(seed=2)
+    assert obs["pixels"].shape == (120, 160, 3)
+    for _ in range(4):
+        base = env.unwrapped
+        view = base.raster.view
+        world = base.world
+        body = SPEC.footprint.centers(world.robot_pose)
+        box = world.box_poses()[0]
+        for point, colour in ((body, render.blend(render.ROBOT_COLOUR, 0.6)), (box[:2], render.colours.rgb(
+                render.box_colour(0)))):  # fmt: skip
+            col, row = view.to_image(point).astype(int)
+            assert tuple(obs["pixels"][row, col]) == colour
+        obs, *_ = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert gym.make("relopush/PushOne-v0").unwrapped.raster is None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"obs_type": "image"}, "obs_type.*image"),
+        ({"obs_type": "pixels", "observation_width": 8}, "observation_width.*8"),
+        ({"observation_height": 4096}, "observation_height.*4096"),
+        ({"observation_width": 96.5}, "observation_width.*96.5"),
+        ({"observation_height": "big"}, "observation_height.*big"),
+    ],
+)
+def test_bad_observation_settings_are_refused_naming_the_key(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        gym.make("relopush/PushOne-v0", **kwargs)
+    with pytest.raises(ConfigError, match=match.split(".")[0]):
+        PushOneConfig(**{k: v for k, v in kwargs.items()})
 
 
 # ------------------------------------------------------------------------------------------------ rendering

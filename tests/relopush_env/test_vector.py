@@ -21,6 +21,9 @@ def sync_copies(env_id, n, **kwargs):
         ("relopush/Push-v0", {"scenario": "boss-8", "max_episode_steps": 40}, 2),
         # Detailed infos (per-slot arrays, reward terms) and episodes of 1 - 3 boxes.
         ("relopush/PushFew-v0", {"max_episode_steps": 30, "failure_penalty": 0.5}, 1),
+        # Images (uint8, (H, W, 3)) through the shared memory, with and without the robot state.
+        ("relopush/PushOne-v0", {"obs_type": "pixels", "observation_width": 64}, 1),
+        ("relopush/PushFew-v0", {"obs_type": "pixels_agent_pos", "max_episode_steps": 30}, 2),
     ],
 )
 def test_results_equal_those_of_sync_vector_env(env_id, kwargs, workers):
@@ -105,6 +108,18 @@ def test_the_vector_entry_point_passes_push_vector_env_arguments():
         assert not truncated[-2].any()
     finally:
         envs.close()
+
+
+def test_observation_layouts_are_read_from_the_space_and_other_spaces_refused():
+    from relopush_env.envs.vector import observation_layout
+
+    space = gym.make("relopush/PushOne-v0", obs_type="pixels_agent_pos", observation_height=48).observation_space
+    assert observation_layout(space) == {"achieved_goal": ((5,), "<f4"), "agent_pos": ((6,), "<f4"),
+                                         "desired_goal": ((5,), "<f4"), "pixels": ((48, 96, 3), "|u1")}  # fmt: skip
+    with pytest.raises(EnvArgumentError, match="Dict observation space"):
+        observation_layout(gym.spaces.Box(0, 1, (3,)))
+    with pytest.raises(EnvArgumentError, match="'mask' must be a Box"):
+        observation_layout(gym.spaces.Dict({"mask": gym.spaces.Discrete(3)}))
 
 
 def test_bad_arguments_are_refused():
