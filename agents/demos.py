@@ -5,7 +5,9 @@ environment's own random placement of a seed), driven by :class:`agents.control.
 planner plan until the episode terminates, truncates, or the expert's execution ends. Every step is kept exactly as
 ``step`` returned it:
 
-* ``observations``: the Dict observation, one entry more than actions (the reset's first);
+* ``observations``: the Dict observation, one entry more than actions (the reset's first), whatever the
+  environment's ``obs_type`` makes it (``env_kwargs={"obs_type": "pixels"}``: ``(T + 1, H, W, 3)`` uint8 images
+  beside the goals);
 * ``actions`` float32 ``(T, 2)``, ``rewards``, ``terminations``, ``truncations``;
 * ``infos``, fixed-shape arrays of ``T + 1`` entries aligned with the observations (Minari's convention: entry 0
   belongs to the reset): ``is_success`` (the environment's flag), and what the action that led to the
@@ -31,7 +33,7 @@ dataset built (:func:`build_dataset`), in a temporary folder then renamed to ``D
 ``MINARI_DATASETS_PATH`` of :func:`load_demos`), so an interrupted run never leaves a half-written dataset.
 Storage: Minari's HDF5 format (``h5py``, the ``rl`` extra); Minari's ``DataCollector`` is not used (it needs
 jax): the episodes go in as ``EpisodeBuffer`` objects through ``minari.create_dataset_from_buffers`` with the
-environment's registered spec.
+environment's registered spec, images as raw arrays (Minari's default JPEG encoding is lossy).
 """
 
 from __future__ import annotations
@@ -230,7 +232,8 @@ class Episode:
     """A recorded episode (see the module docstring for the arrays).
 
     Attributes:
-        observations: Per observation key, ``(T + 1, ...)`` float32.
+        observations: Per observation key, ``(T + 1, ...)`` of the observation's dtype (float32 vectors, uint8
+            images).
         actions: ``(T, 2)`` float32.
         rewards: ``(T,)`` float64.
         terminations: ``(T,)`` bool.
@@ -272,6 +275,30 @@ def make_demo_env(env_id: str, env_kwargs: Mapping[str, Any]) -> gym.Env[Any, An
     import relopush_env  # noqa: F401  (registers the environments)
 
     return gym.make(env_id, **dict(env_kwargs))
+
+
+def task_env_kwargs(env_id: str, base: Mapping[str, Any], extra: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The keyword arguments of a task's environment: the tasks' own and the caller's, checked.
+
+    ``base`` holds the tasks' own (``scenario`` and ``max_boxes`` for Push-v0), ``extra`` the caller's (e.g.
+    ``{"obs_type": "pixels"}``); the environment is made once with them before any episode is recorded.
+
+    Raises:
+        ConfigError: A key of ``base`` in ``extra``, a value that is not JSON-able, or a key or value the
+            environment refuses (named).
+    """
+    extra = dict(extra or {})
+    taken = sorted(set(extra) & set(base))
+    if taken:
+        raise ConfigError(f"demonstrations: env_kwargs {taken} are set by the tasks of {env_id}; leave them out")
+    try:
+        json.dumps(extra)
+    except (TypeError, ValueError):
+        raise ConfigError(f"demonstrations: env_kwargs must be JSON-able, got {extra!r}") from None
+    kwargs = {**base, **extra}
+    if extra:
+        make_demo_env(env_id, kwargs).close()
+    return kwargs
 
 
 def _plan(task: DemoTask, scenario: Scenario) -> tuple[Scenario, Plan]:
@@ -465,14 +492,17 @@ def push_tasks(
     expert: ExpertConfig | None = None,
     time_limit_s: float | None = None,
     max_boxes: int | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> list[DemoTask]:
     """Tasks of ``relopush/Push-v0``: one episode per instance of the suites (seed 0; the scenario by target).
 
     The environment holds the largest room of the suites (``max_boxes`` at least 16, the environment's default),
-    so that every episode has the same observation space.
+    so that every episode has the same observation space. ``env_kwargs`` are further keyword arguments of the
+    environment (``obs_type`` and the like; ``scenario`` and ``max_boxes`` are the tasks').
 
     Raises:
-        RelopushError: An unknown suite, an empty selection, two scenarios of one name, or ``max_boxes`` too small.
+        RelopushError: An unknown suite, an empty selection, two scenarios of one name, ``max_boxes`` too small, or
+            ``env_kwargs`` the environment refuses.
     """
     cfg = expert or load_expert_config()
     picked = [(m.scenario, reset_target(m.scenario, m.suite)) for m in load_suites(suites, limit)]
@@ -480,7 +510,7 @@ def push_tasks(
     boxes = max(16, most) if max_boxes is None else max_boxes
     if boxes < most:
         raise RelopushError(f"max_boxes {boxes} is too small for the suites' largest room ({most} boxes)")
-    kwargs = {"scenario": None, "max_boxes": boxes}
+    kwargs = task_env_kwargs("relopush/Push-v0", {"scenario": None, "max_boxes": boxes}, env_kwargs)
     return [
         DemoTask(
             _file_key(sc.name),
@@ -498,11 +528,19 @@ def push_tasks(
     ]
 
 
-def push_one_tasks(episodes: int, first_seed: int = 0, config: PushOneExpertConfig | None = None) -> list[DemoTask]:
+def push_one_tasks(
+    episodes: int,
+    first_seed: int = 0,
+    config: PushOneExpertConfig | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> list[DemoTask]:
     """Tasks of ``relopush/PushOne-v0``: episodes on seeds ``first_seed, first_seed + 1, ...``.
 
+    ``env_kwargs`` are keyword arguments of the environment (e.g. ``{"obs_type": "pixels"}``).
+
     Raises:
-        RelopushError: No episode, or seeds reaching the evaluation seeds (:data:`EVAL_SEEDS_FROM`).
+        RelopushError: No episode, seeds reaching the evaluation seeds (:data:`EVAL_SEEDS_FROM`), or ``env_kwargs``
+            the environment refuses.
     """
     if episodes < 1:
         raise RelopushError(f"episodes must be >= 1, got {episodes}")
@@ -515,11 +553,12 @@ def push_one_tasks(episodes: int, first_seed: int = 0, config: PushOneExpertConf
             "demonstrations from lower seeds"
         )
     cfg = config or load_push_one_expert_config()
+    kwargs = task_env_kwargs("relopush/PushOne-v0", {}, env_kwargs)
     return [
         DemoTask(
             f"seed-{seed:07d}",
             "relopush/PushOne-v0",
-            {},
+            kwargs,
             seed,
             None,
             f"push-one@{seed}",
@@ -654,6 +693,9 @@ def build_dataset(
                                 code_permalink="agents/demos.py of the relopush package",
                                 description=_description(env_id),
                                 data_format="hdf5",
+                                # Minari stores image observations (uint8 Box, 32 px or more) as JPEG by default:
+                                # lossy, so replays would not reproduce them bit for bit. Raw arrays instead.
+                                jpeg_encoding=False,
                             )
                     else:
                         dataset.update_dataset_from_buffer(buffers)
@@ -785,4 +827,5 @@ __all__ = [
     "push_tasks",
     "record_episode",
     "replay_episode",
+    "task_env_kwargs",
 ]

@@ -7,7 +7,14 @@ import shlex
 import sys
 from typing import Any
 
-from scripts.args import add_batch_arguments, check_batch_arguments, non_negative_int, positive_float, positive_int
+from scripts.args import (
+    add_batch_arguments,
+    check_batch_arguments,
+    json_mapping,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 from scripts.scenario_cmd import TARGET_HELP
 
 
@@ -26,6 +33,11 @@ def register(sub: Any) -> None:
     )
     d.add_argument("--env", required=True, metavar="ID",
                    help="relopush/Push-v0 (with --suite) or relopush/PushOne-v0 (with --episodes)")  # fmt: skip
+    d.add_argument("--env-kwargs", type=json_mapping, default={}, metavar="JSON",
+                   help="keyword arguments of gymnasium.make for the environment, a JSON object, e.g. "
+                   "'{\"obs_type\": \"pixels\"}' to record top-down images (pixels_agent_pos: with the robot state; "
+                   "observation_width, observation_height: their size); Push-v0's scenario and max_boxes come from "
+                   "the tasks")  # fmt: skip
     which = d.add_mutually_exclusive_group(required=True)
     which.add_argument("--suite", nargs="+", metavar="TARGET", help="instance suites (Push-v0): " + TARGET_HELP)
     which.add_argument("--episodes", type=positive_int, metavar="N", help="episodes (PushOne-v0)")
@@ -75,11 +87,13 @@ def run_demos_cmd(args: argparse.Namespace) -> int:
     if env_id == "relopush/PushOne-v0":
         if args.suite or args.limit is not None or args.time_limit is not None:
             raise RelopushError("relopush/PushOne-v0 draws its own placements: use --episodes N (and --seed)")
-        tasks = push_one_tasks(args.episodes, args.seed, load_push_one_expert_config(args.expert or "push_one_expert"))
+        config = load_push_one_expert_config(args.expert or "push_one_expert")
+        tasks = push_one_tasks(args.episodes, args.seed, config, env_kwargs=args.env_kwargs)
     else:
         if args.episodes is not None:
             raise RelopushError("relopush/Push-v0 episodes are the instances of --suite TARGET...")
-        tasks = push_tasks(args.suite, args.limit, load_expert_config(args.expert or "expert"), args.time_limit)
+        tasks = push_tasks(args.suite, args.limit, load_expert_config(args.expert or "expert"), args.time_limit,
+                           env_kwargs=args.env_kwargs)  # fmt: skip
     with tqdm(desc="demos", unit="episode", disable=args.no_progress) as bar:
 
         def progress(done: int, total: int) -> None:

@@ -97,6 +97,42 @@ def test_push_episodes_replay_bit_for_bit_from_the_reset_target(push_dir):
     assert replay_episode(dataset, episode) == -1
 
 
+def test_pixel_observations_are_recorded_as_uint8_images_and_replay_bit_for_bit(tmp_path):
+    # Small images, two episodes: the dataset stays tiny.
+    kwargs = {"obs_type": "pixels_agent_pos", "observation_width": 40, "observation_height": 32}
+    argv = ["demos", "--env", "relopush/PushOne-v0", "--episodes", "2", "--env-kwargs", json.dumps(kwargs),
+            "--out", str(tmp_path), "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    dataset = load_demos(tmp_path)
+    assert dataset.spec.env_spec.kwargs == kwargs
+    image_space = dataset.observation_space["pixels"]
+    assert (image_space.dtype, image_space.shape) == (np.uint8, (32, 40, 3))
+    assert (image_space.low.min(), image_space.high.max()) == (0, 255)
+    assert set(dataset.observation_space.spaces) == {"pixels", "agent_pos", "achieved_goal", "desired_goal"}
+    env = dataset.recover_environment()
+    assert env.unwrapped.config.obs_type == "pixels_agent_pos"
+    env.close()
+    episodes = list(dataset.iterate_episodes())
+    assert len(episodes) == 2
+    for episode in episodes:
+        images = episode.observations["pixels"]
+        assert images.dtype == np.uint8
+        assert images.shape == (len(episode.actions) + 1, 32, 40, 3)
+        assert len({frame.tobytes() for frame in images}) > 1  # the robot moves in the pictures
+        assert replay_independently(dataset, episode) == []
+        assert replay_episode(dataset, episode) == -1
+
+
+def test_environment_keywords_the_tasks_set_or_the_environment_refuses_are_one_line_errors():
+    from relopush_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"\['max_boxes'\] are set by the tasks"):
+        push_tasks([str(DATA / "straight_push.json")], env_kwargs={"max_boxes": 4})
+    with pytest.raises(ConfigError, match=r"obs_type.*picture"):
+        push_one_tasks(1, env_kwargs={"obs_type": "picture"})
+    assert push_one_tasks(1, env_kwargs={"obs_type": "pixels"})[0].env_kwargs == {"obs_type": "pixels"}
+
+
 def test_a_changed_action_is_caught_by_the_replay(push_one_dir):
     dataset = load_demos(push_one_dir)
     episode = next(iter(dataset.iterate_episodes()))
@@ -235,6 +271,7 @@ def test_bad_command_lines_are_one_line_errors(tmp_path, capsys):
         ["--env", "relopush/Push-v0", "--episodes", "2"],
         ["--env", "relopush/Other-v0", "--episodes", "2"],
         ["--env", "relopush/PushOne-v0", "--episodes", "2", "--dataset-id", "no-namespace"],
+        ["--env", "relopush/PushOne-v0", "--episodes", "2", "--env-kwargs", '{"obs_type": "rgb"}'],
     ]
     for extra in cases:
         assert main(["demos", *extra, "--out", str(tmp_path / "x"), "--no-progress"]) == 2
