@@ -25,7 +25,9 @@ def register(sub: Any) -> None:
         "one at a time (each alone in a process of its own; the baseline of the speed-ups), in AsyncVectorEnv, in "
         "PushVectorEnv with one worker, and at once (the two lone processes together: the machine's ceiling); "
         "time an expert episode (a ReloPush-BOSS plan "
-        "executed by agents.control.expert.execute_plan); and, with --pusht-python, gym-pusht's "
+        "executed by agents.control.expert.execute_plan); relopush/PushOne-v0 with each observation type (state, "
+        "pixels, pixels_agent_pos: --pixel-size images), one env in this process on the same seed and actions, "
+        "taking turns; and, with --pusht-python, gym-pusht's "
         "PushT-v0 (state observations) in that Python in the same run. Episode ends reset inside the timing.",
     )
     p.add_argument("--boxes", type=_counts, default=(1, 8, 13), metavar="N,N,..",
@@ -41,6 +43,10 @@ def register(sub: Any) -> None:
     p.add_argument("--expert", default="boss-8#0", metavar="TARGET",
                    help="instance of the expert episode (default boss-8#0)")  # fmt: skip
     p.add_argument("--no-expert", dest="expert", action="store_const", const=None, help="skip the expert episode")
+    p.add_argument("--pixel-size", type=positive_int, default=96, metavar="PX",
+                   help="side of the PushOne-v0 observation images, pixels (default 96)")  # fmt: skip
+    p.add_argument("--no-pixels", dest="pixels", action="store_false",
+                   help="skip PushOne-v0 with pixel observations")  # fmt: skip
     p.add_argument("--pusht-python", default=None, metavar="PATH",
                    help="a Python with gym-pusht (in its own environment: it pins Pymunk 6)")  # fmt: skip
     p.set_defaults(handler=run_env)
@@ -60,6 +66,7 @@ def run_env(args: argparse.Namespace) -> int:
         load_average,
         machine_line,
         setting_for,
+        time_observations,
         time_pusht,
         time_single,
         time_vectors,
@@ -114,5 +121,14 @@ def run_env(args: argparse.Namespace) -> int:
         print(f"Push-v0 / gym-pusht, steps/s (median over the rounds of the ratio within a round): {ratios}")
     else:
         print(PUSHT_HINT)
+    if args.pixels:
+        size = args.pixel_size
+        by_type = time_observations(args.steps, args.seed, size, args.repeat)
+        state = by_type["state"]
+        print(f"relopush/PushOne-v0, one env, random actions, {args.steps} steps, best of {args.repeat} (images"
+              f" {size} x {size}): steps/s (per CPU s), the drawing's CPU time per step")  # fmt: skip
+        for obs_type, rate in by_type.items():
+            extra = f", +{1e6 * (1 / rate.cpu - 1 / state.cpu):.0f} us" if obs_type != "state" else ""
+            print(f"  {obs_type:<18} {rate.wall:7.0f} ({rate.cpu:.0f}{extra}), {rate.resets} resets")
     print(f"load average (1 min): {load_start} at the start, {load_average()} at the end")
     return 0

@@ -93,7 +93,37 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> Any:
 def time_single(n_boxes: int, steps: int, seed: int = 0, env_id: str = "relopush/Push-v0") -> Rate:
     """Time ``steps`` random-action steps of one environment in this process, resetting it at episode ends."""
     _, kwargs = setting_for(n_boxes)
-    env = _make(env_id, {"max_boxes": max(16, n_boxes), **kwargs})
+    return time_env(env_id, {"max_boxes": max(16, n_boxes), **kwargs}, steps, seed)
+
+
+#: The observation types of the pixel measurement, the state first (the baseline).
+OBS_TYPES = ("state", "pixels", "pixels_agent_pos")
+
+
+def time_observations(steps: int, seed: int = 0, size: int = 96, repeat: int = 1,
+                      env_id: str = "relopush/PushOne-v0") -> dict[str, Rate]:  # fmt: skip
+    """Time one environment per observation type (:data:`OBS_TYPES`, images ``size`` x ``size``) on the same work.
+
+    Each type steps the same random actions from the same seed (the observation changes nothing else, so the
+    trajectories are the same), resets inside the timing; the types take turns in each of ``repeat`` rounds.
+
+    Returns:
+        The best round of each type.
+    """
+    rounds: dict[str, list[Rate]] = {t: [] for t in OBS_TYPES}
+    for _ in range(repeat):
+        for obs_type in OBS_TYPES:
+            kwargs = {"obs_type": obs_type, "observation_width": size, "observation_height": size}
+            rounds[obs_type].append(time_env(env_id, kwargs, steps, seed))
+    return {t: max(r, key=lambda rate: rate.wall) for t, r in rounds.items()}
+
+
+def time_env(env_id: str, kwargs: dict[str, Any], steps: int, seed: int = 0) -> Rate:
+    """Time ``steps`` random-action steps of ``gymnasium.make(env_id, **kwargs)`` in this process.
+
+    Episode ends reset the environment inside the timing.
+    """
+    env = _make(env_id, kwargs)
     env.reset(seed=seed)
     env.action_space.seed(seed)
     actions = np.stack([env.action_space.sample() for _ in range(steps)])

@@ -2,7 +2,16 @@ import sys
 
 import pytest
 
-from scripts.benchmarks.env import Rate, setting_for, time_pusht, time_single, time_vectors, vector_speedup
+from scripts.benchmarks.env import (
+    OBS_TYPES,
+    Rate,
+    setting_for,
+    time_observations,
+    time_pusht,
+    time_single,
+    time_vectors,
+    vector_speedup,
+)
 from scripts.cli import main
 from scripts.microbench_env_cmd import PUSHT_HINT
 
@@ -40,12 +49,26 @@ def test_microbench_env_prints_a_row_per_box_count_and_says_when_gym_pusht_is_no
     assert PUSHT_HINT in out
     assert out[-1].startswith("load average (1 min): ")
     assert out[3].endswith("x)")  # the speed-ups over the copies one at a time
+    head = out.index(next(line for line in out if line.startswith("relopush/PushOne-v0, one env")))
+    assert "(images 96 x 96)" in out[head]
+    assert [line.split()[0] for line in out[head + 1 : head + 4]] == list(OBS_TYPES)
+    assert " us), " in out[head + 2]  # the drawing's cost per step
+
+
+def test_the_observation_types_are_timed_on_the_same_work():
+    rates = time_observations(60, seed=2, size=32, repeat=2)
+    assert list(rates) == list(OBS_TYPES)
+    assert all(r.wall > 0 and r.cpu > 0 for r in rates.values())
+    assert len({r.resets for r in rates.values()}) == 1  # the same trajectories: the same episode ends
+    assert rates["state"].resets >= 1
 
 
 def test_microbench_env_without_vector_envs_prints_their_columns_nowhere(capsys):
-    args = ["microbench", "env", "--boxes", "1", "--steps", "5", "--repeat", "1", "--no-expert", "--no-vector"]
+    args = ["microbench", "env", "--boxes", "1", "--steps", "5", "--repeat", "1", "--no-expert", "--no-vector",
+            "--no-pixels"]  # fmt: skip
     assert main(args) == 0
     out = capsys.readouterr().out.splitlines()
+    assert not [line for line in out if "PushOne-v0" in line]
     assert "VectorEnv" not in out[2]
     assert out[3].split() == ["1", "box", "(generated)", *out[3].split()[3:6]]
 
