@@ -211,7 +211,16 @@ def make_sac_her(env: Any, config: SacHerConfig) -> Any:
     Args:
         env: A Gymnasium environment or an SB3 vectorised environment.
         config: Training settings.
+
+    Raises:
+        ConfigError: The egocentric features on an observation without the state vector (pixel observations).
     """
+    if config.egocentric and "observation" not in env.observation_space.spaces:
+        raise ConfigError(
+            "SAC + HER: the egocentric features read the state vector 'observation', which pixel observations "
+            f"have not (keys {sorted(env.observation_space.spaces)}); use obs_type 'state', or egocentric=False"
+            " (train-sac --plain)"
+        )
     sb3 = require_extra("reinforcement learning", "stable_baselines3")
     import torch
 

@@ -6,7 +6,7 @@ import pytest
 from helpers import DATA
 
 from agents.learning.policies import load_policy
-from agents.learning.rl import SacHerConfig, evaluate_success, reference_policies, train_sac_her
+from agents.learning.rl import SacHerConfig, evaluate_success, make_sac_her, reference_policies, train_sac_her
 from relopush_env.errors import ConfigError
 
 # PushOne with the robot aligned behind the box and the goal straight ahead: driving straight always succeeds.
@@ -125,3 +125,9 @@ def test_reference_policies_order_as_expected():
     assert rates["steer-to-goal"] >= 0.8
     aligned = evaluate_success(reference_policies()["steer-to-goal"], "relopush/PushOne-v0", ALIGNED, 10)
     assert aligned.success_rate == 1.0
+
+
+def test_the_egocentric_features_refuse_pixel_observations_in_one_line():
+    env = gym.make("relopush/PushOne-v0", obs_type="pixels")
+    with pytest.raises(ConfigError, match=r"'observation', which pixel observations have not \(keys \['achieved"):
+        make_sac_her(env, SacHerConfig())
