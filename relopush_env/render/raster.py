@@ -3,10 +3,11 @@
 The environments' ``obs_type="pixels"`` and ``"pixels_agent_pos"`` draw one image per step, so this drawing is
 made for that: numpy only (no figure, no PIL image); what does not move within an episode (walls, floor, goals)
 is drawn once per reset into a background (:class:`TopDownRaster`); per step only the boxes and the robot, each a
-convex polygon filled by half-plane tests on the pixel centres of its bounding box, all polygons transformed
-together. A pixel takes a shape's colour when its centre lies in the shape, boundary included: no antialiasing,
-so that an image is a function of the state alone and a drawn shape is exactly the set of pixel centres it covers
-(tested against shapely).
+rectangle with a band along its front face, filled by half-plane tests on the pixel centres of its bounding box
+(the geometry of the few rectangles in plain floats, the tests and the fills in array operations on the box).
+A pixel takes a shape's colour when its centre lies in the shape, boundary included: no antialiasing, so that an
+image is a function of the state alone and a drawn shape is exactly the set of pixel centres it covers (tested
+against shapely). :func:`fill_convex` and :func:`fill_disc` fill any convex polygon and disc by the same rule.
 
 Images are ``(height, width, 3)`` uint8 RGB, channel last (as gym-pusht's ``pixels``), north up: row 0 is the edge
 of largest y, column 0 the edge of least x. Image coordinates are continuous ``(x, y)`` = (column, row) with pixel
@@ -50,6 +51,8 @@ GOAL_ALPHA = 0.35
 FACE_SHADE = 0.5
 #: Least radius of a position goal's disc, pixels: a disc this large covers a pixel centre wherever it lies.
 MIN_DISC_RADIUS = 0.75
+#: Opacity of the robot's grey over the floor (as in the episode frames of :mod:`relopush_env.render.world`).
+ROBOT_ALPHA = 0.6
 
 
 @dataclass(frozen=True)
@@ -297,9 +300,10 @@ class TopDownRaster:
         length = footprint.length
         self._rects.append(_faced_rect(n, length, footprint.width, footprint.offset, depth(BUMPER_DEPTH, length),
                                        view.scale))  # fmt: skip
-        self._colours = [(rgb(box_colour(i)), rgb(shade(box_colour(i), FACE_SHADE))) for i in range(n)]
-        self._colours.append((blend(ROBOT_COLOUR, 0.6), rgb(BUMPER_COLOUR)))
-        self._fills = [tuple(np.array(c, dtype=np.uint8) for c in pair) for pair in self._colours]
+        #: The colours of each rectangle and of its front band, ``(r, g, b)``.
+        colours = [(rgb(box_colour(i)), rgb(shade(box_colour(i), FACE_SHADE))) for i in range(n)]
+        colours.append((blend(ROBOT_COLOUR, ROBOT_ALPHA), rgb(BUMPER_COLOUR)))
+        self._fills = [tuple(np.array(c, dtype=np.uint8) for c in pair) for pair in colours]
         self.background = self._draw_background(workspace, sizes, np.asarray(goal_poses, dtype=float), position_goals)
 
     @classmethod
@@ -318,7 +322,7 @@ class TopDownRaster:
                          position_goals: bool) -> np.ndarray:  # fmt: skip
         view = self.view
         image = np.empty((view.height, view.width, 3), dtype=np.uint8)
-        # Rows of colour broadcast down the block: ten times faster than broadcasting one colour over its pixels.
+        # A row of colour broadcast down the image: a tenth of the time of broadcasting one colour to every pixel.
         image[:] = np.tile(np.array(rgb(WALL_COLOUR), dtype=np.uint8), (view.width, 1))
         # The floor, the pixels whose centres lie in the workspace: an axis-aligned block of the image.
         x_min, y_min, x_max, y_max = np.asarray(workspace, dtype=float).reshape(4).tolist()
@@ -337,11 +341,6 @@ class TopDownRaster:
                            (box_colour(i), shade(box_colour(i), FACE_SHADE)))  # fmt: skip
             _fill_faced(image, placed, i, body, front, self._centres)
         return image
-
-    @property
-    def colours(self) -> list[tuple[tuple[int, int, int], tuple[int, int, int]]]:
-        """Per box, then for the robot: the colour of the body and of its front band, ``(r, g, b)``."""
-        return list(self._colours)
 
     def draw(self, robot_pose: ArrayLike, box_poses: ArrayLike) -> np.ndarray:
         """The image of a state: a new ``(height, width, 3)`` uint8 array.

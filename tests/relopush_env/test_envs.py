@@ -19,6 +19,7 @@ from relopush_env.envs.push_few import CurriculumConfig, PushFewConfig
 from relopush_env.envs.push_one import PushOneConfig
 from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
 from relopush_env.geometry import Pose, relative
+from relopush_env.render.raster import ROBOT_ALPHA
 from relopush_env.robot import load_robot_spec
 from relopush_env.scenario import Box, Goal, RobotStart, Scenario, Workspace, load_scenario
 
@@ -565,8 +566,8 @@ def test_the_image_shows_the_robot_and_the_box_where_they_are():
         world = base.world
         body = SPEC.footprint.centers(world.robot_pose)
         box = world.box_poses()[0]
-        for point, colour in ((body, render.blend(render.ROBOT_COLOUR, 0.6)), (box[:2], render.colours.rgb(
-                render.box_colour(0)))):  # fmt: skip
+        grey, blue = render.blend(render.ROBOT_COLOUR, ROBOT_ALPHA), render.rgb(render.box_colour(0))
+        for point, colour in ((body, grey), (box[:2], blue)):
             col, row = view.to_image(point).astype(int)
             assert tuple(obs["pixels"][row, col]) == colour
         obs, *_ = env.step(np.array([1.0, 0.0], dtype=np.float32))

@@ -8,13 +8,23 @@ import shapely
 
 from relopush_env.errors import ConfigError
 from relopush_env.geometry import Pose, rect_corners
-from relopush_env.render.colours import BUMPER_COLOUR, FLOOR_COLOUR, WALL_COLOUR, blend, box_colour, rgb, shade
+from relopush_env.render.colours import (
+    BUMPER_COLOUR,
+    FLOOR_COLOUR,
+    ROBOT_COLOUR,
+    WALL_COLOUR,
+    blend,
+    box_colour,
+    rgb,
+    shade,
+)
 from relopush_env.render.raster import (
     BUMPER_DEPTH,
     FACE_SHADE,
     FRONT_FACE,
     GOAL_ALPHA,
     MIN_DISC_RADIUS,
+    ROBOT_ALPHA,
     TopDownRaster,
     fill_convex,
     fill_disc,
@@ -188,7 +198,7 @@ def test_boxes_their_faces_the_robot_and_its_bumper_are_the_pixels_they_cover(po
     fp = SPEC.footprint
     body = shapely.Polygon(to_image(view, fp.corners(robot)))
     bumper = shapely.Polygon(to_image(view, band(robot, fp.length, fp.width, fp.offset, BUMPER_DEPTH * fp.length)))
-    grey = blend("#444444", 0.6)
+    grey = blend(ROBOT_COLOUR, ROBOT_ALPHA)
     assert_same_pixels(pixels_of(image, grey) | pixels_of(image, BUMPER_COLOUR), body, h, w)
     assert_same_pixels(pixels_of(image, BUMPER_COLOUR), bumper, h, w)
     # Walls beyond the workspace, floor inside it.
@@ -241,7 +251,7 @@ def test_the_front_face_and_the_bumper_point_along_the_heading(yaw):
     for i, expected in ((0, yaw), (1, -yaw)):
         got = heading_of_face(image, raster.view, box_colour(i), shade(box_colour(i), FACE_SHADE))
         assert abs(math.remainder(got - expected, 2 * math.pi)) < 0.1
-    got = heading_of_face(image, raster.view, blend("#444444", 0.6), BUMPER_COLOUR)
+    got = heading_of_face(image, raster.view, blend(ROBOT_COLOUR, ROBOT_ALPHA), BUMPER_COLOUR)
     assert abs(math.remainder(got - yaw, 2 * math.pi)) < 0.1
 
 
