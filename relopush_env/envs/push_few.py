@@ -180,7 +180,9 @@ class PushFewEnv(PushEnv):
     ## Observation Space
 
     As ``relopush/Push-v0`` with ``max_boxes = 3``: ``observation`` ``(40,)``, ``achieved_goal`` and
-    ``desired_goal`` ``(15,)``; slots beyond the episode's boxes are zeros.
+    ``desired_goal`` ``(15,)``; slots beyond the episode's boxes are zeros. With ``obs_type="pixels"`` (or
+    ``"pixels_agent_pos"``) a ``(96, 96, 3)`` uint8 top-down image in place of ``observation`` (and the robot state
+    ``agent_pos`` ``(6,)``), the goals discs.
 
     ## Rewards
 

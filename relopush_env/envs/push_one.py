@@ -96,7 +96,8 @@ class PushOneEnv(PushEnv):
     ## Observation Space
 
     As ``relopush/Push-v0`` with ``max_boxes = 1``: ``observation`` ``(20,)``, ``achieved_goal`` and
-    ``desired_goal`` ``(5,)``.
+    ``desired_goal`` ``(5,)``; with ``obs_type="pixels"`` (or ``"pixels_agent_pos"``) a ``(96, 96, 3)`` uint8
+    top-down image in place of ``observation`` (and the robot state ``agent_pos`` ``(6,)``), the goal a disc.
 
     ## Rewards
 
