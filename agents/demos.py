@@ -501,11 +501,19 @@ def push_tasks(
     environment (``obs_type`` and the like; ``scenario`` and ``max_boxes`` are the tasks').
 
     Raises:
-        RelopushError: An unknown suite, an empty selection, two scenarios of one name, ``max_boxes`` too small, or
+        RelopushError: An unknown suite, an empty selection, two scenarios of one name or of one episode file
+            (names that differ only in characters a file name cannot hold), ``max_boxes`` too small, or
             ``env_kwargs`` the environment refuses.
     """
     cfg = expert or load_expert_config()
     picked = [(m.scenario, reset_target(m.scenario, m.suite)) for m in load_suites(suites, limit)]
+    named: dict[str, str] = {}
+    for sc, _ in picked:
+        other = named.setdefault(_file_key(sc.name), sc.name)
+        if other != sc.name:
+            raise RelopushError(
+                f"scenarios {other!r} and {sc.name!r} would record one episode ({_file_key(sc.name)}); rename one"
+            )
     most = max(len(sc.objects) for sc, _ in picked)
     boxes = max(16, most) if max_boxes is None else max_boxes
     if boxes < most:

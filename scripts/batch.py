@@ -6,7 +6,10 @@ resumable table after every task (only the driver writes). What it guarantees:
 
 * **Failures are rows, never lost work**: an exception inside a task becomes ``fail(task, reason)``; a worker
   process that dies (killed, out of memory) is replaced and the task it was running retried once (the other
-  tasks are not charged); a task whose worker dies twice becomes ``fail(task, reason)``.
+  tasks are not charged); a task whose worker dies twice becomes ``fail(task, reason)``. A reason is one line; it
+  starts with :data:`ENVIRONMENT` when the task failed because of its surroundings rather than its inputs (a file
+  system that refused, a model that did not load, a worker that died, a time-out), so that the tables run it again
+  on the next run, and with ``error: `` otherwise.
 * **Workers end with the driver**: a worker notices within a second that its driver is gone (even after
   ``kill -9``) and exits.
 * **Ctrl-C stops within a second or two**: tasks not started are cancelled, running workers are terminated,
@@ -41,6 +44,10 @@ BACKENDS: tuple[Backend, ...] = ("process", "ray")
 
 #: Attempts per task when its worker dies (the first run and one retry).
 ATTEMPTS = 2
+#: The start of the reason of a task that failed because of its surroundings, not its inputs: its rerun may succeed.
+ENVIRONMENT = "environment: "
+#: The most characters of a failure reason (a table cell; an exception can carry pages).
+REASON_CHARS = 500
 
 
 @dataclass(frozen=True)
@@ -65,8 +72,26 @@ def run_guarded(work: Callable[[T], R], task: T) -> tuple[bool, R | str]:
     try:
         return True, work(task)
     except Exception as exc:
+        from agents.learning.policies import ModelError
+
         where = traceback.extract_tb(exc.__traceback__)[-1]
-        return False, f"error: {type(exc).__name__}: {exc} ({os.path.basename(where.filename)}:{where.lineno})"
+        # A file system that refused, memory that ran out, a model file that could not be read: not the task's
+        # inputs, so its row is made again on the next run (scripts.tables).
+        start = ENVIRONMENT if isinstance(exc, OSError | MemoryError | ModelError) else "error: "
+        return False, reason_line(
+            f"{start}{type(exc).__name__}: {exc} ({os.path.basename(where.filename)}:{where.lineno})"
+        )
+
+
+def reason_line(text: str) -> str:
+    """A failure reason as a table holds it: one line of at most :data:`REASON_CHARS` characters."""
+    line = " ".join(text.split())
+    return line if len(line) <= REASON_CHARS else line[: REASON_CHARS - 3] + "..."
+
+
+def environmental(text: str) -> bool:
+    """Whether a failure reason is of the task's surroundings (:data:`ENVIRONMENT`), so that a rerun runs it again."""
+    return text.startswith(ENVIRONMENT)
 
 
 def settle(batch: Batch[T, R], task: T, outcome: tuple[bool, R | str]) -> None:
@@ -144,7 +169,9 @@ def _run_in_pool(batch: Batch[T, R], jobs: int) -> None:
                     todo.appendleft(i)  # its worker died (killed, out of memory): once more, in a fresh worker
                 else:
                     settle(
-                        batch, batch.tasks[i], (False, f"error: the worker process died {ATTEMPTS} times running it")
+                        batch,
+                        batch.tasks[i],
+                        (False, f"{ENVIRONMENT}the worker process died {ATTEMPTS} times running it"),
                     )
     finally:
         # Normal end: the idle workers are told to exit. An interrupt or an error: every worker is terminated

@@ -138,6 +138,7 @@ def record_demos(
             f"{index}: episode {task.key} was recorded with other settings (environment, "
             "scenario, expert or planner); use another folder"
         ),
+        files=lambda key: tuple(f"{folder.name}/{f.name}" for f in episode_files(folder, str(key))),
     )
 
     def saved(task: DemoTask, result: EpisodeResult) -> dict[str, str]:

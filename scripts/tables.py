@@ -14,9 +14,15 @@ all run through :func:`open_table` and :meth:`OpenTable.run`::
   after every row, rows sorted so that files diff cleanly;
 * **the lock**: a second run on the same table is refused while the first holds it (:func:`relopush_env.files.
   exclusive`);
-* **the resume rule** (:func:`pending`): a job runs when it has no row or when its row must be made again
-  (``redo``: a failed row, a lost output file); a row made from other inputs under the same key is refused, not
-  overwritten and not mixed in;
+* **the outputs, before any work**: the table, the files the command writes from its rows at the end
+  (``summaries``: summary.md, report.png) and the file of every job still to run (``files``: a plan, a trace, an
+  episode) must be writable regular files or not exist yet, and two rows never share a file (two scenario names
+  that differ only in a character a file name cannot hold, ``#`` against ``_``): otherwise the run is refused
+  before the first job;
+* **the resume rule** (:func:`pending`): a job runs when it has no row or when its row must be made again: its
+  task failed because of its surroundings (a file system that refused, a model that did not load, a worker that
+  died, a time-out: :func:`scripts.batch.environmental`), or the table says so (``redo``: a failed row, a lost
+  output file); a row made from other inputs under the same key is refused, not overwritten and not mixed in;
 * **the batch** (:func:`scripts.batch.run_batch`): the jobs run on the chosen backend, a failure becomes a row
   through ``fail``, and progress is reported after every row;
 * **the end**: what the command does with the rows (summaries, datasets) happens while it still holds the table.
@@ -36,8 +42,8 @@ from typing import Any, Generic, Protocol, TypeVar
 
 from agents.evaluation.stats import instance_order
 from relopush_env.errors import RelopushError
-from relopush_env.files import atomic_write_text, exclusive
-from scripts.batch import Backend, Batch, counted, run_batch
+from relopush_env.files import atomic_write_text, check_output_file, exclusive
+from scripts.batch import Backend, Batch, counted, environmental, run_batch
 
 Row = dict[str, str]
 J = TypeVar("J")
@@ -48,7 +54,9 @@ def pending(jobs: Iterable[J], rows: Mapping[Any, Row], key: Callable[[J], Any],
             conflict: Callable[[J], str], redo: Callable[[J, Row], bool] | None = None) -> list[J]:  # fmt: skip
     """The jobs a resumable table still has to run.
 
-    Those without a row run, and those whose row ``redo`` says to make again (a failed row, a lost output file).
+    Those without a row run, those whose task failed because of its surroundings (the row's ``reason``:
+    :func:`scripts.batch.environmental`), and those whose row ``redo`` says to make again (a failed row, a lost
+    output file).
 
     Raises:
         RelopushError: A job has a row made from other inputs (``same_inputs`` false); ``conflict(job)`` is the
@@ -57,7 +65,7 @@ def pending(jobs: Iterable[J], rows: Mapping[Any, Row], key: Callable[[J], Any],
     todo = []
     for job in jobs:
         old = rows.get(key(job))
-        if old is None or (redo is not None and redo(job, old)):
+        if old is None or environmental(old.get("reason", "")) or (redo is not None and redo(job, old)):
             todo.append(job)
         elif not same_inputs(job, old):
             raise RelopushError(conflict(job))
@@ -73,17 +81,21 @@ def read_table(path: Path, columns: Sequence[str], what: str) -> list[Row]:
         what: What the table is, for the error message (``results``, ``execution``).
 
     Raises:
-        RelopushError: The file exists with another header.
+        RelopushError: The file exists with another header, or is not a CSV table (bytes that are not UTF-8, a
+            field longer than the csv module reads).
     """
     if not path.is_file():
         return []
-    with path.open(newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        if tuple(reader.fieldnames or ()) != tuple(columns):
-            raise RelopushError(
-                f"{path}: not a {what} file of this version (header {reader.fieldnames}); use another folder"
-            )
-        return list(reader)
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            if tuple(reader.fieldnames or ()) != tuple(columns):
+                raise RelopushError(
+                    f"{path}: not a {what} file of this version (header {reader.fieldnames}); use another folder"
+                )
+            return list(reader)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise RelopushError(f"{path}: not a readable {what} file ({exc}); use another folder") from None
 
 
 def write_table(
@@ -112,8 +124,12 @@ class Table(Generic[J]):
             configuration, the model...).
         conflict: The message refusing a job whose row was made from other inputs (naming the table, the row and
             what to do).
-        redo: Whether an existing row must be made again although its inputs are the same (``None``: never).
+        redo: Whether an existing row must be made again although its inputs are the same (``None``: only when its
+            task failed because of its surroundings, as for every table).
         order: Sort key of the rows in the file (``None``: in the order they were made).
+        files: The files a row's job writes beside the table, by the row's key (paths relative to the table's
+            folder: a plan, a trace, an episode); ``None``: none.
+        summaries: The files the command writes from the rows at the end (relative to the table's folder).
     """
 
     path: Path
@@ -125,6 +141,48 @@ class Table(Generic[J]):
     conflict: Callable[[J], str]
     redo: Callable[[J, Row], bool] | None = None
     order: Callable[[Row], Any] | None = instance_order
+    files: Callable[[Hashable], tuple[str, ...]] | None = None
+    summaries: tuple[str, ...] = ()
+
+    def check_outputs(self) -> None:
+        """Refuse, before any work, a table or summary that cannot be written as a regular file.
+
+        Raises:
+            RelopushError: One line naming the path (:func:`relopush_env.files.check_output_file`).
+        """
+        for path in (self.path, *(self.path.parent / name for name in self.summaries)):
+            check_output_file(path)
+
+    def check_files(self, keys: Iterable[Hashable], todo: Iterable[Hashable]) -> None:
+        """Refuse, before any work, two rows that would write one file, and a job's file that cannot be written.
+
+        Args:
+            keys: The keys of every row, those already in the table and those of the jobs.
+            todo: The keys of the jobs that will run.
+
+        Raises:
+            RelopushError: Naming the file and both rows, or the file and what is wrong with it.
+        """
+        if self.files is None:
+            return
+        owner: dict[str, Hashable] = {}
+        for key in keys:
+            for name in self.files(key):
+                other = owner.setdefault(name, key)
+                if other != key:
+                    raise RelopushError(
+                        f"{self.path.parent / name}: both {_shown(other)} and {_shown(key)} would write this file "
+                        "(their names differ only in characters a file name cannot hold); rename one of them or "
+                        "use another folder"
+                    )
+        for key in todo:
+            for name in self.files(key):
+                check_output_file(self.path.parent / name)
+
+
+def _shown(key: Hashable) -> str:
+    """A row's key in a message (``icra-3#0 / boss``)."""
+    return " / ".join(map(str, key)) if isinstance(key, tuple) else str(key)
 
 
 class InstanceJob(Protocol):
@@ -142,7 +200,14 @@ IJ = TypeVar("IJ", bound=InstanceJob)
 
 
 def instance_table(
-    path: Path, columns: tuple[str, ...], what: str, who: str, inputs: str, more_keys: tuple[str, ...] = ()
+    path: Path,
+    columns: tuple[str, ...],
+    what: str,
+    who: str,
+    inputs: str,
+    more_keys: tuple[str, ...] = (),
+    files: Callable[[Hashable], tuple[str, ...]] | None = None,
+    summaries: tuple[str, ...] = (),
 ) -> Table[IJ]:
     """The table of one row per (instance, ``who``, ``more_keys``...), resumed when both digests match.
 
@@ -153,6 +218,8 @@ def instance_table(
         who: The column of the planner or agent (``planner``, ``agent``).
         inputs: What the second digest is of, for the message refusing other inputs (``planner configuration``).
         more_keys: Further key columns (the ``seed`` of a stochastic agent), in the order of the job's key.
+        files: The files a row's job writes, by its key (:attr:`Table.files`).
+        summaries: The files written from the rows at the end (:attr:`Table.summaries`).
     """
     return Table(
         path,
@@ -165,6 +232,8 @@ def instance_table(
             f"{path}: the row of {' / '.join(k for k in job.key if k)} was made from another scenario or {inputs} "
             "of the same name; use another folder (or delete the row)"
         ),
+        files=files,
+        summaries=summaries,
     )
 
 
@@ -223,11 +292,13 @@ class OpenTable(Generic[J]):
             progress: Called after every row with (rows made in this call, rows to make in this call).
 
         Raises:
-            RelopushError: A row was made from other inputs (before anything runs).
+            RelopushError: A row was made from other inputs, two rows would write one file, or a job's file cannot
+                be written (before anything runs).
             KeyboardInterrupt: After keeping every row finished so far (a rerun resumes).
         """
         table, rows = self.table, self.rows
         todo = pending(jobs, rows, table.key, table.same_inputs, table.conflict, table.redo)
+        table.check_files([*rows, *(table.key(job) for job in jobs)], [table.key(job) for job in todo])
 
         def record(job: J, result: R) -> None:
             rows[table.key(job)] = to_row(job, result) if to_row is not None else result  # type: ignore[assignment]
@@ -245,8 +316,10 @@ def open_table(table: Table[J]) -> Iterator[OpenTable[J]]:
     table.
 
     Raises:
-        RelopushError: Another run holds the table, or its file is of another version.
+        RelopushError: The table or a summary cannot be written (:meth:`Table.check_outputs`), another run holds
+            the table, or its file is of another version.
         OutputError: The lock file cannot be created.
     """
+    table.check_outputs()
     with exclusive(table.path):
         yield OpenTable(table)

@@ -144,6 +144,7 @@ def run_traces(
             f"{index}: {job.scenario.name} was traced from another scenario or planner "
             "configuration of the same name; use another folder"
         ),
+        files=lambda instance: (trace_file_name(str(instance)),),
     )
     jobs_all = [TraceJob(sc, config, out / trace_file_name(sc.name)) for sc in scenarios]
     with open_table(table) as held:

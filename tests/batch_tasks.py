@@ -38,3 +38,8 @@ def report_pid_then_sleep(folder: str) -> int:
     Path(folder, f"{os.getpid()}.pid").write_text("")
     time.sleep(600)
     return os.getpid()
+
+
+def raise_pages(n: int) -> int:
+    """Raise an exception of many long lines (torch's state_dict errors are pages long)."""
+    raise RuntimeError("\n".join(f"line {i}: " + "x" * 100 for i in range(n)))

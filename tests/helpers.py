@@ -23,6 +23,17 @@ def data_scenario(name: str) -> Scenario:
     return load_scenario(DATA / f"{name}.json")
 
 
+def twin_scenarios(folder: Path, first: str = "straight#0") -> list[str]:
+    """Two files of the straight push named ``first`` and ``straight_0``: one file name if ``#`` became ``_``."""
+    data = json.loads((DATA / "straight_push.json").read_text())
+    paths = []
+    for i, name in enumerate((first, "straight_0")):
+        path = folder / f"twin{i}.json"
+        path.write_text(json.dumps({**data, "name": name}))
+        paths.append(str(path))
+    return paths
+
+
 def assert_valid(scenario: Scenario, plan: Plan) -> None:
     """Every plan of every planner test goes through the independent validator first."""
     report = validate_plan(scenario, plan)

@@ -97,6 +97,11 @@ def _reference(rows: Sequence[Row], reference: str | None, default: str) -> str 
     return default if any(r["agent"] == default for r in rows) else None
 
 
+def report_files(kind: ReportKind) -> tuple[str, ...]:
+    """The files of a report (``report.md`` and ``report.png``), checked with the table before any work."""
+    return f"{kind.stem}.md", f"{kind.stem}.png"
+
+
 def _report(out: Path, kind: ReportKind, rows: Sequence[Row], sections: Sequence[Section], agents: Sequence[str],
             reference: str | None, groups: Mapping[str, Sequence[str]]) -> None:  # fmt: skip
     stats = [section_stats(rows, s, kind, agents, reference, groups) for s in sections]
@@ -185,7 +190,8 @@ def run_evaluation(
     sections, rooms = task_sections(suites, splits, limit)
     out = prepare_dir(out_dir)
     path = out / "evaluation.csv"
-    table: Table[EvalJob] = instance_table(path, EVALUATION_COLUMNS, "evaluation", "agent", "agent", ("seed",))
+    table: Table[EvalJob] = instance_table(path, EVALUATION_COLUMNS, "evaluation", "agent", "agent", ("seed",),
+                                           summaries=report_files(TASK_REPORT))  # fmt: skip
     todo = [EvalJob(sc, a, physics, scorer, s) for sc in rooms for a in parsed
             for s in (seeds if a.stochastic else [None])]  # fmt: skip
     with open_table(table) as held:
@@ -278,6 +284,7 @@ def run_low_level_evaluation(
             "name; use another folder"
         ),
         order=row_order,
+        summaries=report_files(LOW_LEVEL_REPORT),
     )
     with open_table(table) as held:
         run = held.run(low_level_jobs(parsed, episode_seeds, seeds), evaluate_low_level, failed_row, n_jobs=jobs,

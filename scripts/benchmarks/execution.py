@@ -229,6 +229,7 @@ def run_execution_bench(
             f"{csv_path}: the row of {job.instance} / {job.planner} was made from another plan or other expert "
             "settings; use another folder (or delete the row)"
         ),
+        summaries=(md_path.name,),
     )
     with open_table(table) as held:
         run = held.run(jobs_all, execute_job, _failed, n_jobs=jobs, backend=backend, address=address,

@@ -16,9 +16,10 @@ successes.
 from __future__ import annotations
 
 import csv
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 from agents.evaluation.stats import count, family_of, floats, fmt, groups, median
 from agents.learning.scorer import scorer_for
@@ -99,6 +100,12 @@ def plan_file_name(instance: str, planner: str) -> str:
     """File name of a kept plan (``#`` and path separators replaced)."""
     safe = instance.replace("#", "_").replace("/", "_")
     return f"{safe}__{Path(planner).stem}.json"
+
+
+def _plan_files(key: Hashable) -> tuple[str, ...]:
+    """The plan file of the row of an (instance, planner) key, relative to the bench folder."""
+    instance, planner = cast(tuple[str, str], key)
+    return (f"plans/{plan_file_name(instance, planner)}",)
 
 
 def row_of(plan_: Plan, valid: bool | None) -> Row:
@@ -212,7 +219,10 @@ def run_bench(
         raise RelopushError(f"two planners share a name: {', '.join(names)}")
     out = prepare_dir(out_dir)
     results = out / "results.csv"
-    table: Table[BenchJob] = instance_table(results, RESULT_COLUMNS, "results", "planner", "planner configuration")
+    table: Table[BenchJob] = instance_table(
+        results, RESULT_COLUMNS, "results", "planner", "planner configuration",
+        files=_plan_files, summaries=("summary.md", "summary.png"),
+    )  # fmt: skip
     jobs_all = [BenchJob(sc, p, time_limit_s, out / "plans", scorer) for sc in scenarios for p in planners]
     with open_table(table) as held:
         run = held.run(jobs_all, run_job, failure_row, n_jobs=jobs, backend=backend, address=address, progress=progress)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import DATA, assert_valid
+from helpers import DATA, assert_valid, twin_scenarios
 
 pytest.importorskip("minari")
 pytest.importorskip("h5py")
@@ -295,3 +295,8 @@ def test_episode_files_hold_the_plan_json(push_dir):
     plan = Plan.from_dict(meta["plan"])
     assert_valid(Scenario.from_dict(meta["planning_scenario"]), plan)
     assert meta["instance"] == "straight-push"
+
+
+def test_two_instances_that_would_record_one_episode_file_are_refused_before_recording(tmp_path):
+    with pytest.raises(RelopushError, match=r"'straight 0' and 'straight_0' would record one episode \(straight_0\)"):
+        push_tasks(twin_scenarios(tmp_path, "straight 0"))

@@ -28,12 +28,22 @@ def test_every_task_ends_in_finish_and_exceptions_become_failures(jobs):
     assert [got[i] for i in (0, 1, 2, 4, 5)] == [0, 1, 2, 4, 5]
 
 
+def test_a_reason_is_one_line_a_table_can_hold():
+    from scripts.batch import REASON_CHARS
+
+    got = collect([50], batch_tasks.raise_pages, 1)
+    assert got[50].startswith("failed: error: RuntimeError: line 0: xxx")
+    assert "\n" not in got[50]
+    assert len(got[50]) == len("failed: ") + REASON_CHARS
+
+
 def test_a_dead_worker_is_replaced_and_its_task_retried_once(tmp_path):
     markers = [str(tmp_path / name) for name in ("once", "a", "b")]
     got = collect(markers, batch_tasks.die_once, 2)
     assert got == dict.fromkeys(markers, "survived")
     always = collect(["x", "y"], batch_tasks.always_die, 2)
-    assert all(v == "failed: error: the worker process died 2 times running it" for v in always.values())
+    # A worker that died (killed, out of memory) is of the machine, not of the task: a rerun runs it again.
+    assert all(v == "failed: environment: the worker process died 2 times running it" for v in always.values())
 
 
 def test_ctrl_c_cancels_what_has_not_started_and_keeps_what_finished():

@@ -81,3 +81,100 @@ def test_to_row_turns_a_result_into_its_row_in_the_driver(tmp_path):
     with open_table(_table(tmp_path / "t.csv", order=None)) as table:
         run = table.run([("toy#0", "a", "1")], _work, _fail, to_row=lambda job, result: {**result, "x": "seen"})
     assert run.rows["toy#0"]["x"] == "seen"
+
+
+def test_a_table_that_is_not_text_or_holds_an_endless_field_is_one_line(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_bytes(b"instance,x\nboss-8#0,\xff\n")
+    with pytest.raises(RelopushError, match=r"t\.csv: not a readable results file \(.*utf-8.*\); use another folder"):
+        read_table(path, ("instance", "x"), "results")
+    path.write_text("instance,x\nboss-8#0," + "y" * 200_000 + "\n")
+    with pytest.raises(RelopushError, match=r"t\.csv: not a readable results file \(field larger than field limit"):
+        read_table(path, ("instance", "x"), "results")
+
+
+def _files_table(path, **kw):
+    return _table(path, files=lambda key: (f"out/{key.replace('#', '_')}.json",), **kw)
+
+
+def test_two_rows_that_would_write_one_file_are_refused_before_any_job(tmp_path):
+    from scripts.tables import open_table
+
+    ran = []
+
+    def work(job):
+        ran.append(job)
+        return _work(job)
+
+    path = tmp_path / "t.csv"
+    with (
+        pytest.raises(RelopushError, match=r"out/toy_0\.json: both toy#0 and toy_0 would write this file"),
+        open_table(_files_table(path)) as table,
+    ):
+        table.run([("toy#0", "a", "1"), ("toy_0", "b", "1")], work, _fail)
+    assert ran == []
+    # A row of an earlier run counts too.
+    with open_table(_files_table(path)) as table:
+        table.run([("toy#0", "a", "1")], work, _fail)
+    with pytest.raises(RelopushError, match="both toy#0 and toy_0"), open_table(_files_table(path)) as table:
+        table.run([("toy_0", "b", "1")], work, _fail)
+    assert ran == [("toy#0", "a", "1")]
+
+
+def test_every_output_is_checked_before_any_job(tmp_path):
+    from scripts.tables import open_table
+
+    (tmp_path / "elsewhere").write_text("keep")
+    ran = []
+
+    def work(job):
+        ran.append(job)
+        return _work(job)
+
+    for name in ("t.csv", "summary.md", "out/toy_1.json"):
+        link = tmp_path / name
+        link.parent.mkdir(exist_ok=True)
+        link.symlink_to(tmp_path / "elsewhere")
+        with (
+            pytest.raises(RelopushError, match=f"{link}: is a symbolic link"),
+            open_table(_files_table(tmp_path / "t.csv", summaries=("summary.md",))) as table,
+        ):
+            table.run([("toy#0", "a", "1"), ("toy#1", "b", "1")], work, _fail)
+        link.unlink()
+    assert ran == []
+    assert (tmp_path / "elsewhere").read_text() == "keep"
+
+
+def test_a_row_whose_task_failed_because_of_its_surroundings_runs_again(tmp_path):
+    from relopush_env.files import OutputError
+    from scripts.tables import open_table
+
+    disk_full = True
+
+    def work(job):
+        if disk_full:
+            raise OutputError(f"out/{job[0]}.json: cannot write: No space left on device")
+        return _work(job)
+
+    def fail(job, reason):
+        return {"instance": job[0], "x": "", "digest": job[2], "reason": reason}
+
+    def table(path):
+        from scripts.tables import Table
+
+        return Table(path, ("instance", "x", "digest", "reason"), "toy", key=lambda job: job[0],
+                     row_key=lambda row: row["instance"], same_inputs=lambda job, old: old["digest"] == job[2],
+                     conflict=lambda job: "other inputs")  # fmt: skip
+
+    jobs = [("toy#0", "a", "1"), ("toy#1", "boom", "1")]
+    with open_table(table(tmp_path / "t.csv")) as held:
+        rows = held.run(jobs, work, fail).rows
+    assert rows["toy#0"]["reason"].startswith("environment: OutputError: out/toy#0.json: cannot write: No space")
+    disk_full = False
+    with open_table(table(tmp_path / "t.csv")) as held:
+        again = held.run(jobs, work, fail)
+    assert (again.ran, again.skipped) == (2, 0)
+    assert again.rows["toy#0"]["x"] == "a"
+    assert again.rows["toy#1"]["reason"].startswith("error: ValueError: boom")  # a failure of the task itself stays
+    with open_table(table(tmp_path / "t.csv")) as held:
+        assert held.run(jobs, work, fail).ran == 0

@@ -114,3 +114,12 @@ def test_the_command_line_names_the_environments_and_seeds_of_the_modules():
     assert LEVEL_ENVS == {"task": evaluate_cmd.TASK_ENV, "low": evaluate_cmd.LOW_LEVEL_ENV}
     assert evaluate_cmd.LOW_LEVEL_ENV == LOW_LEVEL_ENV
     assert evaluate_cmd.FIRST_SEED == HELD_OUT_SEEDS_FROM
+
+
+def test_a_report_that_cannot_be_written_is_refused_before_any_episode(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "low_level.md")
+    with pytest.raises(RelopushError, match=r"low_level\.md: is not a regular file"):
+        run_low_level_evaluation(["straight"], tmp_path, episodes=2, first_seed=SEED)
+    assert not (tmp_path / "low_level.csv").exists()

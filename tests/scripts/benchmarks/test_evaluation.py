@@ -174,3 +174,12 @@ def test_the_old_first_seed_flag_is_not_read_as_the_seeds(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["evaluate", "--split", "rooms-6-8", "--agents", "random", "--seed", "5", "--out", str(tmp_path)])
     assert "unrecognized arguments: --seed 5" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["report.md", "report.png"])
+def test_a_report_that_cannot_be_written_is_refused_before_any_evaluation(tmp_path, name):
+    os_link = tmp_path / name
+    os_link.symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(RelopushError, match=f"{name}: is a symbolic link"):
+        run_evaluation([str(DATA / "blocker.json")], ["boss"], tmp_path)
+    assert not (tmp_path / "evaluation.csv").exists()

@@ -70,6 +70,17 @@ def test_open_loop_files_and_a_missing_plan(bench_dir):
         run_execution_bench(bench_dir, config, seed=1, limit=1, suites=SUITES)
 
 
+def test_a_summary_that_cannot_be_written_is_refused_before_any_execution(tmp_path):
+    import os
+
+    run_bench(SUITES[:1], ["boss"], tmp_path)
+    csv_path, md_path = execution_files(tmp_path, replan=True)
+    os.mkfifo(md_path)
+    with pytest.raises(RelopushError, match=r"execution\.md: is not a regular file"):
+        run_execution_bench(tmp_path, suites=SUITES)
+    assert not csv_path.exists()
+
+
 def test_needs_a_bench_folder(tmp_path):
     with pytest.raises(RelopushError, match=r"no results\.csv"):
         run_execution_bench(tmp_path)

@@ -1,7 +1,7 @@
 """relopush bench: rows with the validator's verdict and the class of every failure, summary.md, resume."""
 
 import pytest
-from helpers import DATA
+from helpers import DATA, twin_scenarios
 
 from scripts.benchmarks.planners import ERROR, failure_lines, run_bench
 
@@ -64,3 +64,44 @@ def test_a_rerun_resumes(bench):
     again = run_bench([SOLVED, INFEASIBLE], ["boss", "relopush"], out)
     assert (again.ran, again.skipped) == (0, 4)
     assert [dict(r) for r in again.rows] == [dict(r) for r in outcome.rows]
+
+
+def test_two_instances_that_would_write_one_plan_file_are_refused_before_planning(tmp_path):
+    from relopush_env.errors import RelopushError
+
+    clash = r"plans/straight_0__boss\.json: both straight#0 / boss and straight_0 / boss"
+    with pytest.raises(RelopushError, match=clash):
+        run_bench(twin_scenarios(tmp_path), ["boss"], tmp_path / "out")
+    assert not (tmp_path / "out" / "results.csv").exists()
+    first, second = twin_scenarios(tmp_path)
+    run_bench([first], ["boss"], tmp_path / "out")  # one of them alone, then the other in the same folder
+    with pytest.raises(RelopushError, match="both straight#0 / boss and straight_0 / boss would write this file"):
+        run_bench([second], ["boss"], tmp_path / "out")
+
+
+def test_a_summary_that_cannot_be_written_is_refused_before_planning(tmp_path):
+    from relopush_env.errors import RelopushError
+
+    (tmp_path / "elsewhere").write_text("keep")
+    (tmp_path / "summary.md").symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(RelopushError, match=r"summary\.md: is a symbolic link"):
+        run_bench([SOLVED], ["boss"], tmp_path)
+    assert not (tmp_path / "results.csv").exists()
+    assert (tmp_path / "elsewhere").read_text() == "keep"
+
+
+def test_rows_that_failed_to_be_written_are_planned_again_on_the_next_run(tmp_path, monkeypatch):
+    import scripts.benchmarks.planners as planners
+    from relopush_env.files import OutputError
+
+    def disk_full(plan_, path):
+        raise OutputError(f"{path}: cannot write: No space left on device")
+
+    monkeypatch.setattr(planners, "save_plan", disk_full)
+    (row,) = run_bench([SOLVED], ["boss"], tmp_path).rows
+    assert (row["success"], row["failure"]) == ("0", ERROR)
+    assert row["reason"].startswith("environment: OutputError: ")
+    monkeypatch.undo()
+    again = run_bench([SOLVED], ["boss"], tmp_path)
+    assert (again.ran, again.skipped, again.rows[0]["success"]) == (1, 0, "1")
+    assert (tmp_path / "plans" / "straight-push__boss.json").is_file()
