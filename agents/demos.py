@@ -44,8 +44,6 @@ import io
 import json
 import math
 import os
-import shutil
-import tempfile
 import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
@@ -64,7 +62,7 @@ from planner.motion.transit import TransitConfig
 from planner.plans import Plan
 from relopush_env.config import check_range, config_digest, load_config
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text
+from relopush_env.files import atomic_write_bytes, atomic_write_text, replaced_folder
 from relopush_env.geometry import HALF_PI, Pose, outside_depth, wrap_angle
 from relopush_env.scenario import Goal, Scenario, load_suites
 
@@ -667,8 +665,9 @@ def build_dataset(
 ) -> Path:
     """Build the Minari dataset of the recorded episodes ``keys`` and put it in place as ``DIR/minari``.
 
-    The dataset is written into a temporary folder of ``out_dir`` and renamed into place when complete (an
-    existing ``DIR/minari`` is replaced; a crash in between leaves either the old or the new one).
+    The dataset is written into a temporary folder of ``out_dir`` and renamed into place when complete
+    (:func:`relopush_env.files.replaced_folder`: an existing ``DIR/minari`` is replaced as a whole, a symbolic link
+    there is refused).
 
     Returns:
         The dataset's folder (``DIR/minari/<namespace>/<name>-vN``).
@@ -677,48 +676,38 @@ def build_dataset(
 
     folder = out_dir / "episodes"
     final = out_dir / MINARI_DIR
-    build = Path(tempfile.mkdtemp(prefix=".minari-build-", dir=out_dir))
-    try:
-        with datasets_path(build):
-            env = make_demo_env(env_id, env_kwargs)
-            try:
-                dataset = None
-                for lo in range(0, len(keys), _BUILD_CHUNK):
-                    episodes = [load_episode(folder, k) for k in keys[lo : lo + _BUILD_CHUNK]]
-                    buffers = [_buffer(lo + i, ep) for i, ep in enumerate(episodes)]
-                    if dataset is None:
-                        with warnings.catch_warnings():
-                            # No e-mail address to publish: the dataset names its package and module instead.
-                            warnings.filterwarnings("ignore", message="`author_email` is set to None")
-                            dataset = minari.create_dataset_from_buffers(
-                                dataset_id,
-                                buffers,
-                                env=env,
-                                eval_env=env,
-                                algorithm_name="relopush expert: planner plans tracked in physics "
-                                "(agents.control.expert)",
-                                author="relopush",
-                                code_permalink="agents/demos.py of the relopush package",
-                                description=_description(env_id),
-                                data_format="hdf5",
-                                # Minari stores image observations (uint8 Box, 32 px or more) as JPEG by default:
-                                # lossy, so replays would not reproduce them bit for bit. Raw arrays instead.
-                                jpeg_encoding=False,
-                            )
-                    else:
-                        dataset.update_dataset_from_buffer(buffers)
-                    dataset.storage.update_episode_metadata(
-                        [_episode_metadata(ep) for ep in episodes], range(lo, lo + len(episodes))
-                    )
-            finally:
-                env.close()
-        trash = out_dir / f".minari-old-{os.getpid()}"
-        if final.exists():
-            os.replace(final, trash)
-        os.replace(build, final)
-        shutil.rmtree(trash, ignore_errors=True)
-    finally:
-        shutil.rmtree(build, ignore_errors=True)
+    with replaced_folder(final) as build, datasets_path(build):
+        env = make_demo_env(env_id, env_kwargs)
+        try:
+            dataset = None
+            for lo in range(0, len(keys), _BUILD_CHUNK):
+                episodes = [load_episode(folder, k) for k in keys[lo : lo + _BUILD_CHUNK]]
+                buffers = [_buffer(lo + i, ep) for i, ep in enumerate(episodes)]
+                if dataset is None:
+                    with warnings.catch_warnings():
+                        # No e-mail address to publish: the dataset names its package and module instead.
+                        warnings.filterwarnings("ignore", message="`author_email` is set to None")
+                        dataset = minari.create_dataset_from_buffers(
+                            dataset_id,
+                            buffers,
+                            env=env,
+                            eval_env=env,
+                            algorithm_name="relopush expert: planner plans tracked in physics (agents.control.expert)",
+                            author="relopush",
+                            code_permalink="agents/demos.py of the relopush package",
+                            description=_description(env_id),
+                            data_format="hdf5",
+                            # Minari stores image observations (uint8 Box, 32 px or more) as JPEG by default:
+                            # lossy, so replays would not reproduce them bit for bit. Raw arrays instead.
+                            jpeg_encoding=False,
+                        )
+                else:
+                    dataset.update_dataset_from_buffer(buffers)
+                dataset.storage.update_episode_metadata(
+                    [_episode_metadata(ep) for ep in episodes], range(lo, lo + len(episodes))
+                )
+        finally:
+            env.close()
     return final.joinpath(*dataset_id.split("/"))
 
 

@@ -1,17 +1,20 @@
 """Atomic file output: a reader never sees a half-written file, and an interrupted write loses nothing.
 
-Outputs are checked before any work (:func:`check_output_file`, :func:`prepare_dir`) and written through a
-temporary file and a rename (:func:`atomic_write_bytes`) that never replaces a symbolic link, a FIFO or a device.
-Every failure of the file system (permission denied, a read-only folder, a full disk) is an :class:`OutputError`:
-one line naming the path and the reason.
+Outputs are checked before any work (:func:`check_output_file`, :func:`prepare_dir`, :func:`check_output_folder`)
+and written through a temporary file and a rename (:func:`atomic_write_bytes`) that never replaces a symbolic link,
+a FIFO or a device. A folder that is one output (a trained model, a dataset) is written beside its target and
+renamed into place as a whole (:func:`replaced_folder`), so that it never mixes files of two runs. Every failure of
+the file system (permission denied, a read-only folder, a full disk) is an :class:`OutputError`: one line naming the
+path and the reason.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import IO
 
@@ -72,6 +75,103 @@ def prepare_dir(path: str | Path) -> Path:
     return p
 
 
+def check_output_folder(path: str | Path, files: Sequence[str] | None = None) -> Path:
+    """Check, before any work, that ``path`` can be replaced as a whole by a folder (:func:`replaced_folder`).
+
+    The target must be missing or a real folder (a symbolic link would be replaced by a folder, not written
+    through), and its parent writable (the new folder is written beside it). With ``files``, the names the folder
+    holds, an existing folder may hold only those (each a regular file) and leftovers of interrupted atomic writes:
+    anything else would be deleted with the old folder.
+
+    Returns:
+        The path.
+
+    Raises:
+        RelopushError: One line naming the path and what is wrong with it.
+    """
+    p = Path(path)
+    if p.is_symlink():
+        raise RelopushError(f"{p}: is a symbolic link; refusing to replace it (give the folder it points to)")
+    if p.exists() and not p.is_dir():
+        raise RelopushError(f"{p}: exists and is not a folder")
+    if files is not None and p.is_dir():
+        for entry in sorted(p.iterdir()):
+            if entry.name in files:
+                check_output_file(entry)
+            elif not (entry.name.startswith(".") and entry.name.endswith(".tmp")):
+                raise RelopushError(
+                    f"{entry}: not one of the files this command writes ({', '.join(files)}); refusing to delete it "
+                    "with the folder it replaces: use a new or empty folder"
+                )
+    parent = _absolute(p).parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise RelopushError(f"{p}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise RelopushError(f"{p}: the folder {parent} is not writable (the new folder is written beside the old)")
+    return p
+
+
+def _absolute(path: Path) -> Path:
+    """``path`` made absolute without following links (``.`` and ``a/..`` get a real name and parent)."""
+    return Path(os.path.abspath(path))
+
+
+@contextlib.contextmanager
+def replaced_folder(path: str | Path, files: Sequence[str] | None = None) -> Iterator[Path]:
+    """A new empty folder beside ``path`` to write its contents into; it replaces ``path`` when the block ends.
+
+    The old folder (if any) is renamed away and the new one renamed into place, then the old one is deleted; a
+    block that raises leaves the old folder as it was and deletes the new one. A crash between the two renames
+    leaves the old folder beside the target as ``.NAME.old-*``.
+
+    Args:
+        path: The folder to replace (:func:`check_output_folder`, checked again here).
+        files: The names the folder holds (:func:`check_output_folder`); ``None``: any.
+
+    Raises:
+        RelopushError: The target cannot be replaced (:func:`check_output_folder`).
+        OutputError: The file system refused.
+    """
+    final = _absolute(check_output_folder(path, files))
+    try:
+        final.parent.mkdir(parents=True, exist_ok=True)
+        build = Path(tempfile.mkdtemp(prefix=f".{final.name}.new-", dir=final.parent))
+        os.chmod(build, 0o777 & ~_umask())  # mkdtemp makes it private; a folder gets the mode a mkdir would give it
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot create the folder: {describe_os_error(exc)}") from None
+    try:
+        yield build
+        _swap(build, final, path)
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
+
+
+def _umask() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return umask
+
+
+def _swap(build: Path, final: Path, shown: str | Path) -> None:
+    """Put the folder ``build`` in the place of ``final`` (old folder renamed away, then deleted)."""
+    try:
+        if not final.exists():
+            os.replace(build, final)
+            return
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+        os.replace(final, old)  # over the empty folder just made, so that the name is ours
+        try:
+            os.replace(build, final)
+        except OSError:
+            os.replace(old, final)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+    except OSError as exc:
+        raise OutputError(f"{shown}: cannot replace the folder: {describe_os_error(exc)}") from None
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder and an atomic rename.
 
@@ -94,9 +194,7 @@ def _write_replace(p: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:
         # mkstemp creates the file private (0600); give it the mode a plain open() would (0666 minus the umask).
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agents.demos import (
+    MINARI_DIR,
     DemoTask,
     EpisodeResult,
     build_dataset,
@@ -23,7 +24,7 @@ from agents.demos import (
     save_episode,
 )
 from relopush_env.errors import RelopushError
-from relopush_env.files import prepare_dir
+from relopush_env.files import check_output_folder, prepare_dir
 from scripts.batch import Backend
 from scripts.tables import Table, open_table
 
@@ -112,8 +113,9 @@ def record_demos(
         address: Ray cluster address.
 
     Raises:
-        RelopushError: Tasks of several environments, a bad dataset id, an output folder that cannot be written,
-            a folder recorded with other settings, or another run writing the folder.
+        RelopushError: Tasks of several environments, a bad dataset id, an output folder that cannot be written
+            (``DIR/minari`` a symbolic link), a folder recorded with other settings, or another run writing the
+            folder.
         KeyboardInterrupt: After keeping every finished episode (a rerun resumes); no dataset is built.
     """
     if not tasks:
@@ -125,6 +127,7 @@ def record_demos(
     ds_id = check_dataset_id(dataset_id or default_dataset_id(env_id))
     out = prepare_dir(out_dir)
     folder = prepare_dir(out / "episodes")
+    check_output_folder(out / MINARI_DIR)  # the dataset's place, before the first episode
     index = out / "index.csv"
     table: Table[DemoTask] = Table(
         index,

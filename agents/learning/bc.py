@@ -42,11 +42,13 @@ from agents.learning.policies import KINDS, torch_module
 from agents.learning.rl import Evaluation, SacHerConfig, evaluate_success, make_sac_her
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 
 #: File names of a behaviour-cloning model folder (the model's, agents.learning.policies.KINDS, and its curve's).
 MODEL, META = KINDS["bc"].files
 CURVE_CSV, CURVE_PNG = "curve.csv", "curve.png"
+#: Every file of a model folder (:func:`train_bc` replaces the folder as a whole).
+FOLDER_FILES = (MODEL, META, CURVE_CSV, CURVE_PNG)
 #: Actions are clipped this far inside [-1, 1] before ``atanh`` (the expert often drives at full speed or steering).
 ACTION_EDGE = 5e-3
 
@@ -304,18 +306,19 @@ def train_bc(
 
     Args:
         dataset: A demonstrations folder (``relopush demos --out``).
-        out_dir: The model folder to write (``model.zip``, ``bc.json``, ``curve.csv``, ``curve.png``).
+        out_dir: The model folder to write (``model.zip``, ``bc.json``, ``curve.csv``, ``curve.png``), checked
+            before the training and replaced as a whole after it.
         config: Settings (default: ``configs/train/bc.yaml``).
         progress: Called after each epoch with (epoch, training loss, success rate of a curve evaluation or None).
         command: The command that made the model, recorded in ``bc.json``.
 
     Raises:
         RelopushError: No usable dataset, episodes of the evaluation data, or an output folder that cannot be
-            written.
+            replaced (before the training).
     """
     torch = torch_module("behaviour cloning")
     cfg = config or load_bc_config()
-    out = prepare_dir(out_dir)
+    out = check_output_folder(out_dir, FOLDER_FILES)
     demos = read_demonstrations(dataset, cfg)
     deterministic = torch.are_deterministic_algorithms_enabled()
     threads = torch.get_num_threads()
@@ -384,7 +387,6 @@ def _train(
     final = success(cfg.eval_episodes, cfg.eval_seed)
     buf = io.BytesIO()
     model.save(buf)
-    atomic_write_bytes(out / MODEL, buf.getvalue())
     meta = {
         "config": asdict(cfg),
         "sac": {**asdict(sac), "env_kwargs": dict(sac.env_kwargs), "net_arch": list(sac.net_arch)},
@@ -405,9 +407,11 @@ def _train(
         "torch": str(torch.__version__),
         "python": platform.python_version(),
     }
-    atomic_write_text(out / META, json.dumps(meta, indent=1, allow_nan=True) + "\n")
-    atomic_write_text(out / CURVE_CSV, curve_csv(curve))
-    _save_curve_picture(out / CURVE_PNG, curve, cfg, demos, final)
+    with replaced_folder(out, FOLDER_FILES) as folder:
+        atomic_write_bytes(folder / MODEL, buf.getvalue())
+        atomic_write_text(folder / META, json.dumps(meta, indent=1, allow_nan=True) + "\n")
+        atomic_write_text(folder / CURVE_CSV, curve_csv(curve))
+        _save_curve_picture(folder / CURVE_PNG, curve, cfg, demos, final)
     n_steps = len(demos.train) + len(demos.validation)
     return BcResult(out, final, tuple(curve), demos.n_episodes, n_steps, train_time)
 

@@ -26,7 +26,7 @@ import numpy as np
 from agents.learning.policies import require_extra
 from relopush_env.envs.goals import SLOT
 from relopush_env.errors import ConfigError
-from relopush_env.files import atomic_write_bytes, atomic_write_text
+from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 from relopush_env.robot import load_robot_spec
 
 GoalStrategy = Literal["future", "final", "episode"]
@@ -143,6 +143,10 @@ class CurvePoint:
     wall_s: float
     evaluation: Evaluation
     level: int | None = None
+
+
+#: Every file of a training folder (:func:`train_sac_her` replaces the folder as a whole).
+FOLDER_FILES = ("config.json", "curve.csv", "curve.png", "model.zip")
 
 
 @dataclass(frozen=True)
@@ -334,8 +338,8 @@ def train_sac_her(
 
     Args:
         config: Training settings.
-        out_dir: Folder for ``config.json``, ``curve.csv``, ``curve.png`` and ``model.zip`` (atomic writes);
-            ``None`` writes nothing.
+        out_dir: Folder for ``config.json``, ``curve.csv``, ``curve.png`` and ``model.zip``, checked before the
+            training and replaced as a whole after it; ``None`` writes nothing.
         progress: Called with every new curve point.
 
     Returns:
@@ -347,6 +351,9 @@ def train_sac_her(
 
     require_extra("reinforcement learning", "stable_baselines3")
     from stable_baselines3.common.callbacks import BaseCallback
+
+    if out_dir is not None:
+        check_output_folder(out_dir, FOLDER_FILES)
 
     eval_id, eval_kwargs = config.evaluation_env
     probe = gym.make(eval_id, **dict(eval_kwargs))
@@ -392,21 +399,21 @@ def train_sac_her(
     env.close()
     if out_dir is None:
         return TrainResult(tuple(curve), None, None, None)
+    from relopush_env.render import save_curve_picture
+
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     eval_kwargs_json = None if config.eval_env_kwargs is None else dict(config.eval_env_kwargs)
     settings = {**asdict(config), "env_kwargs": dict(config.env_kwargs), "net_arch": list(config.net_arch),
                 "eval_env_kwargs": eval_kwargs_json}  # fmt: skip
-    atomic_write_text(out / "config.json", json.dumps(settings, indent=2) + "\n")
-    csv_path = atomic_write_text(out / "curve.csv", curve_csv(curve))
-    from relopush_env.render import save_curve_picture
-
-    png = save_curve_picture([p.steps for p in curve], [p.evaluation.success_rate for p in curve], out / "curve.png",
-                             "training steps", "success rate", f"SAC + HER on {config.env_id}")  # fmt: skip
     buf = io.BytesIO()
     model.save(buf)
-    model_path = atomic_write_bytes(out / "model.zip", buf.getvalue())
-    return TrainResult(tuple(curve), model_path, csv_path, png)
+    with replaced_folder(out, FOLDER_FILES) as folder:
+        atomic_write_text(folder / "config.json", json.dumps(settings, indent=2) + "\n")
+        atomic_write_text(folder / "curve.csv", curve_csv(curve))
+        save_curve_picture([p.steps for p in curve], [p.evaluation.success_rate for p in curve], folder / "curve.png",
+                           "training steps", "success rate", f"SAC + HER on {config.env_id}")  # fmt: skip
+        atomic_write_bytes(folder / "model.zip", buf.getvalue())
+    return TrainResult(tuple(curve), out / "model.zip", out / "curve.csv", out / "curve.png")
 
 
 def curve_csv(curve: list[CurvePoint] | tuple[CurvePoint, ...]) -> str:

@@ -40,7 +40,7 @@ from planner.scoring import SearchNode
 from planner.trace import SearchTrace, load_trace
 from relopush_env.config import check_choice, check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 from relopush_env.geometry import FloatArray
 from relopush_env.render import save_curves_picture
 
@@ -48,6 +48,8 @@ from relopush_env.render import save_curves_picture
 #: metrics were measured on.
 META, WEIGHTS = KINDS["scorer"].files
 VALIDATION = "validation.npz"
+#: Every file of a model folder (:func:`train_scorer` replaces the folder as a whole).
+FOLDER_FILES = (META, WEIGHTS, VALIDATION, "curve.png")
 #: What needs torch, in the message when it is missing.
 NEEDS_TORCH = "the learned scorer"
 #: Version of the saved-model format.
@@ -486,17 +488,18 @@ def train_scorer(
 
     Args:
         traces: A folder of trace files (``relopush traces --out``).
-        out_dir: The model folder to write (``scorer.pt``, ``scorer.json``, ``curve.png``).
+        out_dir: The model folder to write (``scorer.pt``, ``scorer.json``, ``validation.npz``, ``curve.png``),
+            checked before the training and replaced as a whole after it.
         config: Settings (default: ``configs/train/scorer.yaml``).
         progress: Called after each epoch with (epoch, epochs, training loss, validation box top-1).
         command: The command that made the model, recorded in ``scorer.json``.
 
     Raises:
-        RelopushError: No usable traces, or an output folder that cannot be written.
+        RelopushError: No usable traces, or an output folder that cannot be replaced (before the training).
     """
     torch = torch_module(NEEDS_TORCH)
     cfg = config or load_scorer_config()
-    out = prepare_dir(out_dir)
+    out = check_output_folder(out_dir, FOLDER_FILES)
     instances = read_traces(traces, cfg.nodes_per_trace)
     train, valid = _split(instances, cfg.validation_fraction, cfg.seed)
     if not train:
@@ -574,17 +577,18 @@ def _train(
     }
     buffer = io.BytesIO()
     torch.save(model.state_dict(), buffer)
-    atomic_write_bytes(out / WEIGHTS, buffer.getvalue())
-    if valid:
-        save_examples(out / VALIDATION, valid)
-    atomic_write_text(out / META, json.dumps(meta, indent=1) + "\n")
     epochs = [c[0] for c in curve]
-    save_curves_picture(
-        {"training loss": (epochs, [c[1] for c in curve]), "validation box top-1": (epochs, [c[2] for c in curve])},
-        out / "curve.png",
-        "epoch",
-        title=f"scorer: {len(train)} training nodes, {len(valid)} validation nodes",
-    )
+    with replaced_folder(out, FOLDER_FILES) as folder:
+        atomic_write_bytes(folder / WEIGHTS, buffer.getvalue())
+        if valid:
+            save_examples(folder / VALIDATION, valid)
+        atomic_write_text(folder / META, json.dumps(meta, indent=1) + "\n")
+        save_curves_picture(
+            {"training loss": (epochs, [c[1] for c in curve]), "validation box top-1": (epochs, [c[2] for c in curve])},
+            folder / "curve.png",
+            "epoch",
+            title=f"scorer: {len(train)} training nodes, {len(valid)} validation nodes",
+        )
     return TrainResult(out, metrics, tuple(curve), len(train), len(valid))
 
 

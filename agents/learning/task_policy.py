@@ -28,10 +28,12 @@ from agents.learning.policies import require_extra, torch_module
 from agents.rearrange import RearrangeEnv
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 from relopush_env.render import save_curves_picture
 from relopush_env.scenario import Scenario, load_scenarios
 
+#: Every file of a run folder (:func:`train_rearrange` replaces the folder as a whole).
+FOLDER_FILES = ("model.zip", "curve.csv", "curve.png", "run.json")
 #: Chooses a slot from an observation and the action mask.
 Chooser = Callable[[dict[str, np.ndarray], np.ndarray], int]
 
@@ -300,13 +302,17 @@ def train_rearrange(
 ) -> RearrangeTrainResult:
     """Train MaskablePPO on ``relopush/Rearrange-v0`` (see the module docstring) and write the run folder.
 
+    The run folder (``model.zip``, ``curve.csv``, ``curve.png``, ``run.json``) is checked before the training and
+    replaced as a whole after it.
+
     Raises:
-        RelopushError: Missing extra, a bad configuration, an output folder that cannot be written.
+        RelopushError: Missing extra, a bad configuration, an output folder that cannot be replaced (before the
+            training).
     """
     torch = torch_module("MaskablePPO")
     MaskablePPO = require_extra("MaskablePPO", "sb3_contrib").MaskablePPO
     cfg = config or load_rearrange_train_config()
-    out = prepare_dir(out_dir)
+    out = check_output_folder(out_dir, FOLDER_FILES)
     t0 = time.perf_counter()
     deadline = t0 + 60.0 * cfg.max_minutes
     torch.manual_seed(cfg.seed)
@@ -350,8 +356,6 @@ def train_rearrange(
         evaluate(done)
     buffer = io.BytesIO()
     model.save(buffer)
-    atomic_write_bytes(out / "model.zip", buffer.getvalue())
-    _write_curve(out, curve, planner_eval, random_eval)
     run = {
         "config": asdict(cfg),
         "command": command,
@@ -361,7 +365,10 @@ def train_rearrange(
         "curve": [{"steps": p.steps, "minutes": p.minutes, **asdict(p.evaluation)} for p in curve],
         "minutes": (time.perf_counter() - t0) / 60.0,
     }
-    atomic_write_text(out / "run.json", json.dumps(run, indent=1, default=list) + "\n")
+    with replaced_folder(out, FOLDER_FILES) as folder:
+        atomic_write_bytes(folder / "model.zip", buffer.getvalue())
+        _write_curve(folder, curve, planner_eval, random_eval)
+        atomic_write_text(folder / "run.json", json.dumps(run, indent=1, default=list) + "\n")
     return RearrangeTrainResult(out, tuple(curve), planner_eval, random_eval, pairs)
 
 

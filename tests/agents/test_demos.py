@@ -300,3 +300,13 @@ def test_episode_files_hold_the_plan_json(push_dir):
 def test_two_instances_that_would_record_one_episode_file_are_refused_before_recording(tmp_path):
     with pytest.raises(RelopushError, match=r"'straight 0' and 'straight_0' would record one episode \(straight_0\)"):
         push_tasks(twin_scenarios(tmp_path, "straight 0"))
+
+
+def test_a_dataset_folder_that_is_a_symbolic_link_is_refused_before_recording(tmp_path):
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / MINARI_DIR).symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(RelopushError, match=r"minari: is a symbolic link; refusing to replace it"):
+        record_demos(push_one_tasks(1), tmp_path)
+    assert (tmp_path / MINARI_DIR).is_symlink()
+    assert not (tmp_path / "index.csv").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

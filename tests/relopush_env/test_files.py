@@ -162,3 +162,65 @@ def test_exclusive_leaves_no_lock_file_and_a_removed_lock_is_taken_anew(tmp_path
         assert lock.exists()
         assert len(calls) == 2
     assert not lock.exists()
+
+
+def test_a_folder_is_replaced_as_a_whole(tmp_path):
+    from relopush_env.files import replaced_folder
+
+    target = tmp_path / "model"
+    target.mkdir()
+    (target / "weights").write_text("old")
+    (target / "extra").write_text("old")  # a file the new run does not write is not kept beside the new ones
+    with replaced_folder(target, ["weights", "extra"]) as build:
+        assert build.parent == tmp_path
+        assert (target / "weights").read_text() == "old"  # nothing replaced until the folder is complete
+        (build / "weights").write_text("new")
+    assert sorted(p.name for p in target.iterdir()) == ["weights"]
+    assert (target / "weights").read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model"]
+
+
+def test_a_folder_whose_writing_failed_is_left_as_it_was(tmp_path):
+    from relopush_env.files import replaced_folder
+
+    target = tmp_path / "model"
+    target.mkdir()
+    (target / "weights").write_text("old")
+
+    def train_and_fail():
+        with replaced_folder(target) as build:
+            (build / "weights").write_text("half")
+            raise ValueError("training failed")
+
+    with pytest.raises(ValueError, match="training failed"):
+        train_and_fail()
+    assert (target / "weights").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model"]
+
+
+def test_a_folder_that_cannot_be_replaced_whole_is_refused_before_the_work(tmp_path):
+    from relopush_env.files import check_output_folder
+
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real)
+    with pytest.raises(RelopushError, match=r"link: is a symbolic link; refusing to replace it"):
+        check_output_folder(tmp_path / "link")
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(RelopushError, match=r"file: exists and is not a folder"):
+        check_output_folder(tmp_path / "file")
+    (real / "notes.txt").write_text("mine")
+    with pytest.raises(RelopushError, match=r"notes\.txt: not one of the files this command writes \(a, b\)"):
+        check_output_folder(real, ["a", "b"])
+    (real / "notes.txt").unlink()
+    (real / "a").symlink_to(tmp_path / "file")
+    with pytest.raises(RelopushError, match=r"real/a: is a symbolic link"):
+        check_output_folder(real, ["a", "b"])
+    (real / "a").unlink()
+    os.mkfifo(real / "b")
+    with pytest.raises(RelopushError, match=r"real/b: is not a regular file"):
+        check_output_folder(real, ["a", "b"])
+    (real / "b").unlink()
+    (real / ".a.x1y2.tmp").write_text("a write that was interrupted")
+    assert check_output_folder(real, ["a", "b"]) == real
+    assert check_output_folder(tmp_path / "new" / "model", ["a"]) == tmp_path / "new" / "model"

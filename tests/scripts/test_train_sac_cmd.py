@@ -53,3 +53,14 @@ def test_bad_env_kwargs_and_models_are_refused_in_one_line(capsys, tmp_path):
         "relopush train-sac --out or relopush train-bc --out)\n"  # fmt: skip
     assert main(["train-sac", "--steps", "0", "--out", str(tmp_path)]) == 2
     assert "total_steps must be >= 1" in capsys.readouterr().err
+
+
+def test_a_training_folder_that_cannot_be_replaced_is_refused_before_training(tmp_path, capsys):
+    out = tmp_path / "sac"
+    out.mkdir()
+    (out / "model.zip").write_bytes(b"an older model")
+    (out / "curve.png").symlink_to(tmp_path / "elsewhere.png")
+    assert main(["train-sac", "--steps", "1", "--eval-episodes", "1", "--out", str(out)]) == 2
+    assert capsys.readouterr().err.startswith(f"relopush: error: {out / 'curve.png'}: is a symbolic link")
+    assert (out / "model.zip").read_bytes() == b"an older model"
+    assert sorted(p.name for p in out.iterdir()) == ["curve.png", "model.zip"]  # nothing trained, nothing written

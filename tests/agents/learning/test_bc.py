@@ -161,3 +161,17 @@ def test_the_command_line_trains_and_reports(demos, tmp_path, capsys):
     assert "held-out success" in out
     assert (tmp_path / "m" / MODEL).is_file()
     assert main(["train-bc", "--dataset", str(tmp_path / "none"), "--out", str(tmp_path / "n"), "--no-progress"]) == 2
+
+
+def test_a_model_folder_that_cannot_be_replaced_is_refused_before_training(demos, trained, tmp_path):
+    import shutil
+
+    out = tmp_path / "bc"
+    shutil.copytree(trained.out_dir, out)
+    model = (out / MODEL).read_bytes()
+    (out / CURVE_PNG).unlink()
+    (out / CURVE_PNG).symlink_to(tmp_path / "elsewhere.png")
+    with pytest.raises(RelopushError, match=r"curve\.png: is a symbolic link"):
+        train_bc(demos, out, TINY)
+    assert (out / MODEL).read_bytes() == model
+    assert not (tmp_path / "elsewhere.png").exists()

@@ -167,3 +167,41 @@ def test_a_scorer_ranks_boxes_as_its_model_says(model_dir, order):
         out = head(h).squeeze(-1)[0].numpy()[list(node.boxes_left)]
     expected = out if order == "cost" else -out  # lower first: a predicted cost, or a negated logit
     assert np.allclose(scorer.score_boxes(node), expected, atol=1e-6)
+
+
+def test_a_model_folder_that_cannot_be_replaced_is_refused_before_training(traces, model_dir, tmp_path, monkeypatch):
+    import shutil
+
+    import agents.learning.scorer as scorer
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("trained before the folder was checked")
+
+    out = tmp_path / "model"
+    shutil.copytree(model_dir, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    (out / "validation.npz").unlink()
+    (out / "validation.npz").symlink_to(tmp_path / "elsewhere.npz")
+    monkeypatch.setattr(scorer, "_train", no_training)
+    with pytest.raises(RelopushError, match=r"validation\.npz: is a symbolic link"):
+        train_scorer(traces, out, TINY)
+    (out / "validation.npz").unlink()
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(RelopushError, match=r"notes\.txt: not one of the files this command writes"):
+        train_scorer(traces, out, TINY)
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name in before} == {
+        k: v for k, v in before.items() if k != "validation.npz"
+    }
+
+
+def test_a_model_folder_is_replaced_as_a_whole(traces, model_dir, tmp_path):
+    import shutil
+
+    out = tmp_path / "model"
+    shutil.copytree(model_dir, out)
+    assert (out / "validation.npz").is_file()
+    train_scorer(traces, out, ScorerConfig(**{**TINY.__dict__, "validation_fraction": 0.0}))
+    # No validation split this time: the old split is gone with the old model, not left to disagree with it.
+    assert sorted(p.name for p in out.iterdir()) == ["curve.png", META, WEIGHTS]
+    assert json.loads((out / META).read_text())["data"]["validation_nodes"] == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model"]

@@ -100,3 +100,22 @@ def test_a_sampling_policy_runs_once_per_seed_and_each_run_is_reproducible(run, 
     columns = ("success", "push_length_m", "n_decisions")
     for r in (r for r in again.rows if r["agent"] == agent):
         assert [r[c] for c in columns] == [one[r["instance"]][c] for c in columns]
+
+
+def test_a_run_folder_that_cannot_be_replaced_is_refused_before_training(run, tmp_path):
+    import os
+    import shutil
+
+    from relopush_env.errors import RelopushError
+
+    out = tmp_path / "run"
+    shutil.copytree(run.out_dir, out)
+    model = (out / "model.zip").read_bytes()
+    (out / "run.json").unlink()
+    os.mkfifo(out / "run.json")
+    cfg = load_rearrange_train_config("rearrange", env_kwargs={"scenario": str(DATA / "blocker.json"), "max_boxes": 4},
+                                      eval_scenarios=str(DATA / "blocker.json"), total_steps=32, n_steps=32,
+                                      batch_size=16, n_epochs=1, bc_episodes=0, eval_every=32)  # fmt: skip
+    with pytest.raises(RelopushError, match=r"run\.json: is not a regular file"):
+        train_rearrange(out, cfg)
+    assert (out / "model.zip").read_bytes() == model
