@@ -66,7 +66,7 @@ def _order(plan: Any) -> str:
 
 def run_plan(args: argparse.Namespace) -> int:
     """Plan, validate, summarise, write; 0 when a plan was found, 1 otherwise."""
-    from agents.learning.scorer import scorer_for
+    from agents.learning.scorer import checked_scorer, scorer_for
     from planner.plans import save_plan
     from planner.registry import plan, resolve_planner
     from planner.validate import validate_plan
@@ -78,6 +78,7 @@ def run_plan(args: argparse.Namespace) -> int:
         check_output_file(args.png)
     scenario = load_scenario(args.target)
     config = resolve_planner(args.planner, args.time_limit)
+    checked_scorer([config], args.scorer)
     result = plan(scenario, config, scorer=scorer_for(config, args.scorer))
     written = [save_plan(result, args.out)]
     if args.png:

@@ -31,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.learning.policies import load_policy, model_file
+from agents.learning.policies import load_policy, model_digest, model_file
 from agents.learning.scorer import scorer_for
+from planner.config import PtGraphConfig
 from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
 from relopush_env.config import config_digest
@@ -107,7 +108,7 @@ class Agent:
         if self.kind == "planner":
             return config_digest(resolve_planner(self.path))
         if self.kind in MODEL_KINDS:
-            return hashlib.sha256(model_file("maskable-ppo", self.path).read_bytes()).hexdigest()[:16]
+            return model_digest("maskable-ppo", self.path)
         return self.kind
 
     @property
@@ -126,6 +127,8 @@ class EvalJob:
         physics: Also execute in physics.
         scorer: The learned scorer of ``lazy: learned`` planners (``None``: the shipped one).
         seed: The seed of a stochastic agent (``None`` for a deterministic one).
+        inputs: The digest of what else makes the row (:func:`agent_inputs`): the agent's scorer, the settings of the
+            task environment, the expert's with ``physics``.
     """
 
     scenario: Scenario
@@ -133,6 +136,7 @@ class EvalJob:
     physics: bool
     scorer: str | None = None
     seed: int | None = None
+    inputs: str = ""
 
     @property
     def key(self) -> tuple[str, str, str]:
@@ -144,8 +148,32 @@ class EvalJob:
         return [self.seed or 0, int(hashlib.sha256(self.scenario.name.encode()).hexdigest()[:8], 16)]
 
     def digests(self) -> tuple[str, str]:
-        """The scenario's and the agent's digests (with the physics flag)."""
-        return self.scenario.digest(), self.agent.digest() + (":physics" if self.physics else "")
+        """The scenario's and the agent's digests (with what else makes the row, :attr:`inputs`)."""
+        return self.scenario.digest(), self.agent.digest() + self.inputs
+
+
+def agent_inputs(agent: Agent, physics: bool, scorer_digest: str) -> str:
+    """What makes an agent's rows besides the agent itself, as a suffix of its digest (empty when nothing).
+
+    A learned planner's scorer (its files' digest, :func:`agents.learning.scorer.checked_scorer`); for a task-level
+    agent the settings of its ``Rearrange-v0`` (``configs/env/rearrange.yaml``) and of their planner; with
+    ``physics`` the expert's settings.
+    """
+    from agents.control.expert import load_expert_config
+    from agents.rearrange import load_rearrange_config
+
+    parts = []
+    if agent.kind == "planner":
+        config = resolve_planner(agent.path)
+        if isinstance(config, PtGraphConfig) and config.needs_scorer:
+            parts.append(scorer_digest)
+    else:
+        env = load_rearrange_config()
+        parts.append(config_digest(env) + config_digest(resolve_planner(env.planner)))
+    if physics:
+        parts.append("physics")
+        parts.append(config_digest(load_expert_config()))
+    return "".join(f":{p}" for p in parts)
 
 
 def _row(job: EvalJob, **values: Any) -> dict[str, str]:

@@ -17,6 +17,7 @@ stable-baselines3 and sb3-contrib are imported when a model is loaded, never whe
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import json
 import pickle
@@ -104,9 +105,40 @@ def model_file(kind: PolicyKind, path: str | Path) -> Path:
     raise ModelError(f"{path}: no {form.what} (expected {' and '.join(form.files)}; {form.made_by})")
 
 
-def unreadable(kind: PolicyKind, file: str | Path, exc: BaseException) -> ModelError:
-    """The error of a model file that exists but cannot be read."""
-    return ModelError(f"{file}: unreadable {KINDS[kind].what}: {exc}")
+def unreadable(kind: PolicyKind, file: str | Path, exc: BaseException | str) -> ModelError:
+    """The error of a model file that exists but cannot be read (one line, however long the reason)."""
+    reason = " ".join(str(exc).split())
+    if len(reason) > 300:
+        reason = reason[:297] + "..."
+    return ModelError(f"{file}: unreadable {KINDS[kind].what}: {reason}")
+
+
+def model_digest(kind: PolicyKind, path: str | Path | None = None) -> str:
+    """A short hash of a model's files (their bytes): the identity of a model in result tables.
+
+    ``path`` as for :func:`load_policy` (``scorer``: ``None`` for the shipped model). A model of one file is the hash
+    of its bytes; a folder the hash of its files' names and bytes.
+
+    Raises:
+        ModelError: A file of the model is missing or cannot be read.
+    """
+    if path is None and kind == "scorer":
+        from agents.learning.scorer import default_model_dir
+
+        path = default_model_dir()
+    if path is None:
+        raise ModelError(f"no path of a {KINDS[kind].what} given")
+    found = model_file(kind, path)
+    digest = hashlib.sha256()
+    try:
+        if found.is_file():
+            digest.update(found.read_bytes())
+        else:
+            for name in KINDS[kind].files:
+                digest.update(name.encode() + b"\0" + (found / name).read_bytes())
+    except OSError as exc:
+        raise unreadable(kind, found, exc.strerror or exc) from None
+    return digest.hexdigest()[:16]
 
 
 def read_json(kind: PolicyKind, file: Path) -> dict[str, Any]:

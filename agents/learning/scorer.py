@@ -31,7 +31,15 @@ from typing import Any, Literal
 
 import numpy as np
 
-from agents.learning.policies import CORRUPT, KINDS, ModelError, load_policy, model_file, read_json, torch_module
+from agents.learning.policies import (
+    KINDS,
+    ModelError,
+    load_policy,
+    model_digest,
+    model_file,
+    read_json,
+    torch_module,
+)
 from agents.learning.policies import unreadable as unreadable_model
 from planner.config import PlannerConfig, PtGraphConfig
 from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, candidate_features
@@ -652,15 +660,26 @@ def load_model(path: str | Path | None = None) -> SavedModel:
     ):
         raise ModelError(f"{meta_file}: trained on other features than this featuriser's; train it again")
     try:
-        model = build_model(ScorerConfig(**meta["config"]), _Stats(**meta["stats"]))
-    except (KeyError, TypeError, ConfigError) as exc:
+        config = ScorerConfig(**meta["config"])
+        model = build_model(config, _Stats(**meta["stats"]))
+    except KeyError as exc:
+        raise unreadable_model("scorer", meta_file, f"no {exc}") from None
+    except (TypeError, ValueError, RuntimeError, ConfigError) as exc:
         raise unreadable_model("scorer", meta_file, exc) from None
     try:
-        model.load_state_dict(torch.load(weights, weights_only=True))
-    except CORRUPT as exc:
-        raise unreadable_model("scorer", weights, exc) from None
+        state = torch.load(weights, weights_only=True)
+    except Exception as exc:  # torch's unpickler raises what the bytes happen to trigger (IndexError, KeyError, ...)
+        raise unreadable_model("scorer", weights, f"not torch weights ({type(exc).__name__}: {exc})") from None
+    try:
+        model.load_state_dict(state)
+    except (RuntimeError, TypeError, AttributeError) as exc:
+        first = next((line.strip() for line in str(exc).splitlines()[1:] if line.strip()), str(exc))
+        raise unreadable_model(
+            "scorer", weights, f"weights of another architecture than {META} describes ({first})"
+        ) from None
     model.eval()
-    return SavedModel(folder, model, meta)
+    # The settings as the model was built, defaults filled in (a record written without box_order has its default).
+    return SavedModel(folder, model, {**meta, "config": asdict(config)})
 
 
 class LearnedScorer:
@@ -709,6 +728,34 @@ class LearnedScorer:
             c = torch.cat([(feats - model.cand_mean) / model.cand_std, owner], dim=-1)
             logits = model.cand_head(c).squeeze(-1)[0]
         return np.asarray(-logits.numpy().astype(float), dtype=float)
+
+
+def checked_scorer(configs: Sequence[PlannerConfig], path: str | None = None) -> str:
+    """Check, before any planning, the learned scorer of the ``lazy: learned`` planners among ``configs``.
+
+    The scorer is loaded once (a corrupt one fails here, in one line, not in every task) and its digest is what the
+    result tables key the planners' rows by, beside their configurations (its content: another model under the same
+    path is another input).
+
+    Returns:
+        The digest of the scorer's files (:func:`agents.learning.policies.model_digest`), or ``""`` when no planner
+        uses a scorer.
+
+    Raises:
+        ModelError: The scorer cannot be loaded.
+        RelopushError: ``path`` given while no planner uses a scorer (it would be ignored), or torch is missing.
+    """
+    learned = [c for c in configs if isinstance(c, PtGraphConfig) and c.needs_scorer]
+    if not learned:
+        if path is not None:
+            names = ", ".join(c.name for c in configs)
+            raise RelopushError(
+                f"--scorer {path}: not used by {names} (a learned scorer orders the search of lazy: learned planners, "
+                "such as boss-learned)"
+            )
+        return ""
+    load_policy("scorer", path)
+    return model_digest("scorer", path)
 
 
 def scorer_for(config: PlannerConfig, path: str | None = None) -> LearnedScorer | None:

@@ -29,7 +29,16 @@ from agents.evaluation.low_level import (
 from agents.evaluation.protocol import ReportKind, Section, section_stats, write_protocol_report
 from agents.evaluation.report import TASK_REPORT
 from agents.evaluation.splits import HELD_OUT_SEEDS_FROM, load_split
-from agents.evaluation.task_level import EVALUATION_COLUMNS, Agent, EvalJob, evaluate_job, failure_row
+from agents.evaluation.task_level import (
+    EVALUATION_COLUMNS,
+    Agent,
+    EvalJob,
+    agent_inputs,
+    evaluate_job,
+    failure_row,
+)
+from agents.learning.scorer import checked_scorer
+from planner.registry import resolve_planner
 from relopush_env.errors import RelopushError
 from relopush_env.files import prepare_dir
 from relopush_env.scenario import Scenario, load_suites
@@ -180,19 +189,25 @@ def run_evaluation(
         backend: ``process`` or ``ray``.
         address: Ray cluster address.
 
+    Rows are keyed by (room, agent, seed) and carry the digests of the scenario and of everything that makes the
+    agent's row (its planner configuration or model, the learned scorer of a ``lazy: learned`` planner, the task
+    environment's settings, the expert's with ``physics``: :func:`agents.evaluation.task_level.agent_inputs`).
+
     Raises:
-        RelopushError: A bad split, suite, agent, reference or group, an empty selection, an output folder that
-            cannot be written, or rows of another scenario or agent under the same names.
+        RelopushError: A bad split, suite, agent, scorer, reference or group, an empty selection, an output folder
+            that cannot be written, or rows of another scenario or agent under the same names.
     """
     parsed = [Agent.parse(a) for a in agents]
     groups = dict(groups or {})
     check_protocol(agents, [a.name for a in parsed if a.stochastic], reference, groups, seeds)
     sections, rooms = task_sections(suites, splits, limit)
+    scorer_digest = checked_scorer([resolve_planner(a.path) for a in parsed if a.kind == "planner"], scorer)
     out = prepare_dir(out_dir)
     path = out / "evaluation.csv"
     table: Table[EvalJob] = instance_table(path, EVALUATION_COLUMNS, "evaluation", "agent", "agent", ("seed",),
                                            summaries=report_files(TASK_REPORT))  # fmt: skip
-    todo = [EvalJob(sc, a, physics, scorer, s) for sc in rooms for a in parsed
+    inputs = {a.name: agent_inputs(a, physics, scorer_digest) for a in parsed}
+    todo = [EvalJob(sc, a, physics, scorer, s, inputs[a.name]) for sc in rooms for a in parsed
             for s in (seeds if a.stochastic else [None])]  # fmt: skip
     with open_table(table) as held:
         run = held.run(todo, evaluate_job, failure_row, n_jobs=jobs, backend=backend, address=address,

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import cast
 
 from agents.evaluation.stats import count, family_of, floats, fmt, groups, median
-from agents.learning.scorer import scorer_for
+from agents.learning.scorer import checked_scorer, scorer_for
 from planner.config import PlannerConfig, PtGraphConfig
 from planner.plans import FAILURE_KINDS, Plan, save_plan
 from planner.registry import plan, resolve_planner
@@ -70,6 +70,8 @@ class BenchJob:
         time_limit_s: Planning budget, seconds (``None``: the planner's own).
         plans_dir: Where the plan JSON goes (``None``: not kept).
         scorer: The learned scorer of a ``lazy: learned`` planner (a model folder; ``None``: the shipped one).
+        scorer_digest: The digest of that scorer's files (:func:`agents.learning.scorer.checked_scorer`; ``""``
+            for a planner without one).
     """
 
     scenario: Scenario
@@ -77,6 +79,7 @@ class BenchJob:
     time_limit_s: float | None
     plans_dir: Path | None
     scorer: str | None = None
+    scorer_digest: str = ""
 
     @property
     def config(self) -> PlannerConfig:
@@ -89,11 +92,10 @@ class BenchJob:
         return self.scenario.name, self.config.name
 
     def digests(self) -> tuple[str, str]:
-        """Digests of the scenario's content and of the planner configuration (with the scorer, if any)."""
+        """Digests of the scenario's content and of the planner configuration (with the scorer's content, if any)."""
         config = self.config
         learned = isinstance(config, PtGraphConfig) and config.needs_scorer
-        planner = config_digest(config) + (f":{self.scorer}" if learned and self.scorer else "")
-        return self.scenario.digest(), planner
+        return self.scenario.digest(), config_digest(config) + (f":{self.scorer_digest}" if learned else "")
 
 
 def plan_file_name(instance: str, planner: str) -> str:
@@ -194,8 +196,9 @@ def run_bench(
     """Run planners on instance suites and write results.csv, summary.md and summary.png.
 
     Rows are keyed by (instance, planner) and carry the digests of the scenario's content and of the planner
-    configuration: a rerun skips a row only when both are the same, and refuses a folder whose rows came from
-    other inputs under the same names (an edited planner YAML, another file with the same scenario name).
+    configuration (with the learned scorer's files): a rerun skips a row only when both are the same, and refuses a
+    folder whose rows came from other inputs under the same names (an edited planner YAML, another file with the
+    same scenario name, another scorer).
 
     Args:
         suites: Scenario targets (families, slices, files).
@@ -210,20 +213,23 @@ def run_bench(
         address: Ray cluster address (``ray`` backend).
 
     Raises:
-        RelopushError: Bad suite, planner, output folder or mismatched inputs (before anything runs).
+        RelopushError: Bad suite, planner, scorer, output folder or mismatched inputs (before anything runs).
     """
     configs = [resolve_planner(p, time_limit_s) for p in planners]
     scenarios = [m.scenario for m in load_suites(suites, limit)]
     names = [c.name for c in configs]
     if len(set(names)) != len(names):
         raise RelopushError(f"two planners share a name: {', '.join(names)}")
+    scorer_digest = checked_scorer(configs, scorer)
     out = prepare_dir(out_dir)
     results = out / "results.csv"
     table: Table[BenchJob] = instance_table(
         results, RESULT_COLUMNS, "results", "planner", "planner configuration",
         files=_plan_files, summaries=("summary.md", "summary.png"),
     )  # fmt: skip
-    jobs_all = [BenchJob(sc, p, time_limit_s, out / "plans", scorer) for sc in scenarios for p in planners]
+    jobs_all = [
+        BenchJob(sc, p, time_limit_s, out / "plans", scorer, scorer_digest) for sc in scenarios for p in planners
+    ]
     with open_table(table) as held:
         run = held.run(jobs_all, run_job, failure_row, n_jobs=jobs, backend=backend, address=address, progress=progress)
         rows = sorted_rows(run.rows.values())

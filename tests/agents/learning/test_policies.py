@@ -83,7 +83,7 @@ def test_a_corrupt_scorer_is_unreadable(tmp_path):
     meta = json.loads((tmp_path / "scorer.json").read_text())
     del meta["stats"]
     (tmp_path / "scorer.json").write_text(json.dumps(meta))
-    with pytest.raises(ModelError, match=r"scorer\.json: unreadable learned scorer: 'stats'"):
+    with pytest.raises(ModelError, match=r"scorer\.json: unreadable learned scorer: no 'stats'"):
         load_policy("scorer", tmp_path)
     (tmp_path / "scorer.json").write_text("[1, 2]")
     with pytest.raises(ModelError, match=r"scorer\.json: unreadable learned scorer: expected a JSON object, got list"):
@@ -106,3 +106,72 @@ def test_a_missing_extra_names_what_needs_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "torch", None)
     with pytest.raises(RelopushError, match=r"^the learned scorer needs the 'rl' extra"):
         load_policy("scorer", "unused")
+
+
+def _scorer_copy(folder, edit=None, weights=None):
+    from agents.learning.scorer import default_model_dir
+
+    folder.mkdir(exist_ok=True)
+    meta = json.loads((default_model_dir() / "scorer.json").read_text())
+    if edit is not None:
+        edit(meta)
+    (folder / "scorer.json").write_text(json.dumps(meta))
+    (folder / "scorer.pt").write_bytes(
+        weights if weights is not None else (default_model_dir() / "scorer.pt").read_bytes()
+    )
+    return folder
+
+
+@pytest.mark.parametrize(
+    ("edit", "weights", "file", "reason"),
+    [
+        (None, b"text, not weights", "scorer.pt", r"not torch weights \("),
+        (None, b"\x80\x04K\x01.", "scorer.pt", r"not torch weights \("),
+        (None, "truncated", "scorer.pt", r"not torch weights \("),
+        (
+            lambda m: m["config"].update(width=16, heads=2),
+            None,
+            "scorer.pt",
+            r"weights of another architecture than scorer\.json describes \(size mismatch for ",
+        ),
+        (lambda m: m["stats"].update(box_mean=["a"] * len(m["stats"]["box_mean"])), None, "scorer.json", "."),
+        (lambda m: m.pop("stats"), None, "scorer.json", "no 'stats'"),
+    ],
+)
+def test_every_corrupt_scorer_is_one_line_naming_its_file(tmp_path, edit, weights, file, reason):
+    pytest.importorskip("torch")
+    from agents.learning.scorer import default_model_dir, load_model
+
+    if weights == "truncated":
+        weights = (default_model_dir() / "scorer.pt").read_bytes()[:5000]
+    folder = _scorer_copy(tmp_path / "scorer", edit, weights)
+    with pytest.raises(ModelError) as caught:
+        load_model(folder)
+    message = str(caught.value)
+    assert "\n" not in message
+    assert re.match(f"^{re.escape(str(folder / file))}: unreadable learned scorer: {reason}", message), message
+
+
+def test_a_scorer_record_without_a_box_order_plans_with_the_default(tmp_path):
+    pytest.importorskip("torch")
+    from agents.learning.scorer import LearnedScorer, ScorerConfig, load_model
+
+    folder = _scorer_copy(tmp_path / "scorer", lambda m: m["config"].pop("box_order"))
+    scorer = LearnedScorer(load_model(folder))
+    assert scorer.saved.meta["config"]["box_order"] == ScorerConfig().box_order
+
+
+def test_a_model_digest_is_of_its_files_content(tmp_path):
+    from agents.learning.policies import model_digest
+    from agents.learning.scorer import default_model_dir
+
+    shipped = model_digest("scorer")
+    assert shipped == model_digest("scorer", default_model_dir())
+    copy = shutil.copytree(default_model_dir(), tmp_path / "a")
+    assert model_digest("scorer", copy) == shipped
+    other = _scorer_copy(tmp_path / "b", lambda m: m.update(command="another run"))
+    assert model_digest("scorer", other) != shipped
+    (tmp_path / "model.zip").write_bytes(b"weights")
+    import hashlib
+
+    assert model_digest("sac", tmp_path) == hashlib.sha256(b"weights").hexdigest()[:16]

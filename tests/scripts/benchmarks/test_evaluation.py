@@ -183,3 +183,24 @@ def test_a_report_that_cannot_be_written_is_refused_before_any_evaluation(tmp_pa
     with pytest.raises(RelopushError, match=f"{name}: is a symbolic link"):
         run_evaluation([str(DATA / "blocker.json")], ["boss"], tmp_path)
     assert not (tmp_path / "evaluation.csv").exists()
+
+
+def test_rows_of_a_learned_planner_are_keyed_by_its_scorer(tmp_path):
+    pytest.importorskip("torch")
+    import json
+    import shutil
+
+    from agents.learning.scorer import default_model_dir
+
+    scorer = tmp_path / "scorer"
+    shutil.copytree(default_model_dir(), scorer)
+    run_evaluation([str(DATA / "blocker.json")], ["boss-learned"], tmp_path / "out")  # the shipped scorer
+    assert (
+        run_evaluation([str(DATA / "blocker.json")], ["boss-learned"], tmp_path / "out", scorer=str(scorer)).ran == 0
+    )  # same files
+    meta = json.loads((scorer / "scorer.json").read_text())
+    (scorer / "scorer.json").write_text(json.dumps({**meta, "command": "another model"}))
+    with pytest.raises(RelopushError, match="another scenario or agent"):
+        run_evaluation([str(DATA / "blocker.json")], ["boss-learned"], tmp_path / "out", scorer=str(scorer))
+    with pytest.raises(RelopushError, match=r"--scorer .*: not used by boss"):
+        run_evaluation([str(DATA / "blocker.json")], ["boss", "random"], tmp_path / "other", scorer=str(scorer))

@@ -105,3 +105,44 @@ def test_rows_that_failed_to_be_written_are_planned_again_on_the_next_run(tmp_pa
     again = run_bench([SOLVED], ["boss"], tmp_path)
     assert (again.ran, again.skipped, again.rows[0]["success"]) == (1, 0, "1")
     assert (tmp_path / "plans" / "straight-push__boss.json").is_file()
+
+
+def _scorer(folder, command):
+    """A copy of the shipped scorer whose record says another command: the same model, other files."""
+    import json
+    import shutil
+
+    from agents.learning.scorer import default_model_dir
+
+    shutil.copytree(default_model_dir(), folder, dirs_exist_ok=True)
+    meta = json.loads((folder / "scorer.json").read_text())
+    (folder / "scorer.json").write_text(json.dumps({**meta, "command": command}))
+    return str(folder)
+
+
+def test_rows_of_a_learned_planner_are_keyed_by_the_content_of_its_scorer(tmp_path):
+    pytest.importorskip("torch")
+    from relopush_env.errors import RelopushError
+
+    scorer = _scorer(tmp_path / "scorer", "first")
+    first = run_bench([SOLVED], ["boss-learned"], tmp_path / "out", scorer=scorer)
+    assert first.ran == 1
+    assert run_bench([SOLVED], ["boss-learned"], tmp_path / "out", scorer=scorer).ran == 0
+    _scorer(tmp_path / "scorer", "second")  # another model under the same path
+    with pytest.raises(RelopushError, match="made from another scenario or planner configuration"):
+        run_bench([SOLVED], ["boss-learned"], tmp_path / "out", scorer=scorer)
+
+
+def test_a_scorer_that_cannot_be_loaded_is_refused_before_planning(tmp_path):
+    pytest.importorskip("torch")
+    from agents.learning.policies import ModelError
+    from relopush_env.errors import RelopushError
+
+    scorer = tmp_path / "scorer"
+    _scorer(scorer, "x")
+    (scorer / "scorer.pt").write_bytes(b"not weights")
+    with pytest.raises(ModelError, match=r"scorer\.pt: unreadable learned scorer"):
+        run_bench([SOLVED], ["boss", "boss-learned"], tmp_path / "out", scorer=str(scorer))
+    assert not (tmp_path / "out" / "results.csv").exists()
+    with pytest.raises(RelopushError, match=r"--scorer .*: not used by boss, relopush"):
+        run_bench([SOLVED], ["boss", "relopush"], tmp_path / "out", scorer=str(scorer))
