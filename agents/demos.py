@@ -209,7 +209,13 @@ class DemoTask:
         return {"scenario": self.target} if self.target is not None else None
 
     def digest(self) -> str:
-        """What makes the episode: environment, reset, scenario content, expert and planner settings."""
+        """What makes the episode: environment, reset, scenario content, expert and planner settings.
+
+        The planner by its configuration's content (an edited planner file records other episodes), as the expert's
+        and the PushOne settings.
+        """
+        from planner.registry import resolve_planner
+
         content = {
             "version": EPISODE_VERSION,
             "env_id": self.env_id,
@@ -219,6 +225,7 @@ class DemoTask:
             "scenario": self.scenario_digest,
             "expert": config_digest(self.expert),
             "planner": self.planner,
+            "planner_config": config_digest(resolve_planner(self.planner, self.time_limit_s)),
             "time_limit_s": self.time_limit_s,
             "push_one": config_digest(self.push_one) if self.push_one is not None else None,
         }

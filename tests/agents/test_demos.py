@@ -310,3 +310,15 @@ def test_a_dataset_folder_that_is_a_symbolic_link_is_refused_before_recording(tm
     assert (tmp_path / MINARI_DIR).is_symlink()
     assert not (tmp_path / "index.csv").exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_an_edited_planner_file_records_other_episodes(tmp_path):
+    from agents.control.expert import load_expert_config
+
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("name: mine\nalgorithm: pt-graph\nsearch: dfs\nprerelocation: {mode: straight}\n")
+    expert = replace(load_expert_config(), planner=str(mine))
+    (task,) = push_tasks([str(DATA / "straight_push.json")], expert=expert)
+    before = task.digest()
+    mine.write_text("name: mine\nalgorithm: pt-graph\nsearch: greedy\nprerelocation: {mode: straight}\n")
+    assert task.digest() != before
