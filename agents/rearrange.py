@@ -56,6 +56,7 @@ from planner.registry import Budget, BudgetExceededError, resolve_planner
 from planner.search import Realised, Search
 from planner.world import Problem, WorldState
 from relopush_env.config import check_fields, check_range, load_config
+from relopush_env.envs.push import MAX_BOXES
 from relopush_env.errors import ConfigError
 from relopush_env.scenario import Scenario, load_scenarios
 
@@ -95,7 +96,7 @@ class RearrangeConfig:
     cache_size: int = 50_000
 
     def __post_init__(self) -> None:
-        check_range("rearrange", "max_boxes", self.max_boxes, 1, integer=True)
+        check_range("rearrange", "max_boxes", self.max_boxes, 1, MAX_BOXES, integer=True)
         check_range("rearrange", "cache_size", self.cache_size, 0, integer=True)
         check_fields(self, "rearrange", ("length_scale", "transit_weight", "success_bonus", "dead_end_penalty"), 0.0)
         check_range("rearrange", "time_limit_s", self.time_limit_s, 0.0, open_low=True)

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import sys
+from collections.abc import Callable
 from typing import Any
 
 
@@ -28,6 +31,47 @@ def positive_int(text: str) -> int:
     if n < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {n}")
     return n
+
+
+def int_in(low: int, high: int, what: str = "") -> Callable[[str], int]:
+    """A whole number in ``[low, high]``: the argument type of a size flag (no flag asks for unbounded memory).
+
+    Args:
+        low: The least value.
+        high: The largest value.
+        what: Why ``high`` is the limit, appended to the message (``, the most box slots of an environment``).
+    """
+
+    def parse(text: str) -> int:
+        n = _whole(text)
+        if not low <= n <= high:
+            raise argparse.ArgumentTypeError(f"expected a whole number in [{low}, {high:,}]{what}, got {n:,}")
+        return n
+
+    return parse
+
+
+def _whole(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+
+
+#: The most episodes one flag asks for (``--episodes``, ``--eval-episodes``): the seeds of a range of a million.
+MAX_EPISODES = 1_000_000
+
+
+def episodes(text: str) -> int:
+    """A number of episodes: 1 to :data:`MAX_EPISODES`."""
+    return int_in(1, MAX_EPISODES)(text)
+
+
+def box_slots(text: str) -> int:
+    """Box slots of an environment (``--max-boxes``): 1 to :data:`relopush_env.envs.push.MAX_BOXES`."""
+    from relopush_env.envs.push import MAX_BOXES
+
+    return int_in(1, MAX_BOXES, ", the most box slots of an environment")(text)
 
 
 def positive_float(text: str) -> float:
@@ -67,10 +111,15 @@ def json_mapping(text: str) -> dict[str, Any]:
     return value
 
 
+#: The most tasks at a time (``--jobs``): worker processes are started up to that many.
+MAX_JOBS = 256
+
+
 def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
     """The flags every batch command shares: parallelism, backend, progress bar."""
-    parser.add_argument("--jobs", type=positive_int, default=1, metavar="J",
-                        help="tasks at a time: worker processes, or the CPUs of a local Ray (default 1)")  # fmt: skip
+    parser.add_argument("--jobs", type=int_in(1, MAX_JOBS), default=1, metavar="J",
+                        help="tasks at a time: worker processes, or the CPUs of a local Ray (default 1; more than "
+                        "the machine's cores share them, with a warning)")  # fmt: skip
     parser.add_argument(
         "--backend",
         choices=("process", "ray"),
@@ -86,8 +135,23 @@ def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def check_batch_arguments(args: argparse.Namespace) -> None:
-    """Refuse flag combinations that make no sense (one line, before any work)."""
+    """Refuse flag combinations that make no sense (one line, before any work); warn of more jobs than cores.
+
+    Tasks on this machine (worker processes, or a local Ray) beyond its cores share them: each runs slower, and the
+    planning times of the rows are not comparable with those of a run of one task per core.
+    """
     from relopush_env.errors import RelopushError
 
     if args.address and args.backend != "ray":
         raise RelopushError("--address names a Ray cluster: use it with --backend ray")
+    cores = available_cores()
+    local = args.backend == "process" or not (args.address or os.environ.get("RAY_ADDRESS"))
+    if local and args.jobs > cores:
+        print(f"relopush: warning: --jobs {args.jobs} is more than the {cores} cores of this machine: the tasks share "
+              "them (each runs slower, and planning times are not those of one task per core)",
+              file=sys.stderr)  # fmt: skip
+
+
+def available_cores() -> int:
+    """The cores this process may run on (Linux: its affinity), else the machine's."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1

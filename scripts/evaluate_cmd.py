@@ -7,7 +7,7 @@ from typing import Any
 
 from relopush_env.config import available_configs
 from relopush_env.errors import RelopushError
-from scripts.args import add_batch_arguments, check_batch_arguments, name_list, positive_int
+from scripts.args import add_batch_arguments, check_batch_arguments, episodes, int_in, name_list, positive_int
 from scripts.scenario_cmd import TARGET_HELP
 
 #: The environments of the two levels (agents.evaluation.splits.LEVEL_ENVS; spelled out so that the command line
@@ -16,6 +16,8 @@ TASK_ENV = "relopush/Rearrange-v0"
 LOW_LEVEL_ENV = "relopush/PushOne-v0"
 #: The first held-out PushOne-v0 episode seed (agents.evaluation.splits.HELD_OUT_SEEDS_FROM).
 FIRST_SEED = 2_000_000
+#: The most seeds of a stochastic agent (--n-seeds: each a run of every room).
+MAX_SEEDS = 1000
 
 
 def seed_list(text: str) -> list[int]:
@@ -73,7 +75,8 @@ def register(sub: Any) -> None:
     seeds = e.add_mutually_exclusive_group()
     seeds.add_argument("--seeds", type=seed_list, metavar="S,S",
                        help="seeds of the stochastic agents, each its own run (default 0,1,2)")  # fmt: skip
-    seeds.add_argument("--n-seeds", type=positive_int, metavar="N", help="seeds 0 to N-1 of the stochastic agents")
+    seeds.add_argument("--n-seeds", type=int_in(1, MAX_SEEDS), metavar="N",
+                       help=f"seeds 0 to N-1 of the stochastic agents (at most {MAX_SEEDS})")  # fmt: skip
     e.add_argument("--reference", metavar="AGENT",
                    help="the deterministic agent every other run is paired with (default boss at the task level, "
                    "expert at the low level, when it has rows)")  # fmt: skip
@@ -85,7 +88,7 @@ def register(sub: Any) -> None:
     e.add_argument("--physics", action="store_true",
                    help="also execute each plan (or each macro step) in relopush/Push-v0 with the expert")  # fmt: skip
     e.add_argument("--scorer", metavar="DIR", help="learned scorer of boss-learned (default: the shipped model)")
-    e.add_argument("--episodes", type=positive_int, metavar="N",
+    e.add_argument("--episodes", type=episodes, metavar="N",
                    help="low level without a split: N PushOne-v0 episodes from --first-seed on")  # fmt: skip
     e.add_argument("--first-seed", type=int, default=FIRST_SEED, metavar="S",
                    help=f"seed of the first of --episodes (default {FIRST_SEED}; seeds below it are seeds of "

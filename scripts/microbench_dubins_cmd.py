@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from scripts.args import positive_float, positive_int
+from scripts.args import int_in, positive_float, positive_int
+
+#: The most pairs of one run (their arrays take about 1 kB a pair through the batch).
+MAX_PAIRS = 10_000_000
 
 
 def register(sub: Any) -> None:
@@ -20,7 +23,8 @@ def register(sub: Any) -> None:
         "built before timing; best of --repeat rounds), and print pairs per second, the speed-ups and the "
         "largest relative length difference to OMPL. Needs OMPL: pip install 'relopush[test]'.",
     )
-    p.add_argument("--pairs", type=positive_int, default=100_000, metavar="N", help="number of pairs (default 100000)")
+    p.add_argument("--pairs", type=int_in(1, MAX_PAIRS), default=100_000, metavar="N",
+                   help=f"number of pairs (default 100000, at most {MAX_PAIRS:,})")  # fmt: skip
     p.add_argument(
         "--radius", type=positive_float, default=1.43, metavar="M", help="turning radius in metres (default 1.43)"
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from scripts.args import positive_int
+from scripts.args import box_slots, positive_int
 
 PUSHT_HINT = (
     "gym-pusht: not measured (pass --pusht-python PATH, a Python with gym-pusht installed in its own environment,"
@@ -53,7 +53,7 @@ def register(sub: Any) -> None:
 
 
 def _counts(text: str) -> tuple[int, ...]:
-    return tuple(positive_int(part.strip()) for part in text.split(",") if part.strip()) or (positive_int(text),)
+    return tuple(box_slots(part.strip()) for part in text.split(",") if part.strip()) or (box_slots(text),)
 
 
 def run_env(args: argparse.Namespace) -> int:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from scripts.args import int_in
+
 
 def register(sub: Any) -> None:
     """Add the ``transit`` micro-benchmark to the ``microbench`` sub-parsers."""
@@ -15,10 +17,10 @@ def register(sub: Any) -> None:
         "from contact poses at box goals to pre-push poses of other boxes, every box an obstacle. Prints world "
         "build times, query times of successes and failures, the success rate and expansions.",
     )
-    p.add_argument("--instances", type=int, default=20, metavar="N", help="first N boss-13 instances (default 20)")
-    p.add_argument(
-        "--queries-per-instance", type=int, default=10, metavar="K", help="queries drawn per instance (default 10)"
-    )
+    p.add_argument("--instances", type=int_in(1, 100), default=20, metavar="N",
+                   help="first N boss-13 instances (default 20, at most the 100 of the family)")  # fmt: skip
+    p.add_argument("--queries-per-instance", type=int_in(1, 10_000), default=10, metavar="K",
+                   help="queries drawn per instance (default 10, at most 10000)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of the query draw (default 0)")
     p.add_argument("--config", metavar="YAML", help="a TransitConfig YAML file (default: the built-in defaults)")
     p.add_argument("--profile", metavar="FILE", help="write a cProfile of the queries to FILE (pstats format)")

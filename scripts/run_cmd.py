@@ -13,7 +13,14 @@ from pathlib import Path
 from typing import Any
 
 from relopush_env.errors import RelopushError
-from scripts.args import add_batch_arguments, check_batch_arguments, non_negative_int, positive_float, positive_int
+from scripts.args import (
+    add_batch_arguments,
+    box_slots,
+    check_batch_arguments,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 from scripts.plan_cmd import PLANNER_HELP
 from scripts.scenario_cmd import TARGET_HELP
 
@@ -47,7 +54,7 @@ def register(sub: Any) -> None:
     e.add_argument("--seed", type=non_negative_int, default=0, metavar="N", help="seed of the episode (default 0)")
     e.add_argument("--no-replan", action="store_true", help="open loop: never replan")
     e.add_argument("--config", default="expert", metavar="NAME", help="expert settings: a name or YAML file")
-    e.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP)
+    e.add_argument("--max-boxes", type=box_slots, metavar="N", help=MAX_BOXES_HELP)
     e.add_argument(
         "--force",
         action="store_true",
@@ -68,7 +75,7 @@ def register(sub: Any) -> None:
     d.add_argument(
         "--time-limit", type=positive_float, metavar="S", help="planning budget in seconds (default: the planner's)"
     )
-    d.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP)
+    d.add_argument("--max-boxes", type=box_slots, metavar="N", help=MAX_BOXES_HELP)
     d.set_defaults(handler=run_demo)
 
     b = sub.add_parser(
@@ -91,7 +98,7 @@ def register(sub: Any) -> None:
     b.add_argument("--seed", type=non_negative_int, default=0, metavar="N", help="seed of every episode (default 0)")
     b.add_argument("--no-replan", action="store_true", help="open loop: never replan")
     b.add_argument("--config", default="expert", metavar="NAME", help="expert settings: a name or YAML file")
-    b.add_argument("--max-boxes", type=positive_int, metavar="N", help=MAX_BOXES_HELP + "; for every plan")
+    b.add_argument("--max-boxes", type=box_slots, metavar="N", help=MAX_BOXES_HELP + "; for every plan")
     add_batch_arguments(b)
     b.set_defaults(handler=run_execute_bench)
 

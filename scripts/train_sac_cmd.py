@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from scripts.args import json_mapping
+from scripts.args import episodes, json_mapping
 
 #: The defaults of agents.learning.rl.SacHerConfig, spelled out so that the command line loads no agent code before
 #: it runs (tests/scripts/test_train_sac_cmd.py checks that they are the same).
@@ -46,7 +46,7 @@ def register(sub: Any) -> None:
                    "--baselines (default %(default)s)")  # fmt: skip
     p.add_argument("--eval-every", type=int, default=DEFAULTS["eval_every"], metavar="N",
                    help="training steps between evaluations (default %(default)s)")  # fmt: skip
-    p.add_argument("--eval-episodes", type=int, default=DEFAULTS["eval_episodes"], metavar="N",
+    p.add_argument("--eval-episodes", type=episodes, default=DEFAULTS["eval_episodes"], metavar="N",
                    help="episodes per evaluation (default %(default)s)")  # fmt: skip
     p.add_argument("--eval-seed", type=int, default=DEFAULTS["eval_seed"], metavar="S",
                    help="seed of the first evaluation episode (default %(default)s)")  # fmt: skip

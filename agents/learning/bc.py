@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from agents.demos import EVAL_SEEDS_FROM, episode_metadata, find_dataset, load_demos
-from agents.learning.policies import KINDS, torch_module
+from agents.learning.policies import KINDS, MAX_THREADS, torch_module
 from agents.learning.rl import Evaluation, SacHerConfig, evaluate_success, make_sac_her
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
@@ -105,8 +105,8 @@ class BcConfig:
     threads: int = 1
 
     def __post_init__(self) -> None:
-        check_fields(self, "bc", ("epochs", "batch_size", "curve_episodes", "eval_episodes", "threads"), 1,
-                     integer=True)  # fmt: skip
+        check_fields(self, "bc", ("epochs", "batch_size", "curve_episodes", "eval_episodes"), 1, integer=True)
+        check_range("bc", "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_fields(self, "bc", ("seed", "eval_every", "curve_seed", "eval_seed", "learning_starts"), 0, integer=True)
         check_range("bc", "learning_rate", self.learning_rate, 0.0, open_low=True)
         check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight", "min_speed"), 0.0)

@@ -81,6 +81,11 @@ def require_extra(what: str, module: str) -> Any:
         raise RelopushError(f"{what} needs the 'rl' extra (pip install 'relopush[rl]'): {exc}") from None
 
 
+#: The most torch CPU threads a training configuration may ask for (each thread takes its own stack and buffers:
+#: 100000 ran out of memory or crashed the process).
+MAX_THREADS = 256
+
+
 def torch_module(what: str) -> Any:
     """The ``torch`` module (:func:`require_extra`)."""
     return require_extra(what, "torch")

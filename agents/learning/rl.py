@@ -23,7 +23,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from agents.learning.policies import require_extra
+from agents.learning.policies import MAX_THREADS, require_extra
 from relopush_env.envs.goals import SLOT
 from relopush_env.errors import ConfigError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
@@ -93,6 +93,8 @@ class SacHerConfig:
         for key in positive:
             if getattr(self, key) < 1:
                 raise ConfigError(f"sac_her: {key} must be >= 1, got {getattr(self, key)!r}")
+        if self.threads > MAX_THREADS:
+            raise ConfigError(f"sac_her: threads must be <= {MAX_THREADS}, got {self.threads!r}")
         if self.learning_starts < 0:
             raise ConfigError(f"sac_her: learning_starts must be >= 0, got {self.learning_starts!r}")
         if not 0.0 < self.gamma <= 1.0:

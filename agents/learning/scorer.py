@@ -33,6 +33,7 @@ import numpy as np
 
 from agents.learning.policies import (
     KINDS,
+    MAX_THREADS,
     ModelError,
     load_policy,
     model_digest,
@@ -110,8 +111,9 @@ class ScorerConfig:
     threads: int = 1
 
     def __post_init__(self) -> None:
-        check_fields(self, "scorer", ("width", "heads", "layers", "epochs", "batch_size", "threads", "nodes_per_trace"),
-                     1, integer=True)  # fmt: skip
+        check_fields(self, "scorer", ("width", "heads", "layers", "epochs", "batch_size", "nodes_per_trace"), 1,
+                     integer=True)  # fmt: skip
+        check_range("scorer", "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_range("scorer", "seed", self.seed, 0, integer=True)
         check_range("scorer", "learning_rate", self.learning_rate, 0.0, open_low=True)
         check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight", "box_cost_weight"), 0.0)

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.learning.policies import require_extra, torch_module
+from agents.learning.policies import MAX_THREADS, require_extra, torch_module
 from agents.rearrange import RearrangeEnv
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
@@ -80,8 +80,8 @@ class RearrangeTrainConfig:
 
     def __post_init__(self) -> None:
         owner = "train-rearrange"
-        check_fields(self, owner, ("total_steps", "n_steps", "batch_size", "n_epochs", "eval_every", "threads"), 1,
-                     integer=True)  # fmt: skip
+        check_fields(self, owner, ("total_steps", "n_steps", "batch_size", "n_epochs", "eval_every"), 1, integer=True)
+        check_range(owner, "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_fields(self, owner, ("bc_episodes", "bc_epochs", "seed"), 0, integer=True)
         check_fields(self, owner, ("max_minutes", "learning_rate"), 0.0, open_low=True)
         check_range(owner, "gamma", self.gamma, 0.0, 1.0, open_low=True)

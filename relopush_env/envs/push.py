@@ -45,6 +45,11 @@ SPEED_LIMIT = 5.0
 RATE_LIMIT = 20.0
 
 
+#: The most box slots of an environment (``max_boxes``): every slot is observation, goal and info arrays, so the
+#: limit bounds their memory (10 ** 8 slots asked for 7.45 GiB at once); the largest room of any family has 20.
+MAX_BOXES = 1024
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Settings shared by the push environments.
@@ -91,7 +96,7 @@ class EnvConfig:
         ratio = self.sim.physics_hz / self.control_hz
         if abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(f"env: control_hz {self.control_hz!r} must divide sim.physics_hz {self.sim.physics_hz!r}")
-        check_range("env", "max_boxes", self.max_boxes, 1, integer=True)
+        check_range("env", "max_boxes", self.max_boxes, 1, MAX_BOXES, integer=True)
         check_fields(self, "env", ("goal_tol_xy", "render_scale"), 0.0, open_low=True)
         if self.goal_tol_yaw is not None:
             check_range("env", "goal_tol_yaw", self.goal_tol_yaw, 0.0, open_low=True)

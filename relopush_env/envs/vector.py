@@ -78,6 +78,10 @@ def observation_layout(space: gym.Space[Any]) -> ObsLayout:
     return layout
 
 
+#: The most copies of a :class:`PushVectorEnv` (each is a physics world, and the shared buffers grow with them).
+MAX_COPIES = 4096
+
+
 class _Buffers:
     """Numpy views of the shared arrays of all copies."""
 
@@ -299,7 +303,7 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
 
     def __init__(self, env_id: str = "relopush/Push-v0", num_envs: int = 2, workers: int | None = None,
                  context: str | None = None, spin_s: float | None = None, **kwargs: Any) -> None:  # fmt: skip
-        check_range("PushVectorEnv", "num_envs", num_envs, 1, integer=True)
+        check_range("PushVectorEnv", "num_envs", num_envs, 1, MAX_COPIES, integer=True)
         # The cores this process may run on (Linux); elsewhere the machine's.
         cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
         if workers is None:

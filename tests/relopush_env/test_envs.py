@@ -748,3 +748,12 @@ def test_a_subclass_reward_is_the_step_reward():
     env = Shaped(scenario="boss-8#0")
     env.reset(seed=0)
     assert env.step(np.zeros(2, dtype=np.float32))[1] == -7.0
+
+
+@pytest.mark.parametrize("env_id", ["relopush/Push-v0", "relopush/PushOne-v0", "relopush/PushFew-v0"])
+def test_box_slots_are_bounded_before_anything_is_allocated(env_id):
+    from relopush_env.envs.push import MAX_BOXES
+    from relopush_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=rf"max_boxes must be an integer in \[1, {MAX_BOXES}\], got 100000000"):
+        gym.make(env_id, max_boxes=10**8)

@@ -238,3 +238,10 @@ def test_workers_end_when_their_caller_dies_without_closing_them(tmp_path):
     while any(map(running, pids)) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(map(running, pids))
+
+
+def test_the_number_of_copies_is_bounded():
+    from relopush_env.envs.vector import MAX_COPIES
+
+    with pytest.raises(ConfigError, match=rf"num_envs must be an integer in \[1, {MAX_COPIES}\], got {10**20}$"):
+        PushVectorEnv("relopush/Push-v0", num_envs=10**20)

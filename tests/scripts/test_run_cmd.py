@@ -176,3 +176,42 @@ def test_plan_mismatch_accepts_the_plans_own_scenario(tmp_path):
     assert plan_mismatch(sc, replace(plan, steps=(transit, alien))) == (
         "the plan pushes 'zz', which 'straight-push' does not have"
     )
+
+
+def test_size_flags_are_bounded(capsys):
+    import pytest
+
+    from relopush_env.envs.push import MAX_BOXES
+
+    for argv in (
+        ["execute", STRAIGHT, "plan.json", "--max-boxes", "100000000"],
+        ["demo", "--max-boxes", "100000000"],
+        ["execute-bench", "out", "--max-boxes", "100000000"],
+        ["microbench", "env", "--boxes", "1,100000000"],
+    ):
+        with pytest.raises(SystemExit) as stopped:
+            main(argv)
+        assert stopped.value.code == 2
+        assert f"expected a whole number in [1, {MAX_BOXES:,}], the most box slots of an environment, got " \
+            "100,000,000" in capsys.readouterr().err  # fmt: skip
+    for argv in (
+        ["bench", "--suite", STRAIGHT, "--out", "o", "--jobs", "100000"],
+        ["evaluate", "--env", "relopush/PushOne-v0", "--agents", "random", "--out", "o", "--episodes", "10000000000"],
+        ["microbench", "dubins", "--pairs", "1000000000000"],
+        ["evaluate", "--suite", STRAIGHT, "--agents", "random", "--out", "o", "--n-seeds", "1000000000000"],
+        ["microbench", "transit", "--instances", "-3"],
+    ):
+        with pytest.raises(SystemExit):
+            main(argv)
+        assert "expected a whole number in [" in capsys.readouterr().err
+
+
+def test_more_jobs_than_cores_are_warned_of(tmp_path, capsys, monkeypatch):
+    import scripts.args
+
+    monkeypatch.setattr(scripts.args, "available_cores", lambda: 1)
+    assert main(["bench", "--suite", STRAIGHT, "--jobs", "2", "--out", str(tmp_path), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "relopush: warning: --jobs 2 is more than the 1 cores of this machine: the tasks share them" in err
+    assert main(["bench", "--suite", STRAIGHT, "--jobs", "1", "--out", str(tmp_path), "--no-progress"]) == 0
+    assert "warning" not in capsys.readouterr().err

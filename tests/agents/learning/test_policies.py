@@ -175,3 +175,17 @@ def test_a_model_digest_is_of_its_files_content(tmp_path):
     import hashlib
 
     assert model_digest("sac", tmp_path) == hashlib.sha256(b"weights").hexdigest()[:16]
+
+
+def test_torch_threads_are_bounded_in_every_training_configuration():
+    from agents.learning.bc import BcConfig
+    from agents.learning.policies import MAX_THREADS
+    from agents.learning.rl import SacHerConfig
+    from agents.learning.scorer import ScorerConfig
+    from agents.learning.task_policy import RearrangeTrainConfig
+    from relopush_env.errors import ConfigError
+
+    for config in (BcConfig, ScorerConfig, RearrangeTrainConfig, SacHerConfig):
+        config(threads=MAX_THREADS)
+        with pytest.raises(ConfigError, match=f"threads must be .*{MAX_THREADS}.*got 100000"):
+            config(threads=100_000)
