@@ -46,6 +46,7 @@ import math
 import os
 import time
 import warnings
+import zipfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -440,12 +441,19 @@ def load_episode(folder: Path, key: str) -> Episode:
         RelopushError: A missing or unreadable file.
     """
     npz, meta_path = episode_files(folder, key)
-    try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        with np.load(npz) as data:
-            arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
-        raise RelopushError(f"{npz}: cannot read the episode ({exc}); delete it and rerun to record it again") from None
+    for path in (meta_path, npz):
+        try:
+            if path == meta_path:
+                meta = json.loads(meta_path.read_text(encoding="utf-8"))
+            else:
+                with np.load(npz) as data:
+                    arrays = {k: data[k] for k in data.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:  # JSON and UTF-8 errors are ValueErrors
+            raise RelopushError(
+                f"{path}: cannot read the episode ({exc}); delete it and rerun to record it again"
+            ) from None
+    if not isinstance(meta, dict):
+        raise RelopushError(f"{meta_path}: cannot read the episode (not a JSON object); delete it and rerun")
     return Episode(
         observations={k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith("observations/")},
         actions=arrays["actions"],
@@ -748,13 +756,32 @@ def load_demos(out_dir: str | Path) -> Any:
     Same as ``minari.load_dataset(dataset_id)`` with ``MINARI_DATASETS_PATH=DIR/minari``.
 
     Raises:
-        RelopushError: No dataset there.
+        RelopushError: No dataset there, or one whose files cannot be read (:func:`dataset_errors`).
     """
     import minari
 
     root, dataset_id = find_dataset(out_dir)
-    with datasets_path(root):
+    with datasets_path(root), dataset_errors(out_dir):
         return minari.load_dataset(dataset_id)
+
+
+@contextlib.contextmanager
+def dataset_errors(out_dir: str | Path) -> Iterator[None]:
+    """Turn a dataset file that cannot be read, in the ``with`` block, into one line naming it.
+
+    Minari reads ``metadata.json`` when the dataset is loaded and the HDF5 file of the episodes when they are read
+    (``iterate_episodes``): a corrupt file of either is a :class:`RelopushError` naming the file.
+    """
+    root, dataset_id = find_dataset(out_dir)
+    data = root.joinpath(*dataset_id.split("/"), "data")
+    try:
+        yield
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RelopushError(f"{data / 'metadata.json'}: unreadable dataset metadata: {exc}; record it again") from None
+    except (OSError, KeyError, ValueError) as exc:
+        hdf5 = sorted(data.glob("*.hdf5"))
+        where = hdf5[0] if hdf5 else data
+        raise RelopushError(f"{where}: unreadable dataset: {type(exc).__name__}: {exc}; record it again") from None
 
 
 def episode_metadata(dataset: Any, episode_id: int) -> dict[str, Any]:

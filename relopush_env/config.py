@@ -170,7 +170,16 @@ def load_config(cls: type[T], kind: str, name_or_path: str | Path, **overrides: 
     path = resolve_config(kind, name_or_path)
     data = read_yaml_mapping(path)
     data.update(overrides)
-    return from_mapping(cls, data, where=str(path))
+    return from_mapping(cls, data, where=config_origin(path, overrides))
+
+
+def config_origin(path: Path, overrides: Mapping[str, Any]) -> str:
+    """Where a configuration's values come from, for its error messages: the file, and the keys given beside it.
+
+    A bad value of a keyword argument is then not blamed on the file alone (``configs/env/rearrange.yaml with
+    keyword arguments ['max_boxes']``).
+    """
+    return f"{path}" + (f" with keyword arguments {sorted(overrides)}" if overrides else "")
 
 
 def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "<mapping>") -> T:

@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.demos import EVAL_SEEDS_FROM, episode_metadata, find_dataset, load_demos
+from agents.demos import EVAL_SEEDS_FROM, dataset_errors, episode_metadata, find_dataset, load_demos
 from agents.learning.policies import KINDS, MAX_THREADS, torch_module
 from agents.learning.rl import Evaluation, SacHerConfig, evaluate_success, make_sac_her
 from relopush_env.config import check_fields, check_range, load_config
@@ -109,7 +109,8 @@ class BcConfig:
         check_range("bc", "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_fields(self, "bc", ("seed", "eval_every", "curve_seed", "eval_seed", "learning_starts"), 0, integer=True)
         check_range("bc", "learning_rate", self.learning_rate, 0.0, open_low=True)
-        check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight", "min_speed"), 0.0)
+        check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight"), 0.0)
+        check_range("bc", "min_speed", self.min_speed, 0.0, 1.0)
         check_range("bc", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
         if not self.net_arch or min(self.net_arch) < 1:
             raise ConfigError(f"bc: net_arch must list positive widths, got {list(self.net_arch)}")
@@ -204,16 +205,17 @@ def read_demonstrations(folder: str | Path, config: BcConfig) -> Demonstrations:
         raise RelopushError(f"{folder}: the dataset has no environment spec")
     kept: list[tuple[dict[str, np.ndarray], np.ndarray]] = []
     skipped = 0
-    for episode in dataset.iterate_episodes():
-        meta = episode_metadata(dataset, int(episode.id))
-        _check_held_out(spec.id, meta, config, str(folder))
-        if (config.successful_only and not meta.get("success")) or len(episode.actions) == 0:
-            skipped += 1
-            continue
-        actions = np.asarray(episode.actions, dtype=np.float32)
-        moving = np.abs(actions[:, 0]) >= config.min_speed
-        obs = {k: np.asarray(v[:-1], dtype=np.float32)[moving] for k, v in episode.observations.items()}
-        kept.append((obs, actions[moving]))
+    with dataset_errors(folder):
+        for episode in dataset.iterate_episodes():
+            meta = episode_metadata(dataset, int(episode.id))
+            _check_held_out(spec.id, meta, config, str(folder))
+            if (config.successful_only and not meta.get("success")) or len(episode.actions) == 0:
+                skipped += 1
+                continue
+            actions = np.asarray(episode.actions, dtype=np.float32)
+            moving = np.abs(actions[:, 0]) >= config.min_speed
+            obs = {k: np.asarray(v[:-1], dtype=np.float32)[moving] for k, v in episode.observations.items()}
+            kept.append((obs, actions[moving]))
     if not kept:
         raise RelopushError(f"{folder}: no episode to train on ({skipped} left out: not completed by the expert)")
     order = np.random.default_rng(config.seed).permutation(len(kept))
@@ -226,6 +228,11 @@ def read_demonstrations(folder: str | Path, config: BcConfig) -> Demonstrations:
                    [a for i, (_, a) in enumerate(kept) if i not in val], keys)  # fmt: skip
     valid = _stack([o for i, (o, _) in enumerate(kept) if i in val], [a for i, (_, a) in enumerate(kept) if i in val],
                    keys)  # fmt: skip
+    if not len(train):
+        raise RelopushError(
+            f"{folder}: no step to train on: min_speed {config.min_speed:g} leaves out every step of the "
+            f"{len(kept) - len(val)} training episodes (the expert's speed actions are in [-1, 1])"
+        )
     return Demonstrations(spec.id, dict(spec.kwargs), dataset_id, train, valid, len(kept), skipped)
 
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from agents.learning.policies import MAX_THREADS, require_extra, torch_module
-from agents.rearrange import RearrangeEnv
+from agents.rearrange import RearrangeEnv, load_rearrange_config
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
@@ -80,7 +80,9 @@ class RearrangeTrainConfig:
 
     def __post_init__(self) -> None:
         owner = "train-rearrange"
-        check_fields(self, owner, ("total_steps", "n_steps", "batch_size", "n_epochs", "eval_every"), 1, integer=True)
+        check_fields(self, owner, ("total_steps", "n_epochs", "eval_every"), 1, integer=True)
+        # PPO normalises the advantages of each minibatch: one step has no spread (its logits became NaN).
+        check_fields(self, owner, ("n_steps", "batch_size"), 2, integer=True)
         check_range(owner, "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_fields(self, owner, ("bc_episodes", "bc_epochs", "seed"), 0, integer=True)
         check_fields(self, owner, ("max_minutes", "learning_rate"), 0.0, open_low=True)
@@ -88,6 +90,10 @@ class RearrangeTrainConfig:
         check_range(owner, "ent_coef", self.ent_coef, 0.0)
         if not self.net_arch or min(self.net_arch) < 1:
             raise ConfigError(f"{owner}: net_arch must list positive widths, got {list(self.net_arch)}")
+        try:
+            load_rearrange_config(**dict(self.env_kwargs))
+        except ConfigError as exc:
+            raise ConfigError(f"{owner}: env_kwargs: {exc}") from None
 
 
 def load_rearrange_train_config(name_or_path: str | Path = "rearrange", **overrides: Any) -> RearrangeTrainConfig:

@@ -16,7 +16,15 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from relopush_env.config import check_choice, check_fields, check_range, from_mapping, read_yaml_mapping, resolve_config
+from relopush_env.config import (
+    check_choice,
+    check_fields,
+    check_range,
+    config_origin,
+    from_mapping,
+    read_yaml_mapping,
+    resolve_config,
+)
 from relopush_env.envs.goals import SLOT, at_goal_flags, encode_goals, failure_flags, goal_errors, symmetry_order
 from relopush_env.errors import ConfigError, EnvArgumentError, ScenarioError
 from relopush_env.geometry import wrap_angle
@@ -135,8 +143,7 @@ def load_env_config(cls: type[C], name_or_path: str, overrides: Mapping[str, Any
             data[key] = {**data[key], **value}
         else:
             data[key] = value
-    where = f"{path}" + (f" with keyword arguments {sorted(overrides)}" if overrides else "")
-    return from_mapping(cls, data, where=where)
+    return from_mapping(cls, data, where=config_origin(path, overrides))
 
 
 _P, _V, _W = POSITION_LIMIT, SPEED_LIMIT, RATE_LIMIT

@@ -322,3 +322,23 @@ def test_an_edited_planner_file_records_other_episodes(tmp_path):
     before = task.digest()
     mine.write_text("name: mine\nalgorithm: pt-graph\nsearch: greedy\nprerelocation: {mode: straight}\n")
     assert task.digest() != before
+
+
+def test_a_damaged_episode_file_is_named(push_dir, tmp_path):
+    import shutil
+
+    from agents.demos import load_episode
+
+    folder = shutil.copytree(Path(push_dir) / "episodes", tmp_path / "episodes")
+    (meta_file,) = folder.glob("*.json")
+    meta_file.write_text('{"trunc')
+    with pytest.raises(RelopushError, match=rf"^{meta_file}: cannot read the episode"):
+        load_episode(folder, meta_file.stem)
+    meta_file.write_text("[1]")
+    with pytest.raises(RelopushError, match=rf"^{meta_file}: cannot read the episode \(not a JSON object\)"):
+        load_episode(folder, meta_file.stem)
+    shutil.copy(Path(push_dir) / "episodes" / meta_file.name, meta_file)
+    npz = meta_file.with_suffix(".npz")
+    npz.write_bytes(npz.read_bytes()[:100])
+    with pytest.raises(RelopushError, match=rf"^{npz}: cannot read the episode"):
+        load_episode(folder, meta_file.stem)

@@ -119,3 +119,16 @@ def test_physics_execution_drives_each_macro_step_with_the_expert():
         done = terminated or truncated
     assert info["is_success"]
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"max_boxes": 0}, "rearrange: max_boxes must be an integer in [1, 1024], got 0"),
+     ({"bogus": 1}, "unknown key 'bogus' for RearrangeConfig")],
+)  # fmt: skip
+def test_bad_keyword_arguments_are_named_as_such(kwargs, message):
+    from relopush_env.errors import ConfigError
+
+    with pytest.raises(ConfigError) as caught:
+        gym.make("relopush/Rearrange-v0", **kwargs)
+    assert f"rearrange.yaml with keyword arguments {sorted(kwargs)}: {message}" in str(caught.value)

@@ -260,3 +260,16 @@ def test_record_video_writes_every_frame(tmp_path):
         frames = [frame for frame in reader]
     assert len(frames) == 12  # the reset frame and one per step
     assert frames[0].shape == FRAME_SHAPE
+
+
+@pytest.mark.parametrize(
+    ("curriculum", "message"),
+    [({"window": 0}, "curriculum: window must be an integer >= 1, got 0"),
+     ({"windw": 3}, "unknown key 'windw' for CurriculumConfig")],
+)  # fmt: skip
+def test_a_bad_curriculum_names_its_key_and_where_it_came_from(curriculum, message):
+    with pytest.raises(ConfigError) as caught:
+        gym.make("relopush/PushFewCurriculum-v0", curriculum=curriculum)
+    text = str(caught.value)
+    assert "with keyword arguments ['curriculum']: key 'curriculum': " + message in text
+    assert "expected CurriculumConfig or null" not in text

@@ -1,5 +1,6 @@
 """Behaviour cloning: an SB3 SAC actor fitted to the expert's actions, deterministic, saved as a model SAC trains on."""
 
+import contextlib
 import json
 
 import numpy as np
@@ -175,3 +176,43 @@ def test_a_model_folder_that_cannot_be_replaced_is_refused_before_training(demos
         train_bc(demos, out, TINY)
     assert (out / MODEL).read_bytes() == model
     assert not (tmp_path / "elsewhere.png").exists()
+
+
+def test_a_min_speed_that_leaves_no_step_is_one_line(monkeypatch):
+    import types
+
+    import agents.learning.bc as bc
+
+    with pytest.raises(ConfigError, match=r"bc: min_speed must be a number in \[0, 1\], got 1.5"):
+        BcConfig(min_speed=1.5)
+    # An expert that never drives faster than half speed, and a min_speed above it.
+    episodes = [types.SimpleNamespace(id=i, actions=np.full((4, 2), 0.5, dtype=np.float32),
+                                      observations={"observation": np.zeros((5, 3), dtype=np.float32)})
+                for i in range(3)]  # fmt: skip
+    dataset = types.SimpleNamespace(spec=types.SimpleNamespace(env_spec=types.SimpleNamespace(id="relopush/PushOne-v0",
+                                    kwargs={})), iterate_episodes=lambda: iter(episodes))  # fmt: skip
+    monkeypatch.setattr(bc, "load_demos", lambda folder: dataset)
+    monkeypatch.setattr(bc, "find_dataset", lambda folder: (folder, "relopush/x-v0"))
+    monkeypatch.setattr(bc, "dataset_errors", lambda folder: contextlib.nullcontext())
+    monkeypatch.setattr(bc, "episode_metadata", lambda d, i: {"seed": i, "success": True})
+    with pytest.raises(RelopushError, match=r"^demos: no step to train on: min_speed 0.6 leaves out every step of"):
+        read_demonstrations("demos", BcConfig(min_speed=0.6))
+    assert len(read_demonstrations("demos", BcConfig(min_speed=0.5)).train) > 0
+
+
+@pytest.mark.parametrize("damage", ["metadata", "hdf5"])
+def test_a_damaged_dataset_is_one_line_naming_its_file(demos, tmp_path, damage):
+    import shutil
+
+    copy = shutil.copytree(demos, tmp_path / "demos")
+    (data,) = copy.glob("minari/*/*/data")
+    if damage == "metadata":
+        (data / "metadata.json").write_text('{"trunc')
+        expected = rf"^{data / 'metadata.json'}: unreadable dataset metadata: "
+    else:
+        (hdf5,) = data.glob("*.hdf5")
+        hdf5.write_bytes(hdf5.read_bytes()[:2000])
+        expected = rf"^{hdf5}: unreadable dataset: OSError: .*truncated"
+    with pytest.raises(RelopushError, match=expected):
+        train_bc(copy, tmp_path / "bc", TINY)
+    assert not (tmp_path / "bc").exists()

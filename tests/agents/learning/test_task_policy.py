@@ -119,3 +119,17 @@ def test_a_run_folder_that_cannot_be_replaced_is_refused_before_training(run, tm
     with pytest.raises(RelopushError, match=r"run\.json: is not a regular file"):
         train_rearrange(out, cfg)
     assert (out / "model.zip").read_bytes() == model
+
+
+def test_bad_training_settings_name_the_file_and_the_field(tmp_path):
+    bad = tmp_path / "mine.yaml"
+    bad.write_text("env_kwargs: {max_boxs: 4}\n")
+    with pytest.raises(ConfigError) as caught:
+        load_rearrange_train_config(str(bad))
+    text = str(caught.value)
+    assert text.startswith(f"{bad}: train-rearrange: env_kwargs: ")
+    assert "unknown key 'max_boxs' for RearrangeConfig" in text
+    with pytest.raises(ConfigError, match=r"n_steps must be an integer >= 2, got 1"):
+        load_rearrange_train_config("rearrange", n_steps=1)
+    with pytest.raises(ConfigError, match=r"batch_size must be an integer >= 2, got 1"):
+        load_rearrange_train_config("rearrange", batch_size=1)
