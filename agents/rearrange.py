@@ -57,7 +57,7 @@ from planner.search import Realised, Search
 from planner.world import Problem, WorldState
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.envs.push import MAX_BOXES
-from relopush_env.errors import ConfigError
+from relopush_env.errors import ConfigError, EnvArgumentError
 from relopush_env.scenario import Scenario, load_scenarios
 
 #: Bound of every feature in the observation space (the featuriser's values are far inside it).
@@ -200,13 +200,24 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         self._options: Options | None = None
         self._depth = 0
         self._physics: Any = None
+        self._ended = False  # the episode terminated: step() needs a reset first
+        self._closed = False
 
     # ----------------------------------------------------------------------------------------------- gym API
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """Start an episode on an instance of the pool (or ``options["scenario"]``: a target or a scenario dict)."""
+        """Start an episode on an instance of the pool (or ``options["scenario"]``: a target or a scenario dict).
+
+        Raises:
+            ConfigError: An unknown option, or a scenario that names no single instance or does not fit.
+            gymnasium.error.ClosedEnvironmentError: After :meth:`close`.
+        """
+        self._check_open()
+        unknown = [k for k in options or {} if k != "scenario"]
+        if unknown:
+            raise ConfigError(f"Rearrange-v0: reset: unknown option {unknown[0]!r} (known options: scenario)")
         super().reset(seed=seed)
         scenario = self._scenario_of(options)
         self._scenario = scenario
@@ -215,21 +226,31 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         if self.config.execution == "physics":
             self._start_physics(scenario)
         self._options = self._options_of(self._state)
+        self._ended = False
         return self._observation(), self._info()
 
     def step(self, action: np.int64 | int) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
-        """Rearrange the box of slot ``action`` with its cheapest candidate that realises."""
+        """Rearrange the box of slot ``action`` with its cheapest candidate that realises.
+
+        Raises:
+            EnvArgumentError: An action that is not an integer slot of the action space (a float, a string, an
+                array of one element).
+            gymnasium.error.ResetNeeded: Before the first reset, or after the episode terminated.
+            gymnasium.error.ClosedEnvironmentError: After :meth:`close`.
+        """
+        self._check_open()
         if self._scenario is None or self._state is None or self._options is None:
             raise gym.error.ResetNeeded("Rearrange-v0: call reset() before step()")
-        slot = int(action)
-        if not 0 <= slot < self.config.max_boxes:
-            raise ValueError(f"Rearrange-v0: action {action!r} is not a slot in 0..{self.config.max_boxes - 1}")
+        if self._ended:
+            raise gym.error.ResetNeeded("Rearrange-v0: the episode has terminated; call reset() before step()")
+        slot = self._slot(action)
         options = self._options
         box = options.slots[slot] if slot < len(options.slots) else -1
         realised = options.realised.get(box) if box >= 0 else None
         if realised is None:
             # Outside the mask: no candidate of that slot's box realises (or the slot is empty or delivered).
             info = self._info(invalid_action=True)
+            self._ended = True
             return self._observation(), -self.config.dead_end_penalty, True, False, info
         push = sum(path_length(s.path) for s in realised.steps if isinstance(s, PushStep))
         transit = sum(path_length(s.path[:, :3]) for s in realised.steps if isinstance(s, TransitStep))
@@ -244,6 +265,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         success = state.done
         dead_end = not success and not self._options.mask().any()
         terminated = success or dead_end
+        self._ended = terminated
         if success:
             reward += self.config.success_bonus
         elif dead_end:
@@ -252,6 +274,21 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         if physics:
             info["physics"] = physics
         return self._observation(), float(reward), terminated, False, info
+
+    def _slot(self, action: Any) -> int:
+        """The slot an action names, as ``Discrete.contains`` takes it: an integer or a 0-d integer array."""
+        integral = isinstance(action, int | np.integer) and not isinstance(action, bool | np.bool_)
+        if isinstance(action, np.ndarray) and action.shape == () and np.issubdtype(action.dtype, np.integer):
+            integral = True
+        if not integral or not 0 <= int(action) < self.config.max_boxes:
+            raise EnvArgumentError(
+                f"Rearrange-v0: an action is an integer slot in 0..{self.config.max_boxes - 1}, got {action!r}"
+            )
+        return int(action)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise gym.error.ClosedEnvironmentError("Rearrange-v0: the environment is closed")
 
     def action_masks(self) -> np.ndarray:
         """Per slot, whether its box has a candidate that realises (MaskablePPO calls this)."""
@@ -275,7 +312,8 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         return None if self._physics is None else np.asarray(self._physics.env.unwrapped.world.box_poses())
 
     def close(self) -> None:
-        """Close the physics environment, if any."""
+        """Close the physics environment, if any; the environment takes no reset or step after it."""
+        self._closed = True
         if self._physics is not None:
             self._physics.env.close()
             self._physics = None

@@ -326,6 +326,7 @@ def train_rearrange(
     env = RearrangeEnv(**dict(cfg.env_kwargs))
     eval_env = RearrangeEnv(**{**dict(cfg.env_kwargs), "scenario": cfg.eval_scenarios})
     eval_set = load_scenarios(cfg.eval_scenarios)
+    check_held_out(env.pool, eval_set, cfg.eval_scenarios)
     env.reset(seed=cfg.seed)
     model = MaskablePPO(
         "MultiInputPolicy",
@@ -376,6 +377,21 @@ def train_rearrange(
         _write_curve(folder, curve, planner_eval, random_eval)
         atomic_write_text(folder / "run.json", json.dumps(run, indent=1, default=list) + "\n")
     return RearrangeTrainResult(out, tuple(curve), planner_eval, random_eval, pairs)
+
+
+def check_held_out(pool: Sequence[Scenario], evaluation: Sequence[Scenario], target: str) -> None:
+    """Refuse evaluation instances that are also training instances (by content: a renamed copy is one too).
+
+    Raises:
+        ConfigError: Naming ``eval_scenarios`` and the first shared instance.
+    """
+    trained = {sc.digest() for sc in pool}
+    shared = [sc.name for sc in evaluation if sc.digest() in trained]
+    if shared:
+        raise ConfigError(
+            f"train-rearrange: eval_scenarios {target!r} holds {len(shared)} instance(s) of the training pool "
+            f"({shared[0]}); evaluate on instances never trained on"
+        )
 
 
 def _write_curve(out: Path, curve: Sequence[CurvePoint], planner: Evaluation, random: Evaluation) -> None:

@@ -132,3 +132,42 @@ def test_bad_keyword_arguments_are_named_as_such(kwargs, message):
     with pytest.raises(ConfigError) as caught:
         gym.make("relopush/Rearrange-v0", **kwargs)
     assert f"rearrange.yaml with keyword arguments {sorted(kwargs)}: {message}" in str(caught.value)
+
+
+@pytest.mark.parametrize("action", [1.5, "0", np.array([0]), True, np.float64(0.0)])
+def test_an_action_that_is_not_a_slot_is_refused(action):
+    from relopush_env.errors import EnvArgumentError
+
+    env = make("blocker", max_boxes=4).unwrapped
+    env.reset(seed=0)
+    with pytest.raises(EnvArgumentError, match=r"^Rearrange-v0: an action is an integer slot in 0\.\.3, got "):
+        env.step(action)
+    slot = int(np.flatnonzero(env.action_masks())[0])
+    env.step(np.array(slot))  # a 0-d integer array is a slot, as Discrete.contains takes it
+
+
+def test_a_terminated_episode_takes_no_step_before_a_reset():
+    env = make("blocker", max_boxes=4).unwrapped
+    env.reset(seed=0)
+    mask = env.action_masks()
+    _, _, terminated, _, info = env.step(int(np.flatnonzero(~mask)[0]))
+    assert terminated
+    assert info["invalid_action"]
+    with pytest.raises(gym.error.ResetNeeded, match="the episode has terminated"):
+        env.step(int(np.flatnonzero(mask)[0]))
+    env.reset(seed=0)
+    env.step(int(np.flatnonzero(mask)[0]))
+
+
+def test_a_closed_environment_takes_no_reset_or_step_and_unknown_reset_options_are_refused():
+    from relopush_env.errors import ConfigError
+
+    env = make("blocker", max_boxes=4).unwrapped
+    with pytest.raises(ConfigError, match=r"reset: unknown option 'bogus' \(known options: scenario\)"):
+        env.reset(seed=0, options={"bogus": 1})
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(gym.error.ClosedEnvironmentError):
+        env.step(0)
+    with pytest.raises(gym.error.ClosedEnvironmentError):
+        env.reset(seed=0)

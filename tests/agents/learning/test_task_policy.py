@@ -26,7 +26,7 @@ def run(tmp_path_factory):
     cfg = load_rearrange_train_config(
         "rearrange",
         env_kwargs={"scenario": str(DATA / "blocker.json"), "max_boxes": 4},
-        eval_scenarios=str(DATA / "blocker.json"),
+        eval_scenarios=str(DATA / "two_straight.json"),
         total_steps=64,
         n_steps=32,
         batch_size=16,
@@ -51,8 +51,9 @@ def test_cloning_the_planner_reproduces_its_choices(run):
     model = load_policy("maskable-ppo", run.out_dir)
     env = RearrangeEnv(scenario=str(DATA / "blocker.json"), max_boxes=4)
     cloned = evaluate_chooser(env, model_chooser(model), [data_scenario("blocker")])
+    planner = evaluate_chooser(env, planner_chooser(env), [data_scenario("blocker")])
     assert cloned.success_rate == 1.0
-    assert cloned.mean_push_m == pytest.approx(run.planner.mean_push_m)
+    assert cloned.mean_push_m == pytest.approx(planner.mean_push_m)
 
 
 def test_choosers_play_whole_episodes():
@@ -114,7 +115,7 @@ def test_a_run_folder_that_cannot_be_replaced_is_refused_before_training(run, tm
     (out / "run.json").unlink()
     os.mkfifo(out / "run.json")
     cfg = load_rearrange_train_config("rearrange", env_kwargs={"scenario": str(DATA / "blocker.json"), "max_boxes": 4},
-                                      eval_scenarios=str(DATA / "blocker.json"), total_steps=32, n_steps=32,
+                                      eval_scenarios=str(DATA / "two_straight.json"), total_steps=32, n_steps=32,
                                       batch_size=16, n_epochs=1, bc_episodes=0, eval_every=32)  # fmt: skip
     with pytest.raises(RelopushError, match=r"run\.json: is not a regular file"):
         train_rearrange(out, cfg)
@@ -133,3 +134,16 @@ def test_bad_training_settings_name_the_file_and_the_field(tmp_path):
         load_rearrange_train_config("rearrange", n_steps=1)
     with pytest.raises(ConfigError, match=r"batch_size must be an integer >= 2, got 1"):
         load_rearrange_train_config("rearrange", batch_size=1)
+
+
+def test_evaluation_instances_of_the_training_pool_are_refused_before_training(tmp_path):
+    import json
+
+    copy = tmp_path / "copy.json"
+    copy.write_text(json.dumps({**json.loads((DATA / "blocker.json").read_text()), "name": "renamed"}))
+    for target in (str(DATA / "blocker.json"), str(copy)):
+        cfg = load_rearrange_train_config("rearrange", env_kwargs={"scenario": str(DATA / "blocker.json"),
+                                          "max_boxes": 4}, eval_scenarios=target, bc_episodes=0)  # fmt: skip
+        with pytest.raises(ConfigError, match=r"eval_scenarios .* holds 1 instance\(s\) of the training pool"):
+            train_rearrange(tmp_path / "run", cfg)
+    assert not (tmp_path / "run").exists()
