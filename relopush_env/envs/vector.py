@@ -34,7 +34,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from relopush_env.config import check_range
-from relopush_env.errors import EnvArgumentError
+from relopush_env.errors import ConfigError, EnvArgumentError
 
 #: Info entries of the push environments and their types; ``stop`` travels as an index into STOPS, ``scenario`` as
 #: a name sent when a copy resets.
@@ -252,7 +252,9 @@ class _Worker:
         self.codes[0] = command
         self.go.release()
         if args is not None:  # after the semaphore, for the reason of the worker's reply
-            self.conn.send(args)
+            # A worker that has died (killed) cannot take the arguments; receive() then reports it as gone.
+            with contextlib.suppress(BrokenPipeError, ConnectionResetError):
+                self.conn.send(args)
 
     def receive(self, spin_s: float) -> tuple[int, Any]:
         """The worker's status and payload (scenario names, a traceback, or why it has gone)."""
@@ -267,6 +269,20 @@ class _Worker:
         if self.process.is_alive():
             self.process.terminate()
         self.conn.close()
+
+
+def _is_push_env(env: gym.Env[Any, Any]) -> bool:
+    """Whether an environment is a push environment: a (2,) Box action and a Dict observation with goals.
+
+    The shared buffers hold exactly that (and its infos); ``relopush/Rearrange-v0`` chooses slots instead.
+    """
+    obs, action = env.observation_space, env.action_space
+    return (
+        isinstance(obs, gym.spaces.Dict)
+        and {"achieved_goal", "desired_goal"} <= set(obs.spaces)
+        and isinstance(action, gym.spaces.Box)
+        and action.shape == (2,)
+    )
 
 
 class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
@@ -291,7 +307,8 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         **kwargs: Keyword arguments of ``gymnasium.make`` for every copy (JSON-able, e.g. ``scenario="boss-8"``).
 
     Raises:
-        ConfigError: ``num_envs`` below 1, ``workers`` out of range, or ``spin_s`` outside 0-1 s.
+        ConfigError: ``num_envs`` out of range (1 to :data:`MAX_COPIES`), ``workers`` out of range, ``spin_s``
+            outside 0-1 s, or an environment that is not a push environment (``relopush/Rearrange-v0``).
         RuntimeError: From ``step`` or ``reset``: a worker's error (with its traceback), or a worker process that
             has exited.
 
@@ -314,6 +331,12 @@ class PushVectorEnv(gym.vector.VectorEnv[dict[str, np.ndarray], np.ndarray, np.n
         check_range("PushVectorEnv", "spin_s", spin_s, 0.0, 1.0)
         self._spin_s = float(spin_s)
         probe = gym.make(env_id, **kwargs)
+        if not _is_push_env(probe):
+            probe.close()
+            raise ConfigError(
+                f"PushVectorEnv: {env_id} is not a push environment (a Dict observation with goals and a (2,) "
+                "action); step its copies with gymnasium.vector.AsyncVectorEnv"
+            )
         self.num_envs = num_envs
         self.single_observation_space = probe.observation_space
         self.single_action_space = probe.action_space

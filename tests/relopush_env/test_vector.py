@@ -192,7 +192,8 @@ def test_polling_is_refused_out_of_range():
         PushVectorEnv("relopush/PushOne-v0", 2, workers=1, spin_s=-1)
 
 
-def test_a_worker_that_died_is_reported_by_the_next_step():
+@pytest.mark.parametrize("call", ["step", "reset"])
+def test_a_worker_that_died_is_reported_by_the_next_call(call):
     import multiprocessing
     import os
     import signal
@@ -204,8 +205,17 @@ def test_a_worker_that_died_is_reported_by_the_next_step():
     os.kill(worker.pid, signal.SIGKILL)
     worker.join()
     with pytest.raises(RuntimeError, match=rf"a worker failed:\nworker process {worker.pid} exited with code -9"):
-        envs.step(np.zeros((2, 2)))
+        envs.step(np.zeros((2, 2))) if call == "step" else envs.reset(seed=1)
     envs.close()
+
+
+def test_an_environment_that_is_not_a_push_environment_is_refused():
+    import multiprocessing
+
+    before = set(multiprocessing.active_children())
+    with pytest.raises(ConfigError, match=r"relopush/Rearrange-v0 is not a push environment"):
+        PushVectorEnv("relopush/Rearrange-v0", 2, scenario=str(DATA / "blocker.json"), max_boxes=4)
+    assert set(multiprocessing.active_children()) == before
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads process states from /proc")
