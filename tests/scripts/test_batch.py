@@ -131,9 +131,15 @@ def test_workers_exit_when_their_driver_is_killed(tmp_path):
             time.sleep(0.1)
         pids = [int(p.stem) for p in tmp_path.glob("*.pid")]
         assert len(pids) == 2
+        # Every process the driver started: the two workers and multiprocessing's resource tracker.
+        children = _children(driver.pid)
+        assert set(pids) < children
+        tracker = [c for c in children - set(pids) if b"resource_tracker" in Path(f"/proc/{c}/cmdline").read_bytes()]
+        assert len(tracker) == 1
     finally:
         driver.kill()
         driver.wait()
+    pids = sorted(children)
 
     def alive(pid):  # an exited worker that no one has reaped yet (a zombie) counts as gone
         try:
@@ -147,3 +153,18 @@ def test_workers_exit_when_their_driver_is_killed(tmp_path):
     while any(alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(alive(p) for p in pids)
+
+
+def _children(pid):
+    """The processes whose parent is ``pid`` (Linux: /proc)."""
+    from pathlib import Path
+
+    found = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.add(int(stat.parent.name))
+    return found
