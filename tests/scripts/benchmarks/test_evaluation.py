@@ -160,6 +160,8 @@ def test_the_command_line_runs_a_split_with_seeds_and_groups(evaluated, capsys):
         (["--split", "rooms-6-8", "push-one"], "task-level and low-level splits cannot be evaluated together"),
         (["--split", "push-one", "--env", "relopush/Rearrange-v0"], "splits of relopush/PushOne-v0, not of --env"),
         (["--split", "push-one", "--physics"], "--physics is a flag of the task level"),
+        (["--env", "relopush/PushOne-v0", "--episodes", "3", "--suite", "icra-3#0"], "--suite is a flag of the task"),
+        (["--env", "relopush/PushOne-v0", "--episodes", "3", "--scorer", "x"], "--scorer is a flag of the task"),
         (["--split", "rooms-6-8", "--group", "g=boss", "--group", "g=random"], "--group: a label given twice"),
         (["--split", "rooms-6-8", "--split", "nonexistent"], "no splits configuration 'nonexistent'"),
     ],
