@@ -105,7 +105,7 @@ def test_ray_retries_a_dead_worker_once_and_turns_failures_into_rows(local_ray, 
     got = collect(markers, batch_tasks.die_once, 2, "ray")
     assert got == dict.fromkeys(markers, "survived")
     always = collect(["x"], batch_tasks.always_die, 2, "ray")
-    assert always["x"].startswith("failed: error: the Ray task failed twice")
+    assert always["x"].startswith("failed: environment: the Ray task failed twice")
     raised = collect([3, 4], batch_tasks.fail_on_three, 2, "ray")
     assert raised[3].startswith("failed: error: ValueError: three is not allowed")
     assert raised[4] == 4
@@ -168,3 +168,61 @@ def _children(pid):
         if int(fields[1]) == pid:
             found.add(int(stat.parent.name))
     return found
+
+
+def test_a_ray_task_out_of_time_is_an_environmental_failure(local_ray, tmp_path):
+    from scripts.ray_backend import run_on_ray
+
+    got = {}
+    folder = str(tmp_path)
+    run_on_ray(Batch([folder], batch_tasks.report_pid_then_sleep, got.__setitem__, lambda t, r: r), 2, timeout_s=0.5)
+    assert got == {folder: "environment: timed out after 0.5 s on Ray"}
+
+
+def test_a_task_timeout_that_is_not_a_number_of_seconds_is_one_line(monkeypatch):
+    from scripts.ray_backend import DEFAULT_TIMEOUT_S, task_timeout
+
+    monkeypatch.delenv("RELOPUSH_TASK_TIMEOUT_S", raising=False)
+    assert task_timeout() == DEFAULT_TIMEOUT_S
+    monkeypatch.setenv("RELOPUSH_TASK_TIMEOUT_S", "90")
+    assert task_timeout() == 90.0
+    for bad in ("abc", "-1", "nan", "inf", "0"):
+        monkeypatch.setenv("RELOPUSH_TASK_TIMEOUT_S", bad)
+        with pytest.raises(
+            RelopushError, match=f"^RELOPUSH_TASK_TIMEOUT_S: expected a number of seconds > 0, got '{bad}'$"
+        ):
+            task_timeout()
+
+
+def test_a_cluster_address_is_tried_with_a_deadline():
+    import socket
+    import types
+
+    from scripts.ray_backend import check_reachable
+
+    ray = types.SimpleNamespace(util=types.SimpleNamespace(get_node_ip_address=lambda: "127.0.0.2"))
+    with socket.socket() as listening:
+        listening.bind(("127.0.0.2", 0))
+        listening.listen()
+        port = listening.getsockname()[1]
+        check_reachable(ray, f"127.0.0.2:{port}")
+        check_reachable(ray, f"localhost:{port}")  # Ray's own reading: this machine's outward address
+    with pytest.raises(RelopushError, match=rf"^ray: cannot reach the cluster at 127\.0\.0\.2:{port} within 1 s: "):
+        check_reachable(ray, f"127.0.0.2:{port}", timeout_s=1.0)
+    check_reachable(ray, "auto")  # Ray's to resolve
+
+
+def test_a_run_on_a_cluster_that_does_not_answer_stops_at_once(tmp_path):
+    import subprocess
+
+    pytest.importorskip("ray")
+    code = (
+        "from scripts.cli import main\n"
+        f"raise SystemExit(main(['bench', '--suite', {str(DATA / 'straight_push.json')!r}, '--out', {str(tmp_path)!r},"
+        " '--backend', 'ray', '--address', '127.0.0.1:1', '--no-progress']))\n"
+    )
+    # Ray alone retries such an address for minutes; the deadline of the test is far above the command's own.
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.splitlines()[-1].startswith("relopush: error: ray: cannot reach the cluster at 127.0.0.1:1 ")
+    assert not (tmp_path / "results.csv").exists()
