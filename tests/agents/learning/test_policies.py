@@ -138,6 +138,7 @@ def _scorer_copy(folder, edit=None, weights=None):
         (lambda m: m.pop("stats"), None, "scorer.json", "no 'stats'"),
     ],
 )
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol:UserWarning")  # torch's note on the foreign pickle
 def test_every_corrupt_scorer_is_one_line_naming_its_file(tmp_path, edit, weights, file, reason):
     pytest.importorskip("torch")
     from agents.learning.scorer import default_model_dir, load_model
