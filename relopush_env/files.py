@@ -47,14 +47,18 @@ def check_output_file(path: str | Path) -> Path:
         raise RelopushError(f"{p}: is a directory, not a file")
     if p.exists() and not p.is_file():
         raise RelopushError(f"{p}: is not a regular file (a device, FIFO or socket); refusing to replace it")
-    parent = p.parent
+    _check_parent(p, p.parent)
+    return p
+
+
+def _check_parent(p: Path, parent: Path, why: str = "") -> None:
+    """Refuse an output ``p`` whose nearest existing ancestor ``parent`` (or above) is not a writable folder."""
     while not parent.exists() and parent != parent.parent:
         parent = parent.parent
     if not parent.is_dir():
         raise RelopushError(f"{p}: {parent} is not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise RelopushError(f"{p}: the folder {parent} is not writable")
-    return p
+        raise RelopushError(f"{p}: the folder {parent} is not writable{why}")
 
 
 def prepare_dir(path: str | Path) -> Path:
@@ -103,13 +107,7 @@ def check_output_folder(path: str | Path, files: Sequence[str] | None = None) ->
                     f"{entry}: not one of the files this command writes ({', '.join(files)}); refusing to delete it "
                     "with the folder it replaces: use a new or empty folder"
                 )
-    parent = _absolute(p).parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir():
-        raise RelopushError(f"{p}: {parent} is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise RelopushError(f"{p}: the folder {parent} is not writable (the new folder is written beside the old)")
+    _check_parent(p, _absolute(p).parent, " (the new folder is written beside the old)")
     return p
 
 
