@@ -5,12 +5,12 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PIP_FLAGS ?= -q
 
-.PHONY: run test test-all bench bench-planners bench-learned lint format clean
+.PHONY: run test test-all docs bench bench-planners bench-learned lint format clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install $(PIP_FLAGS) --upgrade pip
-	$(BIN)/python -m pip install $(PIP_FLAGS) -c constraints.txt -e '.[rl,test,dev,ray,rllib]'
+	$(BIN)/python -m pip install $(PIP_FLAGS) -c constraints.txt -e '.[rl,test,dev,docs,ray,rllib]'
 	touch $(STAMP)
 
 ## run: the main job on its built-in default scenario (writes out/demo/)
@@ -24,6 +24,11 @@ test: $(STAMP)
 ## test-all: every test, slow ones included
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -m ''
+
+## docs: the documentation site, docs/_build/html/index.html (Sphinx; every page read afresh, any warning fails)
+docs: $(STAMP)
+	$(BIN)/sphinx-build -E -W --keep-going -q -b html docs docs/_build/html
+	@echo "docs: open docs/_build/html/index.html"
 
 ## bench: the micro-benchmarks recorded in BENCHMARKS.md (a few minutes; PUSHT_PYTHON=path/to/python of an
 ## environment with gym-pusht adds it to the env benchmark; the planner and execution
@@ -49,15 +54,16 @@ bench-learned: $(STAMP)
 	$(BIN)/relopush bench --suite gen-eval-6 gen-eval-10 gen-eval-14 gen-eval-20 --limit 10 \
 		--planners boss,boss-lazy,boss-learned --jobs 2 --out out/bench-learned
 
-## lint: ruff and mypy
+## lint: ruff and mypy (the packages, and the docs' Sphinx extension)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
+	$(BIN)/mypy docs/conf.py docs/_ext
 
 format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache *.egg-info
+	rm -rf $(VENV) out docs/_build .pytest_cache .mypy_cache .ruff_cache *.egg-info

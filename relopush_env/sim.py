@@ -39,7 +39,7 @@ and torque separately (``floor_model: decoupled``) resists every rotation with t
 box spin off the bumper on arcs the planner counts on (with ``tau_max = mu m g s / 3`` a 0.15 m box slid off within
 0.5 s at r_push = 1.43 m). The default ``floor_model: limit_surface`` uses the ellipsoidal approximation of the
 limit surface of quasi-static sliding (Lee and Cutkosky 1991; Howe and Cutkosky 1996): for the box twist
-``(v, omega)`` of the last substep, with ``c = tau_max / f_max``,
+``(v, omega)`` of the last substep, with ``c = tau_max / f_max``, ::
 
     f = f_max * |v| / sqrt(|v|^2 + (c omega)^2),    tau = tau_max * c |omega| / sqrt(|v|^2 + (c omega)^2),
 
