@@ -574,6 +574,25 @@ class FamiliesDirective(GeneratedDirective):
         return out
 
 
+class SplitsDirective(GeneratedDirective):
+    """``.. relopush-splits::``: the shipped evaluation splits (``configs/splits/*.yaml``)."""
+
+    def lines(self) -> list[str]:
+        """One row per split: its level and environment, what it holds, its description."""
+        from agents.evaluation.splits import load_split, split_names
+
+        rows = []
+        for name in split_names():
+            split = load_split(name)
+            if split.seeds is not None:
+                first, count = split.seeds.first, split.seeds.count
+                holds = f"episode seeds {first:,} to {first + count - 1:,} ({count:,} episodes)"
+            else:
+                holds = ", ".join(f"``{t}``" for t in split.targets)
+            rows.append([f"``{name}``", f"{split.level} (``{split.env}``)", holds, escape(split.description)])
+        return list_table(["Split", "Level", "Rooms or episodes", "What"], rows, (14, 26, 26, 34))
+
+
 # ------------------------------------------------------------------------------------------------ planners
 
 
@@ -804,6 +823,7 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.add_directive("relopush-env-table", EnvTableDirective)
     app.add_directive("relopush-families", FamiliesDirective)
     app.add_directive("relopush-planners", PlannersDirective)
+    app.add_directive("relopush-splits", SplitsDirective)
     app.add_directive("relopush-cli", CliDirective)
     app.add_directive("relopush-api", ApiDirective)
     app.add_directive("tested-as", TestedAsDirective)
