@@ -31,6 +31,8 @@ default_role = "code"
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 autodoc_member_order = "bysource"
+# Defaults as written in the source (`order=instance_order`, not `<function instance_order at 0x...>`).
+autodoc_preserve_defaults = True
 python_use_unqualified_type_names = True
 
 html_theme = "alabaster"

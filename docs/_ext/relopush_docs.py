@@ -228,6 +228,19 @@ def rubric_headings(app: Sphinx, what: str, name: str, obj: Any, options: Any, l
             lines[i] = f"{m.group(1)}.. rubric:: {m.group(2)}"
 
 
+def readable_defaults(
+    app: Sphinx, what: str, name: str, obj: Any, options: Any, signature: str | None, annotation: str | None
+) -> tuple[str | None, str | None] | None:
+    """``autodoc-process-signature``: a function default shows as its name, not ``<function f>``.
+
+    A dataclass's generated ``__init__`` has no source for ``autodoc_preserve_defaults`` to read, and the repr is
+    no Python the signature parser reads (the whole signature would then show as raw text).
+    """
+    if signature is None or "<function " not in signature:
+        return None
+    return re.sub(r"<function ([\w.<>]+)(?: at 0x[0-9a-f]+)?>", r"\1", signature), annotation
+
+
 def skip_function_fields(app: Sphinx, what: str, name: str, obj: Any, skip: bool, options: Any) -> bool | None:
     """``autodoc-skip-member``: a class attribute that holds a function of another name is no method.
 
@@ -324,11 +337,9 @@ def space_rows(space: Any, key: str = "") -> list[list[str]]:
     return [[key, type(space).__name__, f"``{space.shape}``", f"``{space.dtype}``", ""]]
 
 
-def spaces_table(env: Any, observation_key: bool) -> list[str]:
-    """The table of an environment's action and observation spaces."""
-    rows = [["action", *space_rows(env.action_space)[0][1:]]]
-    for key, *rest in space_rows(env.observation_space):
-        rows.append([f"observation ``{key}``" if observation_key and key else "observation", *rest])
+def spaces_table(space: Any, name: str) -> list[str]:
+    """The table of one space: a row per leaf (per key of a ``Dict``), named ``name`` and the key."""
+    rows = [[f"{name} ``{key}``" if key else name, *rest] for key, *rest in space_rows(space)]
     return list_table(["Space", "Kind", "Shape", "dtype", "Bounds"], rows, (22, 10, 14, 12, 42))
 
 
@@ -373,14 +384,21 @@ class EnvDirective(GeneratedDirective):
             registration.append(["``reset(options=...)`` keys", ", ".join(f"``{k}``" for k in reset_options)])
         out += list_table(None, registration, (30, 70))
         out += ['The spaces of ``gym.make("' + env_id + '")`` with its defaults, as this build makes them:', ""]
-        obs_type = _literal_field(type(config), "obs_type")
-        if obs_type:
-            for value in obs_type:
+        out += spaces_table(env.action_space, "action")
+        obs_types = _literal_field(type(config), "obs_type")
+        if obs_types:
+            # One observation space per obs_type, each from an environment made with it.
+            for value in obs_types:
                 variant = env if value == config.obs_type else make_env(env_id, obs_type=value)
-                out += [f"``obs_type={value!r}``" + (" (default)" if value == config.obs_type else "") + ":", ""]
-                out += spaces_table(variant, observation_key=True)
+                out += [
+                    f"With ``obs_type={value!r}``" + (" (the default)" if value == config.obs_type else "") + ":",
+                    "",
+                ]
+                out += spaces_table(variant.observation_space, "observation")
+                if variant is not env:
+                    variant.close()
         else:
-            out += spaces_table(env, observation_key=True)
+            out += spaces_table(env.observation_space, "observation")
         out += self._docstring_sections(sections)
         out += heading("Keyword arguments", 0)
         out += self._kwargs(env_id, cls, config)
@@ -731,7 +749,7 @@ class CliDirective(GeneratedDirective):
             if not text:
                 logger.warning("%s: argument %s has no help", prog, option_signature(action))
             notes = []
-            if action.required:
+            if action.required and action.option_strings:  # a positional argument is always required
                 notes.append("required")
             if (
                 action.option_strings
@@ -829,6 +847,7 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.add_directive("tested-as", TestedAsDirective)
     app.connect("autodoc-process-docstring", rubric_headings)
     app.connect("autodoc-skip-member", skip_function_fields)
+    app.connect("autodoc-process-signature", readable_defaults)
     app.connect("doctree-read", unlink_builtins)
     app.connect("env-purge-doc", purge_doc)
     app.connect("env-merge-info", merge_info)
