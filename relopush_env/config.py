@@ -238,17 +238,18 @@ def to_mapping(obj: Any) -> dict[str, Any]:
     return out
 
 
-def _type_name(tp: Any) -> str:
+def type_name(tp: Any) -> str:
+    """A field type as configuration files spell it and the loader's messages name it (``float or null``)."""
     origin = get_origin(tp)
     if origin is Literal:
         return " or ".join(repr(a) for a in get_args(tp))
     if origin in (typing.Union, types.UnionType):
-        return " or ".join(_type_name(a) for a in get_args(tp))
+        return " or ".join(type_name(a) for a in get_args(tp))
     if origin is tuple:
         args = get_args(tp)
         if len(args) == 2 and args[1] is Ellipsis:
-            return f"list of {_type_name(args[0])}"
-        return f"list of {len(args)} values ({', '.join(_type_name(a) for a in args)})"
+            return f"list of {type_name(args[0])}"
+        return f"list of {len(args)} values ({', '.join(type_name(a) for a in args)})"
     if tp is type(None):
         return "null"
     if origin in (dict, collections.abc.Mapping):
@@ -258,7 +259,7 @@ def _type_name(tp: Any) -> str:
 
 def _convert(value: Any, tp: Any, where: str) -> Any:
     origin = get_origin(tp)
-    expected = f"{where}: expected {_type_name(tp)}, got {describe(value)}"
+    expected = f"{where}: expected {type_name(tp)}, got {describe(value)}"
     if tp is Any:
         return value
     if origin in (typing.Union, types.UnionType):

@@ -32,7 +32,7 @@ import pkgutil
 import re
 import types
 import typing
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Literal, get_args, get_origin, get_type_hints
 
@@ -45,6 +45,8 @@ from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
 from sphinx.util.nodes import find_pending_xref_condition, nested_parse_with_titles
 
+from relopush_env.config import config_dir, read_yaml_mapping, to_mapping, type_name
+
 logger = logging.getLogger(__name__)
 
 #: Section underlines below a page title (``=``), in the order the generated sections nest.
@@ -53,6 +55,8 @@ UNDERLINES = "-~^"
 USAGE_WIDTH = 88
 #: The separator of a ``tested-as`` line.
 TESTED_AS_ARROW = " -> "
+#: An entry of a Google-style ``Attributes:`` section: ``    name: text``.
+ATTRIBUTE = re.compile(r"^    (\w+): ?(.*)$")
 #: Names of Python's builtins (``object``, ``int``): no page here documents them.
 BUILTIN_NAMES = frozenset(n for n in dir(builtins) if not n.startswith("_"))
 #: A Gymnasium-style docstring heading: ``## Rewards``.
@@ -68,18 +72,29 @@ def heading(title: str, level: int) -> list[str]:
 
 
 def literal(value: Any) -> str:
-    """A value as reST inline code; tuples are shown as the lists a YAML file or ``gymnasium.make`` takes."""
-    text = repr(plain(value))
-    return f"``{text}``" if text else '``""``'
+    """A value as reST inline code in JSON, as a YAML file or ``gymnasium.make`` takes it (``null``, lists)."""
+    return f"``{json.dumps(plain(value), default=str)}``"
 
 
 def plain(value: Any) -> Any:
     """A configuration value as plain Python: dataclasses as dicts, tuples as lists."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    if isinstance(value, tuple | list):
-        return [plain(v) for v in value]
-    return value
+        return to_mapping(value)
+    return [plain(v) for v in value] if isinstance(value, tuple | list) else value
+
+
+def entries(lines: Iterable[str], entry: re.Pattern[str]) -> dict[str, str]:
+    """``name: text`` entries (``entry`` matches a first line: name, text), each continued on the lines after it."""
+    found: dict[str, str] = {}
+    name = None
+    for line in lines:
+        m = entry.match(line)
+        if m:
+            name = m.group(1)
+            found[name] = m.group(2)
+        elif name is not None and line.strip():
+            found[name] += " " + line.strip()
+    return found
 
 
 def one_line(text: str) -> str:
@@ -90,27 +105,6 @@ def one_line(text: str) -> str:
 def escape(text: str) -> str:
     """Plain text (argparse help, YAML comments) made safe for reST: inline-markup characters escaped."""
     return re.sub(r"([\\*`|_\[\]<>])", r"\\\1", text)
-
-
-def type_name(tp: Any) -> str:
-    """A field annotation as the reader writes the value: ``float or None``, ``'sparse' or 'dense'``."""
-    origin = get_origin(tp)
-    if origin is Literal:
-        return " or ".join(repr(a) for a in get_args(tp))
-    if origin in (typing.Union, types.UnionType):
-        return " or ".join(type_name(a) for a in get_args(tp))
-    if tp is type(None):
-        return "None"
-    if origin is tuple:
-        args = get_args(tp)
-        if len(args) == 2 and args[1] is Ellipsis:
-            return f"list of {type_name(args[0])}"
-        return f"list of {len(args)} {' / '.join(sorted({type_name(a) for a in args}))}"
-    if origin is not None and origin.__name__ in ("Mapping", "dict"):
-        return "mapping"
-    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
-        return f"mapping ({tp.__name__})"
-    return getattr(tp, "__name__", str(tp))
 
 
 def list_table(header: Sequence[str] | None, rows: Sequence[Sequence[str]], widths: Sequence[int]) -> list[str]:
@@ -127,20 +121,12 @@ def docstring_attributes(cls: type) -> dict[str, str]:
     """The ``Attributes:`` entries of a class's Google-style docstring and of its bases' (the nearest wins)."""
     found: dict[str, str] = {}
     for klass in reversed(cls.__mro__):
-        doc = inspect.cleandoc(klass.__dict__.get("__doc__") or "")
-        lines = doc.splitlines()
+        lines = inspect.cleandoc(klass.__dict__.get("__doc__") or "").splitlines()
         if "Attributes:" not in lines:
             continue
-        name = None
-        for line in lines[lines.index("Attributes:") + 1 :]:
-            if line and not line.startswith(" "):
-                break  # the next section
-            entry = re.match(r"^    (\w+): ?(.*)$", line)
-            if entry:
-                name = entry.group(1)
-                found[name] = entry.group(2)
-            elif name is not None and line.strip():
-                found[name] += " " + line.strip()
+        section = lines[lines.index("Attributes:") + 1 :]
+        end = next((i for i, line in enumerate(section) if line and not line.startswith(" ")), len(section))
+        found.update(entries(section[:end], ATTRIBUTE))
     return found
 
 
@@ -205,7 +191,7 @@ def field_table(rows: Sequence[FieldRow], value_header: str = "Default") -> list
         if dataclasses.is_dataclass(r.value):
             value = "(the keys below)"
         cells.append([f"``{r.name}``", escape(r.type), value, one_line(r.description)])
-    return list_table(["Key", "Type", value_header, "Description"], cells, (20, 14, 16, 50))
+    return list_table(["Key", "Type", value_header, "Description"], cells, (25, 13, 14, 48))
 
 
 def gymnasium_sections(doc: str) -> list[tuple[str, list[str]]]:
@@ -449,7 +435,7 @@ class EnvDirective(GeneratedDirective):
                     "A configuration name of ``configs/env`` or a YAML file; the keys below override it.",
                 ]
             )
-        out += list_table(["Argument", "Type", "Default", "Description"], rows, (20, 14, 16, 50))
+        out += list_table(["Argument", "Type", "Default", "Description"], rows, (25, 13, 14, 48))
         fields = list(config_rows(type(config), config, where=env_id))
         nested = next((r for r in fields if "." in r.name), None)
         how = ""
@@ -494,15 +480,7 @@ class EnvTableDirective(GeneratedDirective):
 
     def lines(self) -> list[str]:
         """One row per registered id, in the order of the registry."""
-        tasks: dict[str, str] = {}
-        current = None
-        for line in self.content:
-            entry = re.match(r"^(\S+): (.*)$", line)
-            if entry:
-                current = entry.group(1)
-                tasks[current] = entry.group(2)
-            elif current is not None and line.strip():
-                tasks[current] += " " + line.strip()
+        tasks = entries(self.content, re.compile(r"^(\S+): (.*)$"))
         known = registrations()
         for env_id in sorted(set(tasks) - set(known)):
             logger.warning("relopush-env-table: %s is not a registered id", env_id, location=self.get_location())
@@ -552,7 +530,6 @@ class FamiliesDirective(GeneratedDirective):
 
     def lines(self) -> list[str]:
         """Two tables: the published families, the generated ones."""
-        from relopush_env.config import config_dir
         from relopush_env.families import family_names, load_family
         from relopush_env.scenario import FAMILIES, load_scenarios
 
@@ -630,7 +607,6 @@ class PlannersDirective(GeneratedDirective):
     def lines(self) -> list[str]:
         """The planners table and one section per algorithm."""
         from planner.registry import BUILTIN_ALGORITHMS, find_algorithm, load_planner_config, planner_names
-        from relopush_env.config import config_dir, read_yaml_mapping
 
         rows = []
         for name in planner_names():
@@ -756,7 +732,7 @@ class CliDirective(GeneratedDirective):
                 and action.default not in (None, False, argparse.SUPPRESS)
                 and "default" not in text
             ):
-                notes.append(f"default ``{plain(action.default)!r}``")
+                notes.append(f"default {literal(action.default)}")
             note = f" ({'; '.join(notes)})" if notes else ""
             out += [f".. option:: {option_signature(action)}", "", f"   {escape(text)}{note}", ""]
         for name, sub in subs:
