@@ -1,4 +1,4 @@
-# Every target creates the virtual environment when it is missing (see README: `make run`, `make test`).
+# Every target creates the virtual environment when it is missing (see README: `make run`, `make test`; docs/getting-started.rst).
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin

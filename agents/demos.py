@@ -22,9 +22,9 @@ actions from that reset in ``dataset.recover_environment()`` reproduces every ob
 
 **PushOne** (:class:`PushOneExpertConfig`): the goal is a position, so the planner gets the goal orientation of the
 shortest direct push (:func:`easiest_goal_yaw`), a transit search tuned for short manoeuvres and a tracker with
-brisk speed ramps, so that the expert finishes within the 50-step limit (README has its success rate). Training
-seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds (``agents.learning.rl`` evaluates from
-1,000,000 and 2,000,000) and are refused.
+brisk speed ramps, so that the expert finishes within the 50-step limit (docs/guide/demonstrations.rst has its
+success rate). Training seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds
+(``agents.learning.rl`` evaluates from 1,000,000 and 2,000,000) and are refused.
 
 **Atomic and resumable** (``relopush demos``, :mod:`scripts.demos`): every finished episode is written to
 ``DIR/episodes/`` (an ``.npz`` of its arrays and a ``.json`` of its metadata, atomically) and listed in

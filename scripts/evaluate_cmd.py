@@ -62,8 +62,8 @@ def register(sub: Any) -> None:
         "rows already there; a report covers every row of DIR on its splits.",
     )
     e.add_argument("--split", nargs="+", metavar="NAME",
-                   help=f"evaluation splits: {splits}, or a split YAML file (README, 'The evaluation "
-                   "protocol'); one low-level split at a time")  # fmt: skip
+                   help=f"evaluation splits: {splits}, or a split YAML file (docs/guide/evaluation.rst); "
+                   "one low-level split at a time")  # fmt: skip
     e.add_argument("--suite", nargs="+", metavar="TARGET",
                    help="instance suites instead of (or beside) splits, a report section each: "
                    + TARGET_HELP)  # fmt: skip

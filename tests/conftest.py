@@ -21,8 +21,8 @@ def pytest_configure(config: pytest.Config) -> None:
     runs on the machine (``ray.init()`` joins the cluster named in ``/tmp/ray/ray_current_cluster``) and writes
     nothing into the tree; ``RAY_ADDRESS`` is dropped for the same reason. ``RAY_AUTH_MODE=token`` with a token
     file in that folder: no test writes ``~/.ray/auth_token``, which a local ``ray.init()`` does when it finds no
-    token and which then switches on token authentication for a later ``ray start --head`` (README, Running on
-    a cluster).
+    token and which then switches on token authentication for a later ``ray start --head`` (docs/guide/cluster.rst,
+    How nodes authenticate).
     """
     global _ray_folder
     _ray_folder = Path(tempfile.mkdtemp(prefix="relopush-ray-"))

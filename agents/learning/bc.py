@@ -14,8 +14,8 @@ completed:
 
 Steps where the expert brakes to a stop are left out (``min_speed``): the expert stops at the end of every path
 segment and starts again, and a policy of the observation alone cannot tell the stop from the start (trained on
-both it learns their average and stalls; README has the figures). Episodes are split into training and validation
-episodes; the success rate of the deterministic policy is
+both it learns their average and stalls; docs/guide/demonstrations.rst has the figures). Episodes are split into
+training and validation episodes; the success rate of the deterministic policy is
 measured every ``eval_every`` epochs on ``curve_episodes`` seeds from ``curve_seed`` and at the end on
 ``eval_episodes`` held-out seeds from ``eval_seed`` (:func:`agents.learning.rl.evaluate_success`; demonstrations of
 ``relopush/PushOne-v0`` come from seeds below 1,000,000, see :data:`agents.demos.EVAL_SEEDS_FROM`). Training is

@@ -1,7 +1,7 @@
 # The planner as the expert of relopush/PushOne-v0 (agents.demos.PushOneExpertConfig). Metres, radians, seconds.
 # PushOne's goal is a position and its episodes last 50 steps (5 s), so the expert plans the one box with the goal
-# orientation of the shortest push, short transits and brisk speed ramps (README "Demonstrations and behaviour
-# cloning" has the success rates of these settings).
+# orientation of the shortest push, short transits and brisk speed ramps (docs/guide/demonstrations.rst
+# has the success rates of these settings).
 planner: boss               # planner of the episode's plan (DESIGN 5.8)
 time_limit_s: 10.0          # s planning budget (one box: a few hundredths of a second)
 yaw_samples: 90             # goal orientations scored over the box symmetry for the shortest push

@@ -1,5 +1,5 @@
 # Behaviour cloning (agents/learning/bc.py): the actor of an SB3 SAC + HER model trained on expert demonstrations
-# (relopush demos). See README "Demonstrations and behaviour cloning".
+# (relopush demos). See docs/guide/demonstrations.rst.
 seed: 0
 net_arch: [256, 256]        # hidden widths of the actor (and of SAC's critics)
 egocentric: true            # the networks also see the goals in the robot frame (agents.learning.rl.EgocentricExtractor)

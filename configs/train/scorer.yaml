@@ -1,5 +1,5 @@
 # The learned candidate scorer of boss-learned (agents/learning/scorer.py): a set model over the boxes of a search node,
-# trained on search traces (relopush traces). See README "Learned scoring".
+# trained on search traces (relopush traces). See docs/guide/learned-scoring.rst.
 seed: 0
 width: 32
 heads: 4

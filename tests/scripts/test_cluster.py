@@ -1,5 +1,6 @@
-"""The README's cluster recipe, run: a head and a second node on this machine with token authentication, a small
-``relopush bench`` submitted with ``ray job submit --working-dir .``, and its rows against the process pool's."""
+"""The cluster recipe of docs/guide/cluster.rst, run: a head and a second node on this machine with token
+authentication, a small ``relopush bench`` submitted with ``ray job submit --working-dir .``, and its rows against
+the process pool's."""
 
 import json
 import os
@@ -101,7 +102,8 @@ def two_node_cluster():
     token = folder / "auth_token"
     token.write_text(secrets.token_hex(32))
     token.chmod(0o600)
-    # The README's authentication: RAY_AUTH_MODE=token and the same token on every node and every client.
+    # The recipe's authentication (docs/guide/cluster.rst): RAY_AUTH_MODE=token and the same token on every node and
+    # every client.
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
     env.update(RAY_AUTH_MODE="token", RAY_AUTH_TOKEN_PATH=str(token), RAY_USAGE_STATS_ENABLED="0",
                PATH=f"{BIN}{os.pathsep}{env.get('PATH', '')}")  # fmt: skip
