@@ -40,7 +40,7 @@ html_title = "relopush"
 html_theme_options = {
     "description": "Multi-object rearrangement with a car-like robot pusher",
     "fixed_sidebar": True,
-    "page_width": "1180px",
+    "page_width": "1240px",
     "sidebar_width": "250px",
 }
 html_static_path = ["_static"]
