@@ -9,7 +9,7 @@ resumable table after every task (only the driver writes). What it guarantees:
   tasks are not charged); a task whose worker dies twice becomes ``fail(task, reason)``. A reason is one line; it
   starts with :data:`ENVIRONMENT` when the task failed because of its surroundings rather than its inputs (a file
   system that refused, a model that did not load, a worker that died, a time-out), so that the tables run it again
-  on the next run, and with ``error: `` otherwise.
+  on the next run, and with ``"error: "`` otherwise.
 * **Workers end with the driver**: a worker notices within a second that its driver is gone (even after
   ``kill -9``) and exits.
 * **Ctrl-C stops within a second or two**: tasks not started are cancelled, running workers are terminated,
