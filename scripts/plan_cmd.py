@@ -1,4 +1,4 @@
-"""``relopush plan`` and ``relopush bench``: plan one instance, or benchmark planners over families."""
+"""``relopush plan``, ``bench`` and ``scaling``: plan one instance, benchmark planners, draw their scaling."""
 
 from __future__ import annotations
 
@@ -54,6 +54,19 @@ def register(sub: Any) -> None:
     b.add_argument("--scorer", metavar="DIR", help=SCORER_HELP)
     add_batch_arguments(b)
     b.set_defaults(handler=run_bench_cmd)
+
+    c = sub.add_parser(
+        "scaling",
+        help="the planners of bench folders against the number of boxes",
+        description="Read the results.csv of one or more relopush bench folders, group the rows by planner and by "
+        "the number of boxes of their instance, and write OUT/scaling.md and OUT/scaling.csv (per planner and box "
+        "count: successes with the Wilson 95 %% interval, the median planning time of the solved instances and, "
+        "on witnessed instances, the median ratio of the pushing length to the witness plan's) and OUT/scaling.png "
+        "(those three against the box count, a line per planner).",
+    )
+    c.add_argument("folders", nargs="+", metavar="DIR", help="relopush bench output folders (each job in one only)")
+    c.add_argument("--out", required=True, metavar="OUT", help="output folder (created; its three files replaced)")
+    c.set_defaults(handler=run_scaling_cmd)
 
 
 def _order(plan: Any) -> str:
@@ -129,4 +142,16 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
     print(f"{outcome.ran} run, {outcome.skipped} already done; {solved}/{len(outcome.rows)} solved")
     out = outcome.out_dir
     print(f"wrote {out / 'results.csv'}, {out / 'summary.md'}, {out / 'summary.png'}, {out / 'plans'}/")
+    return 0
+
+
+def run_scaling_cmd(args: argparse.Namespace) -> int:
+    """Write the scaling table and picture and print where they are."""
+    from scripts.benchmarks.scaling import run_scaling
+
+    outcome = run_scaling(args.folders, args.out)
+    for p in outcome.points:
+        print(f"{p.planner:>14} {p.n_boxes:3d} boxes: {p.solved}/{p.instances} solved, "
+              f"median {p.median_time_s:.1f} s")  # fmt: skip
+    print("wrote " + ", ".join(str(f) for f in outcome.files))
     return 0

@@ -18,10 +18,12 @@ package re-exports the public names of its modules.
 
 from relopush_env.render.charts import (
     BenchBar,
+    ScalingMark,
     SuccessBar,
     save_bench_picture,
     save_curve_picture,
     save_curves_picture,
+    save_scaling_picture,
     save_success_picture,
 )
 from relopush_env.render.colours import BOX_COLOURS, ROBOT_COLOUR, blend, box_colour, rgb, shade
@@ -59,6 +61,7 @@ __all__ = [
     "PixelView",
     "PlanLike",
     "PushLike",
+    "ScalingMark",
     "SuccessBar",
     "TopDownRaster",
     "TransitLike",
@@ -82,6 +85,7 @@ __all__ = [
     "save_curves_picture",
     "save_figure",
     "save_plan_picture",
+    "save_scaling_picture",
     "save_scenario_picture",
     "save_success_picture",
     "shade",

@@ -1,9 +1,10 @@
 """Charts: training curves and benchmark bars (matplotlib), none of them a picture of the world.
 
 Curves of training runs (:func:`save_curve_picture`, :func:`save_curves_picture`), the grouped bars of a
-benchmark (:func:`save_bench_picture`) and the success rates of an evaluation with their intervals
-(:func:`save_success_picture`), each written to a file atomically. Matplotlib is imported by the
-functions that draw, so importing this module loads no drawing backend.
+benchmark (:func:`save_bench_picture`), the success rates of an evaluation with their intervals
+(:func:`save_success_picture`) and planners against the number of boxes (:func:`save_scaling_picture`), each
+written to a file atomically. Matplotlib is imported by the functions that draw, so importing this module loads no
+drawing backend.
 """
 
 from __future__ import annotations
@@ -149,4 +150,64 @@ def save_success_picture(sections: Sequence[tuple[str, Sequence[SuccessBar]]], p
         Line2D([], [], color="black", marker="o", ms=3.5, lw=1.0, label=f"a run (a seed) with its {interval} interval"),
     ]
     fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=7, frameon=False)
+    return save_figure(fig, path)
+
+
+@dataclass(frozen=True)
+class ScalingMark:
+    """One point of a scaling curve: a planner at one box count.
+
+    Attributes:
+        n_boxes: Boxes of the instances.
+        rate: Success rate, in [0, 1].
+        low: Lower end of its interval.
+        high: Upper end of its interval.
+        median_time_s: Median planning time of the solved instances, seconds (NaN: none solved).
+        push_ratio: Median pushing length over the witness's on the solved witnessed instances (NaN: none).
+    """
+
+    n_boxes: int
+    rate: float
+    low: float
+    high: float
+    median_time_s: float
+    push_ratio: float
+
+
+def save_scaling_picture(curves: Mapping[str, Sequence[ScalingMark]], path: str | Path) -> Path:
+    """Planners against the number of boxes, a line each: success, planning time, pushing length.
+
+    Panels: the success rate with its interval as whiskers, the median planning time of the solved instances
+    (log scale) and, when some point has one, the pushing length over the witness plan's.
+    """
+    from matplotlib.figure import Figure
+
+    with_ratio = any(not math.isnan(m.push_ratio) for marks in curves.values() for m in marks)
+    panels = 3 if with_ratio else 2
+    fig = Figure(figsize=(6.0, 1.0 + 2.4 * panels), dpi=110, layout="constrained")
+    axes = fig.subplots(panels, 1, sharex=True, squeeze=False)[:, 0]
+    # Planners side by side at one box count: a small offset keeps their whiskers apart.
+    offsets = np.linspace(-0.15, 0.15, len(curves)) if len(curves) > 1 else np.zeros(1)
+    for i, (planner, marks) in enumerate(curves.items()):
+        colour = box_colour(i)
+        x = np.array([m.n_boxes for m in marks], dtype=float) + offsets[i]
+        rate = np.array([m.rate for m in marks])
+        err = np.array([[m.rate - m.low for m in marks], [m.high - m.rate for m in marks]])
+        axes[0].errorbar(x, rate, yerr=err, fmt="o-", ms=3.5, capsize=2.5, color=colour, label=planner)
+        axes[1].plot(x, [m.median_time_s for m in marks], "o-", ms=3.5, color=colour)
+        if with_ratio:
+            axes[2].plot(x, [m.push_ratio for m in marks], "o-", ms=3.5, color=colour)
+    axes[0].set_ylim(-0.02, 1.02)
+    axes[0].set_ylabel("success (Wilson 95 %)", fontsize=8)
+    axes[1].set_yscale("log")
+    axes[1].set_ylabel("median time of the solved [s]", fontsize=8)
+    if with_ratio:
+        axes[2].axhline(1.0, color="grey", lw=0.8, ls="--")
+        axes[2].set_ylabel("pushing length / witness's", fontsize=8)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("boxes")
+    ticks = sorted({m.n_boxes for marks in curves.values() for m in marks})
+    axes[-1].set_xticks(ticks, [str(t) for t in ticks])
+    fig.legend(loc="outside lower center", ncol=min(4, len(curves)), fontsize=7, frameon=False)
     return save_figure(fig, path)
