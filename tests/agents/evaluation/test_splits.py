@@ -10,7 +10,7 @@ from relopush_env.families import family_names, load_family
 from relopush_env.scenario import load_scenarios
 
 #: The task-level splits of the protocol and their box counts.
-TASK_SPLITS = {"rooms-6-8": (6, 8), "rooms-10-12": (10, 12), "rooms-14-16": (14, 16)}
+TASK_SPLITS = {"rooms-6-8": (6, 8), "rooms-10-12": (10, 12), "rooms-14-16": (14, 16), "rooms-8-mixed": (8, 8)}
 
 
 @pytest.fixture(scope="module")
