@@ -17,6 +17,7 @@ from relopush_env.errors import RelopushError
 from scripts import (
     demos_cmd,
     evaluate_cmd,
+    families_cmd,
     learning_cmd,
     microbench_cmd,
     plan_cmd,
@@ -27,8 +28,8 @@ from scripts import (
 )
 
 #: Modules that contribute sub-commands, in the order ``--help`` lists them.
-COMMANDS = (scenario_cmd, plan_cmd, validate_cmd, run_cmd, learning_cmd, train_sac_cmd, demos_cmd, evaluate_cmd,
-            microbench_cmd)  # fmt: skip
+COMMANDS = (scenario_cmd, families_cmd, plan_cmd, validate_cmd, run_cmd, learning_cmd, train_sac_cmd, demos_cmd,
+            evaluate_cmd, microbench_cmd)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,5 +1,8 @@
+from dataclasses import replace
+
 import pytest
 
+from relopush_env.certificate import certify_unsolvable
 from relopush_env.errors import ConfigError, ScenarioError
 from relopush_env.families import FamilyConfig, family_names, load_family
 from relopush_env.scenario import load_scenario, load_scenarios
@@ -53,3 +56,26 @@ def test_family_settings_are_checked():
         FamilyConfig("f", "training", 1, 10, (5, 4), ((4.0, 5.0),))
     with pytest.raises(ConfigError, match="at least one size"):
         FamilyConfig("f", "training", 1, 10, (1, 4), ())
+
+
+def test_evaluation_families_replace_the_draws_the_certificate_rejects():
+    # In a room 0.9 m wide a box turned about 45 degrees leaves the robot no contact pose: some draws are unsolvable.
+    narrow = FamilyConfig("narrow", "evaluation", 5, 40, (1, 2), ((0.9, 4.0),), start_margin=0.1, goals="inside")
+    rejected = [i for i in range(40) if certify_unsolvable(narrow.first_placement(i))]
+    assert rejected
+    for i in rejected:
+        kept = narrow.instance(i)
+        assert certify_unsolvable(kept) == ()
+        assert kept.name == f"narrow#{i}"
+        assert kept.to_json() == narrow.instance(i).to_json()  # deterministic
+    training = replace(narrow, purpose="training")
+    assert training.instance(rejected[0]).to_json() == narrow.first_placement(rejected[0]).to_json()
+    kept = [i for i in range(40) if i not in rejected]
+    assert all(narrow.instance(i).to_json() == narrow.first_placement(i).to_json() for i in kept[:5])
+
+
+@pytest.mark.parametrize("name", ["gen-eval-6", "gen-eval-20"])
+def test_drawn_evaluation_instances_the_certificate_accepts_are_unchanged(name):
+    family = load_family(name)
+    for i in range(20):
+        assert family.instance(i).to_json() == family.first_placement(i).to_json()

@@ -9,14 +9,17 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 def test_check_valid_family(capsys):
     assert main(["scenario", "check", "boss-8", "boss-13#0:3"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out == ["boss-8: 100 scenario(s) loaded, 0 invalid", "boss-13#0:3: 3 scenario(s) loaded, 0 invalid"]
+    assert out == [
+        "boss-8: 100 scenario(s) loaded, 0 invalid, 0 proven unsolvable",
+        "boss-13#0:3: 3 scenario(s) loaded, 0 invalid, 0 proven unsolvable",
+    ]
 
 
 def test_check_names_invalid_published_instances(capsys):
     assert main(["scenario", "check", "icra-2#0:2"]) == 1
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("icra-2#0: goal of 'b1' is partly outside the workspace (by ")
-    assert out[-1] == "icra-2#0:2: 2 scenario(s) loaded, 2 invalid"
+    assert out[-1] == "icra-2#0:2: 2 scenario(s) loaded, 2 invalid, 0 proven unsolvable"
 
 
 def test_check_malformed_files_one_line_each(tmp_path, capsys):
@@ -67,3 +70,12 @@ def test_check_of_selections_naming_nothing_fails(tmp_path, capsys):
         "boss-8#5:2: error: boss-8#5:2: the selection would name no instance (there are 100, #0 to #99)",
         "gen-eval-8#0:0: error: gen-eval-8#0:0: the selection would name no instance (there are 1000, #0 to #999)",
     ]
+
+
+def test_check_reports_instances_proven_unsolvable(capsys):
+    targets = [str(DATA / f"{n}.json") for n in ("unsolvable_goal_corner", "near_corner")]
+    assert main(["scenario", "check", *targets]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("unsolvable-goal-corner: unsolvable: b1 cannot end a push at its goal")
+    assert out[1].endswith("unsolvable_goal_corner.json: 1 scenario(s) loaded, 0 invalid, 1 proven unsolvable")
+    assert out[2].endswith("near_corner.json: 1 scenario(s) loaded, 0 invalid, 0 proven unsolvable")
