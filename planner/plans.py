@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike
 
+from relopush_env.certificate import certify_unsolvable
 from relopush_env.errors import RelopushError
 from relopush_env.files import atomic_write_text
 from relopush_env.geometry import FloatArray, Pose, wrap_angle
@@ -549,14 +550,20 @@ def failed_plan(
 
 
 def refusal(scenario: Scenario, planner: str) -> Plan | None:
-    """The failed plan a planner returns for a scenario that violates the model (its problems as the reason).
+    """The failed plan a planner returns before searching: an invalid scenario, or one no plan can solve.
 
-    ``None`` for a valid scenario. Planners call it first: a plan in an invalid world could not pass the validator.
+    A scenario that violates the model is ``invalid`` (its problems are the reason): a plan in an invalid world
+    could not pass the validator. One that the certificate of unsolvability (docs/design.md 3.8) proves unsolvable is
+    ``unsolvable`` (its reasons are the reason): no planner can solve it, so no search is spent on it. ``None``
+    otherwise. Planners call it first.
     """
     problems = scenario.problems()
-    if not problems:
-        return None
-    return failed_plan(scenario, planner, "invalid scenario: " + "; ".join(problems), 0.0, failure="invalid")
+    if problems:
+        return failed_plan(scenario, planner, "invalid scenario: " + "; ".join(problems), 0.0, failure="invalid")
+    proof = certify_unsolvable(scenario)
+    if proof:
+        return failed_plan(scenario, planner, "unsolvable instance: " + "; ".join(proof), 0.0, failure="unsolvable")
+    return None
 
 
 def save_plan(plan: Plan, path: str | Path) -> Path:

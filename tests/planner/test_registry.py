@@ -106,6 +106,16 @@ def test_options_an_algorithm_does_not_take_are_refused():
     assert isinstance(pt.config, PtGraphConfig)
 
 
+@pytest.mark.parametrize("name", ["boss", "relopush", "mp-only", "plrs-push"])
+def test_an_instance_certified_unsolvable_is_refused_before_any_search(name):
+    sc = data_scenario("unsolvable_goal_corner")  # its goal leaves the robot no contact pose (docs/design.md 3.8)
+    result = plan(sc, name)
+    assert (result.success, result.failure) == (False, "unsolvable")
+    assert result.reason.startswith("unsolvable instance: b1 cannot end a push at its goal")
+    assert result.metrics.n_expanded == 0
+    assert_valid(sc, result)
+
+
 def test_every_shipped_planner_makes_a_planner_with_its_name_and_budget():
     for name in planner_names():
         planner = make_planner(name, 7.5, scorer=object() if name == "boss-learned" else None)
