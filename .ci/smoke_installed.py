@@ -1,7 +1,8 @@
 """Smoke test of an installed (not editable) relopush, run from a folder outside the source tree by .ci/run.
 
-Plans icra-3#0 with every shipped planner and validates each plan, makes, resets and steps every registered
-environment, and loads the shipped scorer: everything a plain ``pip install`` must bring.
+Plans icra-3#0 with every shipped planner and validates each plan, rebuilds and validates the witness of a shipped
+witnessed instance, makes, resets and steps every registered environment, and loads the shipped scorer: everything
+a plain ``pip install`` must bring.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from agents.learning.policies import load_policy
 from agents.learning.scorer import scorer_for
 from planner import plan, validate_plan
 from planner.registry import load_planner_config, planner_names
+from planner.witness import witness_plan
+from relopush_env.families import load_family
 from relopush_env.scenario import load_scenario
 
 
@@ -36,6 +39,11 @@ def main() -> None:
         assert result.success == (name != "mp-only"), (name, result.reason)
         outcome = f"{result.metrics.push_length_m:.2f} m pushed" if result.success else f"failed ({result.reason})"
         print(f"plan icra-3#0 {name}: {outcome}, {report.summary()}")
+    dense = load_scenario("dense-16#0")
+    witness = witness_plan(load_family("dense-16").witnessed(0)).plan
+    report = validate_plan(dense, witness)
+    assert report.ok, report.details()
+    print(f"witness of dense-16#0 ({len(dense.objects)} boxes): {report.summary()}")
     load_policy("scorer")
     ids = [env_id for env_id, *_ in relopush_env.ENVIRONMENTS]
     for env_id in ids:

@@ -11,7 +11,7 @@ from planner.plans import PushStep
 from planner.witness import WITNESS, generate_witnessed, witness_plan
 from relopush_env.certificate import certify_unsolvable
 from relopush_env.errors import ScenarioError
-from relopush_env.families import FamilyConfig
+from relopush_env.families import FamilyConfig, load_family
 from relopush_env.witnessed import (
     WitnessConfig,
     WitnessedInstance,
@@ -138,3 +138,24 @@ def test_generation_refuses_a_drawn_family_and_an_index_outside():
         generate_witnessed(replace(TINY, witness=None), 0)
     with pytest.raises(ScenarioError, match="no instance #3"):
         generate_witnessed(TINY, 3)
+
+
+@pytest.mark.parametrize("target", ["dense-16#0", "dense-24#0"])
+def test_a_shipped_witness_rebuilds_into_a_valid_plan(target):
+    name, index = target.split("#")
+    inst = load_family(name).witnessed(int(index))
+    replay = witness_plan(inst)
+    assert_valid(inst.scenario, replay.plan)
+    assert replay.enabled == tuple(p.enabled for p in inst.pushes)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["dense-16", "dense-20", "dense-24"])
+def test_the_shipped_instances_are_what_the_generator_makes(name):
+    family = load_family(name)
+    for index in (0, family.size - 1):
+        made = encode_instance(generate_witnessed(family, index).instance)
+        shipped = encode_instance(family.witnessed(index))
+        made.pop("seconds")
+        shipped.pop("seconds")
+        assert made == shipped, f"{name}#{index}: regenerate with `relopush families generate {name}`"

@@ -1,11 +1,14 @@
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from relopush_env.certificate import certify_unsolvable
 from relopush_env.errors import ConfigError, ScenarioError
-from relopush_env.families import FamilyConfig, family_names, load_family
+from relopush_env.families import FamilyConfig, family_names, load_family, shipped_witnessed, witness_of
+from relopush_env.geometry import Pose
 from relopush_env.scenario import load_scenario, load_scenarios
+from relopush_env.witnessed import family_stats
 
 
 def test_shipped_families_load_with_unique_seeds_and_both_purposes():
@@ -56,6 +59,59 @@ def test_family_settings_are_checked():
         FamilyConfig("f", "training", 1, 10, (5, 4), ((4.0, 5.0),))
     with pytest.raises(ConfigError, match="at least one size"):
         FamilyConfig("f", "training", 1, 10, (1, 4), ())
+
+
+WITNESSED = ("dense-16", "dense-20", "dense-24")
+
+
+@pytest.mark.parametrize("name", WITNESSED)
+def test_witnessed_families_hold_what_they_promise(name):
+    family = load_family(name)
+    data = shipped_witnessed(family)
+    settings = family.witness
+    assert family.is_witnessed
+    assert settings is not None
+    assert len(data.instances) == family.size
+    assert data.stats == family_stats(data.instances)
+    for inst in data.instances:
+        sc = inst.scenario
+        assert sc.is_valid, sc.name
+        assert family.n_boxes[0] <= len(sc.objects) <= family.n_boxes[1]
+        assert (sc.workspace.width, sc.workspace.height) in family.rooms
+        assert min(inst.moves) >= 1  # every box is pushed ...
+        assert max(inst.moves) >= 2  # ... some twice ...
+        assert inst.n_enabled >= settings.min_enabled  # ... and some pushes need another box moved first
+        away = np.hypot(*(sc.goal_poses()[:, :2] - sc.box_poses()[:, :2]).T)
+        assert away.min() >= settings.min_displacement - 1e-6
+    stats = data.stats
+    assert 0.0 < stats["rectangular_boxes"] < 1.0  # square and rectangular boxes
+    for width, height in family.rooms:  # rooms from 4 x 5.2 m to 6 x 6 m
+        assert min(width, height) >= 4.0
+        assert max(width, height) <= 6.0
+        assert width * height >= 4.0 * 5.2
+
+
+def test_a_witnessed_instance_loads_by_name_with_its_witness():
+    sc = load_scenario("dense-20#3")
+    family = load_family("dense-20")
+    assert sc.name == "dense-20#3"
+    assert sc.to_json() == family.instance(3).to_json() == load_scenarios("dense-20#2:5")[1].to_json()
+    found = witness_of(sc)
+    assert found is family.witnessed(3)
+    assert witness_of(load_scenario("gen-eval-20#3")) is None
+    assert witness_of(replace(sc, robot=replace(sc.robot, pose=Pose(1.0, 1.0, 0.0)))) is None  # not the shipped one
+    with pytest.raises(ScenarioError, match="not a witnessed family"):
+        load_family("gen-eval-20").witnessed(0)
+
+
+def test_a_shipped_file_of_other_settings_or_size_is_refused():
+    family = load_family("dense-16")
+    with pytest.raises(ScenarioError, match=r"made with other settings than configs/families/dense-16\.yaml"):
+        shipped_witnessed(replace(family, seed=family.seed + 1))
+    with pytest.raises(ScenarioError, match="holds 100 instances, the family has 7"):
+        shipped_witnessed(replace(family, size=7))
+    with pytest.raises(ScenarioError, match="no shipped instances"):
+        shipped_witnessed(replace(family, name="dense-none"))
 
 
 def test_evaluation_families_replace_the_draws_the_certificate_rejects():

@@ -23,6 +23,23 @@ witness: {twice: 0.5}
 """
 
 
+def test_list_names_every_family_and_its_kind(capsys):
+    assert main(["families", "list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert any(
+        line.startswith("dense-20: evaluation, 100 instances, 20-20 boxes") and "witnessed" in line for line in out
+    )
+    assert any(line.startswith("gen-eval-20: evaluation") and line.endswith("drawn") for line in out)
+
+
+def test_show_prints_settings_and_a_witnessed_familys_statistics(capsys):
+    assert main(["families", "show", "dense-16"]) == 0
+    out = capsys.readouterr().out
+    stats = json.loads(out[out.index('{\n "stats"') :])["stats"]
+    assert stats["instances"] == 100
+    assert stats["boxes"][:2] == [16, 16]
+
+
 def test_certify_counts_and_names_unsolvable_draws(capsys):
     assert main(["families", "certify", "gen-eval-6", "--limit", "5"]) == 0
     assert capsys.readouterr().out.splitlines() == ["gen-eval-6: 0 of the first 5 proven unsolvable"]
@@ -97,3 +114,9 @@ def test_check_reports_a_witness_that_does_not_reach_the_goals(monkeypatch, caps
     out = capsys.readouterr().out
     assert "INVALID" in out
     assert "end-goal" in out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["dense-16", "dense-20", "dense-24"])
+def test_every_shipped_evaluation_witness_validates(name, capsys):
+    assert main(["scenario", "check", "-q", name]) == 0, capsys.readouterr().out
