@@ -27,8 +27,9 @@ def register(sub: Any) -> None:
     show = fsub.add_parser(
         "show",
         help="the settings of families, and a witnessed family's statistics",
-        description="Print the settings of each family; for a witnessed family also the statistics of its shipped "
-        "instances (boxes, moves per box, pushes made possible by earlier moves, generation times).",
+        description="Print the settings of each family as YAML; for a witnessed family also the statistics of its "
+        "shipped instances (boxes, rooms, moves per box, pushes made possible by earlier moves, goals on other "
+        "boxes' starts, generation times).",
     )
     show.add_argument("names", nargs="+", metavar="NAME", help="family names (relopush families list)")
     show.set_defaults(handler=run_show)
@@ -77,15 +78,18 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    """The settings of each family and a witnessed family's statistics."""
+    """The settings of each family and a witnessed family's statistics, as YAML."""
+    import yaml
+
     from relopush_env.config import to_mapping
     from relopush_env.families import load_family, shipped_witnessed
 
     for name in args.names:
         family = load_family(name)
-        print(json.dumps({"settings": to_mapping(family)}, indent=1))
+        doc: dict[str, Any] = {"settings": to_mapping(family)}
         if family.is_witnessed:
-            print(json.dumps({"stats": shipped_witnessed(family).stats}, indent=1))
+            doc["stats"] = shipped_witnessed(family).stats
+        print(yaml.safe_dump({name: doc}, sort_keys=False, default_flow_style=None), end="")
     return 0
 
 

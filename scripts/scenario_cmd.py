@@ -111,11 +111,12 @@ def _check_witness(scenario: Any, out: Any) -> tuple[bool, str] | None:
         return False, f"witness cannot be rebuilt: {exc}"
     report = validate_plan(scenario, replay.plan)
     moves = instance.moves
-    by_moves = "/".join(str(moves.count(k)) for k in range(1, max(moves) + 1))
+    times = {1: "once", 2: "twice"}
+    by_moves = ", ".join(f"{moves.count(k)} {times.get(k, f'{k} times')}" for k in range(1, max(moves) + 1))
     enabled = sum(replay.enabled)
     line = (
-        f"witness of {len(instance.pushes)} pushes (boxes moved 1/2/.. times: {by_moves}; {enabled} pushes made "
-        f"possible by earlier moves): {report.summary()}"
+        f"witness of {len(instance.pushes)} pushes (boxes pushed {by_moves}; {enabled} pushes made possible by "
+        f"earlier moves): {report.summary()}"
     )
     recorded = tuple(p.enabled for p in instance.pushes)
     if replay.enabled != recorded:

@@ -4,6 +4,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+import yaml
 from helpers import data_scenario
 
 import relopush_env.families as families
@@ -33,11 +34,13 @@ def test_list_names_every_family_and_its_kind(capsys):
 
 
 def test_show_prints_settings_and_a_witnessed_familys_statistics(capsys):
-    assert main(["families", "show", "dense-16"]) == 0
-    out = capsys.readouterr().out
-    stats = json.loads(out[out.index('{\n "stats"') :])["stats"]
+    assert main(["families", "show", "dense-16", "gen-eval-8"]) == 0
+    shown = yaml.safe_load(capsys.readouterr().out)
+    assert shown["dense-16"]["settings"]["witness"]["twice"] == 0.3
+    stats = shown["dense-16"]["stats"]
     assert stats["instances"] == 100
     assert stats["boxes"][:2] == [16, 16]
+    assert "stats" not in shown["gen-eval-8"]
 
 
 def test_certify_counts_and_names_unsolvable_draws(capsys):
@@ -88,7 +91,7 @@ def test_check_rebuilds_validates_and_writes_witnesses(tmp_path, capsys, pair_is
     assert main(["scenario", "check", target, "--witness-out", str(tmp_path / "w")]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith(
-        "witness-pair: witness of 2 pushes (boxes moved 1/2/.. times: 2; 1 pushes made possible by earlier moves): "
+        "witness-pair: witness of 2 pushes (boxes pushed 2 once; 1 pushes made possible by earlier moves): "
         "valid: 4 steps, "
     )
     assert out[1].endswith("1 scenario(s) loaded, 0 invalid, 0 proven unsolvable; 1 witness(es) rebuilt, 1 valid")
