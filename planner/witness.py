@@ -48,6 +48,10 @@ MAX_DRAWS = 40
 REBUILD_BUDGET_FACTOR = 8
 #: Spacing of the systematic straight slides drawn for a box whose earlier attempt failed, metres.
 SLIDE_STEP = 0.05
+#: Wall-clock safety net of one transit search, seconds. The planner's 30 s would bind on a machine busy enough to
+#: give a search a few percent of a core, and a search it ends would change the instance drawn; far above what the
+#: expansion budget takes, it leaves that budget alone to decide, so generation is deterministic (DESIGN 5.3).
+TRANSIT_TIME_LIMIT_S = 3600.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +95,7 @@ class _Executor:
         self.scenario = scenario
         self.problem = Problem.from_scenario(_at_starts(scenario))
         self.collision = CollisionConfig()
-        self.transit = TransitConfig()
+        self.transit = TransitConfig(time_limit_s=TRANSIT_TIME_LIMIT_S)
         self.checker = PushChecker(self.problem, self.collision)
         self.transits = TransitCache(self.problem, self.transit)
         self.graph = GraphConfig()
