@@ -5,7 +5,9 @@ environment's own random placement of a seed), driven by :class:`agents.control.
 planner plan until the episode terminates, truncates, or the expert's execution ends. Every step is kept exactly as
 ``step`` returned it:
 
-* ``observations``: the Dict observation, one entry more than actions (the reset's first);
+* ``observations``: the Dict observation, one entry more than actions (the reset's first), whatever the
+  environment's ``obs_type`` makes it (``env_kwargs={"obs_type": "pixels"}``: ``(T + 1, H, W, 3)`` uint8 images
+  beside the goals);
 * ``actions`` float32 ``(T, 2)``, ``rewards``, ``terminations``, ``truncations``;
 * ``infos``, fixed-shape arrays of ``T + 1`` entries aligned with the observations (Minari's convention: entry 0
   belongs to the reset): ``is_success`` (the environment's flag), and what the action that led to the
@@ -20,9 +22,9 @@ actions from that reset in ``dataset.recover_environment()`` reproduces every ob
 
 **PushOne** (:class:`PushOneExpertConfig`): the goal is a position, so the planner gets the goal orientation of the
 shortest direct push (:func:`easiest_goal_yaw`), a transit search tuned for short manoeuvres and a tracker with
-brisk speed ramps, so that the expert finishes within the 50-step limit (README has its success rate). Training
-seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds (``agents.learning.rl`` evaluates from
-1,000,000 and 2,000,000) and are refused.
+brisk speed ramps, so that the expert finishes within the 50-step limit (docs/guide/demonstrations.rst has its
+success rate). Training seeds start at 0; seeds from :data:`EVAL_SEEDS_FROM` on are evaluation seeds
+(``agents.learning.rl`` evaluates from 1,000,000 and 2,000,000) and are refused.
 
 **Atomic and resumable** (``relopush demos``, :mod:`scripts.demos`): every finished episode is written to
 ``DIR/episodes/`` (an ``.npz`` of its arrays and a ``.json`` of its metadata, atomically) and listed in
@@ -31,7 +33,7 @@ dataset built (:func:`build_dataset`), in a temporary folder then renamed to ``D
 ``MINARI_DATASETS_PATH`` of :func:`load_demos`), so an interrupted run never leaves a half-written dataset.
 Storage: Minari's HDF5 format (``h5py``, the ``rl`` extra); Minari's ``DataCollector`` is not used (it needs
 jax): the episodes go in as ``EpisodeBuffer`` objects through ``minari.create_dataset_from_buffers`` with the
-environment's registered spec.
+environment's registered spec, images as raw arrays (Minari's default JPEG encoding is lossy).
 """
 
 from __future__ import annotations
@@ -42,10 +44,9 @@ import io
 import json
 import math
 import os
-import shutil
-import tempfile
 import time
 import warnings
+import zipfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -62,7 +63,7 @@ from planner.motion.transit import TransitConfig
 from planner.plans import Plan
 from relopush_env.config import check_range, config_digest, load_config
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text
+from relopush_env.files import atomic_write_bytes, atomic_write_text, replaced_folder
 from relopush_env.geometry import HALF_PI, Pose, outside_depth, wrap_angle
 from relopush_env.scenario import Goal, Scenario, load_suites
 
@@ -209,7 +210,13 @@ class DemoTask:
         return {"scenario": self.target} if self.target is not None else None
 
     def digest(self) -> str:
-        """What makes the episode: environment, reset, scenario content, expert and planner settings."""
+        """What makes the episode: environment, reset, scenario content, expert and planner settings.
+
+        The planner by its configuration's content (an edited planner file records other episodes), as the expert's
+        and the PushOne settings.
+        """
+        from planner.registry import resolve_planner
+
         content = {
             "version": EPISODE_VERSION,
             "env_id": self.env_id,
@@ -219,6 +226,7 @@ class DemoTask:
             "scenario": self.scenario_digest,
             "expert": config_digest(self.expert),
             "planner": self.planner,
+            "planner_config": config_digest(resolve_planner(self.planner, self.time_limit_s)),
             "time_limit_s": self.time_limit_s,
             "push_one": config_digest(self.push_one) if self.push_one is not None else None,
         }
@@ -230,7 +238,8 @@ class Episode:
     """A recorded episode (see the module docstring for the arrays).
 
     Attributes:
-        observations: Per observation key, ``(T + 1, ...)`` float32.
+        observations: Per observation key, ``(T + 1, ...)`` of the observation's dtype (float32 vectors, uint8
+            images).
         actions: ``(T, 2)`` float32.
         rewards: ``(T,)`` float64.
         terminations: ``(T,)`` bool.
@@ -272,6 +281,30 @@ def make_demo_env(env_id: str, env_kwargs: Mapping[str, Any]) -> gym.Env[Any, An
     import relopush_env  # noqa: F401  (registers the environments)
 
     return gym.make(env_id, **dict(env_kwargs))
+
+
+def task_env_kwargs(env_id: str, base: Mapping[str, Any], extra: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The keyword arguments of a task's environment: the tasks' own and the caller's, checked.
+
+    ``base`` holds the tasks' own (``scenario`` and ``max_boxes`` for Push-v0), ``extra`` the caller's (e.g.
+    ``{"obs_type": "pixels"}``); the environment is made once with them before any episode is recorded.
+
+    Raises:
+        ConfigError: A key of ``base`` in ``extra``, a value that is not JSON-able, or a key or value the
+            environment refuses (named).
+    """
+    extra = dict(extra or {})
+    taken = sorted(set(extra) & set(base))
+    if taken:
+        raise ConfigError(f"demonstrations: env_kwargs {taken} are set by the tasks of {env_id}; leave them out")
+    try:
+        json.dumps(extra)
+    except (TypeError, ValueError):
+        raise ConfigError(f"demonstrations: env_kwargs must be JSON-able, got {extra!r}") from None
+    kwargs = {**base, **extra}
+    if extra:
+        make_demo_env(env_id, kwargs).close()
+    return kwargs
 
 
 def _plan(task: DemoTask, scenario: Scenario) -> tuple[Scenario, Plan]:
@@ -408,12 +441,19 @@ def load_episode(folder: Path, key: str) -> Episode:
         RelopushError: A missing or unreadable file.
     """
     npz, meta_path = episode_files(folder, key)
-    try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        with np.load(npz) as data:
-            arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
-        raise RelopushError(f"{npz}: cannot read the episode ({exc}); delete it and rerun to record it again") from None
+    for path in (meta_path, npz):
+        try:
+            if path == meta_path:
+                meta = json.loads(meta_path.read_text(encoding="utf-8"))
+            else:
+                with np.load(npz) as data:
+                    arrays = {k: data[k] for k in data.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:  # JSON and UTF-8 errors are ValueErrors
+            raise RelopushError(
+                f"{path}: cannot read the episode ({exc}); delete it and rerun to record it again"
+            ) from None
+    if not isinstance(meta, dict):
+        raise RelopushError(f"{meta_path}: cannot read the episode (not a JSON object); delete it and rerun")
     return Episode(
         observations={k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith("observations/")},
         actions=arrays["actions"],
@@ -465,22 +505,33 @@ def push_tasks(
     expert: ExpertConfig | None = None,
     time_limit_s: float | None = None,
     max_boxes: int | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
 ) -> list[DemoTask]:
     """Tasks of ``relopush/Push-v0``: one episode per instance of the suites (seed 0; the scenario by target).
 
     The environment holds the largest room of the suites (``max_boxes`` at least 16, the environment's default),
-    so that every episode has the same observation space.
+    so that every episode has the same observation space. ``env_kwargs`` are further keyword arguments of the
+    environment (``obs_type`` and the like; ``scenario`` and ``max_boxes`` are the tasks').
 
     Raises:
-        RelopushError: An unknown suite, an empty selection, two scenarios of one name, or ``max_boxes`` too small.
+        RelopushError: An unknown suite, an empty selection, two scenarios of one name or of one episode file
+            (names that differ only in characters a file name cannot hold), ``max_boxes`` too small, or
+            ``env_kwargs`` the environment refuses.
     """
     cfg = expert or load_expert_config()
     picked = [(m.scenario, reset_target(m.scenario, m.suite)) for m in load_suites(suites, limit)]
+    named: dict[str, str] = {}
+    for sc, _ in picked:
+        other = named.setdefault(_file_key(sc.name), sc.name)
+        if other != sc.name:
+            raise RelopushError(
+                f"scenarios {other!r} and {sc.name!r} would record one episode ({_file_key(sc.name)}); rename one"
+            )
     most = max(len(sc.objects) for sc, _ in picked)
     boxes = max(16, most) if max_boxes is None else max_boxes
     if boxes < most:
         raise RelopushError(f"max_boxes {boxes} is too small for the suites' largest room ({most} boxes)")
-    kwargs = {"scenario": None, "max_boxes": boxes}
+    kwargs = task_env_kwargs("relopush/Push-v0", {"scenario": None, "max_boxes": boxes}, env_kwargs)
     return [
         DemoTask(
             _file_key(sc.name),
@@ -498,11 +549,19 @@ def push_tasks(
     ]
 
 
-def push_one_tasks(episodes: int, first_seed: int = 0, config: PushOneExpertConfig | None = None) -> list[DemoTask]:
+def push_one_tasks(
+    episodes: int,
+    first_seed: int = 0,
+    config: PushOneExpertConfig | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> list[DemoTask]:
     """Tasks of ``relopush/PushOne-v0``: episodes on seeds ``first_seed, first_seed + 1, ...``.
 
+    ``env_kwargs`` are keyword arguments of the environment (e.g. ``{"obs_type": "pixels"}``).
+
     Raises:
-        RelopushError: No episode, or seeds reaching the evaluation seeds (:data:`EVAL_SEEDS_FROM`).
+        RelopushError: No episode, seeds reaching the evaluation seeds (:data:`EVAL_SEEDS_FROM`), or ``env_kwargs``
+            the environment refuses.
     """
     if episodes < 1:
         raise RelopushError(f"episodes must be >= 1, got {episodes}")
@@ -515,11 +574,12 @@ def push_one_tasks(episodes: int, first_seed: int = 0, config: PushOneExpertConf
             "demonstrations from lower seeds"
         )
     cfg = config or load_push_one_expert_config()
+    kwargs = task_env_kwargs("relopush/PushOne-v0", {}, env_kwargs)
     return [
         DemoTask(
             f"seed-{seed:07d}",
             "relopush/PushOne-v0",
-            {},
+            kwargs,
             seed,
             None,
             f"push-one@{seed}",
@@ -620,8 +680,9 @@ def build_dataset(
 ) -> Path:
     """Build the Minari dataset of the recorded episodes ``keys`` and put it in place as ``DIR/minari``.
 
-    The dataset is written into a temporary folder of ``out_dir`` and renamed into place when complete (an
-    existing ``DIR/minari`` is replaced; a crash in between leaves either the old or the new one).
+    The dataset is written into a temporary folder of ``out_dir`` and renamed into place when complete
+    (:func:`relopush_env.files.replaced_folder`: an existing ``DIR/minari`` is replaced as a whole, a symbolic link
+    there is refused).
 
     Returns:
         The dataset's folder (``DIR/minari/<namespace>/<name>-vN``).
@@ -630,45 +691,38 @@ def build_dataset(
 
     folder = out_dir / "episodes"
     final = out_dir / MINARI_DIR
-    build = Path(tempfile.mkdtemp(prefix=".minari-build-", dir=out_dir))
-    try:
-        with datasets_path(build):
-            env = make_demo_env(env_id, env_kwargs)
-            try:
-                dataset = None
-                for lo in range(0, len(keys), _BUILD_CHUNK):
-                    episodes = [load_episode(folder, k) for k in keys[lo : lo + _BUILD_CHUNK]]
-                    buffers = [_buffer(lo + i, ep) for i, ep in enumerate(episodes)]
-                    if dataset is None:
-                        with warnings.catch_warnings():
-                            # No e-mail address to publish: the dataset names its package and module instead.
-                            warnings.filterwarnings("ignore", message="`author_email` is set to None")
-                            dataset = minari.create_dataset_from_buffers(
-                                dataset_id,
-                                buffers,
-                                env=env,
-                                eval_env=env,
-                                algorithm_name="relopush expert: planner plans tracked in physics "
-                                "(agents.control.expert)",
-                                author="relopush",
-                                code_permalink="agents/demos.py of the relopush package",
-                                description=_description(env_id),
-                                data_format="hdf5",
-                            )
-                    else:
-                        dataset.update_dataset_from_buffer(buffers)
-                    dataset.storage.update_episode_metadata(
-                        [_episode_metadata(ep) for ep in episodes], range(lo, lo + len(episodes))
-                    )
-            finally:
-                env.close()
-        trash = out_dir / f".minari-old-{os.getpid()}"
-        if final.exists():
-            os.replace(final, trash)
-        os.replace(build, final)
-        shutil.rmtree(trash, ignore_errors=True)
-    finally:
-        shutil.rmtree(build, ignore_errors=True)
+    with replaced_folder(final) as build, datasets_path(build):
+        env = make_demo_env(env_id, env_kwargs)
+        try:
+            dataset = None
+            for lo in range(0, len(keys), _BUILD_CHUNK):
+                episodes = [load_episode(folder, k) for k in keys[lo : lo + _BUILD_CHUNK]]
+                buffers = [_buffer(lo + i, ep) for i, ep in enumerate(episodes)]
+                if dataset is None:
+                    with warnings.catch_warnings():
+                        # No e-mail address to publish: the dataset names its package and module instead.
+                        warnings.filterwarnings("ignore", message="`author_email` is set to None")
+                        dataset = minari.create_dataset_from_buffers(
+                            dataset_id,
+                            buffers,
+                            env=env,
+                            eval_env=env,
+                            algorithm_name="relopush expert: planner plans tracked in physics (agents.control.expert)",
+                            author="relopush",
+                            code_permalink="agents/demos.py of the relopush package",
+                            description=_description(env_id),
+                            data_format="hdf5",
+                            # Minari stores image observations (uint8 Box, 32 px or more) as JPEG by default:
+                            # lossy, so replays would not reproduce them bit for bit. Raw arrays instead.
+                            jpeg_encoding=False,
+                        )
+                else:
+                    dataset.update_dataset_from_buffer(buffers)
+                dataset.storage.update_episode_metadata(
+                    [_episode_metadata(ep) for ep in episodes], range(lo, lo + len(episodes))
+                )
+        finally:
+            env.close()
     return final.joinpath(*dataset_id.split("/"))
 
 
@@ -702,13 +756,32 @@ def load_demos(out_dir: str | Path) -> Any:
     Same as ``minari.load_dataset(dataset_id)`` with ``MINARI_DATASETS_PATH=DIR/minari``.
 
     Raises:
-        RelopushError: No dataset there.
+        RelopushError: No dataset there, or one whose files cannot be read (:func:`dataset_errors`).
     """
     import minari
 
     root, dataset_id = find_dataset(out_dir)
-    with datasets_path(root):
+    with datasets_path(root), dataset_errors(out_dir):
         return minari.load_dataset(dataset_id)
+
+
+@contextlib.contextmanager
+def dataset_errors(out_dir: str | Path) -> Iterator[None]:
+    """Turn a dataset file that cannot be read, in the ``with`` block, into one line naming it.
+
+    Minari reads ``metadata.json`` when the dataset is loaded and the HDF5 file of the episodes when they are read
+    (``iterate_episodes``): a corrupt file of either is a :class:`RelopushError` naming the file.
+    """
+    root, dataset_id = find_dataset(out_dir)
+    data = root.joinpath(*dataset_id.split("/"), "data")
+    try:
+        yield
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RelopushError(f"{data / 'metadata.json'}: unreadable dataset metadata: {exc}; record it again") from None
+    except (OSError, KeyError, ValueError) as exc:
+        hdf5 = sorted(data.glob("*.hdf5"))
+        where = hdf5[0] if hdf5 else data
+        raise RelopushError(f"{where}: unreadable dataset: {type(exc).__name__}: {exc}; record it again") from None
 
 
 def episode_metadata(dataset: Any, episode_id: int) -> dict[str, Any]:
@@ -785,4 +858,5 @@ __all__ = [
     "push_tasks",
     "record_episode",
     "replay_episode",
+    "task_env_kwargs",
 ]

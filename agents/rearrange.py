@@ -30,6 +30,10 @@ step) and continues from the physical box poses; ``info["physics"]`` holds the s
 
 Every planner call is deterministic, and the options of a state (features, per-box realisations) are cached
 per (scenario, state): a fixed training pool revisits the same states, which then cost nothing.
+
+## Vector environments
+
+``gymnasium.make_vec("relopush/Rearrange-v0", n)`` gives :func:`make_vector_env`, copies in worker processes.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -51,7 +56,8 @@ from planner.registry import Budget, BudgetExceededError, resolve_planner
 from planner.search import Realised, Search
 from planner.world import Problem, WorldState
 from relopush_env.config import check_fields, check_range, load_config
-from relopush_env.errors import ConfigError
+from relopush_env.envs.push import MAX_BOXES
+from relopush_env.errors import ConfigError, EnvArgumentError
 from relopush_env.scenario import Scenario, load_scenarios
 
 #: Bound of every feature in the observation space (the featuriser's values are far inside it).
@@ -90,7 +96,7 @@ class RearrangeConfig:
     cache_size: int = 50_000
 
     def __post_init__(self) -> None:
-        check_range("rearrange", "max_boxes", self.max_boxes, 1, integer=True)
+        check_range("rearrange", "max_boxes", self.max_boxes, 1, MAX_BOXES, integer=True)
         check_range("rearrange", "cache_size", self.cache_size, 0, integer=True)
         check_fields(self, "rearrange", ("length_scale", "transit_weight", "success_bonus", "dead_end_penalty"), 0.0)
         check_range("rearrange", "time_limit_s", self.time_limit_s, 0.0, open_low=True)
@@ -194,13 +200,24 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         self._options: Options | None = None
         self._depth = 0
         self._physics: Any = None
+        self._ended = False  # the episode terminated: step() needs a reset first
+        self._closed = False
 
     # ----------------------------------------------------------------------------------------------- gym API
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """Start an episode on an instance of the pool (or ``options["scenario"]``: a target or a scenario dict)."""
+        """Start an episode on an instance of the pool (or ``options["scenario"]``: a target or a scenario dict).
+
+        Raises:
+            ConfigError: An unknown option, or a scenario that names no single instance or does not fit.
+            gymnasium.error.ClosedEnvironmentError: After :meth:`close`.
+        """
+        self._check_open()
+        unknown = [k for k in options or {} if k != "scenario"]
+        if unknown:
+            raise ConfigError(f"Rearrange-v0: reset: unknown option {unknown[0]!r} (known options: scenario)")
         super().reset(seed=seed)
         scenario = self._scenario_of(options)
         self._scenario = scenario
@@ -209,21 +226,31 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         if self.config.execution == "physics":
             self._start_physics(scenario)
         self._options = self._options_of(self._state)
+        self._ended = False
         return self._observation(), self._info()
 
     def step(self, action: np.int64 | int) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
-        """Rearrange the box of slot ``action`` with its cheapest candidate that realises."""
+        """Rearrange the box of slot ``action`` with its cheapest candidate that realises.
+
+        Raises:
+            EnvArgumentError: An action that is not an integer slot of the action space (a float, a string, an
+                array of one element).
+            gymnasium.error.ResetNeeded: Before the first reset, or after the episode terminated.
+            gymnasium.error.ClosedEnvironmentError: After :meth:`close`.
+        """
+        self._check_open()
         if self._scenario is None or self._state is None or self._options is None:
             raise gym.error.ResetNeeded("Rearrange-v0: call reset() before step()")
-        slot = int(action)
-        if not 0 <= slot < self.config.max_boxes:
-            raise ValueError(f"Rearrange-v0: action {action!r} is not a slot in 0..{self.config.max_boxes - 1}")
+        if self._ended:
+            raise gym.error.ResetNeeded("Rearrange-v0: the episode has terminated; call reset() before step()")
+        slot = self._slot(action)
         options = self._options
         box = options.slots[slot] if slot < len(options.slots) else -1
         realised = options.realised.get(box) if box >= 0 else None
         if realised is None:
             # Outside the mask: no candidate of that slot's box realises (or the slot is empty or delivered).
             info = self._info(invalid_action=True)
+            self._ended = True
             return self._observation(), -self.config.dead_end_penalty, True, False, info
         push = sum(path_length(s.path) for s in realised.steps if isinstance(s, PushStep))
         transit = sum(path_length(s.path[:, :3]) for s in realised.steps if isinstance(s, TransitStep))
@@ -238,6 +265,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         success = state.done
         dead_end = not success and not self._options.mask().any()
         terminated = success or dead_end
+        self._ended = terminated
         if success:
             reward += self.config.success_bonus
         elif dead_end:
@@ -246,6 +274,21 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         if physics:
             info["physics"] = physics
         return self._observation(), float(reward), terminated, False, info
+
+    def _slot(self, action: Any) -> int:
+        """The slot an action names, as ``Discrete.contains`` takes it: an integer or a 0-d integer array."""
+        integral = isinstance(action, int | np.integer) and not isinstance(action, bool | np.bool_)
+        if isinstance(action, np.ndarray) and action.shape == () and np.issubdtype(action.dtype, np.integer):
+            integral = True
+        if not integral or not 0 <= int(action) < self.config.max_boxes:
+            raise EnvArgumentError(
+                f"Rearrange-v0: an action is an integer slot in 0..{self.config.max_boxes - 1}, got {action!r}"
+            )
+        return int(action)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise gym.error.ClosedEnvironmentError("Rearrange-v0: the environment is closed")
 
     def action_masks(self) -> np.ndarray:
         """Per slot, whether its box has a candidate that realises (MaskablePPO calls this)."""
@@ -269,7 +312,8 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         return None if self._physics is None else np.asarray(self._physics.env.unwrapped.world.box_poses())
 
     def close(self) -> None:
-        """Close the physics environment, if any."""
+        """Close the physics environment, if any; the environment takes no reset or step after it."""
+        self._closed = True
         if self._physics is not None:
             self._physics.env.close()
             self._physics = None
@@ -424,3 +468,20 @@ def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s
     left = sorted(state.undelivered, key=lambda b: (direct[b], b))
     done = [b for b in range(ctx.problem.n) if state.delivered[b]]
     return Options(features, tuple(left + done), realised, costs, timed_out)
+
+
+def make_vector_env(num_envs: int = 1, **kwargs: Any) -> gym.vector.AsyncVectorEnv:
+    """``relopush/Rearrange-v0``'s ``vector_entry_point``: ``num_envs`` copies, each in a worker process.
+
+    A step into a new state is a planner call (0.06-1.7 s on ``gen-eval-6-8`` on the 2-core development machine,
+    against 0.1 ms for a cached state), so the copies plan in parallel and a pipe round trip with pickled infos is
+    small beside it. :class:`relopush_env.envs.vector.PushVectorEnv` cannot carry it: its shared buffers hold the
+    push environments' spaces and infos (a ``(2,)`` action, goal vectors), not slots, features and masks.
+
+    Args:
+        num_envs: Number of copies.
+        **kwargs: Keyword arguments of ``gymnasium.make`` for every copy (``max_episode_steps`` and the keys of
+            :class:`RearrangeConfig`).
+    """
+    make = partial(gym.make, "relopush/Rearrange-v0", **kwargs)
+    return gym.vector.AsyncVectorEnv([make] * num_envs)

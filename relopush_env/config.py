@@ -29,7 +29,7 @@ T = TypeVar("T")
 #: Largest magnitude of an integer value (NumPy's int64 holds it).
 MAX_INT = 2**63 - 1
 #: Configuration kinds, each a folder of ``configs/``.
-CONFIG_KINDS = ("robot", "planner", "env", "train", "agents", "families")
+CONFIG_KINDS = ("robot", "planner", "env", "train", "agents", "families", "splits")
 
 
 def check_range(
@@ -170,7 +170,16 @@ def load_config(cls: type[T], kind: str, name_or_path: str | Path, **overrides: 
     path = resolve_config(kind, name_or_path)
     data = read_yaml_mapping(path)
     data.update(overrides)
-    return from_mapping(cls, data, where=str(path))
+    return from_mapping(cls, data, where=config_origin(path, overrides))
+
+
+def config_origin(path: Path, overrides: Mapping[str, Any]) -> str:
+    """Where a configuration's values come from, for its error messages: the file, and the keys given beside it.
+
+    A bad value of a keyword argument is then not blamed on the file alone (``configs/env/rearrange.yaml with
+    keyword arguments ['max_boxes']``).
+    """
+    return f"{path}" + (f" with keyword arguments {sorted(overrides)}" if overrides else "")
 
 
 def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "<mapping>") -> T:
@@ -229,17 +238,18 @@ def to_mapping(obj: Any) -> dict[str, Any]:
     return out
 
 
-def _type_name(tp: Any) -> str:
+def type_name(tp: Any) -> str:
+    """A field type as configuration files spell it and the loader's messages name it (``float or null``)."""
     origin = get_origin(tp)
     if origin is Literal:
         return " or ".join(repr(a) for a in get_args(tp))
     if origin in (typing.Union, types.UnionType):
-        return " or ".join(_type_name(a) for a in get_args(tp))
+        return " or ".join(type_name(a) for a in get_args(tp))
     if origin is tuple:
         args = get_args(tp)
         if len(args) == 2 and args[1] is Ellipsis:
-            return f"list of {_type_name(args[0])}"
-        return f"list of {len(args)} values ({', '.join(_type_name(a) for a in args)})"
+            return f"list of {type_name(args[0])}"
+        return f"list of {len(args)} values ({', '.join(type_name(a) for a in args)})"
     if tp is type(None):
         return "null"
     if origin in (dict, collections.abc.Mapping):
@@ -249,10 +259,14 @@ def _type_name(tp: Any) -> str:
 
 def _convert(value: Any, tp: Any, where: str) -> Any:
     origin = get_origin(tp)
-    expected = f"{where}: expected {_type_name(tp)}, got {describe(value)}"
+    expected = f"{where}: expected {type_name(tp)}, got {describe(value)}"
     if tp is Any:
         return value
     if origin in (typing.Union, types.UnionType):
+        others = [a for a in get_args(tp) if a is not type(None)]
+        if value is not None and len(others) == 1 and dataclasses.is_dataclass(others[0]):
+            # An optional section given: its own error (a bad key inside it) says more than "expected X or null".
+            return _convert(value, others[0], where)
         for arg in get_args(tp):
             try:
                 return _convert(value, arg, where)

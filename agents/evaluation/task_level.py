@@ -4,11 +4,17 @@ An *agent* is named by a string:
 
 * a planner name or YAML file (``boss``, ``boss-learned``, ``relopush-b``, ...): the planner plans the instance;
 * ``maskable-ppo:PATH``: a task-level policy trained by ``relopush train-rearrange``, choosing the next box in
-  ``relopush/Rearrange-v0`` (the planner realises each choice);
+  ``relopush/Rearrange-v0`` (the planner realises each choice), its most likely action;
+* ``maskable-ppo-sample:PATH``: the same policy sampling its action from its masked distribution;
 * ``planner-choice``: ReloPush-BOSS's own first choice at every state of ``Rearrange-v0`` (no backtracking);
 * ``random``: a uniform choice among the realisable boxes of ``Rearrange-v0``.
 
-Each (instance, agent) is one task of the batch runner and one row of ``evaluation.csv`` (success, reason,
+An agent is *stochastic* when its kind draws random numbers (``random``, ``maskable-ppo-sample``): it runs once per
+seed of the evaluation, its draws seeded by the seed and the room's name, so that each (room, seed) is reproducible
+whatever else runs. The others are deterministic (a planner's search, the planner's choice, a policy's most likely
+action) and run once, with no seed.
+
+Each (instance, agent, seed) is one task of the batch runner and one row of ``evaluation.csv`` (success, reason,
 decision time, pushing/transit/total length, decisions; with ``physics`` also the executed success and final box
 errors, the plan or the macro steps driven by the expert in ``relopush/Push-v0``). Rows carry the digests of
 the scenario and of the agent's files, so a rerun resumes only identical work.
@@ -25,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.learning.policies import load_policy, model_file
+from agents.learning.policies import load_policy, model_digest, model_file
 from agents.learning.scorer import scorer_for
+from planner.config import PtGraphConfig
 from planner.registry import plan, resolve_planner
 from planner.validate import validate_plan
 from relopush_env.config import config_digest
@@ -37,6 +44,7 @@ from relopush_env.scenario import Scenario
 EVALUATION_COLUMNS = (
     "instance",
     "agent",
+    "seed",
     "success",
     "reason",
     "decision_time_s",
@@ -56,8 +64,12 @@ EVALUATION_COLUMNS = (
     "agent_digest",
 )
 
-#: Agent kinds that choose boxes in relopush/Rearrange-v0.
+#: Agent kinds that choose boxes in relopush/Rearrange-v0 without a trained model.
 TASK_AGENTS = ("planner-choice", "random")
+#: Agent kinds of a trained MaskablePPO model (``KIND:PATH``).
+MODEL_KINDS = ("maskable-ppo", "maskable-ppo-sample")
+#: Agent kinds that draw random numbers: they run once per seed.
+STOCHASTIC_KINDS = ("random", "maskable-ppo-sample")
 
 
 @dataclass(frozen=True)
@@ -66,8 +78,8 @@ class Agent:
 
     Attributes:
         name: As given (the ``agent`` column).
-        kind: ``planner``, ``maskable-ppo``, ``planner-choice`` or ``random``.
-        path: The model of a ``maskable-ppo`` agent; the planner name or file of a ``planner`` agent.
+        kind: ``planner``, ``maskable-ppo``, ``maskable-ppo-sample``, ``planner-choice`` or ``random``.
+        path: The model of a MaskablePPO agent; the planner name or file of a ``planner`` agent.
     """
 
     name: str
@@ -76,16 +88,16 @@ class Agent:
 
     @classmethod
     def parse(cls, name: str) -> Agent:
-        """Parse ``boss``, ``maskable-ppo:PATH``, ``planner-choice`` or ``random``.
+        """Parse ``boss``, ``maskable-ppo:PATH``, ``maskable-ppo-sample:PATH``, ``planner-choice`` or ``random``.
 
         Raises:
             ConfigError: An unknown planner, named.
             ModelError: A missing model, named.
         """
-        if name.startswith("maskable-ppo:"):
-            path = name.split(":", 1)[1]
+        kind, _, path = name.partition(":")
+        if kind in MODEL_KINDS and path:
             model_file("maskable-ppo", path)
-            return cls(name, "maskable-ppo", path)
+            return cls(name, kind, path)
         if name in TASK_AGENTS:
             return cls(name, name, "")
         resolve_planner(name)
@@ -95,40 +107,78 @@ class Agent:
         """A short hash of what defines the agent (its planner configuration, or its model file)."""
         if self.kind == "planner":
             return config_digest(resolve_planner(self.path))
-        if self.kind == "maskable-ppo":
-            return hashlib.sha256(model_file("maskable-ppo", self.path).read_bytes()).hexdigest()[:16]
+        if self.kind in MODEL_KINDS:
+            return model_digest("maskable-ppo", self.path)
         return self.kind
+
+    @property
+    def stochastic(self) -> bool:
+        """Whether the agent draws random numbers (it runs once per seed; module docstring)."""
+        return self.kind in STOCHASTIC_KINDS
 
 
 @dataclass(frozen=True)
 class EvalJob:
-    """One (instance, agent) evaluation.
+    """One (instance, agent, seed) evaluation.
 
     Attributes:
         scenario: The instance.
         agent: The agent.
         physics: Also execute in physics.
         scorer: The learned scorer of ``lazy: learned`` planners (``None``: the shipped one).
+        seed: The seed of a stochastic agent (``None`` for a deterministic one).
+        inputs: The digest of what else makes the row (:func:`agent_inputs`): the agent's scorer, the settings of the
+            task environment, the expert's with ``physics``.
     """
 
     scenario: Scenario
     agent: Agent
     physics: bool
     scorer: str | None = None
+    seed: int | None = None
+    inputs: str = ""
 
     @property
-    def key(self) -> tuple[str, str]:
-        """The (instance, agent) key of the row."""
-        return self.scenario.name, self.agent.name
+    def key(self) -> tuple[str, str, str]:
+        """The (instance, agent, seed) key of the row (the seed empty for a deterministic agent)."""
+        return self.scenario.name, self.agent.name, "" if self.seed is None else str(self.seed)
+
+    def draws(self) -> list[int]:
+        """The entropy of a stochastic agent's draws on this room: its seed and a hash of the room's name."""
+        return [self.seed or 0, int(hashlib.sha256(self.scenario.name.encode()).hexdigest()[:8], 16)]
 
     def digests(self) -> tuple[str, str]:
-        """The scenario's and the agent's digests (with the physics flag)."""
-        return self.scenario.digest(), self.agent.digest() + (":physics" if self.physics else "")
+        """The scenario's and the agent's digests (with what else makes the row, :attr:`inputs`)."""
+        return self.scenario.digest(), self.agent.digest() + self.inputs
+
+
+def agent_inputs(agent: Agent, physics: bool, scorer_digest: str) -> str:
+    """What makes an agent's rows besides the agent itself, as a suffix of its digest (empty when nothing).
+
+    A learned planner's scorer (its files' digest, :func:`agents.learning.scorer.checked_scorer`); for a task-level
+    agent the settings of its ``Rearrange-v0`` (``configs/env/rearrange.yaml``) and of their planner; with
+    ``physics`` the expert's settings.
+    """
+    from agents.control.expert import load_expert_config
+    from agents.rearrange import load_rearrange_config
+
+    parts = []
+    if agent.kind == "planner":
+        config = resolve_planner(agent.path)
+        if isinstance(config, PtGraphConfig) and config.needs_scorer:
+            parts.append(scorer_digest)
+    else:
+        env = load_rearrange_config()
+        parts.append(config_digest(env) + config_digest(resolve_planner(env.planner)))
+    if physics:
+        parts.append("physics")
+        parts.append(config_digest(load_expert_config()))
+    return "".join(f":{p}" for p in parts)
 
 
 def _row(job: EvalJob, **values: Any) -> dict[str, str]:
     row = dict.fromkeys(EVALUATION_COLUMNS, "")
-    row["instance"], row["agent"] = job.key
+    row["instance"], row["agent"], row["seed"] = job.key
     row["scenario_digest"], row["agent_digest"] = job.digests()
     for k, v in values.items():
         if isinstance(v, bool):
@@ -228,18 +278,22 @@ def _task_row(job: EvalJob) -> dict[str, str]:
 
     kind = job.agent.kind
     env = _task_env(job.physics)
-    if kind == "maskable-ppo":
+    if kind in MODEL_KINDS:
         model = _model(job.agent.path)
         slots = policy_slots(model)
         if len(job.scenario.objects) > slots:
             raise ConfigError(f"{job.agent.name}: trained for at most {slots} boxes, {job.scenario.name} has "
                               f"{len(job.scenario.objects)}")  # fmt: skip
         env = _task_env(job.physics, slots)
-        choose = model_chooser(model)
+        sample = kind == "maskable-ppo-sample"
+        if sample:
+            # The policy samples with torch's global generator, seeded here for this (room, seed) alone.
+            model.set_random_seed(int(np.random.SeedSequence(job.draws()).generate_state(1)[0]))
+        choose = model_chooser(model, deterministic=not sample)
     elif kind == "planner-choice":
         choose = planner_chooser(env)
     else:
-        choose = random_chooser(int(hashlib.sha256(job.scenario.name.encode()).hexdigest()[:8], 16))
+        choose = random_chooser(job.draws())
     t0 = time.perf_counter()
     episode = run_episode(env, choose, job.scenario)
     elapsed = time.perf_counter() - t0

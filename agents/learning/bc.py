@@ -14,8 +14,8 @@ completed:
 
 Steps where the expert brakes to a stop are left out (``min_speed``): the expert stops at the end of every path
 segment and starts again, and a policy of the observation alone cannot tell the stop from the start (trained on
-both it learns their average and stalls; README has the figures). Episodes are split into training and validation
-episodes; the success rate of the deterministic policy is
+both it learns their average and stalls; docs/guide/demonstrations.rst has the figures). Episodes are split into
+training and validation episodes; the success rate of the deterministic policy is
 measured every ``eval_every`` epochs on ``curve_episodes`` seeds from ``curve_seed`` and at the end on
 ``eval_episodes`` held-out seeds from ``eval_seed`` (:func:`agents.learning.rl.evaluate_success`; demonstrations of
 ``relopush/PushOne-v0`` come from seeds below 1,000,000, see :data:`agents.demos.EVAL_SEEDS_FROM`). Training is
@@ -37,16 +37,18 @@ from typing import Any
 
 import numpy as np
 
-from agents.demos import EVAL_SEEDS_FROM, episode_metadata, find_dataset, load_demos
-from agents.learning.policies import KINDS, torch_module
+from agents.demos import EVAL_SEEDS_FROM, dataset_errors, episode_metadata, find_dataset, load_demos
+from agents.learning.policies import KINDS, MAX_THREADS, torch_module
 from agents.learning.rl import Evaluation, SacHerConfig, evaluate_success, make_sac_her
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 
 #: File names of a behaviour-cloning model folder (the model's, agents.learning.policies.KINDS, and its curve's).
 MODEL, META = KINDS["bc"].files
 CURVE_CSV, CURVE_PNG = "curve.csv", "curve.png"
+#: Every file of a model folder (:func:`train_bc` replaces the folder as a whole).
+FOLDER_FILES = (MODEL, META, CURVE_CSV, CURVE_PNG)
 #: Actions are clipped this far inside [-1, 1] before ``atanh`` (the expert often drives at full speed or steering).
 ACTION_EDGE = 5e-3
 
@@ -103,11 +105,12 @@ class BcConfig:
     threads: int = 1
 
     def __post_init__(self) -> None:
-        check_fields(self, "bc", ("epochs", "batch_size", "curve_episodes", "eval_episodes", "threads"), 1,
-                     integer=True)  # fmt: skip
+        check_fields(self, "bc", ("epochs", "batch_size", "curve_episodes", "eval_episodes"), 1, integer=True)
+        check_range("bc", "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_fields(self, "bc", ("seed", "eval_every", "curve_seed", "eval_seed", "learning_starts"), 0, integer=True)
         check_range("bc", "learning_rate", self.learning_rate, 0.0, open_low=True)
-        check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight", "min_speed"), 0.0)
+        check_fields(self, "bc", ("weight_decay", "presquash_weight", "std_weight"), 0.0)
+        check_range("bc", "min_speed", self.min_speed, 0.0, 1.0)
         check_range("bc", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
         if not self.net_arch or min(self.net_arch) < 1:
             raise ConfigError(f"bc: net_arch must list positive widths, got {list(self.net_arch)}")
@@ -202,16 +205,17 @@ def read_demonstrations(folder: str | Path, config: BcConfig) -> Demonstrations:
         raise RelopushError(f"{folder}: the dataset has no environment spec")
     kept: list[tuple[dict[str, np.ndarray], np.ndarray]] = []
     skipped = 0
-    for episode in dataset.iterate_episodes():
-        meta = episode_metadata(dataset, int(episode.id))
-        _check_held_out(spec.id, meta, config, str(folder))
-        if (config.successful_only and not meta.get("success")) or len(episode.actions) == 0:
-            skipped += 1
-            continue
-        actions = np.asarray(episode.actions, dtype=np.float32)
-        moving = np.abs(actions[:, 0]) >= config.min_speed
-        obs = {k: np.asarray(v[:-1], dtype=np.float32)[moving] for k, v in episode.observations.items()}
-        kept.append((obs, actions[moving]))
+    with dataset_errors(folder):
+        for episode in dataset.iterate_episodes():
+            meta = episode_metadata(dataset, int(episode.id))
+            _check_held_out(spec.id, meta, config, str(folder))
+            if (config.successful_only and not meta.get("success")) or len(episode.actions) == 0:
+                skipped += 1
+                continue
+            actions = np.asarray(episode.actions, dtype=np.float32)
+            moving = np.abs(actions[:, 0]) >= config.min_speed
+            obs = {k: np.asarray(v[:-1], dtype=np.float32)[moving] for k, v in episode.observations.items()}
+            kept.append((obs, actions[moving]))
     if not kept:
         raise RelopushError(f"{folder}: no episode to train on ({skipped} left out: not completed by the expert)")
     order = np.random.default_rng(config.seed).permutation(len(kept))
@@ -224,6 +228,11 @@ def read_demonstrations(folder: str | Path, config: BcConfig) -> Demonstrations:
                    [a for i, (_, a) in enumerate(kept) if i not in val], keys)  # fmt: skip
     valid = _stack([o for i, (o, _) in enumerate(kept) if i in val], [a for i, (_, a) in enumerate(kept) if i in val],
                    keys)  # fmt: skip
+    if not len(train):
+        raise RelopushError(
+            f"{folder}: no step to train on: min_speed {config.min_speed:g} leaves out every step of the "
+            f"{len(kept) - len(val)} training episodes (the expert's speed actions are in [-1, 1])"
+        )
     return Demonstrations(spec.id, dict(spec.kwargs), dataset_id, train, valid, len(kept), skipped)
 
 
@@ -304,18 +313,19 @@ def train_bc(
 
     Args:
         dataset: A demonstrations folder (``relopush demos --out``).
-        out_dir: The model folder to write (``model.zip``, ``bc.json``, ``curve.csv``, ``curve.png``).
+        out_dir: The model folder to write (``model.zip``, ``bc.json``, ``curve.csv``, ``curve.png``), checked
+            before the training and replaced as a whole after it.
         config: Settings (default: ``configs/train/bc.yaml``).
         progress: Called after each epoch with (epoch, training loss, success rate of a curve evaluation or None).
         command: The command that made the model, recorded in ``bc.json``.
 
     Raises:
         RelopushError: No usable dataset, episodes of the evaluation data, or an output folder that cannot be
-            written.
+            replaced (before the training).
     """
     torch = torch_module("behaviour cloning")
     cfg = config or load_bc_config()
-    out = prepare_dir(out_dir)
+    out = check_output_folder(out_dir, FOLDER_FILES)
     demos = read_demonstrations(dataset, cfg)
     deterministic = torch.are_deterministic_algorithms_enabled()
     threads = torch.get_num_threads()
@@ -384,7 +394,6 @@ def _train(
     final = success(cfg.eval_episodes, cfg.eval_seed)
     buf = io.BytesIO()
     model.save(buf)
-    atomic_write_bytes(out / MODEL, buf.getvalue())
     meta = {
         "config": asdict(cfg),
         "sac": {**asdict(sac), "env_kwargs": dict(sac.env_kwargs), "net_arch": list(sac.net_arch)},
@@ -405,9 +414,11 @@ def _train(
         "torch": str(torch.__version__),
         "python": platform.python_version(),
     }
-    atomic_write_text(out / META, json.dumps(meta, indent=1, allow_nan=True) + "\n")
-    atomic_write_text(out / CURVE_CSV, curve_csv(curve))
-    _save_curve_picture(out / CURVE_PNG, curve, cfg, demos, final)
+    with replaced_folder(out, FOLDER_FILES) as folder:
+        atomic_write_bytes(folder / MODEL, buf.getvalue())
+        atomic_write_text(folder / META, json.dumps(meta, indent=1, allow_nan=True) + "\n")
+        atomic_write_text(folder / CURVE_CSV, curve_csv(curve))
+        _save_curve_picture(folder / CURVE_PNG, curve, cfg, demos, final)
     n_steps = len(demos.train) + len(demos.validation)
     return BcResult(out, final, tuple(curve), demos.n_episodes, n_steps, train_time)
 

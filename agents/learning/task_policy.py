@@ -24,14 +24,16 @@ from typing import Any
 
 import numpy as np
 
-from agents.learning.policies import require_extra, torch_module
-from agents.rearrange import RearrangeEnv
+from agents.learning.policies import MAX_THREADS, require_extra, torch_module
+from agents.rearrange import RearrangeEnv, load_rearrange_config
 from relopush_env.config import check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 from relopush_env.render import save_curves_picture
 from relopush_env.scenario import Scenario, load_scenarios
 
+#: Every file of a run folder (:func:`train_rearrange` replaces the folder as a whole).
+FOLDER_FILES = ("model.zip", "curve.csv", "curve.png", "run.json")
 #: Chooses a slot from an observation and the action mask.
 Chooser = Callable[[dict[str, np.ndarray], np.ndarray], int]
 
@@ -78,14 +80,20 @@ class RearrangeTrainConfig:
 
     def __post_init__(self) -> None:
         owner = "train-rearrange"
-        check_fields(self, owner, ("total_steps", "n_steps", "batch_size", "n_epochs", "eval_every", "threads"), 1,
-                     integer=True)  # fmt: skip
+        check_fields(self, owner, ("total_steps", "n_epochs", "eval_every"), 1, integer=True)
+        # PPO normalises the advantages of each minibatch: one step has no spread (its logits became NaN).
+        check_fields(self, owner, ("n_steps", "batch_size"), 2, integer=True)
+        check_range(owner, "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_fields(self, owner, ("bc_episodes", "bc_epochs", "seed"), 0, integer=True)
         check_fields(self, owner, ("max_minutes", "learning_rate"), 0.0, open_low=True)
         check_range(owner, "gamma", self.gamma, 0.0, 1.0, open_low=True)
         check_range(owner, "ent_coef", self.ent_coef, 0.0)
         if not self.net_arch or min(self.net_arch) < 1:
             raise ConfigError(f"{owner}: net_arch must list positive widths, got {list(self.net_arch)}")
+        try:
+            load_rearrange_config(**dict(self.env_kwargs))
+        except ConfigError as exc:
+            raise ConfigError(f"{owner}: env_kwargs: {exc}") from None
 
 
 def load_rearrange_train_config(name_or_path: str | Path = "rearrange", **overrides: Any) -> RearrangeTrainConfig:
@@ -106,8 +114,8 @@ def planner_chooser(env: RearrangeEnv) -> Chooser:
     return choose
 
 
-def random_chooser(seed: int) -> Chooser:
-    """A uniform choice among the realisable slots."""
+def random_chooser(seed: int | Sequence[int]) -> Chooser:
+    """A uniform choice among the realisable slots, drawn from ``numpy.random.default_rng(seed)``."""
     rng = np.random.default_rng(seed)
 
     def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
@@ -116,11 +124,11 @@ def random_chooser(seed: int) -> Chooser:
     return choose
 
 
-def model_chooser(model: Any) -> Chooser:
-    """A trained MaskablePPO model's deterministic choice."""
+def model_chooser(model: Any, deterministic: bool = True) -> Chooser:
+    """A trained MaskablePPO model's choice: its most likely action, or (``deterministic=False``) a sample."""
 
     def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
-        action, _ = model.predict(obs, deterministic=True, action_masks=mask)
+        action, _ = model.predict(obs, deterministic=deterministic, action_masks=mask)
         return int(action)
 
     return choose
@@ -300,13 +308,17 @@ def train_rearrange(
 ) -> RearrangeTrainResult:
     """Train MaskablePPO on ``relopush/Rearrange-v0`` (see the module docstring) and write the run folder.
 
+    The run folder (``model.zip``, ``curve.csv``, ``curve.png``, ``run.json``) is checked before the training and
+    replaced as a whole after it.
+
     Raises:
-        RelopushError: Missing extra, a bad configuration, an output folder that cannot be written.
+        RelopushError: Missing extra, a bad configuration, an output folder that cannot be replaced (before the
+            training).
     """
     torch = torch_module("MaskablePPO")
     MaskablePPO = require_extra("MaskablePPO", "sb3_contrib").MaskablePPO
     cfg = config or load_rearrange_train_config()
-    out = prepare_dir(out_dir)
+    out = check_output_folder(out_dir, FOLDER_FILES)
     t0 = time.perf_counter()
     deadline = t0 + 60.0 * cfg.max_minutes
     torch.manual_seed(cfg.seed)
@@ -314,6 +326,7 @@ def train_rearrange(
     env = RearrangeEnv(**dict(cfg.env_kwargs))
     eval_env = RearrangeEnv(**{**dict(cfg.env_kwargs), "scenario": cfg.eval_scenarios})
     eval_set = load_scenarios(cfg.eval_scenarios)
+    check_held_out(env.pool, eval_set, cfg.eval_scenarios)
     env.reset(seed=cfg.seed)
     model = MaskablePPO(
         "MultiInputPolicy",
@@ -350,8 +363,6 @@ def train_rearrange(
         evaluate(done)
     buffer = io.BytesIO()
     model.save(buffer)
-    atomic_write_bytes(out / "model.zip", buffer.getvalue())
-    _write_curve(out, curve, planner_eval, random_eval)
     run = {
         "config": asdict(cfg),
         "command": command,
@@ -361,8 +372,26 @@ def train_rearrange(
         "curve": [{"steps": p.steps, "minutes": p.minutes, **asdict(p.evaluation)} for p in curve],
         "minutes": (time.perf_counter() - t0) / 60.0,
     }
-    atomic_write_text(out / "run.json", json.dumps(run, indent=1, default=list) + "\n")
+    with replaced_folder(out, FOLDER_FILES) as folder:
+        atomic_write_bytes(folder / "model.zip", buffer.getvalue())
+        _write_curve(folder, curve, planner_eval, random_eval)
+        atomic_write_text(folder / "run.json", json.dumps(run, indent=1, default=list) + "\n")
     return RearrangeTrainResult(out, tuple(curve), planner_eval, random_eval, pairs)
+
+
+def check_held_out(pool: Sequence[Scenario], evaluation: Sequence[Scenario], target: str) -> None:
+    """Refuse evaluation instances that are also training instances (by content: a renamed copy is one too).
+
+    Raises:
+        ConfigError: Naming ``eval_scenarios`` and the first shared instance.
+    """
+    trained = {sc.digest() for sc in pool}
+    shared = [sc.name for sc in evaluation if sc.digest() in trained]
+    if shared:
+        raise ConfigError(
+            f"train-rearrange: eval_scenarios {target!r} holds {len(shared)} instance(s) of the training pool "
+            f"({shared[0]}); evaluate on instances never trained on"
+        )
 
 
 def _write_curve(out: Path, curve: Sequence[CurvePoint], planner: Evaluation, random: Evaluation) -> None:

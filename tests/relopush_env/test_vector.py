@@ -3,8 +3,9 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+from helpers import DATA
 
-import relopush_env  # noqa: F401  (registers the environments)
+import relopush_env  # registers the environments
 from relopush_env.envs.vector import PushVectorEnv
 from relopush_env.errors import ConfigError, EnvArgumentError
 
@@ -20,6 +21,9 @@ def sync_copies(env_id, n, **kwargs):
         ("relopush/Push-v0", {"scenario": "boss-8", "max_episode_steps": 40}, 2),
         # Detailed infos (per-slot arrays, reward terms) and episodes of 1 - 3 boxes.
         ("relopush/PushFew-v0", {"max_episode_steps": 30, "failure_penalty": 0.5}, 1),
+        # Images (uint8, (H, W, 3)) through the shared memory, with and without the robot state.
+        ("relopush/PushOne-v0", {"obs_type": "pixels", "observation_width": 64}, 1),
+        ("relopush/PushFew-v0", {"obs_type": "pixels_agent_pos", "max_episode_steps": 30}, 2),
     ],
 )
 def test_results_equal_those_of_sync_vector_env(env_id, kwargs, workers):
@@ -53,6 +57,69 @@ def assert_same(a, b):
     else:
         assert a.dtype == b.dtype, (a.dtype, b.dtype)
         assert a.tolist() == b.tolist()
+
+
+#: Keyword arguments of each id in the vector entry point test: a small Rearrange-v0 (two boxes, cached states).
+SMALL = {"relopush/Rearrange-v0": {"scenario": str(DATA / "blocker.json"), "max_boxes": 4}}
+
+
+def legal_actions(env_id, obs, n):
+    """Every copy's first legal slot (Rearrange-v0), else the same action for every car."""
+    if env_id == "relopush/Rearrange-v0":
+        return np.array([int(np.flatnonzero(obs["realisable"][i])[0]) for i in range(n)])
+    return np.tile(np.array([0.8, 0.3], dtype=np.float32), (n, 1))
+
+
+@pytest.mark.parametrize("env_id", [r.id for r in relopush_env.ENVIRONMENTS])
+def test_every_id_has_a_vector_entry_point_that_make_vec_uses_by_default(env_id):
+    kwargs = SMALL.get(env_id, {})
+    # Rearrange-v0's steps are planner calls: copies in processes (PushVectorEnv carries the push envs only).
+    kind = gym.vector.AsyncVectorEnv if env_id == "relopush/Rearrange-v0" else PushVectorEnv
+    n = 2
+    made = [
+        gym.make_vec(env_id, n, vectorization_mode="vector_entry_point", **kwargs),
+        gym.make_vec(env_id, n, **kwargs),
+    ]
+    slow = gym.make_vec(env_id, n, vectorization_mode="sync", **kwargs)
+    try:
+        for envs in made:
+            assert type(envs) is kind
+            assert envs.spec.id == env_id
+            assert envs.spec.max_episode_steps == gym.spec(env_id).max_episode_steps
+        fast = made[0]
+        # The copies are those of the id (the same observations and rewards as SyncVectorEnv of gym.make(env_id)).
+        first, _ = fast.reset(seed=5)
+        assert_same(first, slow.reset(seed=5)[0])
+        actions = legal_actions(env_id, first, n)
+        for a, b in zip(fast.step(actions)[:4], slow.step(actions)[:4], strict=True):
+            assert_same(a, b)
+    finally:
+        for envs in [*made, slow]:
+            envs.close()
+
+
+def test_the_vector_entry_point_passes_push_vector_env_arguments():
+    envs = gym.make_vec("relopush/PushOne-v0", 2, workers=0, spin_s=0.0, max_episode_steps=3)
+    try:
+        assert envs._workers == []  # every copy in this process
+        envs.reset(seed=0)
+        truncated = [envs.step(np.zeros((2, 2), dtype=np.float32))[3] for _ in range(3)]
+        assert truncated[-1].all()
+        assert not truncated[-2].any()
+    finally:
+        envs.close()
+
+
+def test_observation_layouts_are_read_from_the_space_and_other_spaces_refused():
+    from relopush_env.envs.vector import observation_layout
+
+    space = gym.make("relopush/PushOne-v0", obs_type="pixels_agent_pos", observation_height=48).observation_space
+    assert observation_layout(space) == {"achieved_goal": ((5,), "<f4"), "agent_pos": ((6,), "<f4"),
+                                         "desired_goal": ((5,), "<f4"), "pixels": ((48, 96, 3), "|u1")}  # fmt: skip
+    with pytest.raises(EnvArgumentError, match="Dict observation space"):
+        observation_layout(gym.spaces.Box(0, 1, (3,)))
+    with pytest.raises(EnvArgumentError, match="'mask' must be a Box"):
+        observation_layout(gym.spaces.Dict({"mask": gym.spaces.Discrete(3)}))
 
 
 def test_bad_arguments_are_refused():
@@ -125,7 +192,8 @@ def test_polling_is_refused_out_of_range():
         PushVectorEnv("relopush/PushOne-v0", 2, workers=1, spin_s=-1)
 
 
-def test_a_worker_that_died_is_reported_by_the_next_step():
+@pytest.mark.parametrize("call", ["step", "reset"])
+def test_a_worker_that_died_is_reported_by_the_next_call(call):
     import multiprocessing
     import os
     import signal
@@ -137,8 +205,17 @@ def test_a_worker_that_died_is_reported_by_the_next_step():
     os.kill(worker.pid, signal.SIGKILL)
     worker.join()
     with pytest.raises(RuntimeError, match=rf"a worker failed:\nworker process {worker.pid} exited with code -9"):
-        envs.step(np.zeros((2, 2)))
+        envs.step(np.zeros((2, 2))) if call == "step" else envs.reset(seed=1)
     envs.close()
+
+
+def test_an_environment_that_is_not_a_push_environment_is_refused():
+    import multiprocessing
+
+    before = set(multiprocessing.active_children())
+    with pytest.raises(ConfigError, match=r"relopush/Rearrange-v0 is not a push environment"):
+        PushVectorEnv("relopush/Rearrange-v0", 2, scenario=str(DATA / "blocker.json"), max_boxes=4)
+    assert set(multiprocessing.active_children()) == before
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads process states from /proc")
@@ -171,3 +248,10 @@ def test_workers_end_when_their_caller_dies_without_closing_them(tmp_path):
     while any(map(running, pids)) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(map(running, pids))
+
+
+def test_the_number_of_copies_is_bounded():
+    from relopush_env.envs.vector import MAX_COPIES
+
+    with pytest.raises(ConfigError, match=rf"num_envs must be an integer in \[1, {MAX_COPIES}\], got {10**20}$"):
+        PushVectorEnv("relopush/Push-v0", num_envs=10**20)

@@ -26,7 +26,7 @@ def run(tmp_path_factory):
     cfg = load_rearrange_train_config(
         "rearrange",
         env_kwargs={"scenario": str(DATA / "blocker.json"), "max_boxes": 4},
-        eval_scenarios=str(DATA / "blocker.json"),
+        eval_scenarios=str(DATA / "two_straight.json"),
         total_steps=64,
         n_steps=32,
         batch_size=16,
@@ -51,8 +51,9 @@ def test_cloning_the_planner_reproduces_its_choices(run):
     model = load_policy("maskable-ppo", run.out_dir)
     env = RearrangeEnv(scenario=str(DATA / "blocker.json"), max_boxes=4)
     cloned = evaluate_chooser(env, model_chooser(model), [data_scenario("blocker")])
+    planner = evaluate_chooser(env, planner_chooser(env), [data_scenario("blocker")])
     assert cloned.success_rate == 1.0
-    assert cloned.mean_push_m == pytest.approx(run.planner.mean_push_m)
+    assert cloned.mean_push_m == pytest.approx(planner.mean_push_m)
 
 
 def test_choosers_play_whole_episodes():
@@ -83,3 +84,66 @@ def test_relopush_evaluate_plays_a_policy_in_the_slots_it_was_trained_with(run, 
     assert rows["maskable-ppo"]["push_length_m"] == rows["planner-choice"]["push_length_m"]  # the clone's choices
     outcome = run_evaluation([str(DATA / "nonmonotone.json")], [f"maskable-ppo:{run.out_dir}"], tmp_path / "b")
     assert outcome.rows[0]["success"] == "1" or "trained for at most 4 boxes" not in outcome.rows[0]["reason"]
+
+
+def test_a_sampling_policy_runs_once_per_seed_and_each_run_is_reproducible(run, tmp_path):
+    from scripts.benchmarks.evaluation import run_evaluation
+
+    agent = f"maskable-ppo-sample:{run.out_dir}"
+    rooms = [str(DATA / "blocker.json"), str(DATA / "nonmonotone.json")]
+    first = run_evaluation(rooms, [agent], tmp_path / "a", seeds=[0, 1])
+    assert sorted((r["instance"], r["seed"]) for r in first.rows) == [
+        ("blocker", "0"), ("blocker", "1"), ("nonmonotone", "0"), ("nonmonotone", "1")]  # fmt: skip
+    # Seed 1 alone, in another folder after another room: the same choices as in the first run.
+    run_evaluation(rooms[1:], [f"maskable-ppo:{run.out_dir}"], tmp_path / "b")
+    again = run_evaluation(rooms, [agent], tmp_path / "b", seeds=[1])
+    one = {r["instance"]: r for r in first.rows if r["seed"] == "1"}
+    columns = ("success", "push_length_m", "n_decisions")
+    for r in (r for r in again.rows if r["agent"] == agent):
+        assert [r[c] for c in columns] == [one[r["instance"]][c] for c in columns]
+
+
+def test_a_run_folder_that_cannot_be_replaced_is_refused_before_training(run, tmp_path):
+    import os
+    import shutil
+
+    from relopush_env.errors import RelopushError
+
+    out = tmp_path / "run"
+    shutil.copytree(run.out_dir, out)
+    model = (out / "model.zip").read_bytes()
+    (out / "run.json").unlink()
+    os.mkfifo(out / "run.json")
+    cfg = load_rearrange_train_config("rearrange", env_kwargs={"scenario": str(DATA / "blocker.json"), "max_boxes": 4},
+                                      eval_scenarios=str(DATA / "two_straight.json"), total_steps=32, n_steps=32,
+                                      batch_size=16, n_epochs=1, bc_episodes=0, eval_every=32)  # fmt: skip
+    with pytest.raises(RelopushError, match=r"run\.json: is not a regular file"):
+        train_rearrange(out, cfg)
+    assert (out / "model.zip").read_bytes() == model
+
+
+def test_bad_training_settings_name_the_file_and_the_field(tmp_path):
+    bad = tmp_path / "mine.yaml"
+    bad.write_text("env_kwargs: {max_boxs: 4}\n")
+    with pytest.raises(ConfigError) as caught:
+        load_rearrange_train_config(str(bad))
+    text = str(caught.value)
+    assert text.startswith(f"{bad}: train-rearrange: env_kwargs: ")
+    assert "unknown key 'max_boxs' for RearrangeConfig" in text
+    with pytest.raises(ConfigError, match=r"n_steps must be an integer >= 2, got 1"):
+        load_rearrange_train_config("rearrange", n_steps=1)
+    with pytest.raises(ConfigError, match=r"batch_size must be an integer >= 2, got 1"):
+        load_rearrange_train_config("rearrange", batch_size=1)
+
+
+def test_evaluation_instances_of_the_training_pool_are_refused_before_training(tmp_path):
+    import json
+
+    copy = tmp_path / "copy.json"
+    copy.write_text(json.dumps({**json.loads((DATA / "blocker.json").read_text()), "name": "renamed"}))
+    for target in (str(DATA / "blocker.json"), str(copy)):
+        cfg = load_rearrange_train_config("rearrange", env_kwargs={"scenario": str(DATA / "blocker.json"),
+                                          "max_boxes": 4}, eval_scenarios=target, bc_episodes=0)  # fmt: skip
+        with pytest.raises(ConfigError, match=r"eval_scenarios .* holds 1 instance\(s\) of the training pool"):
+            train_rearrange(tmp_path / "run", cfg)
+    assert not (tmp_path / "run").exists()
