@@ -35,10 +35,10 @@ import numpy as np
 from relopush_env.geometry import HALF_PI, BoolArray, FloatArray, outside_depth, overlap_depth, rect_corners
 from relopush_env.scenario.model import Scenario, at_goal
 
-#: A box within this distance (m) and angle (rad, modulo its symmetry) of its goal needs no push: the validator's
-#: goal tolerance (DESIGN 3.3).
+#: A box within this distance (m) and angle (rad, modulo its symmetry) of its goal needs no push. It is the
+#: validator's goal tolerance (DESIGN 3.3).
 AT_GOAL_TOL = 1e-3
-#: Penetration (m) a footprint at a start contact pose may have and still count as fitting: contact poses are
+#: Penetration (m) a footprint at a start contact pose may have and still count as fitting. Contact poses are
 #: exact to the validator's 1e-6 m and rad, far below this.
 START_MARGIN = 1e-5
 #: Penetration (m) a footprint at a goal contact pose may have and still count as fitting. A box ends within

@@ -36,8 +36,8 @@ from relopush_env.scenario.model import OVERLAP_EPS, Box, Goal, RobotStart, Scen
 
 #: Format tag of the family files.
 FORMAT = "relopush-witnessed/1"
-#: Decimals kept of drawn numbers (starts, push targets; 0.1 mm, 0.1 mrad): they are rounded when drawn, so the
-#: file holds them exactly and the compact form loses nothing.
+#: Decimals kept of drawn numbers, the starts and push targets (0.1 mm, 0.1 mrad). They are rounded when drawn,
+#: so the file holds them exactly and the compact form loses nothing.
 DRAWN_DECIMALS = 4
 #: Decimals kept of the goals (computed end poses of the witness; 1 um is far inside the validator's 1 mm).
 GOAL_DECIMALS = 6
