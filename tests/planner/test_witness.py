@@ -150,7 +150,7 @@ def test_a_shipped_witness_rebuilds_into_a_valid_plan(target):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["dense-16", "dense-20", "dense-24"])
+@pytest.mark.parametrize("name", ["dense-16", "dense-20", "dense-24", "dense-train"])
 def test_the_shipped_instances_are_what_the_generator_makes(name):
     family = load_family(name)
     for index in (0, family.size - 1):

@@ -61,7 +61,7 @@ def test_family_settings_are_checked():
         FamilyConfig("f", "training", 1, 10, (1, 4), ())
 
 
-WITNESSED = ("dense-16", "dense-20", "dense-24")
+WITNESSED = ("dense-16", "dense-20", "dense-24", "dense-train")
 
 
 @pytest.mark.parametrize("name", WITNESSED)

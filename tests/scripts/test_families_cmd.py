@@ -120,6 +120,6 @@ def test_check_reports_a_witness_that_does_not_reach_the_goals(monkeypatch, caps
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["dense-16", "dense-20", "dense-24"])
-def test_every_shipped_evaluation_witness_validates(name, capsys):
+@pytest.mark.parametrize("name", ["dense-16", "dense-20", "dense-24", "dense-train"])
+def test_every_shipped_witness_validates(name, capsys):
     assert main(["scenario", "check", "-q", name]) == 0, capsys.readouterr().out
