@@ -6,13 +6,14 @@ from helpers import DATA, twin_scenarios
 from scripts.benchmarks.planners import ERROR, failure_lines, run_bench
 
 SOLVED = str(DATA / "straight_push.json")
-INFEASIBLE = str(DATA / "infeasible.json")
+DEAD_END = str(DATA / "dead_end.json")  # no plan the planners find, and no certificate either
+INFEASIBLE = str(DATA / "infeasible.json")  # certified unsolvable: refused before searching
 
 
 @pytest.fixture(scope="module")
 def bench(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
-    return run_bench([SOLVED, INFEASIBLE], ["boss", "relopush"], out), out
+    return run_bench([SOLVED, DEAD_END, INFEASIBLE], ["boss", "relopush"], out), out
 
 
 def _row(outcome, instance, planner):
@@ -29,15 +30,19 @@ def test_solved_rows_are_valid_and_name_no_failure(bench):
 def test_failed_rows_name_their_class_with_the_search_counts(bench):
     outcome, out = bench
     for planner in ("boss", "relopush"):
-        row = _row(outcome, "infeasible", planner)
+        row = _row(outcome, "dead-end", planner)
         assert (row["success"], row["failure"]) == ("0", "dead_end")
         assert row["reason"]
         assert int(row["n_expanded"]) >= 1
         assert row["n_backtracks"] != ""
+        row = _row(outcome, "infeasible", planner)
+        assert (row["success"], row["failure"]) == ("0", "unsolvable")
+        assert row["reason"].startswith("unsolvable instance: ")
     summary = (out / "summary.md").read_text()
     assert "Failures:" in summary
     assert "| planner | failed | invalid | time limit | dead end | unsolvable | error |" in summary
-    assert "| boss | 1 | 0 | 0 | 1 | 0 | 0 |" in summary
+    assert "| boss | 1 | 0 | 0 | 1 | 0 | 0 |" in summary  # the dead-end family
+    assert "| boss | 1 | 0 | 0 | 0 | 1 | 0 |" in summary  # the infeasible family
 
 
 def test_a_spent_budget_is_a_time_limit_row(tmp_path):
