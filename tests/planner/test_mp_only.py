@@ -30,7 +30,7 @@ def test_mp_only_plans_are_valid_and_forward(name):
 
 
 def test_mp_only_gives_a_reason_when_stuck():
-    sc = data_scenario("infeasible")
+    sc = data_scenario("dead_end")
     result = plan(sc, "mp-only", time_limit_s=10)
     assert not result.success
     assert "no box can be pushed to its goal" in (result.reason or "")

@@ -136,7 +136,7 @@ def test_plrs_is_deterministic():
 
 
 def test_plrs_fails_with_a_reason():
-    sc = data_scenario("infeasible")
+    sc = data_scenario("dead_end")
     result = plan(sc, "plrs-push", time_limit_s=30)
     assert not result.success
     assert (result.reason or "").startswith("no feasible rearrangement found")

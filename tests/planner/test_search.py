@@ -96,7 +96,7 @@ def test_nonmonotone_pair_needs_backtracking():
 
 
 def test_infeasible_instance_fails_with_reason_within_budget():
-    sc = data_scenario("infeasible")
+    sc = data_scenario("dead_end")
     result = plan(sc, "boss", time_limit_s=600)
     assert not result.success
     # The narrow corridor leaves no way to turn the box: hopeless even alone, found without searching.
