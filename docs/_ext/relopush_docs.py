@@ -552,13 +552,14 @@ class FamiliesDirective(GeneratedDirective):
             f = load_family(name)
             rooms = ", ".join(f"{w:g} x {h:g}" for w, h in f.rooms)
             boxes = ", ".join(f"{a:g} x {b:g}" for a, b in f.box_sizes)
+            goals = "made by pushes (witnessed)" if f.is_witnessed else f"``{f.goals}``"
             generated.append(
                 [
                     f"``{name}``",
                     f.purpose,
                     f"{f.size:,}",
                     f"{f.n_boxes[0]}-{f.n_boxes[1]}" if f.n_boxes[0] != f.n_boxes[1] else f"{f.n_boxes[0]}",
-                    f"rooms {rooms} m; boxes {boxes} m; goals ``{f.goals}``",
+                    f"rooms {rooms} m; boxes {boxes} m; goals {goals}",
                     escape(yaml_comment(config_dir("families") / f"{name}.yaml")),
                 ]
             )

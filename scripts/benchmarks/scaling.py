@@ -17,6 +17,7 @@ from pathlib import Path
 
 from agents.evaluation.stats import fmt, median, wilson_interval
 from relopush_env.errors import RelopushError
+from relopush_env.families import witness_of
 from relopush_env.files import atomic_write_text, check_output_file, prepare_dir
 from relopush_env.scenario import load_scenario
 from scripts.benchmarks.planners import read_results
@@ -151,7 +152,11 @@ class ScalingOutcome:
 
 def instance_facts(name: str) -> InstanceFacts:
     """The facts of a named instance (``dense-20#3``, ``boss-13#7``, ``gen-eval-8#0``)."""
-    return InstanceFacts(len(load_scenario(name).objects), None)
+    from planner.witness import witness_push_length
+
+    scenario = load_scenario(name)
+    witness = witness_of(scenario)
+    return InstanceFacts(len(scenario.objects), None if witness is None else witness_push_length(witness))
 
 
 def run_scaling(folders: Sequence[str | Path], out: str | Path,

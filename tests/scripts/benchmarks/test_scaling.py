@@ -6,6 +6,8 @@ import pytest
 from helpers import DATA
 
 from agents.evaluation.stats import Z95
+from planner.witness import witness_push_length
+from relopush_env.families import load_family
 from relopush_env.errors import RelopushError
 from scripts.benchmarks.planners import run_bench
 from scripts.benchmarks.scaling import InstanceFacts, instance_facts, run_scaling, scaling_points
@@ -55,8 +57,12 @@ def test_a_job_in_two_folders_is_refused():
         scaling_points([_row("a#0", "boss", True), _row("a#0", "boss", False)], FACTS.__getitem__)
 
 
-def test_instance_facts_count_the_boxes_of_a_named_instance():
+def test_instance_facts_count_the_boxes_and_measure_the_witness_of_a_named_instance():
     assert instance_facts("boss-8#0") == InstanceFacts(8, None)
+    dense = instance_facts("dense-16#0")
+    assert dense.n_boxes == 16
+    assert dense.witness_push_m == pytest.approx(witness_push_length(load_family("dense-16").witnessed(0)))
+    assert dense.witness_push_m > 1.0
 
 
 def test_run_scaling_writes_the_table_the_csv_and_the_picture(tmp_path):
