@@ -89,7 +89,8 @@ def test_the_rebuilt_witness_is_the_generated_plan(generated):
 
 def test_the_pushing_length_without_transits_is_the_witness_plans(generated):
     for made in generated:
-        assert witness_push_length(made.instance) == pytest.approx(made.plan.metrics.push_length_m, rel=1e-9)
+        # The plan measures its sampled paths (arc by arc), the replay sums the Dubins lengths: equal to rounding.
+        assert witness_push_length(made.instance) == pytest.approx(made.plan.metrics.push_length_m, rel=1e-6)
 
 
 def test_the_family_file_round_trips_and_holds_little(tmp_path, generated):
