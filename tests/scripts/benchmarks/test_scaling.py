@@ -7,8 +7,8 @@ from helpers import DATA
 
 from agents.evaluation.stats import Z95
 from planner.witness import witness_push_length
-from relopush_env.families import load_family
 from relopush_env.errors import RelopushError
+from relopush_env.families import load_family
 from scripts.benchmarks.planners import run_bench
 from scripts.benchmarks.scaling import InstanceFacts, instance_facts, run_scaling, scaling_points
 from scripts.cli import main
