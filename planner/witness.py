@@ -363,6 +363,24 @@ def generate_witnessed(family: FamilyConfig, index: int) -> GeneratedWitness:
     raise ScenarioError(f"{family.name}#{index}: no complete push sequence in {MAX_DRAWS} draws")
 
 
+def witness_push_length(instance: WitnessedInstance) -> float:
+    """Pushing length of an instance's witness plan, metres: its pushes replayed without their transits.
+
+    The same number as the rebuilt plan's ``push_length_m`` (:func:`witness_plan`), in a fraction of its time:
+    a push's path depends only on where its box stands, not on how the robot got there.
+    """
+    problem = Problem.from_scenario(_at_starts(instance.scenario))
+    poses = problem.scenario.box_poses().copy()
+    step = CollisionConfig().sample_step
+    total = 0.0
+    for wp in instance.pushes:
+        push = make_pushes(problem, [wp.box], [wp.side], poses[wp.box][None], np.array([[wp.x, wp.y]]),
+                           [wp.heading]).push(0)  # fmt: skip
+        total += push.length
+        poses[wp.box] = box_from_robot(push.robot_path(step)[-1], push.side, push.offset)
+    return total
+
+
 def witness_plan(instance: WitnessedInstance) -> WitnessReplay:
     """Rebuild the witness plan of an instance from its compact pushes (transits planned again).
 
