@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 from relopush_env.errors import RelopushError
 from scripts import (
+    checkpoint_cmd,
     demos_cmd,
     evaluate_cmd,
     learning_cmd,
@@ -28,7 +29,7 @@ from scripts import (
 
 #: Modules that contribute sub-commands, in the order ``--help`` lists them.
 COMMANDS = (scenario_cmd, plan_cmd, validate_cmd, run_cmd, learning_cmd, train_sac_cmd, demos_cmd, evaluate_cmd,
-            microbench_cmd)  # fmt: skip
+            checkpoint_cmd, microbench_cmd)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -41,7 +41,11 @@ def group_spec(text: str) -> tuple[str, list[str]]:
 
 def register(sub: Any) -> None:
     """Add ``evaluate`` to the sub-parsers of ``relopush``."""
+    from agents.learning.checkpoints import shipped_names
+
     splits = ", ".join(available_configs("splits"))
+    task_checkpoints = ", ".join(shipped_names("task")) or "none yet"
+    low_checkpoints = ", ".join(shipped_names("low")) or "none"
     e = sub.add_parser(
         "evaluate",
         # --seed would otherwise be read as an abbreviation of --seeds (it was the first episode seed).
@@ -54,10 +58,13 @@ def register(sub: Any) -> None:
         "both solved). Task level: DIR/evaluation.csv (one row per room, agent and seed), DIR/report.md, "
         "DIR/report.png; agents: planner names (boss, boss-learned, relopush-b, ...), maskable-ppo:PATH (a "
         "relopush train-rearrange run, its most likely choice), maskable-ppo-sample:PATH (the same policy "
-        "sampling), planner-choice (the planner's first choice at every state, no backtracking) and random (a "
-        "uniform choice among the realisable boxes). Low level (--env relopush/PushOne-v0 or a low-level split): "
-        "DIR/low_level.csv (one row per episode, agent and seed), DIR/low_level.md, DIR/low_level.png; agents: "
-        "expert, sac:PATH (a SAC + HER or behaviour-cloning model.zip), random, straight, steer-to-goal. "
+        "sampling), planner-choice (the planner's first choice at every state, no backtracking), random (a "
+        f"uniform choice among the realisable boxes) and the shipped MaskablePPO checkpoints ({task_checkpoints}). "
+        "Low level (--env relopush/PushOne-v0 or a low-level split): DIR/low_level.csv (one row per episode, agent "
+        "and seed), DIR/low_level.md, DIR/low_level.png; agents: expert, sac:PATH (a SAC + HER or "
+        "behaviour-cloning model.zip, or a checkpoint folder), the shipped checkpoints by name "
+        f"({low_checkpoints}; relopush checkpoint list), random, straight, steer-to-goal. PATH may also be a "
+        "shipped checkpoint's name. "
         "Stochastic agents (random, maskable-ppo-sample) run once per seed, the others once. A rerun skips the "
         "rows already there; a report covers every row of DIR on its splits.",
     )

@@ -5,7 +5,9 @@ An agent is named by a string:
 * ``expert``: the planner's plan for the episode's box executed by the expert (``configs/agents/push_one_expert.yaml``,
   the settings of the demonstrations);
 * ``sac:PATH``: an SB3 SAC model (``model.zip`` of ``relopush train-sac`` or of ``relopush train-bc``, or the
-  folder holding it), deterministic actions;
+  folder holding it, or a checkpoint folder), deterministic actions;
+* a shipped checkpoint's name (``sac-her-pushone``, ``bc-pushone``: :func:`agents.learning.checkpoints.shipped_names`
+  of the low level), the same for the checkpoint shipped in the package;
 * ``random``, ``straight``, ``steer-to-goal``: the scripted references of :func:`agents.learning.rl.reference_policies`.
 
 Every agent runs the same episodes (a low-level split's seeds, or ``--episodes`` from ``--first-seed``). ``random``
@@ -24,14 +26,14 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 
 import numpy as np
 
 from agents.demos import DemoTask, load_push_one_expert_config, record_episode
 from agents.evaluation.protocol import Metric, ReportKind
 from agents.evaluation.stats import Row
-from agents.learning.policies import load_policy, model_file
+from agents.learning.checkpoints import shipped_names
+from agents.learning.policies import load_policy, model_digest, model_file
 from agents.learning.rl import evaluate_success, reference_policies
 from relopush_env.config import config_digest
 from relopush_env.errors import ConfigError
@@ -85,10 +87,12 @@ class LowLevelAgent:
     Attributes:
         name: The agent's name (module docstring).
         digest: What makes its rows: its model's bytes, the expert's settings.
+        model: The model's path or shipped name (``None``: the expert or a scripted agent).
     """
 
     name: str
     digest: str
+    model: str | None = None
 
     @classmethod
     def parse(cls, name: str) -> LowLevelAgent:
@@ -98,19 +102,26 @@ class LowLevelAgent:
             ConfigError: An unknown agent.
             ModelError: A ``sac:`` path that holds no model.
         """
-        if name.startswith("sac:"):
-            model: str | None = hashlib.sha256(model_file("sac", name[4:]).read_bytes()).hexdigest()
+        path = name[4:] if name.startswith("sac:") else name if name in shipped_names("low") else None
+        if path is not None:
+            found = model_file("sac", path)
+            # A model.zip is known by the hash of its bytes (the rows of earlier evaluations keep their digest).
+            model: str | None = hashlib.sha256(found.read_bytes()).hexdigest() if found.is_file() else (
+                model_digest("sac", path))  # fmt: skip
         elif name == "expert" or name in SCRIPTED:
             model = None
+        elif name in shipped_names():
+            raise ConfigError(f"agent {name!r}: a task-level checkpoint (relopush/Rearrange-v0): evaluate it on "
+                              "rooms, without --env relopush/PushOne-v0")  # fmt: skip
         else:
-            choices = ", ".join(("expert", "sac:PATH", *SCRIPTED))
+            choices = ", ".join(("expert", "sac:PATH", *shipped_names("low"), *SCRIPTED))
             raise ConfigError(f"agent {name!r}: not a low-level agent ({choices})")
         content = {
             "agent": name,
             "model": model,
             "expert": config_digest(load_push_one_expert_config()) if name == "expert" else None,
         }
-        return cls(name, hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16])
+        return cls(name, hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16], path)
 
     @property
     def stochastic(self) -> bool:
@@ -173,7 +184,7 @@ def _expert(job: LowLevelJob) -> dict[str, str]:
 
 
 @cache
-def _model_policy(path: Path) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
+def _model_policy(path: str) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
     """A SAC model's deterministic policy, loaded once per worker."""
     model = load_policy("sac", path, LOW_LEVEL_ENV, {})
 
@@ -185,8 +196,8 @@ def _model_policy(path: Path) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
 
 def _policy(job: LowLevelJob) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
     name = job.agent.name
-    if name.startswith("sac:"):
-        return _model_policy(model_file("sac", name[4:]))
+    if job.agent.model is not None:
+        return _model_policy(job.agent.model)
     # The random agent's draws come from its seed and the episode's, so that each (episode, seed) stands alone.
     draws = int(np.random.SeedSequence([job.seed or 0, job.episode_seed]).generate_state(1)[0])
     return reference_policies(draws)[name]

@@ -6,6 +6,8 @@ An *agent* is named by a string:
 * ``maskable-ppo:PATH``: a task-level policy trained by ``relopush train-rearrange``, choosing the next box in
   ``relopush/Rearrange-v0`` (the planner realises each choice), its most likely action;
 * ``maskable-ppo-sample:PATH``: the same policy sampling its action from its masked distribution;
+* a shipped checkpoint's name (:func:`agents.learning.checkpoints.shipped_names` of the task level): the most likely
+  action of the MaskablePPO policy shipped in the package under that name (``PATH`` above may be a name too);
 * ``planner-choice``: ReloPush-BOSS's own first choice at every state of ``Rearrange-v0`` (no backtracking);
 * ``random``: a uniform choice among the realisable boxes of ``Rearrange-v0``.
 
@@ -31,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.learning.checkpoints import shipped_names
 from agents.learning.policies import load_policy, model_digest, model_file
 from agents.learning.scorer import scorer_for
 from planner.config import PtGraphConfig
@@ -88,10 +91,10 @@ class Agent:
 
     @classmethod
     def parse(cls, name: str) -> Agent:
-        """Parse ``boss``, ``maskable-ppo:PATH``, ``maskable-ppo-sample:PATH``, ``planner-choice`` or ``random``.
+        """Parse a planner, ``KIND:PATH`` (:data:`MODEL_KINDS`), a checkpoint's name, ``planner-choice``, ``random``.
 
         Raises:
-            ConfigError: An unknown planner, named.
+            ConfigError: An unknown planner, named, or a low-level checkpoint.
             ModelError: A missing model, named.
         """
         kind, _, path = name.partition(":")
@@ -100,6 +103,11 @@ class Agent:
             return cls(name, kind, path)
         if name in TASK_AGENTS:
             return cls(name, name, "")
+        if name in shipped_names("task"):
+            return cls(name, "maskable-ppo", name)
+        if name in shipped_names():
+            raise ConfigError(f"agent {name!r}: a low-level checkpoint (relopush/PushOne-v0): evaluate it with "
+                              "--env relopush/PushOne-v0 or --split push-one")  # fmt: skip
         resolve_planner(name)
         return cls(name, "planner", name)
 

@@ -9,6 +9,10 @@ The kinds (:data:`KINDS`) and what :func:`load_policy` returns for each:
 * ``scorer``: a learned scorer folder (``scorer.json`` and ``scorer.pt``; none: the model shipped in the package) as
   the planner's :class:`~agents.learning.scorer.LearnedScorer`, one per folder and process.
 
+A ``sac``, ``bc`` or ``maskable-ppo`` path may also be a checkpoint (:mod:`agents.learning.checkpoints`): a folder
+of ``checkpoint.json`` and ``policy.pt``, or the name of one shipped in the package (``sac-her-pushone``, a string
+without a slash), loaded into a fresh model of its recorded architecture.
+
 Every failure is one line. A missing model is ``PATH: no <model> (expected FILES; COMMAND)`` and a corrupt one
 ``FILE: unreadable <model>: REASON``, both :class:`ModelError`; a missing optional package is ``<what> needs the
 'rl' extra (pip install 'relopush[rl]'): REASON`` (:func:`require_extra`, a :class:`RelopushError`). Torch,
@@ -100,6 +104,12 @@ def model_file(kind: PolicyKind, path: str | Path) -> Path:
         ModelError: A file of the model is missing.
     """
     form = KINDS[kind]
+    if kind != "scorer":
+        from agents.learning.checkpoints import checkpoint_folder
+
+        folder = checkpoint_folder(kind, path)
+        if folder is not None:
+            return folder
     p = Path(path)
     if len(form.files) == 1:
         file = p / form.files[0] if p.is_dir() else p
@@ -107,7 +117,13 @@ def model_file(kind: PolicyKind, path: str | Path) -> Path:
             return file
     elif all((p / name).is_file() for name in form.files):
         return p
-    raise ModelError(f"{path}: no {form.what} (expected {' and '.join(form.files)}; {form.made_by})")
+    if kind == "scorer":
+        raise ModelError(f"{path}: no {form.what} (expected {' and '.join(form.files)}; {form.made_by})")
+    from agents.learning.checkpoints import shipped_names
+
+    shipped = ", ".join(shipped_names()) or "none"
+    raise ModelError(f"{path}: no {form.what} (expected {' and '.join(form.files)}; {form.made_by}; or a checkpoint:"
+                     f" a folder of checkpoint.json and policy.pt, or a shipped name: {shipped})")  # fmt: skip
 
 
 def unreadable(kind: PolicyKind, file: str | Path, exc: BaseException | str) -> ModelError:
@@ -122,7 +138,8 @@ def model_digest(kind: PolicyKind, path: str | Path | None = None) -> str:
     """A short hash of a model's files (their bytes): the identity of a model in result tables.
 
     ``path`` as for :func:`load_policy` (``scorer``: ``None`` for the shipped model). A model of one file is the hash
-    of its bytes; a folder the hash of its files' names and bytes.
+    of its bytes; a folder the hash of its files' names and bytes; a checkpoint the hash of its weights and its
+    ``model`` record (:func:`agents.learning.checkpoints.checkpoint_digest`).
 
     Raises:
         ModelError: A file of the model is missing or cannot be read.
@@ -134,6 +151,11 @@ def model_digest(kind: PolicyKind, path: str | Path | None = None) -> str:
     if path is None:
         raise ModelError(f"no path of a {KINDS[kind].what} given")
     found = model_file(kind, path)
+    if kind != "scorer":
+        from agents.learning.checkpoints import checkpoint_digest, is_checkpoint
+
+        if is_checkpoint(path):
+            return checkpoint_digest(found)
     digest = hashlib.sha256()
     try:
         if found.is_file():
@@ -185,18 +207,23 @@ def _learned_scorer(path: str | None) -> Any:
     return LearnedScorer(load_model(path))
 
 
+#: The environment of a ``sac`` model.zip unless told otherwise.
+DEFAULT_ENV = "relopush/PushOne-v0"
+
+
 def load_policy(
     kind: PolicyKind,
     path: str | Path | None = None,
-    env_id: str = "relopush/PushOne-v0",
+    env_id: str | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
 ) -> Any:
     """Load a trained model of a kind (module docstring) from its path.
 
     Args:
         kind: ``sac``, ``bc``, ``maskable-ppo`` or ``scorer``.
-        path: The model file or folder (``scorer``: ``None`` for the shipped model).
-        env_id: The environment of a ``sac`` model (a ``bc`` folder names its own).
+        path: The model file or folder, or a shipped checkpoint's name (``scorer``: ``None`` for the shipped model).
+        env_id: The environment of a ``sac`` model.zip (``None``: :data:`DEFAULT_ENV`; a ``bc`` folder names its
+            own); a checkpoint records its own and refuses another.
         env_kwargs: Its ``gymnasium.make`` keyword arguments.
 
     Returns:
@@ -210,8 +237,13 @@ def load_policy(
         return _learned_scorer(None if path is None else str(path))
     if path is None:
         raise ModelError(f"no path of a {KINDS[kind].what} given")
+    from agents.learning.checkpoints import checkpoint_folder, load_checkpoint
+
+    folder = checkpoint_folder(kind, path)
+    if folder is not None:
+        return load_checkpoint(folder, kind, env_id, env_kwargs)
     if kind == "sac":
-        return _sac(kind, model_file(kind, path), env_id, env_kwargs or {})
+        return _sac(kind, model_file(kind, path), env_id or DEFAULT_ENV, env_kwargs or {})
     if kind == "bc":
         folder = model_file(kind, path)
         meta = read_json(kind, folder / "bc.json")

@@ -300,6 +300,25 @@ def _clone(model: Any, env: RearrangeEnv, config: RearrangeTrainConfig, torch: A
     return len(actions)
 
 
+def make_maskable_ppo(env: RearrangeEnv, config: RearrangeTrainConfig) -> Any:
+    """A new MaskablePPO agent of the settings' architecture on ``env`` (``MultiInputPolicy``)."""
+    MaskablePPO = require_extra("MaskablePPO", "sb3_contrib").MaskablePPO
+    return MaskablePPO(
+        "MultiInputPolicy",
+        env,
+        n_steps=config.n_steps,
+        batch_size=config.batch_size,
+        n_epochs=config.n_epochs,
+        learning_rate=config.learning_rate,
+        gamma=config.gamma,
+        ent_coef=config.ent_coef,
+        policy_kwargs={"net_arch": list(config.net_arch)},
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
 def train_rearrange(
     out_dir: str | Path,
     config: RearrangeTrainConfig | None = None,
@@ -316,7 +335,7 @@ def train_rearrange(
             training).
     """
     torch = torch_module("MaskablePPO")
-    MaskablePPO = require_extra("MaskablePPO", "sb3_contrib").MaskablePPO
+    require_extra("MaskablePPO", "sb3_contrib")
     cfg = config or load_rearrange_train_config()
     out = check_output_folder(out_dir, FOLDER_FILES)
     t0 = time.perf_counter()
@@ -328,20 +347,7 @@ def train_rearrange(
     eval_set = load_scenarios(cfg.eval_scenarios)
     check_held_out(env.pool, eval_set, cfg.eval_scenarios)
     env.reset(seed=cfg.seed)
-    model = MaskablePPO(
-        "MultiInputPolicy",
-        env,
-        n_steps=cfg.n_steps,
-        batch_size=cfg.batch_size,
-        n_epochs=cfg.n_epochs,
-        learning_rate=cfg.learning_rate,
-        gamma=cfg.gamma,
-        ent_coef=cfg.ent_coef,
-        policy_kwargs={"net_arch": list(cfg.net_arch)},
-        seed=cfg.seed,
-        device="cpu",
-        verbose=0,
-    )
+    model = make_maskable_ppo(env, cfg)
     pairs = _clone(model, env, cfg, torch, deadline) if cfg.bc_episodes else 0
     planner_eval = evaluate_chooser(eval_env, planner_chooser(eval_env), eval_set)
     random_eval = evaluate_chooser(eval_env, random_chooser(cfg.seed), eval_set)

@@ -33,14 +33,19 @@ def test_folder_models_need_every_file(tmp_path):
 @pytest.mark.parametrize(
     ("kind", "expected"),
     [
-        ("sac", "no SAC + HER model (expected model.zip; relopush train-sac --out or relopush train-bc --out)"),
-        ("bc", "no behaviour-cloning model (expected model.zip and bc.json; relopush train-bc --out)"),
-        ("maskable-ppo", "no MaskablePPO model (expected model.zip; relopush train-rearrange --out)"),
+        ("sac", "no SAC + HER model (expected model.zip; relopush train-sac --out or relopush train-bc --out{})"),
+        ("bc", "no behaviour-cloning model (expected model.zip and bc.json; relopush train-bc --out{})"),
+        ("maskable-ppo", "no MaskablePPO model (expected model.zip; relopush train-rearrange --out{})"),
         ("scorer", "no learned scorer (expected scorer.json and scorer.pt; relopush train-scorer --out)"),
     ],
 )
 def test_a_missing_model_is_one_line_naming_the_path_the_files_and_the_command(kind, expected, tmp_path):
+    from agents.learning.checkpoints import shipped_names
+
     assert set(KINDS) == {"sac", "bc", "maskable-ppo", "scorer"}
+    shipped = ", ".join(shipped_names()) or "none"
+    checkpoint = f"; or a checkpoint: a folder of checkpoint.json and policy.pt, or a shipped name: {shipped}"
+    expected = expected.format(checkpoint)
     for path in (tmp_path, tmp_path / "nothing"):
         with pytest.raises(ModelError) as caught:
             model_file(kind, path)

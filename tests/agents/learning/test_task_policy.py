@@ -22,26 +22,14 @@ from relopush_env.errors import ConfigError
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    cfg = load_rearrange_train_config(
-        "rearrange",
-        env_kwargs={"scenario": str(DATA / "blocker.json"), "max_boxes": 4},
-        eval_scenarios=str(DATA / "two_straight.json"),
-        total_steps=64,
-        n_steps=32,
-        batch_size=16,
-        n_epochs=2,
-        bc_episodes=3,
-        bc_epochs=40,
-        eval_every=32,
-    )
-    return train_rearrange(tmp_path_factory.mktemp("run"), cfg, command="test")
+def run(tiny_rearrange_run):
+    return tiny_rearrange_run
 
 
 def test_a_tiny_run_writes_its_folder(run):
     assert {p.name for p in run.out_dir.iterdir()} >= {"model.zip", "curve.csv", "curve.png", "run.json"}
     meta = json.loads((run.out_dir / "run.json").read_text())
-    assert meta["command"] == "test"
+    assert meta["command"] == "relopush train-rearrange --config tiny --out run"
     assert [p["steps"] for p in meta["curve"]] == [0, 32, 64]
     assert run.bc_pairs == 3 * 2  # three episodes of two choices
     assert run.planner.success_rate == 1.0

@@ -1,0 +1,129 @@
+"""``relopush checkpoint ...``: the policy checkpoints shipped in the package, and how one is made (docs/design.md 6b).
+
+``list`` shows the shipped checkpoints; ``export`` makes a checkpoint folder from a training folder (the inference
+weights and the record); ``record`` adds a shipped checkpoint's evaluation on a split from the tables of
+``relopush evaluate``. Shells over :mod:`agents.learning.checkpoints` and :mod:`agents.evaluation.checkpoints`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from relopush_env.errors import RelopushError
+from scripts.args import positive_float, positive_int
+
+#: The kinds of checkpoint (agents.learning.checkpoints.FORMATS, spelled out so that --help loads no agent code).
+KINDS = ("sac", "bc", "maskable-ppo")
+
+
+def register(sub: Any) -> None:
+    """Add the ``checkpoint`` command group to the sub-parsers of ``relopush``."""
+    p = sub.add_parser(
+        "checkpoint",
+        help="the policy checkpoints shipped in the package (list), and how one is made (export, record)",
+        description="Policy checkpoints: a trained policy's inference weights (policy.pt) with its record "
+        "(checkpoint.json: the training commands, settings, data, seeds, times, versions and the recorded "
+        "evaluation) and a README made from it. Shipped ones live in agents/data/checkpoints/NAME/ and are "
+        "loaded by name (relopush evaluate --agents NAME; load_policy(KIND, NAME)). README, 'Shipped checkpoints'.",
+    )
+    csub = p.add_subparsers(dest="checkpoint_command", metavar="SUBCOMMAND", required=True)
+    ls = csub.add_parser("list", help="list the shipped checkpoints", description="Print every shipped checkpoint: "
+                         "its name, kind, environment and recorded success with its interval.")  # fmt: skip
+    ls.set_defaults(handler=run_list_cmd)
+
+    e = csub.add_parser(
+        "export",
+        help="make a checkpoint folder from a training folder",
+        description="Load the model of a training folder (relopush train-sac, train-bc or train-rearrange), keep "
+        "the state_dict of what inference needs (the actor of SAC + HER and BC, the policy of MaskablePPO) as "
+        "DIR/policy.pt, and write DIR/checkpoint.json (the architecture, the training folder's settings, data, "
+        "seeds and figures, the commands with their times, the machine, the versions) and DIR/README.md. DIR is "
+        "replaced as a whole; its name is the checkpoint's. Then evaluate it by name (relopush evaluate --agents "
+        "NAME) and record the evaluation (relopush checkpoint record).",
+    )
+    e.add_argument("--kind", required=True, choices=KINDS, help="the kind of the training folder's model")
+    e.add_argument("--model", required=True, metavar="DIR", help="the training folder (its model.zip and record)")
+    e.add_argument("--out", required=True, metavar="DIR",
+                   help="the checkpoint folder, e.g. agents/data/checkpoints/NAME to ship it")  # fmt: skip
+    e.add_argument("--description", required=True, metavar="TEXT", help="a sentence or two on the policy")
+    e.add_argument("--command", dest="commands", action="append", required=True, metavar="CMD",
+                   help="a command that made the model, as run ('relopush train-sac ...'); repeat in order "
+                   "(a dataset's first)")  # fmt: skip
+    e.add_argument("--wall-s", action="append", type=positive_float, required=True, metavar="S",
+                   help="the wall time of each --command, seconds (one each, in order)")  # fmt: skip
+    e.add_argument("--cpu-s", action="append", type=positive_float, required=True, metavar="S",
+                   help="the CPU time of each --command (user + system, children included), seconds")  # fmt: skip
+    e.add_argument("--machine", required=True, metavar="TEXT",
+                   help="the machine and its load while the commands ran")  # fmt: skip
+    e.set_defaults(handler=run_export_cmd)
+
+    r = csub.add_parser(
+        "record",
+        help="record a shipped checkpoint's evaluation on a split",
+        description="Read the rows relopush evaluate wrote for the shipped checkpoint NAME (the agent of that "
+        "name) on every unit of the split, and write into its checkpoint.json and README.md the protocol's "
+        "figures: success with the Wilson 95 % interval, the paired comparison with the reference, the means, the "
+        "other runs of the split, and the outcomes of its first units (which the tests measure again).",
+    )
+    r.add_argument("name", metavar="NAME", help="the shipped checkpoint")
+    r.add_argument("--evaluation", required=True, metavar="DIR", help="the folder of relopush evaluate --out")
+    r.add_argument("--split", required=True, metavar="NAME", help="the split it was evaluated on")
+    r.add_argument("--command", required=True, metavar="CMD", help="the relopush evaluate command, as run")
+    r.add_argument("--machine", required=True, metavar="TEXT", help="the machine and its load during the evaluation")
+    r.add_argument(
+        "--reference",
+        metavar="AGENT",
+        help="the agent it is paired with (default expert at the low level, boss at the task level)",
+    )
+    r.add_argument("--units", type=positive_int, default=10, metavar="N",
+                   help="outcomes of the first N units to record (default %(default)s)")  # fmt: skip
+    r.set_defaults(handler=run_record_cmd)
+
+
+def run_list_cmd(args: argparse.Namespace) -> int:
+    """Print one line per shipped checkpoint."""
+    from agents.learning.checkpoints import FORMATS, shipped_checkpoints
+
+    for found in shipped_checkpoints():
+        evaluation = found.evaluation
+        figures = "not evaluated"
+        if evaluation is not None:
+            s = evaluation["success"]
+            low, high = s["wilson95"]
+            figures = (f"{100 * s['rate']:.1f} % [{100 * low:.1f}, {100 * high:.1f}] of {evaluation['units']} "
+                       f"{evaluation['unit']} of {evaluation['split']}")  # fmt: skip
+        print(f"{found.name:<24} {FORMATS[found.kind].what:<18} {found.meta['model']['env_id']:<22} {figures}")
+    return 0
+
+
+def run_export_cmd(args: argparse.Namespace) -> int:
+    """Export and say where."""
+    from agents.learning.checkpoints import TrainingCommand, export_checkpoint
+
+    if not len(args.commands) == len(args.wall_s) == len(args.cpu_s):
+        raise RelopushError(f"give one --wall-s and one --cpu-s per --command ({len(args.commands)} commands, "
+                            f"{len(args.wall_s)} and {len(args.cpu_s)} times)")  # fmt: skip
+    commands = [TrainingCommand(c, w, u) for c, w, u in zip(args.commands, args.wall_s, args.cpu_s, strict=True)]
+    found = export_checkpoint(args.kind, args.model, args.out, args.description, commands, args.machine)
+    weights = found.meta["weights"]
+    print(f"wrote {found.folder}/policy.pt ({weights['parameters']:,} parameters, {weights['bytes']:,} bytes), "
+          "checkpoint.json, README.md")  # fmt: skip
+    return 0
+
+
+def run_record_cmd(args: argparse.Namespace) -> int:
+    """Record and print the figures."""
+    from agents.evaluation.checkpoints import record_evaluation
+
+    found = record_evaluation(args.name, args.evaluation, args.split, args.command, args.machine, args.reference,
+                              args.units)  # fmt: skip
+    evaluation = found.evaluation
+    assert evaluation is not None
+    s, paired = evaluation["success"], evaluation["paired"]
+    print(f"{found.name}: {s['solved']}/{evaluation['units']} {evaluation['unit']} of {evaluation['split']}, "
+          f"Wilson 95 % [{100 * s['wilson95'][0]:.1f}, {100 * s['wilson95'][1]:.1f}] %; against "
+          f"{paired['reference']}: only it {paired['only_checkpoint']}, only {paired['reference']} "
+          f"{paired['only_reference']}, McNemar p {paired['mcnemar_p']:.3g}")  # fmt: skip
+    print(f"wrote {found.folder}/checkpoint.json, README.md")
+    return 0
