@@ -187,11 +187,12 @@ def record_evaluation(
     return read_checkpoint(found.folder)
 
 
-def remeasure(found: Checkpoint) -> list[dict[str, Any]]:
+def remeasure(found: Checkpoint, count: int | None = None) -> list[dict[str, Any]]:
     """The outcomes of a shipped checkpoint on its recorded units, measured now as ``relopush evaluate`` does.
 
     Args:
         found: The checkpoint (shipped: it runs as the agent of its name), its evaluation recorded.
+        count: How many of the recorded units to measure, the first ones (``None``: all of them).
 
     Raises:
         RelopushError: No recorded evaluation.
@@ -199,7 +200,7 @@ def remeasure(found: Checkpoint) -> list[dict[str, Any]]:
     evaluation = found.evaluation
     if evaluation is None:
         raise RelopushError(f"{found.folder}: no recorded evaluation (relopush checkpoint record)")
-    units = [u["unit"] for u in evaluation["recorded"]]
+    units = [u["unit"] for u in evaluation["recorded"][:count]]
     if found.level == "low":
         agent = LowLevelAgent.parse(found.name)
         rows = [evaluate_low_level(LowLevelJob(agent, int(u))) for u in units]

@@ -588,6 +588,38 @@ class SplitsDirective(GeneratedDirective):
         return list_table(["Split", "Level", "Rooms or episodes", "What"], rows, (14, 26, 26, 34))
 
 
+class CheckpointsDirective(GeneratedDirective):
+    """``.. relopush-checkpoints::``: the policy checkpoints shipped in the package, from their records."""
+
+    def lines(self) -> list[str]:
+        """One row per shipped checkpoint: kind, environment, training, weights and recorded evaluation."""
+        from agents.learning.checkpoints import FORMATS, shipped_checkpoints
+
+        rows = []
+        for found in shipped_checkpoints():
+            meta, evaluation = found.meta, found.evaluation
+            training = meta["training"]
+            made = "; ".join(f"``{c['command']}``" for c in training["commands"])
+            figures = "not evaluated"
+            if evaluation is not None:
+                s = evaluation["success"]
+                low, high = s["wilson95"]
+                figures = (f"{s['solved']}/{evaluation['units']} {evaluation['unit']} of ``{evaluation['split']}``: "
+                           f"{100 * s['rate']:.1f} %, Wilson 95 % [{100 * low:.1f}, {100 * high:.1f}] %")  # fmt: skip
+            rows.append(
+                [
+                    f"``{found.name}``",
+                    f"{FORMATS[found.kind].what} on ``{meta['model']['env_id']}``",
+                    f"{made} ({training['wall_s'] / 60:.1f} min)",
+                    f"{meta['weights']['parameters']:,} parameters, {meta['weights']['bytes'] / 1000:.0f} kB",
+                    figures,
+                ]
+            )
+        if not rows:
+            return ["No checkpoint is shipped in this build.", ""]
+        return list_table(["Name", "Policy", "Made by", "Weights", "Recorded evaluation"], rows, (14, 18, 34, 12, 22))
+
+
 # ------------------------------------------------------------------------------------------------ planners
 
 
@@ -818,6 +850,7 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.add_directive("relopush-families", FamiliesDirective)
     app.add_directive("relopush-planners", PlannersDirective)
     app.add_directive("relopush-splits", SplitsDirective)
+    app.add_directive("relopush-checkpoints", CheckpointsDirective)
     app.add_directive("relopush-cli", CliDirective)
     app.add_directive("relopush-api", ApiDirective)
     app.add_directive("tested-as", TestedAsDirective)

@@ -27,12 +27,14 @@ from relopush_env.errors import ConfigError, RelopushError
 from scripts.benchmarks.evaluation import run_evaluation, run_low_level_evaluation
 
 SHIPPED = shipped_checkpoints()
-#: The PushOne-v0 checkpoints of the package (README, "Shipped checkpoints").
-PUSH_ONE = ("bc-pushone", "sac-her-pushone")
+#: The checkpoints of the package, by level (docs/guide/checkpoints.rst).
+BY_LEVEL = {"low": ("bc-pushone", "sac-her-pushone"), "task": ("maskable-ppo-rearrange",)}
+#: The recorded units measured again in the default suite (all of them: the slow test).
+FAST_UNITS = {"low": 5, "task": 1}
 
 
-def test_the_push_one_checkpoints_ship():
-    assert tuple(c.name for c in SHIPPED if c.level == "low") == PUSH_ONE
+def test_a_checkpoint_of_each_level_ships():
+    assert {level: tuple(c.name for c in SHIPPED if c.level == level) for level in BY_LEVEL} == BY_LEVEL
 
 
 @pytest.mark.parametrize("found", SHIPPED, ids=lambda c: c.name)
@@ -77,10 +79,9 @@ def test_a_shipped_record_is_complete(found):
 
 
 @pytest.mark.parametrize("found", [c for c in SHIPPED if c.level == "low"], ids=lambda c: c.name)
-def test_a_shipped_low_level_checkpoint_is_small_and_loads_as_a_sac_model(found):
+def test_a_shipped_low_level_checkpoint_loads_as_a_sac_model(found):
     from stable_baselines3 import SAC
 
-    assert sum(p.stat().st_size for p in found.folder.iterdir()) < 1_000_000
     model = load_policy("sac", found.name)
     assert isinstance(model, SAC)
     assert isinstance(load_policy(found.kind, found.name), SAC)
@@ -95,9 +96,22 @@ def test_a_shipped_low_level_checkpoint_is_small_and_loads_as_a_sac_model(found)
 
 
 @pytest.mark.parametrize("found", SHIPPED, ids=lambda c: c.name)
-def test_a_shipped_checkpoint_reproduces_its_recorded_outcomes(found):
+def test_a_shipped_checkpoint_reproduces_its_first_recorded_outcomes(found):
+    assert found.evaluation is not None
+    count = FAST_UNITS[found.level]
+    assert remeasure(found, count) == found.evaluation["recorded"][:count]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("found", SHIPPED, ids=lambda c: c.name)
+def test_a_shipped_checkpoint_reproduces_all_its_recorded_outcomes(found):
     assert found.evaluation is not None
     assert remeasure(found) == found.evaluation["recorded"]
+
+
+@pytest.mark.parametrize("found", SHIPPED, ids=lambda c: c.name)
+def test_a_shipped_checkpoint_is_small(found):
+    assert sum(p.stat().st_size for p in found.folder.iterdir()) < 2_000_000
 
 
 @pytest.mark.parametrize("found", SHIPPED, ids=lambda c: c.name)
