@@ -81,6 +81,7 @@ def register(sub: Any) -> None:
                    "under the name are refused)")  # fmt: skip
     s.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                    help="evaluation processes (default %(default)s)")  # fmt: skip
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
     _record_arguments(s)
     s.set_defaults(handler=run_replace_cmd)
 
@@ -110,11 +111,14 @@ def _record_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--units", type=positive_int, default=10, metavar="N",
                    help="outcomes of the first N units to record (default %(default)s)")  # fmt: skip
+    p.add_argument("--limit", type=positive_int, metavar="N",
+                   help="only the first N rooms of each target of a task-level split (relopush evaluate --limit; "
+                   "default: every room)")  # fmt: skip
 
 
 def run_list_cmd(args: argparse.Namespace) -> int:
     """Print one line per shipped checkpoint."""
-    from agents.learning.checkpoints import FORMATS, shipped_checkpoints
+    from agents.learning.checkpoints import FORMATS, evaluation_units, shipped_checkpoints
 
     for found in shipped_checkpoints():
         evaluation = found.evaluation
@@ -122,8 +126,8 @@ def run_list_cmd(args: argparse.Namespace) -> int:
         if evaluation is not None:
             s = evaluation["success"]
             low, high = s["wilson95"]
-            figures = (f"{100 * s['rate']:.1f} % [{100 * low:.1f}, {100 * high:.1f}] of {evaluation['units']} "
-                       f"{evaluation['unit']} of {evaluation['split']}")  # fmt: skip
+            figures = (f"{100 * s['rate']:.1f} % [{100 * low:.1f}, {100 * high:.1f}] of {evaluation_units(evaluation)}"
+                       f" of {evaluation['split']}")  # fmt: skip
         print(f"{found.name:<24} {FORMATS[found.kind].what:<18} {found.meta['model']['env_id']:<22} {figures}")
     return 0
 
@@ -167,15 +171,27 @@ def run_replace_cmd(args: argparse.Namespace) -> int:
     if load_split(args.split).level != level:
         raise RelopushError(f"--split {args.split}: not a {level}-level split (a {FORMATS[args.kind].what} "
                             "checkpoint)")  # fmt: skip
+    if level == "low" and args.limit is not None:
+        raise RelopushError(f"--limit: the first rooms of a task-level split; {args.split} is of episode seeds")
+    from tqdm import tqdm
+
     _export(args, checkpoints_root() / args.name)
     reference = args.reference or REFERENCES[level]
     agents = [reference, args.name]
-    if level == "low":
-        run_low_level_evaluation(agents, args.evaluation, split=args.split, reference=reference, jobs=args.jobs)
-    else:
-        run_evaluation([], agents, args.evaluation, splits=[args.split], reference=reference, jobs=args.jobs)
+    with tqdm(desc="evaluate", unit="run", disable=args.no_progress) as bar:
+
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        common: dict[str, Any] = {"reference": reference, "jobs": args.jobs, "progress": progress}
+        if level == "low":
+            run_low_level_evaluation(agents, args.evaluation, split=args.split, **common)
+        else:
+            run_evaluation([], agents, args.evaluation, splits=[args.split], limit=args.limit, **common)
     # What was run, as the relopush evaluate command that runs it.
-    command = (f"relopush evaluate --split {args.split} --agents {','.join(agents)} --reference {reference} "
+    limit = "" if args.limit is None else f" --limit {args.limit}"
+    command = (f"relopush evaluate --split {args.split}{limit} --agents {','.join(agents)} --reference {reference} "
                f"--jobs {args.jobs} --out {args.evaluation}")  # fmt: skip
     _record(args, command)
     return 0
@@ -183,13 +199,14 @@ def run_replace_cmd(args: argparse.Namespace) -> int:
 
 def _record(args: argparse.Namespace, command: str) -> None:
     from agents.evaluation.checkpoints import record_evaluation
+    from agents.learning.checkpoints import evaluation_units
 
     found = record_evaluation(args.name, args.evaluation, args.split, command, args.machine, args.reference,
-                              args.units)  # fmt: skip
+                              args.units, args.limit)  # fmt: skip
     evaluation = found.evaluation
     assert evaluation is not None
     s, paired = evaluation["success"], evaluation["paired"]
-    print(f"{found.name}: {s['solved']}/{evaluation['units']} {evaluation['unit']} of {evaluation['split']}, "
+    print(f"{found.name}: {s['solved']} of {evaluation_units(evaluation)} of {evaluation['split']}, "
           f"Wilson 95 % [{100 * s['wilson95'][0]:.1f}, {100 * s['wilson95'][1]:.1f}] %; against "
           f"{paired['reference']}: only it {paired['only_checkpoint']}, only {paired['reference']} "
           f"{paired['only_reference']}, McNemar p {paired['mcnemar_p']:.3g}")  # fmt: skip

@@ -49,16 +49,26 @@ def shipped_checkpoint(name: str) -> Checkpoint:
     return read_checkpoint(folder)
 
 
-def split_section(split: str, level: Level) -> Section:
+def split_section(split: str, level: Level, limit: int | None = None) -> Section:
     """The report section of a split of a level: its name, description and units (episode seeds or rooms).
 
+    Args:
+        split: The split's name or file.
+        level: The level it must be of.
+        limit: Only the first ``limit`` rooms of each target of a task-level split (``relopush evaluate --limit``).
+
     Raises:
-        RelopushError: A split of the other level.
+        RelopushError: A split of the other level, or a limit on a low-level split.
     """
     config = load_split(split)
     if config.level != level:
         raise RelopushError(f"--split {split}: a {config.level}-level split, not of the {level} level")
-    units = tuple(map(str, config.episode_seeds())) if level == "low" else tuple(sc.name for sc in config.instances())
+    if level == "low":
+        if limit is not None:
+            raise RelopushError(f"--limit: the first rooms of a task-level split; {split} is of episode seeds")
+        units = tuple(map(str, config.episode_seeds()))
+    else:
+        units = tuple(sc.name for sc in config.instances(limit))
     return Section(config.name, config.description, units)
 
 
@@ -113,6 +123,7 @@ def record_evaluation(
     machine: str,
     reference: str | None = None,
     units: int = 10,
+    limit: int | None = None,
 ) -> Checkpoint:
     """Record a shipped checkpoint's evaluation on a split in its ``checkpoint.json`` and ``README.md``.
 
@@ -124,6 +135,8 @@ def record_evaluation(
         machine: The machine and its load during the evaluation.
         reference: The agent it is paired with (default: ``expert`` at the low level, ``boss`` at the task level).
         units: How many of the first units' outcomes to record (what the tests measure again).
+        limit: Only the first ``limit`` rooms of each target of a task-level split (``relopush evaluate --limit``;
+            ``None``: every room), recorded as such.
 
     Raises:
         RelopushError: Not a shipped checkpoint, a split of the other level, no table, a unit without a row of the
@@ -133,9 +146,9 @@ def record_evaluation(
     level = found.level
     if not command.startswith("relopush evaluate ") or not machine.strip():
         raise RelopushError("record the 'relopush evaluate ...' command as run, and the machine")
-    if units < 1:
-        raise RelopushError(f"units: expected at least 1, got {units}")
-    section = split_section(split, level)
+    if units < 1 or (limit is not None and limit < 1):
+        raise RelopushError(f"units and limit: expected at least 1, got {units} and {limit}")
+    section = split_section(split, level, limit)
     file, kind = TABLES[level]
     table = Path(evaluation_dir) / file
     rows = read_rows(table)
@@ -166,6 +179,7 @@ def record_evaluation(
         "command": " ".join(command.split()),
         "machine": " ".join(machine.split()),
         "split": split,
+        "limit": limit,
         "level": level,
         "unit": kind.unit,
         "units": len(section.units),

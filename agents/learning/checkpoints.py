@@ -528,12 +528,19 @@ def checkpoint_readme(meta: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def evaluation_units(evaluation: Mapping[str, Any]) -> str:
+    """What a recorded evaluation ran on, in words: ``500 episodes``, ``the first 20 rooms of each target``."""
+    if evaluation.get("limit") is None:
+        return f"{evaluation['units']} {evaluation['unit']}"
+    return f"{evaluation['units']} {evaluation['unit']}: the first {evaluation['limit']} of each target"
+
+
 def _evaluation_lines(evaluation: Mapping[str, Any] | None, name: str) -> list[str]:
     if evaluation is None:
         return ["## Evaluation", "", "Not evaluated yet (`relopush checkpoint record`).", ""]
     unit, success = evaluation["unit"], evaluation["success"]
     lines = [
-        f"## Evaluation: split `{evaluation['split']}` ({evaluation['units']} {unit})",
+        f"## Evaluation: split `{evaluation['split']}` ({evaluation_units(evaluation)})",
         "",
         "```sh",
         evaluation["command"],

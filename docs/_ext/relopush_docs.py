@@ -593,7 +593,7 @@ class CheckpointsDirective(GeneratedDirective):
 
     def lines(self) -> list[str]:
         """One row per shipped checkpoint: kind, environment, training, weights and recorded evaluation."""
-        from agents.learning.checkpoints import FORMATS, shipped_checkpoints
+        from agents.learning.checkpoints import FORMATS, evaluation_units, shipped_checkpoints
 
         rows = []
         for found in shipped_checkpoints():
@@ -604,7 +604,7 @@ class CheckpointsDirective(GeneratedDirective):
             if evaluation is not None:
                 s = evaluation["success"]
                 low, high = s["wilson95"]
-                figures = (f"{s['solved']}/{evaluation['units']} {evaluation['unit']} of ``{evaluation['split']}``: "
+                figures = (f"{s['solved']} of {evaluation_units(evaluation)} of ``{evaluation['split']}``: "
                            f"{100 * s['rate']:.1f} %, Wilson 95 % [{100 * low:.1f}, {100 * high:.1f}] %")  # fmt: skip
             rows.append(
                 [

@@ -219,3 +219,14 @@ def test_a_task_level_checkpoint_is_evaluated_by_name_and_recorded(tiny_rearrang
     assert evaluation["recorded"] == [evaluation_checkpoints.unit_outcome(rows["tiny-ppo"], "task", "instance")]
     assert remeasure(found) == evaluation["recorded"]
     assert shipped_checkpoint("tiny-ppo").evaluation == evaluation
+
+
+def test_a_limit_records_the_first_rooms_of_a_task_level_split_only():
+    assert evaluation_checkpoints.split_section("rooms-6-8", "task", 3).units == tuple(
+        f"gen-eval-6-8#{i}" for i in range(3)
+    )
+    assert len(evaluation_checkpoints.split_section("rooms-6-8", "task").units) == 100
+    with pytest.raises(RelopushError, match="--limit: the first rooms of a task-level split; push-one is of episode"):
+        evaluation_checkpoints.split_section("push-one", "low", 3)
+    readme = checkpoints.evaluation_units({"units": 20, "unit": "rooms", "limit": 20})
+    assert readme == "20 rooms: the first 20 of each target"
