@@ -495,8 +495,8 @@ def checkpoint_readme(meta: Mapping[str, Any]) -> str:
         "```python",
         "from agents.learning.policies import load_policy",
         "",
-        f'model = load_policy("{load_kind}", "{name}")  # a {"MaskablePPO" if kind == "maskable-ppo" else "SAC"}'
-        f" model; predict(obs, deterministic=True) is the policy",
+        f"# a {'MaskablePPO' if kind == 'maskable-ppo' else 'SAC'} model: predict(obs, deterministic=True) acts",
+        f'model = load_policy("{load_kind}", "{name}")',
         "```",
         "",
         "## How it was made",
