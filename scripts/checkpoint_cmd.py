@@ -118,17 +118,11 @@ def _record_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_list_cmd(args: argparse.Namespace) -> int:
     """Print one line per shipped checkpoint."""
-    from agents.learning.checkpoints import FORMATS, evaluation_units, shipped_checkpoints
+    from agents.learning.checkpoints import FORMATS, evaluation_summary, shipped_checkpoints
 
     for found in shipped_checkpoints():
-        evaluation = found.evaluation
-        figures = "not evaluated"
-        if evaluation is not None:
-            s = evaluation["success"]
-            low, high = s["wilson95"]
-            figures = (f"{100 * s['rate']:.1f} % [{100 * low:.1f}, {100 * high:.1f}] of {evaluation_units(evaluation)}"
-                       f" of {evaluation['split']}")  # fmt: skip
-        print(f"{found.name:<24} {FORMATS[found.kind].what:<18} {found.meta['model']['env_id']:<22} {figures}")
+        print(f"{found.name:<24} {FORMATS[found.kind].what:<18} {found.meta['model']['env_id']:<22} "
+              f"{evaluation_summary(found.evaluation)}")  # fmt: skip
     return 0
 
 

@@ -98,3 +98,14 @@ def tiny_rearrange_run(tmp_path_factory: pytest.TempPathFactory):  # type: ignor
     )
     command = "relopush train-rearrange --config tiny --out run"
     return train_rearrange(tmp_path_factory.mktemp("run"), cfg, command=command)
+
+
+@pytest.fixture
+def package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A package whose shipped checkpoints are only those a test makes (an empty ``agents/data/checkpoints``)."""
+    from agents.learning import checkpoints
+
+    root = tmp_path / "shipped"
+    root.mkdir()
+    monkeypatch.setattr(checkpoints, "checkpoints_root", lambda: root)
+    return root

@@ -535,6 +535,15 @@ def evaluation_units(evaluation: Mapping[str, Any]) -> str:
     return f"{evaluation['units']} {evaluation['unit']}: the first {evaluation['limit']} of each target"
 
 
+def evaluation_summary(evaluation: Mapping[str, Any] | None) -> str:
+    """A recorded evaluation in one line: ``439/500 episodes of push-one: 87.8 %, Wilson 95 % [84.6, 90.4] %``."""
+    if evaluation is None:
+        return "not evaluated"
+    s = evaluation["success"]
+    return (f"{s['solved']} of {evaluation_units(evaluation)} of {evaluation['split']}: {_pct(s['rate'])}, "
+            f"Wilson 95 % {_interval(s['wilson95'])}")  # fmt: skip
+
+
 def _evaluation_lines(evaluation: Mapping[str, Any] | None, name: str) -> list[str]:
     if evaluation is None:
         return ["## Evaluation", "", "Not evaluated yet (`relopush checkpoint record`).", ""]

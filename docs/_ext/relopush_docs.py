@@ -593,19 +593,14 @@ class CheckpointsDirective(GeneratedDirective):
 
     def lines(self) -> list[str]:
         """One row per shipped checkpoint: kind, environment, training, weights and recorded evaluation."""
-        from agents.learning.checkpoints import FORMATS, evaluation_units, shipped_checkpoints
+        from agents.learning.checkpoints import FORMATS, evaluation_summary, shipped_checkpoints
 
         rows = []
         for found in shipped_checkpoints():
-            meta, evaluation = found.meta, found.evaluation
+            meta = found.meta
             training = meta["training"]
             made = "; ".join(f"``{c['command']}``" for c in training["commands"])
-            figures = "not evaluated"
-            if evaluation is not None:
-                s = evaluation["success"]
-                low, high = s["wilson95"]
-                figures = (f"{s['solved']} of {evaluation_units(evaluation)} of ``{evaluation['split']}``: "
-                           f"{100 * s['rate']:.1f} %, Wilson 95 % [{100 * low:.1f}, {100 * high:.1f}] %")  # fmt: skip
+            figures = escape(evaluation_summary(found.evaluation))
             rows.append(
                 [
                     f"``{found.name}``",

@@ -14,15 +14,6 @@ TRAIN = ["--kind", "sac", "--description", "A tiny SAC.", "--command", "relopush
          "--wall-s", "2", "--cpu-s", "1", "--machine", "a test machine"]  # fmt: skip
 
 
-@pytest.fixture
-def package(tmp_path, monkeypatch):
-    """A package without shipped checkpoints but those a test makes."""
-    root = tmp_path / "shipped"
-    root.mkdir()
-    monkeypatch.setattr(checkpoints, "checkpoints_root", lambda: root)
-    return root
-
-
 def test_replace_exports_evaluates_and_records_in_one_command(tiny_sac_run, package, tmp_path, capsys):
     split = tmp_path / "three.yaml"
     split.write_text(json.dumps({"name": "three", "level": "low", "description": "Three seeds.",

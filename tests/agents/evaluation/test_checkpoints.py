@@ -128,15 +128,6 @@ def test_a_shipped_name_is_an_agent_of_its_level_only(found):
             LowLevelAgent.parse(found.name)
 
 
-@pytest.fixture
-def package(tmp_path, monkeypatch):
-    """A package whose shipped checkpoints are the ones a test exports into it."""
-    root = tmp_path / "shipped"
-    root.mkdir()
-    monkeypatch.setattr(checkpoints, "checkpoints_root", lambda: root)
-    return root
-
-
 def write_split(path, **fields):
     path.write_text(json.dumps({"name": path.stem, "description": "A test split.", **fields}))
     return str(path)
