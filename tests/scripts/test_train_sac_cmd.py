@@ -49,8 +49,11 @@ def test_bad_env_kwargs_and_models_are_refused_in_one_line(capsys, tmp_path):
     assert main(["train-sac", "--env", "relopush/PushFew-v0", "--env-kwargs", '{"n_boxs": 2}', "--baselines"]) == 2
     assert "n_boxs" in capsys.readouterr().err
     assert main(["train-sac", "--evaluate", str(tmp_path)]) == 2
+    from agents.learning.checkpoints import shipped_names
+
     assert capsys.readouterr().err == f"relopush: error: {tmp_path}: no SAC + HER model (expected model.zip; " \
-        "relopush train-sac --out or relopush train-bc --out)\n"  # fmt: skip
+        "relopush train-sac --out or relopush train-bc --out; or a checkpoint: a folder of checkpoint.json and " \
+        f"policy.pt, or a shipped name: {', '.join(shipped_names())})\n"  # fmt: skip
     assert main(["train-sac", "--steps", "0", "--out", str(tmp_path)]) == 2
     assert "total_steps must be >= 1" in capsys.readouterr().err
 
