@@ -28,8 +28,11 @@ also end when a macro step cannot be planned within ``time_limit_s``.
 executes them in ``relopush/Push-v0`` with the expert (:class:`agents.control.expert.ExpertPolicy`, open loop per macro
 step) and continues from the physical box poses; ``info["physics"]`` holds the steps and the contact losses.
 
-Every planner call is deterministic, and the options of a state (features, per-box realisations) are cached
-per (scenario, state): a fixed training pool revisits the same states, which then cost nothing.
+Every planner call is deterministic. The planning machinery of a scenario (swept checks, transit worlds and
+queries, prerelocations) is kept from state to state and from episode to episode, and the options of every state
+planned (features, per-box realisations) too: a fixed training pool revisits the same states, which then cost
+nothing. All of it lives in one cache per environment bounded in bytes (``cache_mb``), least recently used first
+out; what it drops is planned again, with the same result.
 
 ## Vector environments
 
@@ -38,7 +41,6 @@ per (scenario, state): a fixed training pool revisits the same states, which the
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from functools import partial
@@ -48,6 +50,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from planner.cache import ByteCache, CacheTable
 from planner.config import PtGraphConfig
 from planner.context import PlanningContext
 from planner.features import BOX_FEATURES, BoxFeatures, box_features
@@ -81,7 +84,9 @@ class RearrangeConfig:
         success_bonus: Reward for delivering the last box.
         dead_end_penalty: Cost of reaching a state where no box left can be realised.
         time_limit_s: Planning budget of one state's options (building and realising every box), seconds.
-        cache_size: States whose options are kept.
+        cache_mb: Memory for what is kept between states (the planning caches of every scenario met and the
+            options of the states planned), megabytes (2**20 bytes), least recently used first out. 0: nothing
+            is kept (a fresh planning context for every state, as a planning call has).
     """
 
     scenario: str | None = "gen-train-6-8#0:64"
@@ -93,11 +98,11 @@ class RearrangeConfig:
     success_bonus: float = 1.0
     dead_end_penalty: float = 1.0
     time_limit_s: float = 60.0
-    cache_size: int = 50_000
+    cache_mb: float = 64.0
 
     def __post_init__(self) -> None:
         check_range("rearrange", "max_boxes", self.max_boxes, 1, MAX_BOXES, integer=True)
-        check_range("rearrange", "cache_size", self.cache_size, 0, integer=True)
+        check_range("rearrange", "cache_mb", self.cache_mb, 0.0)
         check_fields(self, "rearrange", ("length_scale", "transit_weight", "success_bonus", "dead_end_penalty"), 0.0)
         check_range("rearrange", "time_limit_s", self.time_limit_s, 0.0, open_low=True)
         if self.execution not in ("analytic", "physics"):
@@ -143,16 +148,19 @@ class Options:
 
 
 class _Problem:
-    """The planning machinery of one state's options.
+    """The planning machinery of one state's options: a planning context and the search that realises candidates.
 
-    Fresh for every state planned: the planner's caches (transit worlds, swept checks, prerelocations) are meant
-    for one planning call and grow with every state they see (13 GB after 20 minutes of training when they were
-    kept for the whole run); what repeats is kept in the environment's options cache instead.
+    Fresh for every state planned, as a planning call's is, but its caches are tables of the environment's
+    bounded cache (``cache``) named after the scenario: every entry there is a pure function of its key (swept
+    checks per push and obstacle pose, transit worlds and queries and prerelocation options per box poses), so
+    the work of earlier states (most boxes did not move) is found again and the options are those a fresh context
+    plans. What depends on the states seen before (a builder's prerelocations reused per box pose) stays in the
+    context and goes with it. ``None``: fresh unbounded caches.
     """
 
-    def __init__(self, scenario: Scenario, planner: PtGraphConfig) -> None:
+    def __init__(self, scenario: Scenario, planner: PtGraphConfig, cache: CacheTable | None = None) -> None:
         self.scenario = scenario
-        self.context = PlanningContext.create(scenario, planner)
+        self.context = PlanningContext.create(scenario, planner, cache)
         self.search = Search(self.context)
 
 
@@ -187,7 +195,11 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
                 "realisable": spaces.Box(0.0, 1.0, (n,), np.float32),
             }
         )
-        self._cache: OrderedDict[tuple[str, bytes], Options] = OrderedDict()
+        mb = self.config.cache_mb
+        #: Everything kept between states (``None``: nothing is).
+        self.cache: ByteCache | None = ByteCache(int(mb * 2**20)) if mb > 0 else None
+        #: States whose options were planned (not found in the cache) since the environment was made.
+        self.planned = 0
         planner = resolve_planner(self.config.planner)
         if not isinstance(planner, PtGraphConfig):
             raise ConfigError(
@@ -350,18 +362,18 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
 
     def _options_of(self, state: WorldState) -> Options:
         assert self._scenario is not None
-        key = (self._scenario.digest(), state.key() + state.robot.tobytes())
-        found = self._cache.get(key)
-        if found is not None:
-            self._cache.move_to_end(key)
-            return found
-        # Fresh planner caches for every state planned (see _Problem): memory stays that of one state's options.
-        problem = _Problem(self._scenario, self._planner)
-        found = _plan_options(problem, state, self._depth, self.config.time_limit_s)
-        if self.config.cache_size:
-            self._cache[key] = found
-            while len(self._cache) > self.config.cache_size:
-                self._cache.popitem(last=False)
+        if self.cache is None:
+            self.planned += 1
+            return _plan_options(_Problem(self._scenario, self._planner), state, self._depth, self.config.time_limit_s)
+        digest = self._scenario.digest()
+        options = self.cache.table("options", digest)
+        key = state.key() + state.robot.tobytes()
+        found: Options | None = options.get(key)
+        if found is None:
+            self.planned += 1
+            problem = _Problem(self._scenario, self._planner, self.cache.table("planning", digest))
+            found = _plan_options(problem, state, self._depth, self.config.time_limit_s)
+            options[key] = found
         return found
 
     def _observation(self) -> dict[str, np.ndarray]:

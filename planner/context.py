@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from planner.cache import CacheTable
 from planner.config import PtGraphConfig
 from planner.prerelocation import PrerelocationPlanner
 from planner.pt_graph import PTGraphBuilder
@@ -41,13 +42,24 @@ class PlanningContext:
     builder: PTGraphBuilder
 
     @classmethod
-    def create(cls, scenario: Scenario, config: PtGraphConfig) -> PlanningContext:
-        """Fresh caches for planning ``scenario`` with ``config``."""
+    def create(cls, scenario: Scenario, config: PtGraphConfig, cache: CacheTable | None = None) -> PlanningContext:
+        """Collaborators for planning ``scenario`` with ``config``.
+
+        Args:
+            scenario: The scenario.
+            config: The planner configuration.
+            cache: Where the swept checks, clearing estimates and approachable sides go (tables named after this
+                one). Their entries are pure functions of their keys (pushes, obstacle and box poses), so a table
+                that outlives a planning call (an environment's, bounded in bytes) serves later contexts of the
+                same scenario and configuration and changes none of their results. The transit and
+                prerelocation caches are the context's own: their entries are keyed by every box pose (useless
+                in another state) or depend on the states seen before. Default: fresh unbounded caches.
+        """
         problem = Problem.from_scenario(scenario)
-        checker = PushChecker(problem, config.collision)
+        checker = PushChecker(problem, config.collision, cache)
         transits = TransitCache(problem, config.transit)
         prerelocations = PrerelocationPlanner(problem, checker, transits, config.prerelocation)
-        builder = PTGraphBuilder(problem, checker, prerelocations, config.graph, config.blockers)
+        builder = PTGraphBuilder(problem, checker, prerelocations, config.graph, config.blockers, cache)
         return cls(problem, config, checker, transits, prerelocations, builder)
 
     @property

@@ -32,6 +32,7 @@ import networkx as nx
 import numpy as np
 
 from planner.blocking import BlockerConfig, clear_estimate
+from planner.cache import CacheTable, unbounded_table
 from planner.motion.push_pose import arrival_headings
 from planner.prerelocation import Prerelocation, PrerelocationPlanner
 from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
@@ -149,15 +150,23 @@ class PTGraphBuilder:
         prerelocations: PrerelocationPlanner,
         graph_config: GraphConfig,
         blocker_config: BlockerConfig,
+        cache: CacheTable | None = None,
     ) -> None:
-        """Bind the shared caches and settings."""
+        """Bind the shared caches and settings.
+
+        The clearing estimates and approachable sides (pure functions of the box poses) go to ``cache`` (default:
+        an unbounded one).
+        """
         self.problem = problem
         self.checker = checker
         self.prerelocations = prerelocations
         self.graph_config = graph_config
         self.blocker_config = blocker_config
-        self._clear: dict[tuple[bytes, int], float] = {}
-        self._approach: dict[tuple[bytes, int], BoolArray] = {}
+        root = unbounded_table() if cache is None else cache
+        self._clear = root.child("clearing")
+        self._approach = root.child("approachable")
+        # Found per box pose in earlier states and reused (prerelocations_of): they depend on the states seen
+        # before, so they live with this builder (one planning call), never in a cache kept longer.
         self._prereloc: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
         self._prereloc_by_pose: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
 

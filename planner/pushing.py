@@ -13,12 +13,14 @@ feasibility checks").
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planner.cache import CacheTable, unbounded_table
 from planner.motion.collision import (
     Attached,
     CollisionConfig,
@@ -224,17 +226,30 @@ class _Entry:
     hits: dict[bytes, bool]
 
 
+#: Bytes of one obstacle key of an entry's hit table (a 40-byte ``bytes`` object) and its ``bool``.
+_HIT_BYTES = sys.getsizeof(b"\0" * 40) + 8
+
+
+def _entry_nbytes(entry: _Entry) -> int:
+    """Estimated bytes of one push's entry (the generic estimate is too slow for the thousands made per node)."""
+    return sys.getsizeof(entry) + sys.getsizeof(entry.hits) + _HIT_BYTES * len(entry.hits)
+
+
 class PushChecker:
     """Swept checks of pushes against the walls and obstacle boxes, cached per push and obstacle pose.
 
-    One checker serves one planning call (one problem); it is not thread-safe.
+    One checker serves one problem (a planning call, or an environment's planning contexts of one scenario); it is
+    not thread-safe. Its entries are valid in every world state: a push's entry says, per obstacle pose, whether
+    it hits that obstacle.
     """
 
-    def __init__(self, problem: Problem, config: CollisionConfig) -> None:
-        """Create an empty cache for ``problem`` with the clearances of ``config``."""
+    def __init__(self, problem: Problem, config: CollisionConfig, cache: CacheTable | None = None) -> None:
+        """Checks for ``problem`` with the clearances of ``config``, cached in ``cache`` (default: unbounded)."""
         self.problem = problem
         self.config = config
-        self._cache: dict[bytes, _Entry] = {}
+        self._cache = (
+            unbounded_table("push", sizer=_entry_nbytes) if cache is None else cache.child("push", sizer=_entry_nbytes)
+        )
         #: Pushes swept at full resolution so far (what the cache saves shows here).
         self.n_swept = 0
 
@@ -306,6 +321,7 @@ class PushChecker:
                 assert e is not None
                 for c, j in enumerate(cols):
                     e.hits[okeys[j]] = bool(res.hits[row, c])
+                self._cache.resize(keys[i])
         wall = np.zeros(P, dtype=bool)
         hits = np.zeros((P, n), dtype=bool)
         for i, e in enumerate(entries):

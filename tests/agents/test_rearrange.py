@@ -171,3 +171,59 @@ def test_a_closed_environment_takes_no_reset_or_step_and_unknown_reset_options_a
         env.step(0)
     with pytest.raises(gym.error.ClosedEnvironmentError):
         env.reset(seed=0)
+
+
+def _random_masked_run(env, steps, seed):
+    """Observations, masks, rewards and ends of ``steps`` random masked steps (resets included)."""
+    rng = np.random.default_rng(seed)
+    obs, info = env.reset(seed=seed)
+    seen = [(obs, info["slots"])]
+    for _ in range(steps):
+        mask = env.unwrapped.action_masks()
+        obs, reward, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(mask))))
+        seen.append((obs, mask, reward, terminated, info["slots"], info.get("box")))
+        if terminated or truncated:
+            obs, info = env.reset()
+            seen.append((obs, info["slots"]))
+    return seen
+
+
+def _same(a, b):
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, tuple | list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+def test_what_is_kept_between_states_changes_no_observation_mask_or_outcome():
+    # 0: a fresh planning context for every state; 0.05 MB: a cache that drops entries all the time; 64: the default.
+    runs = {
+        mb: _random_masked_run(
+            gym.make("relopush/Rearrange-v0", scenario="gen-train-6-8#0:2", max_boxes=8, cache_mb=mb), 6, seed=3
+        )
+        for mb in (0, 0.05, 64)
+    }
+    assert _same(runs[0], runs[0.05])
+    assert _same(runs[0], runs[64])
+
+
+def test_the_cache_stays_within_its_byte_budget():
+    env = make("nonmonotone", max_boxes=4, cache_mb=0.02)
+    _random_masked_run(env, 6, seed=0)
+    cache = env.unwrapped.cache
+    assert cache.evictions > 0
+    assert 0 < cache.nbytes <= 0.02 * 2**20
+
+
+@pytest.mark.slow
+def test_resident_memory_stays_flat_over_many_new_states():
+    from scripts.benchmarks.rearrange import bench_rearrange
+
+    bench_rearrange(20, "gen-train-6-8#0:64", cache_mb=16, seed=1)  # the imports and first worlds
+    result = bench_rearrange(400, "gen-train-6-8#0:64", cache_mb=16, seed=2)
+    assert result.planned > 300
+    assert result.cache_used_mb <= 16
+    assert result.rss_end_mb - result.rss_start_mb < 100

@@ -79,3 +79,26 @@ def test_batch_of_round_trips(problem):
     again = batch_of([batch.push(i) for i in range(5)])
     assert np.array_equal(again.lengths, batch.lengths)
     assert again.keys() == batch.keys()
+
+
+def test_a_bounded_cache_checks_like_an_unbounded_one_within_its_budget(problem):
+    from planner.cache import ByteCache
+
+    rng = np.random.default_rng(4)
+    batch = _random_pushes(problem, rng, 300)
+    store = ByteCache(max_bytes=64 * 1024)
+    bounded = PushChecker(problem, CollisionConfig(), store.table("scenario"))
+    unbounded = PushChecker(problem, CollisionConfig())
+    state = problem.initial_state()
+    ignore = np.zeros((len(batch), problem.n), dtype=bool)
+    ignore[np.arange(len(batch)), batch.box] = True
+    for _ in range(5):
+        a = bounded.check(batch, state.poses, ignore)
+        b = unbounded.check(batch, state.poses, ignore)
+        assert np.array_equal(a.wall, b.wall)
+        assert np.array_equal(a.hits, b.hits)
+        assert store.nbytes <= store.max_bytes
+        moved = int(rng.integers(problem.n))
+        state = state.moved(moved, [rng.uniform(0.5, 3.5), rng.uniform(0.5, 4.7), rng.uniform(-3, 3)], state.robot)
+    assert store.evictions > 0
+    assert bounded.n_swept > unbounded.n_swept  # what it dropped it swept again
