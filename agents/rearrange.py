@@ -41,10 +41,12 @@ out; what it drops is planned again, with the same result.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import ctypes
+import ctypes.util
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
-from functools import partial
-from typing import Any, Literal
+from functools import cache, partial
+from typing import Any, Literal, cast
 
 import gymnasium as gym
 import numpy as np
@@ -162,6 +164,15 @@ class _Problem:
         self.scenario = scenario
         self.context = PlanningContext.create(scenario, planner, cache)
         self.search = Search(self.context)
+
+    def release(self) -> None:
+        """Untie the search from the context (it is the transit cache's deadline), so that they go at once.
+
+        Otherwise the context and its transit worlds (tens of megabytes per state) wait in a reference cycle
+        for a full garbage collection, which a cache of many entries makes rare: 208 MB were waiting after 50
+        new states (``relopush microbench rearrange``).
+        """
+        self.context.transits.deadline = None
 
 
 class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
@@ -363,18 +374,27 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
     def _options_of(self, state: WorldState) -> Options:
         assert self._scenario is not None
         if self.cache is None:
-            self.planned += 1
-            return _plan_options(_Problem(self._scenario, self._planner), state, self._depth, self.config.time_limit_s)
+            return self._plan(state, None)
         digest = self._scenario.digest()
         options = self.cache.table("options", digest)
         key = state.key() + state.robot.tobytes()
         found: Options | None = options.get(key)
         if found is None:
-            self.planned += 1
-            problem = _Problem(self._scenario, self._planner, self.cache.table("planning", digest))
-            found = _plan_options(problem, state, self._depth, self.config.time_limit_s)
+            found = self._plan(state, self.cache.table("planning", digest))
             options[key] = found
         return found
+
+    def _plan(self, state: WorldState, cache: CacheTable | None) -> Options:
+        """Plan the options of ``state`` in a fresh context whose lasting caches are ``cache``."""
+        assert self._scenario is not None
+        self.planned += 1
+        problem = _Problem(self._scenario, self._planner, cache)
+        try:
+            return _plan_options(problem, state, self._depth, self.config.time_limit_s)
+        finally:
+            problem.release()
+            del problem
+            _release_freed_memory()
 
     def _observation(self) -> dict[str, np.ndarray]:
         assert self._options is not None
@@ -480,6 +500,26 @@ def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s
     left = sorted(state.undelivered, key=lambda b: (direct[b], b))
     done = [b for b in range(ctx.problem.n) if state.delivered[b]]
     return Options(features, tuple(left + done), realised, costs, timed_out)
+
+
+@cache
+def _malloc_trim() -> Callable[[int], int] | None:
+    """The C library's ``malloc_trim`` (glibc), or ``None`` (another C library, another system)."""
+    try:
+        return cast("Callable[[int], int]", ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim)
+    except (OSError, AttributeError):
+        return None
+
+
+def _release_freed_memory() -> None:
+    """Hand the heap memory freed with a state's planning context back to the system (glibc; elsewhere nothing).
+
+    glibc keeps freed heap memory resident for later allocations: over 50 new states the resident size grew by
+    53 MB untrimmed and by 31 MB trimmed, with 45 MB of cache entries (the estimate errs high).
+    """
+    trim = _malloc_trim()
+    if trim is not None:
+        trim(0)
 
 
 def make_vector_env(num_envs: int = 1, **kwargs: Any) -> gym.vector.AsyncVectorEnv:

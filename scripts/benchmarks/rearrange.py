@@ -13,9 +13,11 @@ import os
 import resource
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from relopush_env.errors import RelopushError
 from scripts.benchmarks.machine import machine_line
 
 
@@ -86,6 +88,15 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kilobytes on Linux
 
 
+def _reset_to_a_choice(env: Any) -> None:
+    """Reset until the start has a box to choose (a start can be a dead end, or out of time, already)."""
+    for _ in range(100):
+        env.reset()
+        if env.action_masks().any():
+            return
+    raise RelopushError("microbench rearrange: 100 resets in a row had no box that can be realised")
+
+
 def bench_rearrange(
     steps: int, scenario: str, cache_mb: float, seed: int = 0, profile: str | None = None
 ) -> RearrangeBenchResult:
@@ -103,6 +114,8 @@ def bench_rearrange(
     env = RearrangeEnv(scenario=scenario, cache_mb=cache_mb)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
+    if not env.action_masks().any():
+        _reset_to_a_choice(env)
     start_planned = env.planned
     rss_start = rss_mb()
     profiler = cProfile.Profile() if profile else None
@@ -115,7 +128,7 @@ def bench_rearrange(
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             episodes += 1
-            env.reset()
+            _reset_to_a_choice(env)
     if profiler is not None and profile is not None:
         profiler.disable()
         profiler.dump_stats(profile)
