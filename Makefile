@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(BIN)/relopush microbench dubins --pairs 100000
 	$(BIN)/relopush microbench transit --instances 20 --queries-per-instance 10
 	$(BIN)/relopush microbench env --boxes 1,8,13 --steps 2000 $(if $(PUSHT_PYTHON),--pusht-python $(PUSHT_PYTHON))
+	$(BIN)/relopush microbench rearrange --steps 100
 
 ## bench-planners: ReloPush-BOSS on every published BOSS instance, and all six planners on the first 20 of every
 ## family with the same 120 s budget, as in BENCHMARKS.md (hours on 2 cores; resumable: rerun to continue)

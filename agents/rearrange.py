@@ -28,11 +28,13 @@ also end when a macro step cannot be planned within ``time_limit_s``.
 executes them in ``relopush/Push-v0`` with the expert (:class:`agents.control.expert.ExpertPolicy`, open loop per macro
 step) and continues from the physical box poses; ``info["physics"]`` holds the steps and the contact losses.
 
-Every planner call is deterministic. The planning machinery of a scenario (swept checks, transit worlds and
-queries, prerelocations) is kept from state to state and from episode to episode, and the options of every state
-planned (features, per-box realisations) too: a fixed training pool revisits the same states, which then cost
-nothing. All of it lives in one cache per environment bounded in bytes (``cache_mb``), least recently used first
-out; what it drops is planned again, with the same result.
+Every planner call is deterministic. Each state is planned in a fresh planning context, but what the contexts of
+a scenario compute as pure functions of their keys (swept checks per push and obstacle pose, clearing estimates
+and approachable sides per box poses) is kept from state to state, and the options of every state planned
+(features, per-box realisations) too: a fixed training pool revisits the same states, which then cost nothing.
+All of it lives in one cache per environment bounded in estimated bytes (``cache_mb``), least recently used first
+out; what it drops is planned again, with the same result, so observations, masks and outcomes are those of
+``cache_mb=0`` (nothing kept).
 
 ## Vector environments
 
@@ -86,9 +88,9 @@ class RearrangeConfig:
         success_bonus: Reward for delivering the last box.
         dead_end_penalty: Cost of reaching a state where no box left can be realised.
         time_limit_s: Planning budget of one state's options (building and realising every box), seconds.
-        cache_mb: Memory for what is kept between states (the planning caches of every scenario met and the
-            options of the states planned), megabytes (2**20 bytes), least recently used first out. 0: nothing
-            is kept (a fresh planning context for every state, as a planning call has).
+        cache_mb: Memory for what is kept between states (the swept checks, clearing estimates and approachable
+            sides of every scenario met, and the options of the states planned), megabytes (2**20 bytes), least
+            recently used first out. 0: nothing is kept (every state planned with fresh caches).
     """
 
     scenario: str | None = "gen-train-6-8#0:64"

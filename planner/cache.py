@@ -1,4 +1,4 @@
-"""Caches bounded in bytes: one least-recently-used store shared by named tables (docs/design.md 6b).
+"""Caches bounded in bytes: one least-recently-used store shared by named tables (docs/design.md, Resources).
 
 A planning call keeps what it computes (swept checks, clearing estimates, approachable sides) so that it asks no
 question twice; within one call that memory is small. An environment that plans a new world state at every step
