@@ -26,6 +26,21 @@ def _random_pushes(problem, rng, n):
     return make_pushes(problem, box, side, start, target, arrival)
 
 
+def _pushed_box_only(problem, batch):
+    ignore = np.zeros((len(batch), problem.n), dtype=bool)
+    ignore[np.arange(len(batch)), batch.box] = True
+    return ignore
+
+
+def _one_box_moving(problem, rng, k):
+    """``k`` states from the initial one, a random box moved to a random pose between each."""
+    state = problem.initial_state()
+    for _ in range(k):
+        yield state
+        moved = int(rng.integers(problem.n))
+        state = state.moved(moved, [rng.uniform(0.5, 3.5), rng.uniform(0.5, 4.7), rng.uniform(-3, 3)], state.robot)
+
+
 def test_make_pushes_geometry(problem):
     rng = np.random.default_rng(0)
     batch = _random_pushes(problem, rng, 40)
@@ -60,17 +75,13 @@ def test_checker_cache_matches_fresh_checks_after_boxes_move(problem):
     rng = np.random.default_rng(3)
     batch = _random_pushes(problem, rng, 200)
     cached = PushChecker(problem, CollisionConfig())
-    state = problem.initial_state()
-    ignore = np.zeros((len(batch), problem.n), dtype=bool)
-    ignore[np.arange(len(batch)), batch.box] = True
-    for _ in range(4):
+    ignore = _pushed_box_only(problem, batch)
+    for state in _one_box_moving(problem, rng, 4):
         a = cached.check(batch, state.poses, ignore)
         fresh = PushChecker(problem, CollisionConfig()).check(batch, state.poses, ignore)
         assert np.array_equal(a.wall, fresh.wall)
         assert np.array_equal(a.hits, fresh.hits)
         assert np.array_equal(a.free(), fresh.free())
-        moved = int(rng.integers(problem.n))
-        state = state.moved(moved, [rng.uniform(0.5, 3.5), rng.uniform(0.5, 4.7), rng.uniform(-3, 3)], state.robot)
     assert cached.n_swept < 4 * len(batch)
 
 
@@ -89,16 +100,12 @@ def test_a_bounded_cache_checks_like_an_unbounded_one_within_its_budget(problem)
     store = ByteCache(max_bytes=64 * 1024)
     bounded = PushChecker(problem, CollisionConfig(), store.table("scenario"))
     unbounded = PushChecker(problem, CollisionConfig())
-    state = problem.initial_state()
-    ignore = np.zeros((len(batch), problem.n), dtype=bool)
-    ignore[np.arange(len(batch)), batch.box] = True
-    for _ in range(5):
+    ignore = _pushed_box_only(problem, batch)
+    for state in _one_box_moving(problem, rng, 5):
         a = bounded.check(batch, state.poses, ignore)
         b = unbounded.check(batch, state.poses, ignore)
         assert np.array_equal(a.wall, b.wall)
         assert np.array_equal(a.hits, b.hits)
         assert store.nbytes <= store.max_bytes
-        moved = int(rng.integers(problem.n))
-        state = state.moved(moved, [rng.uniform(0.5, 3.5), rng.uniform(0.5, 4.7), rng.uniform(-3, 3)], state.robot)
     assert store.evictions > 0
     assert bounded.n_swept > unbounded.n_swept  # what it dropped it swept again
