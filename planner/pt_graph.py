@@ -32,9 +32,10 @@ import networkx as nx
 import numpy as np
 
 from planner.blocking import BlockerConfig, clear_estimate
+from planner.motion.dubins import IntArray
 from planner.motion.push_pose import arrival_headings
 from planner.prerelocation import Prerelocation, PrerelocationPlanner
-from planner.pushing import Push, PushBatch, PushChecker, batch_of, make_pushes
+from planner.pushing import Push, PushBatch, PushChecker, batch_of, concat_pushes, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.config import check_range
 from relopush_env.geometry import HALF_PI, BoolArray, FloatArray
@@ -131,12 +132,16 @@ class PTGraph:
 
 @dataclass(frozen=True, eq=False)
 class _Rows:
-    """Edge rows: the pushes and their vertices."""
+    """Edge rows: the pushes and their vertices, with what a node asks of them (cached with them)."""
 
     pushes: PushBatch
     source: list[Vertex]
     target: list[Vertex]
     via: list[int]  # the box whose place the edge enters or leaves, or -1
+    keys: list[bytes]  # the pushes' cache keys (PushBatch.keys)
+    long: BoolArray  # whether each push is a long-path case
+    own_start: BoolArray  # whether each push starts from the pushed box's own place
+    side: IntArray  # the side each push starts from
 
 
 class PTGraphBuilder:
@@ -160,53 +165,81 @@ class PTGraphBuilder:
         self._approach: dict[tuple[bytes, int], BoolArray] = {}
         self._prereloc: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
         self._prereloc_by_pose: dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]] = {}
+        self._blocks: dict[tuple[int, int, bytes, bytes], _Rows] = {}
+        sizes = problem.sizes
+        #: Per box, the other boxes of its size (whose places it can be pushed through).
+        self._same_size = [
+            {j for j in range(problem.n) if j != i and np.allclose(sizes[i], sizes[j])} for i in range(problem.n)
+        ]
 
     # ----------------------------------------------------------------------------------------------- rows
 
-    def _quarter(self, heading: np.ndarray, yaw: float) -> np.ndarray:
+    def _quarter(self, heading: np.ndarray, yaw: float | np.ndarray) -> np.ndarray:
         """Index ``q`` of headings ``yaw + q pi/2``."""
         return np.asarray(np.round((heading - yaw) / HALF_PI).astype(np.int64) % 4)
 
     def _rows(self, state: WorldState, boxes: tuple[int, ...]) -> _Rows:
-        """The direct and via pushes of ``boxes`` (through the places of every undelivered box)."""
+        """The direct and via pushes of ``boxes`` (through the places of every undelivered box).
+
+        Per box: its direct rows, then for every other undelivered box ``j`` of the same size the rows into ``j``'s
+        place and on from there, side by side. Each block depends only on the poses of the boxes it names, so it
+        is built once per planning call (:meth:`_block`) and a node only concatenates the blocks of its boxes.
+        """
+        blocks: list[_Rows] = []
+        for i in boxes:
+            blocks.append(self._block(state, i, -1))
+            if not self.graph_config.via_boxes:
+                continue
+            blocks += [self._block(state, i, j) for j in state.undelivered if j in self._same_size[i]]
+        return _Rows(
+            concat_pushes([b.pushes for b in blocks]),
+            [v for b in blocks for v in b.source],
+            [v for b in blocks for v in b.target],
+            [v for b in blocks for v in b.via],
+            [k for b in blocks for k in b.keys],
+            np.concatenate([b.long for b in blocks]),
+            np.concatenate([b.own_start for b in blocks]),
+            np.concatenate([b.side for b in blocks]),
+        )
+
+    def _block(self, state: WorldState, i: int, j: int) -> _Rows:
+        """The rows of box ``i`` to its goal (``j`` = -1), or into box ``j``'s place and from there to its goal.
+
+        The latter interleaved by side: for each side ``k``, the rows into ``j``'s place, then those from it; each
+        (side, target) pair has one row per arrival heading (``push_pose.arrival_headings``). Cached per the poses
+        of ``i`` and ``j``.
+        """
         p = self.problem
-        und = state.undelivered
-        box: list[int] = []
-        side: list[int] = []
-        start: list[np.ndarray] = []
-        target: list[np.ndarray] = []
-        arrival: list[float] = []
+        key = (i, j, state.poses[i].tobytes(), b"" if j < 0 else state.poses[j].tobytes())
+        found = self._blocks.get(key)
+        if found is not None:
+            return found
+        # Per side: (place the push starts from, its start pose, target box (-1: the goal), target pose).
+        if j < 0:
+            per_side = [(i, state.poses[i], -1, p.goals[i])]
+        else:
+            per_side = [(i, state.poses[i], j, state.poses[j]), (j, state.poses[j], -1, p.goals[i])]
+        legs = per_side * 4
+        sym = float(p.symmetry[i])
+        n_arr = round(2.0 * math.pi / sym)
+        side = np.repeat(np.arange(4), len(per_side) * n_arr)
+        tgt = np.repeat(np.array([leg[3] for leg in legs]), n_arr, axis=0)
+        start = np.repeat(np.array([leg[1] for leg in legs]), n_arr, axis=0)
+        heads = arrival_headings(tgt[::n_arr, 2], side[::n_arr], sym).reshape(-1)
+        quarter = self._quarter(heads, tgt[:, 2]).tolist()
         src: list[Vertex] = []
         dst: list[Vertex] = []
         via: list[int] = []
-
-        def add(i: int, k: int, u: int, pose: np.ndarray, target_box: int, tgt: np.ndarray) -> None:
-            # Rows pushing box i from side k at place u to tgt (its goal if target_box is -1, else the place of
-            # target_box), one per arrival heading.
-            for h in arrival_headings(tgt[2], k, float(p.symmetry[i])):
-                box.append(i)
-                side.append(k)
-                start.append(pose)
-                target.append(tgt)
-                arrival.append(float(h))
-                src.append(("s", u, k))
-                q = int(self._quarter(np.array(h), float(tgt[2])))
-                dst.append(("g", i, q) if target_box < 0 else ("s", target_box, q))
-                via.append(target_box if target_box >= 0 else (u if u != i else -1))
-
-        for i in boxes:
-            for k in range(4):
-                add(i, k, i, state.poses[i], -1, p.goals[i])
-            if not self.graph_config.via_boxes:
-                continue
-            for j in und:
-                if j == i or not np.allclose(p.sizes[i], p.sizes[j]):
-                    continue
-                for k in range(4):
-                    add(i, k, i, state.poses[i], j, state.poses[j])
-                    add(i, k, j, state.poses[j], -1, p.goals[i])
-        batch = make_pushes(p, box, side, np.array(start), np.array(target), arrival)
-        return _Rows(batch, src, dst, via)
+        for r in range(len(side)):
+            u, _, target_box, _ = legs[r // n_arr]
+            src.append(("s", u, int(side[r])))
+            dst.append(("g", i, quarter[r]) if target_box < 0 else ("s", target_box, quarter[r]))
+            via.append(target_box if target_box >= 0 else (u if u != i else -1))
+        batch = make_pushes(p, np.full(len(side), i), side, start, tgt, heads)
+        own = np.array([u[1] == i for u in src], dtype=bool)
+        found = _Rows(batch, src, dst, via, batch.keys(), batch.long_path(), own, side)
+        self._blocks[key] = found
+        return found
 
     # ----------------------------------------------------------------------------------------------- costs
 
@@ -306,16 +339,16 @@ class PTGraphBuilder:
         ignore[np.arange(P), rows.pushes.box] = True
         has_via = np.array(rows.via) >= 0
         ignore[np.flatnonzero(has_via), np.array(rows.via)[has_via]] = True
-        res = self.checker.check(rows.pushes, state.poses, ignore)
-        long = rows.pushes.long_path()
+        res = self.checker.check(rows.pushes, state.poses, ignore, rows.keys)
+        long = rows.long
         delivered = np.array(state.delivered)
         n_hits = res.hits.sum(axis=1)
         usable = ~res.wall & (n_hits <= self.graph_config.max_blockers) & ~(res.hits & delivered[None, :]).any(axis=1)
         # A box's own first push needs an approachable side; pushes continuing through another box's place do not.
-        approach = {i: self.approachable(state, i) for i in und}
-        own_start = np.array([u[1] == b for u, b in zip(rows.source, rows.pushes.box.tolist(), strict=True)])
-        reachable = np.array([approach[b][u[2]] for u, b in zip(rows.source, rows.pushes.box.tolist(), strict=True)])
-        usable &= ~own_start | reachable
+        approach = np.zeros((p.n, 4), dtype=bool)
+        for i in und:
+            approach[i] = self.approachable(state, i)
+        usable &= ~rows.own_start | approach[rows.pushes.box, rows.side]
 
         graphs: dict[int, nx.DiGraph] = {}
         for i in und:

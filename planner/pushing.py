@@ -220,8 +220,12 @@ def concat_pushes(batches: list[PushBatch]) -> PushBatch:
 
 @dataclass
 class _Entry:
+    """What is known of one push: whether it leaves the workspace and, per obstacle key checked, whether it hits."""
+
     wall: bool
     hits: dict[bytes, bool]
+    #: The obstacle keys it hits (the ``True`` entries of ``hits``; usually none).
+    hit: set[bytes]
 
 
 class PushChecker:
@@ -260,13 +264,16 @@ class PushChecker:
         self.n_swept += len(keep)
         return SweepResult(wall, hits)
 
-    def check(self, batch: PushBatch, poses: ArrayLike, ignore: ArrayLike) -> SweepResult:
+    def check(
+        self, batch: PushBatch, poses: ArrayLike, ignore: ArrayLike, keys: Sequence[bytes] | None = None
+    ) -> SweepResult:
         """Swept check of pushes against the walls and every box not ignored, through the cache.
 
         Args:
             batch: The pushes.
             poses: ``(n, 3)`` poses of every box of the problem (the world state).
             ignore: ``(P, n)`` boxes each push may overlap (the pushed box, the box it is pushed into).
+            keys: The batch's :meth:`PushBatch.keys`, if the caller has them already.
 
         Returns:
             Wall flags ``(P,)`` and hits ``(P, n)`` (``False`` in ignored columns; rows of pushes that leave the
@@ -278,23 +285,30 @@ class PushChecker:
         n = len(pose_arr)
         sizes = self.problem.sizes
         okeys = [p.tobytes() + s.tobytes() for p, s in zip(pose_arr, sizes, strict=True)]
-        keys = batch.keys()
+        column = {k: j for j, k in enumerate(okeys)}
+        every = column.keys()
+        if keys is None:
+            keys = batch.keys()
         entries: list[_Entry | None] = [self._cache.get(k) for k in keys]
         new = [i for i, e in enumerate(entries) if e is None]
         if new:
             res = self._sweep(batch.take(new), Obstacles.from_poses(pose_arr, sizes))
             for row, i in enumerate(new):
-                entry = _Entry(bool(res.wall[row]), dict(zip(okeys, res.hits[row].tolist(), strict=True)))
+                flags = res.hits[row].tolist()
+                entry = _Entry(bool(res.wall[row]), dict(zip(okeys, flags, strict=True)),
+                               {k for k, f in zip(okeys, flags, strict=True) if f})  # fmt: skip
                 self._cache[keys[i]] = entry
                 entries[i] = entry
-        # Pushes checked before, against boxes that have moved since (new obstacle poses).
+        # Pushes checked before, against boxes that have moved since (new obstacle poses). Most rows know every
+        # obstacle already: a set comparison decides that without a loop over the obstacles.
         missing_rows: list[int] = []
         missing_obs: set[int] = set()
         for i, e in enumerate(entries):
             assert e is not None
-            if e.wall:
+            if e.wall or every <= e.hits.keys():
                 continue
-            gaps = [j for j in range(n) if not ign[i, j] and okeys[j] not in e.hits]
+            gaps = [column[k] for k in every - e.hits.keys()]
+            gaps = [j for j in gaps if not ign[i, j]]
             if gaps:
                 missing_rows.append(i)
                 missing_obs.update(gaps)
@@ -305,14 +319,21 @@ class PushChecker:
                 e = entries[i]
                 assert e is not None
                 for c, j in enumerate(cols):
-                    e.hits[okeys[j]] = bool(res.hits[row, c])
+                    flag = bool(res.hits[row, c])
+                    e.hits[okeys[j]] = flag
+                    if flag:
+                        e.hit.add(okeys[j])
         wall = np.zeros(P, dtype=bool)
         hits = np.zeros((P, n), dtype=bool)
         for i, e in enumerate(entries):
             assert e is not None
             wall[i] = e.wall
-            if not e.wall:
-                hits[i] = [not ign[i, j] and e.hits[okeys[j]] for j in range(n)]
+            if not e.wall and e.hit and not e.hit.isdisjoint(every):
+                for k in e.hit:
+                    col = column.get(k)
+                    if col is not None:
+                        hits[i, col] = True
+        hits &= ~ign
         return SweepResult(wall, hits)
 
     def hits(self, batch: PushBatch, poses: ArrayLike) -> SweepResult:

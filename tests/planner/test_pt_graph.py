@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 from helpers import data_scenario
 
@@ -50,3 +51,30 @@ def test_no_via_edges_when_disabled():
     search = Search.create(data_scenario("blocker"), cfg)
     graph = search.builder.build(search.problem.initial_state())
     assert all(v[1] == i for i, g in graph.graphs.items() for v in g.nodes)
+
+
+def _edge_table(node):
+    return {
+        i: sorted((u, v, round(d["weight"], 12), d["blockers"]) for u, v, d in g.edges(data=True))
+        for i, g in node.graph().graphs.items()
+    }
+
+
+def test_edges_of_a_builder_that_saw_other_states_are_those_of_a_fresh_one():
+    # The rows of each box pair are cached across states (DESIGN 5.7): a builder that built the graphs of other
+    # states must give every state exactly the edges a fresh builder gives it.
+    from relopush_env.scenario import load_scenario
+
+    scenario = load_scenario("boss-8#3")
+    config = resolve_planner("boss")
+    warm = Search.create(scenario, config).builder
+    state = warm.problem.initial_state()
+    rng = np.random.default_rng(7)
+    for step in range(4):
+        fresh = Search.create(scenario, config).builder
+        assert _edge_table(warm.node(state)) == _edge_table(fresh.node(state))
+        box = int(rng.choice(state.undelivered))
+        if step % 2:
+            state = state.moved(box, warm.problem.goals[box], state.robot, delivered=True)
+        else:
+            state = state.moved(box, state.poses[box] + np.array([0.2, -0.1, 0.4]), state.robot)
