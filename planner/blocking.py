@@ -31,15 +31,22 @@ class BlockerConfig:
         min_clear_distance: Push distance assumed for the clearing-cost estimate (a box must leave a corridor
             about as wide as the robot).
         keep_out_clearance: Gap between a relocated box and the swept footprints it must clear.
+        per_side: Relocation pushes offered per side of a blocker, shortest first (the longer ones for when the
+            search finds the shorter ones leave the blocker where it could not be delivered even alone).
+        deliverable: Skip relocation spots from which the blocker could not be pushed to its goal even with every
+            other box removed (the search would find the state a dead end at once).
     """
 
     step: float = 0.05
     max_distance: float = 1.5
     min_clear_distance: float = 0.35
     keep_out_clearance: float = 0.05
+    per_side: int = 3
+    deliverable: bool = True
 
     def __post_init__(self) -> None:
         check_fields(self, "blocker", ("step", "max_distance"), 0.0, open_low=True)
+        check_fields(self, "blocker", ("per_side",), 1, integer=True)
         check_fields(self, "blocker", ("min_clear_distance", "keep_out_clearance"), 0.0)
         for key in ("step", "min_clear_distance"):
             if getattr(self, key) > self.max_distance:
@@ -90,8 +97,9 @@ def find_relocations(
 ) -> list[Push]:
     """Straight pushes that move ``box`` clear of the ``keep_out`` footprints, shortest first.
 
-    At most one push per side (the shortest that works from it), so that a caller whose transit to one side
-    fails can try the next.
+    At most ``config.per_side`` pushes per side: the shortest that works from each side first (by length), so
+    that a caller whose transit to one side fails can try the next, then the second shortest of each side, and
+    so on, for a caller whose spot is no good.
 
     Args:
         problem: The planning problem.
@@ -104,7 +112,8 @@ def find_relocations(
         approachable: ``(4,)`` sides the robot can approach (default: all).
 
     Returns:
-        The relocation pushes, by length (ties: lower side first); empty if no tried distance works.
+        The relocation pushes, by rank within their side, then length, then side; empty if no tried distance
+        works.
     """
     distances = np.arange(config.step, config.max_distance + 1e-9, config.step)
     batch = straight_pushes(problem, state, box, distances)
@@ -117,10 +126,11 @@ def find_relocations(
     if len(zone):
         blocked = rects_overlap(ends[:, None], zone[None], config.keep_out_clearance).any(axis=1)
         free &= ~blocked
-    out: list[Push] = []
-    sides: set[int] = set()
+    ranked: list[tuple[int, float, int, int]] = []
+    per_side = [0] * len(SIDES)
     for i in np.lexsort((batch.side, batch.lengths)):
-        if free[i] and int(batch.side[i]) not in sides:
-            sides.add(int(batch.side[i]))
-            out.append(batch.push(int(i)))
-    return out
+        k = int(batch.side[i])
+        if free[i] and per_side[k] < config.per_side:
+            ranked.append((per_side[k], float(batch.lengths[i]), k, int(i)))
+            per_side[k] += 1
+    return [batch.push(i) for *_, i in sorted(ranked)]

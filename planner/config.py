@@ -62,6 +62,10 @@ class PtGraphConfig(PlannerConfig):
             candidate beats every remaining bound (the same plans as ``off``); ``learned`` builds the boxes a
             scorer ranks first, ``learned_top_k`` of them, then widens (needs a scorer).
         learned_top_k: Boxes built in the first wave of ``lazy: learned`` (each further wave doubles them).
+        backjump: At a dead end, learn a nogood (the stuck boxes at their poses and the fewest boxes delivered
+            first that keep them stuck, :mod:`planner.conflicts`), look every later state up in the learned ones,
+            and resume at the decision that put the nogood's last fact in place instead of the one just before
+            (conflict-directed backjumping; ``dfs`` only). ``false``: chronological backtracking.
         collision: Swept-check settings of pushes.
         graph: PT-graph settings.
         prerelocation: Prerelocation mode (``none``, ``straight``, ``optimized`` or ``seeded``, DESIGN 5.5) and
@@ -75,6 +79,7 @@ class PtGraphConfig(PlannerConfig):
     restart_backtracks: int = 16
     lazy: LazyMode = "off"
     learned_top_k: int = 1
+    backjump: bool = True
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
     prerelocation: PrerelocationConfig = field(default_factory=PrerelocationConfig)

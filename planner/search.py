@@ -27,6 +27,7 @@ import numpy as np
 from planner.agenda import Agenda, ScoreCandidates, box_bound_free, waves
 from planner.blocking import find_relocations
 from planner.config import PtGraphConfig
+from planner.conflicts import Nogood, NogoodStore, establishing_depth, smallest_prefix
 from planner.context import PlanningContext
 from planner.features import box_features, candidate_features
 from planner.motion.push_pose import box_from_robot
@@ -66,6 +67,21 @@ class _RestartError(Exception):
     """A search pass spent its backtracking budget (internal: the search restarts with learned priorities)."""
 
 
+@dataclass(frozen=True)
+class _Fail:
+    """Why a subtree failed (internal).
+
+    Attributes:
+        culprits: The boxes that could not be rearranged below it (moved ahead at the node that tries again).
+        jump: The depth of the node that tries its next candidate; the nodes below it give up at once, since the
+            facts that failed were in place before their choices (conflict-directed backjumping; ``depth - 1``
+            is chronological backtracking).
+    """
+
+    culprits: frozenset[int]
+    jump: int
+
+
 @dataclass(frozen=True, eq=False)
 class Realised:
     """A candidate turned into plan steps.
@@ -81,6 +97,13 @@ class Realised:
 
 def _pose(a: FloatArray) -> Pose:
     return Pose(float(a[0]), float(a[1]), float(a[2]))
+
+
+def _moved(before: WorldState, after: WorldState) -> frozenset[int]:
+    """The boxes whose pose or delivered flag differs between two states."""
+    poses = np.flatnonzero((before.poses != after.poses).any(axis=1)).tolist()
+    flags = [b for b, (x, y) in enumerate(zip(before.delivered, after.delivered, strict=True)) if x != y]
+    return frozenset(poses + flags)
 
 
 class Search(PlanningCall):
@@ -134,6 +157,15 @@ class Search(PlanningCall):
         self._hopeless_cache: dict[tuple[int, bytes], bool] = {}
         self._solo: dict[int, PlanningContext] = {}
         self.last_failure = "no candidate"
+        #: Per decision on the current path (index = the depth of its node): the boxes it moved.
+        self._moves: list[frozenset[int]] = []
+        #: Per decision on the current path: the box it delivered.
+        self._delivers: list[int] = []
+        #: Box configurations whose subtree failed, and the boxes it could not rearrange (the robot pose aside).
+        self._dead: dict[bytes, frozenset[int]] = {}
+        self.nogoods = NogoodStore()
+        self._backjump = config.backjump and config.search == "dfs"
+        self._reduced: dict[tuple[int, ...], PlanningContext] = {}
         # Transit worlds and searches check the budget inside their builds (a large room must not outlast it).
         self.transits.deadline = self.check_time
 
@@ -193,6 +225,7 @@ class Search(PlanningCall):
             self._pass_backtracks = 0
             self._pass_budget = budget if budget > 0 else None
             self._dead_ends.clear()
+            del self._moves[:], self._delivers[:]
             try:
                 return self._dfs(self.problem.initial_state(), steps) is None
             except _RestartError:
@@ -228,18 +261,22 @@ class Search(PlanningCall):
 
     # ----------------------------------------------------------------------------------------------- search
 
-    def _dfs(self, state: WorldState, steps: list[Step], depth: int = 0) -> set[int] | None:
+    def _dfs(self, state: WorldState, steps: list[Step], depth: int = 0) -> _Fail | None:
         """Search from ``state``, appending the steps of a solution to ``steps``.
 
         Returns:
-            ``None`` when solved; otherwise the boxes that could not be rearranged below this node (the dead ends'
-            unreachable boxes and the candidates that could not be realised), which the caller moves to the front
-            of its remaining candidates: conflict-directed ordering, so that a box shut out by the deliveries
-            before it is tried earlier instead of after every permutation of the others.
+            ``None`` when solved; otherwise why not (:class:`_Fail`): the boxes that could not be rearranged below
+            this node (the dead ends' unreachable boxes and the candidates that could not be realised), which the
+            node that tries again moves to the front of its remaining candidates (conflict-directed ordering, so
+            that a box shut out by the deliveries before it is tried earlier instead of after every permutation
+            of the others), and the depth of that node.
         """
         if state.done:
             return None
         self.check_time()
+        known = self._known_dead(state, depth)
+        if known is not None:
+            return known
         self.n_expanded += 1
         lazy = self.config.lazy
         node = self.builder.node(state, deadline=self.check_time)
@@ -251,7 +288,7 @@ class Search(PlanningCall):
         # The learned mode makes no such promise and asks only of the boxes it builds (see _agenda).
         if lazy == "off" or (lazy == "bounds" and any(self._hopeless(b, state.poses[b]) for b in node.boxes)):
             self._build_node(node)
-            dead = self._dead_end(node)
+            dead = self._dead_end(node, depth)
             if dead is not None:
                 if record is not None:
                     self._built[record.index] = list(node.graph().candidates)
@@ -268,13 +305,14 @@ class Search(PlanningCall):
                     f"{self._ids([hopeless.box])} cannot be pushed to its goal even with every other box removed"
                 )
                 self._dead_ends[hopeless.box] += 1
-                return culprits | set(node.graph().unreachable)
+                stuck = culprits | set(node.graph().unreachable) | {hopeless.box}
+                return self._learn(state, [hopeless.box], [], frozenset(stuck), depth)
             if cand is None:
                 if agenda.built or node.thorough_done:
                     break
                 # Every box is built and none has a candidate: the thorough look a full build takes.
                 agenda.add([c for cands in node.thorough().values() for c in cands])
-                dead = self._dead_end(node)
+                dead = self._dead_end(node, depth)
                 if dead is not None:
                     return dead
                 continue
@@ -286,23 +324,49 @@ class Search(PlanningCall):
                 _note(record, agenda, cand, "unrealisable")
                 continue
             steps.extend(outcome.steps)
+            self._moves[depth:] = [_moved(state, outcome.state)]
+            self._delivers[depth:] = [cand.box]
             below = self._dfs(outcome.state, steps, depth + 1)
+            del self._moves[depth:], self._delivers[depth:]
             if below is None:
                 _note(record, agenda, cand, "solved")
                 return None
             _note(record, agenda, cand, "failed")
             del steps[len(steps) - len(outcome.steps) :]
             self.n_backtracks += 1
+            culprits |= below.culprits
             self._pass_backtracks += 1
             if self._pass_budget is not None and self._pass_backtracks > self._pass_budget:
                 raise _RestartError
-            culprits |= below
+            if below.jump < depth:
+                # What failed below was in place before this node chose: its other candidates fail the same way.
+                return _Fail(frozenset(culprits), below.jump)
             if self.config.search == "greedy":
                 break
-            agenda.move_to_front(below)
+            agenda.move_to_front(set(below.culprits))
         # The node gives up: its culprits include every unreachable box, whatever was built lazily.
         node.build_all()
-        return culprits | set(node.graph().unreachable)
+        failed = frozenset(culprits | set(node.graph().unreachable))
+        if self.config.search == "dfs":
+            self._dead[state.key()] = failed
+        return _Fail(failed, depth - 1)
+
+    def _known_dead(self, state: WorldState, depth: int) -> _Fail | None:
+        """A state whose configuration failed before, or that holds a learned nogood (``None``: neither)."""
+        failed = self._dead.get(state.key())
+        if failed is not None:
+            return _Fail(failed, depth - 1)
+        if not self._backjump:
+            return None
+        nogood = self.nogoods.match(state)
+        if nogood is None:
+            return None
+        self.last_failure = f"no pushing path for {self._ids(sorted(b for b, _ in nogood.poses))} (learned)"
+        return _Fail(frozenset(b for b, _ in nogood.poses), establishing_depth(sorted(nogood.boxes), self._moved_at))
+
+    def _moved_at(self, box: int) -> int:
+        """The depth of the last decision on the current path that moved ``box`` (-1: none)."""
+        return max((d for d, moved in enumerate(self._moves) if box in moved), default=-1)
 
     def _build_node(self, node: NodeGraph) -> None:
         """Build every box, and take the thorough look when no box has a candidate (a full PT-graph build)."""
@@ -310,8 +374,8 @@ class Search(PlanningCall):
         if not node.graph().candidates:
             node.thorough()
 
-    def _dead_end(self, node: NodeGraph) -> set[int] | None:
-        """The unreachable boxes of a fully built node that is a dead end (``None``: it is not)."""
+    def _dead_end(self, node: NodeGraph, depth: int) -> _Fail | None:
+        """Why a fully built node is a dead end (``None``: it is not)."""
         graph = node.graph()
         unreachable = graph.unreachable
         hopeless = [b for b in unreachable if self._hopeless(b, node.state.poses[b])]
@@ -319,12 +383,61 @@ class Search(PlanningCall):
             # More boxes only take options away: a box with no candidate even alone can never be delivered.
             self.last_failure = f"{self._ids(hopeless)} cannot be pushed to its goal even with every other box removed"
             self._dead_ends.update(hopeless)
-            return set(unreachable)
+            # The box moved last the longest ago explains the dead end the farthest back.
+            first = min(hopeless, key=self._moved_at)
+            return self._learn(node.state, [first], [], frozenset(unreachable), depth)
         if not graph.candidates:
             self.last_failure = f"no pushing path for {self._ids(unreachable)}"
             self._dead_ends.update(unreachable)
-            return set(unreachable)
+            return self._explain(node.state, list(unreachable), depth)
         return None
+
+    def _learn(
+        self, state: WorldState, boxes: Sequence[int], delivered: Sequence[int], culprits: frozenset[int], depth: int
+    ) -> _Fail:
+        """A dead end explained by ``boxes`` (undelivered, at their poses) and ``delivered``: remember and jump."""
+        if self.config.search == "dfs":
+            self._dead[state.key()] = culprits
+        if not self._backjump:
+            return _Fail(culprits, depth - 1)
+        poses = tuple((b, state.poses[b].tobytes()) for b in boxes)
+        self.nogoods.add(Nogood(poses, frozenset(delivered)))
+        return _Fail(culprits, establishing_depth([*boxes, *delivered], self._moved_at))
+
+    def _explain(self, state: WorldState, stuck: list[int], depth: int) -> _Fail:
+        """Explain a node where no box has a candidate by the fewest boxes delivered first on the path.
+
+        The stuck boxes are put in worlds of their own with the boxes delivered before them on the path, in the
+        order they were delivered (and any box at its goal from the start): the smallest such prefix in which
+        none of them has a candidate is the nogood (:func:`planner.conflicts.smallest_prefix`), so the search
+        resumes at the decision that delivered its last box, or that last moved a stuck box if that came later.
+        """
+        culprits = frozenset(stuck)
+        if not self._backjump:
+            return self._learn(state, stuck, [], culprits, depth)
+        order = list(self._delivers)
+        fixed = [b for b in range(self.problem.n) if state.delivered[b] and b not in order]
+        j = smallest_prefix(len(order), lambda k: self._stuck(state, stuck, [*fixed, *order[:k]]))
+        return self._learn(state, stuck, order[:j], culprits, depth)
+
+    def _stuck(self, state: WorldState, boxes: Sequence[int], delivered: Sequence[int]) -> bool:
+        """Whether none of ``boxes`` has a candidate in a world of only them and the ``delivered`` boxes.
+
+        The world is a planning problem of its own (those boxes of the scenario), in ``state``'s poses; its
+        context is kept for the other questions about the same boxes.
+        """
+        keep = tuple(sorted({*boxes, *delivered}))
+        context = self._reduced.get(keep)
+        if context is None:
+            sc = self.scenario
+            objects = tuple(sc.objects[b] for b in keep)
+            goals = tuple(sc.goal_of(o.id) for o in objects)
+            sub = replace(sc, name=f"{sc.name}:reduced", objects=objects, goals=goals)
+            context = self._reduced[keep] = PlanningContext.create(sub, self.config)
+            context.transits.deadline = self.check_time
+        done = set(delivered)
+        reduced = WorldState(state.poses[list(keep)], tuple(b in done for b in keep), state.robot)
+        return not context.builder.build(reduced, deadline=self.check_time).candidates
 
     def _view(self, node: NodeGraph, depth: int) -> SearchNode | None:
         """The node as a scorer and the trace see it (``None`` when neither is there)."""
@@ -427,6 +540,9 @@ class Search(PlanningCall):
                     return f"no relocation clears blocker {name}"
                 found: tuple[Push, Approach] | str = f"blocker {name}: no side reachable"
                 for reloc in relocs:
+                    if self.config.blockers.deliverable and self._hopeless(b, reloc.box_end):
+                        found = f"blocker {name}: no spot it could be delivered from"
+                        continue
                     appr = self._approach(s, reloc)
                     if not isinstance(appr, str):
                         found = (reloc, appr)

@@ -26,12 +26,16 @@ def test_straight_pushes_are_straight(world):
     assert np.allclose(moved, batch.lengths)
 
 
-def test_relocation_clears_the_keep_out_zone(world):
-    problem, state, checker = world
-    cfg = BlockerConfig()
+def _corridor():
     # Keep out: a's straight corridor to its goal (box-sized rectangles every 5 cm).
     xs = np.arange(1.0, 3.0, 0.05)
-    zone = rect_corners(np.column_stack([xs, np.full_like(xs, 2.6), np.zeros_like(xs)]), 0.6, 0.3)
+    return rect_corners(np.column_stack([xs, np.full_like(xs, 2.6), np.zeros_like(xs)]), 0.6, 0.3)
+
+
+def test_relocation_clears_the_keep_out_zone(world):
+    problem, state, checker = world
+    cfg = BlockerConfig(per_side=1)
+    zone = _corridor()
     found = find_relocations(problem, state, 1, zone, checker, cfg)
     assert found
     assert [p.length for p in found] == sorted(p.length for p in found)
@@ -43,6 +47,19 @@ def test_relocation_clears_the_keep_out_zone(world):
     shorter = straight_pushes(problem, state, 1, [push.length - cfg.step])
     ends = rect_corners(shorter.box_end, 0.15, 0.15)
     assert rects_overlap(ends[:, None], zone[None], cfg.keep_out_clearance).any(axis=1)[push.side]
+
+
+def test_farther_relocations_of_each_side_come_after_the_shortest_of_every_side(world):
+    problem, state, checker = world
+    zone = _corridor()
+    one = find_relocations(problem, state, 1, zone, checker, BlockerConfig(per_side=1))
+    three = find_relocations(problem, state, 1, zone, checker, BlockerConfig(per_side=3))
+    assert [(p.side, p.length) for p in three[: len(one)]] == [(p.side, p.length) for p in one]
+    assert len(three) == 3 * len(one)
+    for k in {p.side for p in one}:
+        lengths = [p.length for p in three if p.side == k]
+        assert lengths == sorted(lengths)
+        assert len(set(lengths)) == 3
 
 
 def test_no_relocation_when_the_zone_covers_everything(world):

@@ -95,6 +95,27 @@ def test_nonmonotone_pair_needs_backtracking():
     assert "no pushing path for a" in (failed.reason or "")
 
 
+def test_a_dead_end_sends_the_search_back_to_the_delivery_that_caused_it():
+    # As in the nonmonotone pair, b delivered first shuts a out of the pocket; three free boxes are delivered
+    # after b before the dead end shows. Its nogood (a where it stands, b delivered) names b's delivery, so the
+    # search resumes at the root instead of trying the free boxes in other orders first.
+    sc = data_scenario("nonmonotone_free")
+    jumping = Search.create(sc, resolve_planner("boss"))
+    result = jumping.run()
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    deliveries = [s.object for s in result.steps if s.kind == "push" and s.role == "delivery"]
+    assert deliveries[:2] == ["a", "b"]
+    (nogood,) = jumping.nogoods
+    assert [sc.objects[b].id for b, _ in nogood.poses] == ["a"]
+    assert {sc.objects[b].id for b in nogood.delivered} == {"b"}
+    chronological = plan(sc, replace(resolve_planner("boss"), backjump=False), time_limit_s=600)
+    assert chronological.success
+    assert_valid(sc, chronological)
+    assert result.metrics.n_expanded < chronological.metrics.n_expanded
+    assert result.metrics.n_backtracks < chronological.metrics.n_backtracks
+
+
 def test_infeasible_instance_fails_with_reason_within_budget():
     sc = data_scenario("infeasible")
     result = plan(sc, "boss", time_limit_s=600)
