@@ -31,7 +31,16 @@ from typing import Any, Literal
 
 import numpy as np
 
-from agents.learning.policies import CORRUPT, KINDS, ModelError, load_policy, model_file, read_json, torch_module
+from agents.learning.policies import (
+    KINDS,
+    MAX_THREADS,
+    ModelError,
+    load_policy,
+    model_digest,
+    model_file,
+    read_json,
+    torch_module,
+)
 from agents.learning.policies import unreadable as unreadable_model
 from planner.config import PlannerConfig, PtGraphConfig
 from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, candidate_features
@@ -40,7 +49,7 @@ from planner.scoring import SearchNode
 from planner.trace import SearchTrace, load_trace
 from relopush_env.config import check_choice, check_fields, check_range, load_config
 from relopush_env.errors import ConfigError, RelopushError
-from relopush_env.files import atomic_write_bytes, atomic_write_text, prepare_dir
+from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 from relopush_env.geometry import FloatArray
 from relopush_env.render import save_curves_picture
 
@@ -48,6 +57,8 @@ from relopush_env.render import save_curves_picture
 #: metrics were measured on.
 META, WEIGHTS = KINDS["scorer"].files
 VALIDATION = "validation.npz"
+#: Every file of a model folder (:func:`train_scorer` replaces the folder as a whole).
+FOLDER_FILES = (META, WEIGHTS, VALIDATION, "curve.png")
 #: What needs torch, in the message when it is missing.
 NEEDS_TORCH = "the learned scorer"
 #: Version of the saved-model format.
@@ -100,8 +111,9 @@ class ScorerConfig:
     threads: int = 1
 
     def __post_init__(self) -> None:
-        check_fields(self, "scorer", ("width", "heads", "layers", "epochs", "batch_size", "threads", "nodes_per_trace"),
-                     1, integer=True)  # fmt: skip
+        check_fields(self, "scorer", ("width", "heads", "layers", "epochs", "batch_size", "nodes_per_trace"), 1,
+                     integer=True)  # fmt: skip
+        check_range("scorer", "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_range("scorer", "seed", self.seed, 0, integer=True)
         check_range("scorer", "learning_rate", self.learning_rate, 0.0, open_low=True)
         check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight", "box_cost_weight"), 0.0)
@@ -486,17 +498,18 @@ def train_scorer(
 
     Args:
         traces: A folder of trace files (``relopush traces --out``).
-        out_dir: The model folder to write (``scorer.pt``, ``scorer.json``, ``curve.png``).
+        out_dir: The model folder to write (``scorer.pt``, ``scorer.json``, ``validation.npz``, ``curve.png``),
+            checked before the training and replaced as a whole after it.
         config: Settings (default: ``configs/train/scorer.yaml``).
         progress: Called after each epoch with (epoch, epochs, training loss, validation box top-1).
         command: The command that made the model, recorded in ``scorer.json``.
 
     Raises:
-        RelopushError: No usable traces, or an output folder that cannot be written.
+        RelopushError: No usable traces, or an output folder that cannot be replaced (before the training).
     """
     torch = torch_module(NEEDS_TORCH)
     cfg = config or load_scorer_config()
-    out = prepare_dir(out_dir)
+    out = check_output_folder(out_dir, FOLDER_FILES)
     instances = read_traces(traces, cfg.nodes_per_trace)
     train, valid = _split(instances, cfg.validation_fraction, cfg.seed)
     if not train:
@@ -574,17 +587,18 @@ def _train(
     }
     buffer = io.BytesIO()
     torch.save(model.state_dict(), buffer)
-    atomic_write_bytes(out / WEIGHTS, buffer.getvalue())
-    if valid:
-        save_examples(out / VALIDATION, valid)
-    atomic_write_text(out / META, json.dumps(meta, indent=1) + "\n")
     epochs = [c[0] for c in curve]
-    save_curves_picture(
-        {"training loss": (epochs, [c[1] for c in curve]), "validation box top-1": (epochs, [c[2] for c in curve])},
-        out / "curve.png",
-        "epoch",
-        title=f"scorer: {len(train)} training nodes, {len(valid)} validation nodes",
-    )
+    with replaced_folder(out, FOLDER_FILES) as folder:
+        atomic_write_bytes(folder / WEIGHTS, buffer.getvalue())
+        if valid:
+            save_examples(folder / VALIDATION, valid)
+        atomic_write_text(folder / META, json.dumps(meta, indent=1) + "\n")
+        save_curves_picture(
+            {"training loss": (epochs, [c[1] for c in curve]), "validation box top-1": (epochs, [c[2] for c in curve])},
+            folder / "curve.png",
+            "epoch",
+            title=f"scorer: {len(train)} training nodes, {len(valid)} validation nodes",
+        )
     return TrainResult(out, metrics, tuple(curve), len(train), len(valid))
 
 
@@ -648,15 +662,26 @@ def load_model(path: str | Path | None = None) -> SavedModel:
     ):
         raise ModelError(f"{meta_file}: trained on other features than this featuriser's; train it again")
     try:
-        model = build_model(ScorerConfig(**meta["config"]), _Stats(**meta["stats"]))
-    except (KeyError, TypeError, ConfigError) as exc:
+        config = ScorerConfig(**meta["config"])
+        model = build_model(config, _Stats(**meta["stats"]))
+    except KeyError as exc:
+        raise unreadable_model("scorer", meta_file, f"no {exc}") from None
+    except (TypeError, ValueError, RuntimeError, ConfigError) as exc:
         raise unreadable_model("scorer", meta_file, exc) from None
     try:
-        model.load_state_dict(torch.load(weights, weights_only=True))
-    except CORRUPT as exc:
-        raise unreadable_model("scorer", weights, exc) from None
+        state = torch.load(weights, weights_only=True)
+    except Exception as exc:  # torch's unpickler raises what the bytes happen to trigger (IndexError, KeyError, ...)
+        raise unreadable_model("scorer", weights, f"not torch weights ({type(exc).__name__}: {exc})") from None
+    try:
+        model.load_state_dict(state)
+    except (RuntimeError, TypeError, AttributeError) as exc:
+        first = next((line.strip() for line in str(exc).splitlines()[1:] if line.strip()), str(exc))
+        raise unreadable_model(
+            "scorer", weights, f"weights of another architecture than {META} describes ({first})"
+        ) from None
     model.eval()
-    return SavedModel(folder, model, meta)
+    # The settings as the model was built, defaults filled in (a record written without box_order has its default).
+    return SavedModel(folder, model, {**meta, "config": asdict(config)})
 
 
 class LearnedScorer:
@@ -705,6 +730,34 @@ class LearnedScorer:
             c = torch.cat([(feats - model.cand_mean) / model.cand_std, owner], dim=-1)
             logits = model.cand_head(c).squeeze(-1)[0]
         return np.asarray(-logits.numpy().astype(float), dtype=float)
+
+
+def checked_scorer(configs: Sequence[PlannerConfig], path: str | None = None) -> str:
+    """Check, before any planning, the learned scorer of the ``lazy: learned`` planners among ``configs``.
+
+    The scorer is loaded once (a corrupt one fails here, in one line, not in every task) and its digest is what the
+    result tables key the planners' rows by, beside their configurations (its content: another model under the same
+    path is another input).
+
+    Returns:
+        The digest of the scorer's files (:func:`agents.learning.policies.model_digest`), or ``""`` when no planner
+        uses a scorer.
+
+    Raises:
+        ModelError: The scorer cannot be loaded.
+        RelopushError: ``path`` given while no planner uses a scorer (it would be ignored), or torch is missing.
+    """
+    learned = [c for c in configs if isinstance(c, PtGraphConfig) and c.needs_scorer]
+    if not learned:
+        if path is not None:
+            names = ", ".join(c.name for c in configs)
+            raise RelopushError(
+                f"--scorer {path}: not used by {names} (a learned scorer orders the search of lazy: learned planners, "
+                "such as boss-learned)"
+            )
+        return ""
+    load_policy("scorer", path)
+    return model_digest("scorer", path)
 
 
 def scorer_for(config: PlannerConfig, path: str | None = None) -> LearnedScorer | None:

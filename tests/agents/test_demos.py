@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import DATA, assert_valid
+from helpers import DATA, assert_valid, twin_scenarios
 
 pytest.importorskip("minari")
 pytest.importorskip("h5py")
@@ -95,6 +95,42 @@ def test_push_episodes_replay_bit_for_bit_from_the_reset_target(push_dir):
     assert meta["success"]
     assert replay_independently(dataset, episode) == []
     assert replay_episode(dataset, episode) == -1
+
+
+def test_pixel_observations_are_recorded_as_uint8_images_and_replay_bit_for_bit(tmp_path):
+    # Small images, two episodes: the dataset stays tiny.
+    kwargs = {"obs_type": "pixels_agent_pos", "observation_width": 40, "observation_height": 32}
+    argv = ["demos", "--env", "relopush/PushOne-v0", "--episodes", "2", "--env-kwargs", json.dumps(kwargs),
+            "--out", str(tmp_path), "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    dataset = load_demos(tmp_path)
+    assert dataset.spec.env_spec.kwargs == kwargs
+    image_space = dataset.observation_space["pixels"]
+    assert (image_space.dtype, image_space.shape) == (np.uint8, (32, 40, 3))
+    assert (image_space.low.min(), image_space.high.max()) == (0, 255)
+    assert set(dataset.observation_space.spaces) == {"pixels", "agent_pos", "achieved_goal", "desired_goal"}
+    env = dataset.recover_environment()
+    assert env.unwrapped.config.obs_type == "pixels_agent_pos"
+    env.close()
+    episodes = list(dataset.iterate_episodes())
+    assert len(episodes) == 2
+    for episode in episodes:
+        images = episode.observations["pixels"]
+        assert images.dtype == np.uint8
+        assert images.shape == (len(episode.actions) + 1, 32, 40, 3)
+        assert len({frame.tobytes() for frame in images}) > 1  # the robot moves in the pictures
+        assert replay_independently(dataset, episode) == []
+        assert replay_episode(dataset, episode) == -1
+
+
+def test_environment_keywords_the_tasks_set_or_the_environment_refuses_are_one_line_errors():
+    from relopush_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"\['max_boxes'\] are set by the tasks"):
+        push_tasks([str(DATA / "straight_push.json")], env_kwargs={"max_boxes": 4})
+    with pytest.raises(ConfigError, match=r"obs_type.*picture"):
+        push_one_tasks(1, env_kwargs={"obs_type": "picture"})
+    assert push_one_tasks(1, env_kwargs={"obs_type": "pixels"})[0].env_kwargs == {"obs_type": "pixels"}
 
 
 def test_a_changed_action_is_caught_by_the_replay(push_one_dir):
@@ -235,6 +271,7 @@ def test_bad_command_lines_are_one_line_errors(tmp_path, capsys):
         ["--env", "relopush/Push-v0", "--episodes", "2"],
         ["--env", "relopush/Other-v0", "--episodes", "2"],
         ["--env", "relopush/PushOne-v0", "--episodes", "2", "--dataset-id", "no-namespace"],
+        ["--env", "relopush/PushOne-v0", "--episodes", "2", "--env-kwargs", '{"obs_type": "rgb"}'],
     ]
     for extra in cases:
         assert main(["demos", *extra, "--out", str(tmp_path / "x"), "--no-progress"]) == 2
@@ -258,3 +295,50 @@ def test_episode_files_hold_the_plan_json(push_dir):
     plan = Plan.from_dict(meta["plan"])
     assert_valid(Scenario.from_dict(meta["planning_scenario"]), plan)
     assert meta["instance"] == "straight-push"
+
+
+def test_two_instances_that_would_record_one_episode_file_are_refused_before_recording(tmp_path):
+    with pytest.raises(RelopushError, match=r"'straight 0' and 'straight_0' would record one episode \(straight_0\)"):
+        push_tasks(twin_scenarios(tmp_path, "straight 0"))
+
+
+def test_a_dataset_folder_that_is_a_symbolic_link_is_refused_before_recording(tmp_path):
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / MINARI_DIR).symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(RelopushError, match=r"minari: is a symbolic link; refusing to replace it"):
+        record_demos(push_one_tasks(1), tmp_path)
+    assert (tmp_path / MINARI_DIR).is_symlink()
+    assert not (tmp_path / "index.csv").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_an_edited_planner_file_records_other_episodes(tmp_path):
+    from agents.control.expert import load_expert_config
+
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("name: mine\nalgorithm: pt-graph\nsearch: dfs\nprerelocation: {mode: straight}\n")
+    expert = replace(load_expert_config(), planner=str(mine))
+    (task,) = push_tasks([str(DATA / "straight_push.json")], expert=expert)
+    before = task.digest()
+    mine.write_text("name: mine\nalgorithm: pt-graph\nsearch: greedy\nprerelocation: {mode: straight}\n")
+    assert task.digest() != before
+
+
+def test_a_damaged_episode_file_is_named(push_dir, tmp_path):
+    import shutil
+
+    from agents.demos import load_episode
+
+    folder = shutil.copytree(Path(push_dir) / "episodes", tmp_path / "episodes")
+    (meta_file,) = folder.glob("*.json")
+    meta_file.write_text('{"trunc')
+    with pytest.raises(RelopushError, match=rf"^{meta_file}: cannot read the episode"):
+        load_episode(folder, meta_file.stem)
+    meta_file.write_text("[1]")
+    with pytest.raises(RelopushError, match=rf"^{meta_file}: cannot read the episode \(not a JSON object\)"):
+        load_episode(folder, meta_file.stem)
+    shutil.copy(Path(push_dir) / "episodes" / meta_file.name, meta_file)
+    npz = meta_file.with_suffix(".npz")
+    npz.write_bytes(npz.read_bytes()[:100])
+    with pytest.raises(RelopushError, match=rf"^{npz}: cannot read the episode"):
+        load_episode(folder, meta_file.stem)

@@ -21,6 +21,9 @@ def sync_copies(env_id, n, **kwargs):
         ("relopush/Push-v0", {"scenario": "boss-8", "max_episode_steps": 40}, 2),
         # Detailed infos (per-slot arrays, reward terms) and episodes of 1 - 3 boxes.
         ("relopush/PushFew-v0", {"max_episode_steps": 30, "failure_penalty": 0.5}, 1),
+        # Images (uint8, (H, W, 3)) through the shared memory, with and without the robot state.
+        ("relopush/PushOne-v0", {"obs_type": "pixels", "observation_width": 64}, 1),
+        ("relopush/PushFew-v0", {"obs_type": "pixels_agent_pos", "max_episode_steps": 30}, 2),
     ],
 )
 def test_results_equal_those_of_sync_vector_env(env_id, kwargs, workers):
@@ -107,6 +110,18 @@ def test_the_vector_entry_point_passes_push_vector_env_arguments():
         envs.close()
 
 
+def test_observation_layouts_are_read_from_the_space_and_other_spaces_refused():
+    from relopush_env.envs.vector import observation_layout
+
+    space = gym.make("relopush/PushOne-v0", obs_type="pixels_agent_pos", observation_height=48).observation_space
+    assert observation_layout(space) == {"achieved_goal": ((5,), "<f4"), "agent_pos": ((6,), "<f4"),
+                                         "desired_goal": ((5,), "<f4"), "pixels": ((48, 96, 3), "|u1")}  # fmt: skip
+    with pytest.raises(EnvArgumentError, match="Dict observation space"):
+        observation_layout(gym.spaces.Box(0, 1, (3,)))
+    with pytest.raises(EnvArgumentError, match="'mask' must be a Box"):
+        observation_layout(gym.spaces.Dict({"mask": gym.spaces.Discrete(3)}))
+
+
 def test_bad_arguments_are_refused():
     with pytest.raises(ConfigError, match="num_envs"):
         PushVectorEnv("relopush/PushOne-v0", 0)
@@ -177,7 +192,8 @@ def test_polling_is_refused_out_of_range():
         PushVectorEnv("relopush/PushOne-v0", 2, workers=1, spin_s=-1)
 
 
-def test_a_worker_that_died_is_reported_by_the_next_step():
+@pytest.mark.parametrize("call", ["step", "reset"])
+def test_a_worker_that_died_is_reported_by_the_next_call(call):
     import multiprocessing
     import os
     import signal
@@ -189,8 +205,17 @@ def test_a_worker_that_died_is_reported_by_the_next_step():
     os.kill(worker.pid, signal.SIGKILL)
     worker.join()
     with pytest.raises(RuntimeError, match=rf"a worker failed:\nworker process {worker.pid} exited with code -9"):
-        envs.step(np.zeros((2, 2)))
+        envs.step(np.zeros((2, 2))) if call == "step" else envs.reset(seed=1)
     envs.close()
+
+
+def test_an_environment_that_is_not_a_push_environment_is_refused():
+    import multiprocessing
+
+    before = set(multiprocessing.active_children())
+    with pytest.raises(ConfigError, match=r"relopush/Rearrange-v0 is not a push environment"):
+        PushVectorEnv("relopush/Rearrange-v0", 2, scenario=str(DATA / "blocker.json"), max_boxes=4)
+    assert set(multiprocessing.active_children()) == before
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads process states from /proc")
@@ -223,3 +248,10 @@ def test_workers_end_when_their_caller_dies_without_closing_them(tmp_path):
     while any(map(running, pids)) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(map(running, pids))
+
+
+def test_the_number_of_copies_is_bounded():
+    from relopush_env.envs.vector import MAX_COPIES
+
+    with pytest.raises(ConfigError, match=rf"num_envs must be an integer in \[1, {MAX_COPIES}\], got {10**20}$"):
+        PushVectorEnv("relopush/Push-v0", num_envs=10**20)

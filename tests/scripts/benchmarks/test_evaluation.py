@@ -160,6 +160,8 @@ def test_the_command_line_runs_a_split_with_seeds_and_groups(evaluated, capsys):
         (["--split", "rooms-6-8", "push-one"], "task-level and low-level splits cannot be evaluated together"),
         (["--split", "push-one", "--env", "relopush/Rearrange-v0"], "splits of relopush/PushOne-v0, not of --env"),
         (["--split", "push-one", "--physics"], "--physics is a flag of the task level"),
+        (["--env", "relopush/PushOne-v0", "--episodes", "3", "--suite", "icra-3#0"], "--suite is a flag of the task"),
+        (["--env", "relopush/PushOne-v0", "--episodes", "3", "--scorer", "x"], "--scorer is a flag of the task"),
         (["--split", "rooms-6-8", "--group", "g=boss", "--group", "g=random"], "--group: a label given twice"),
         (["--split", "rooms-6-8", "--split", "nonexistent"], "no splits configuration 'nonexistent'"),
     ],
@@ -174,3 +176,33 @@ def test_the_old_first_seed_flag_is_not_read_as_the_seeds(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["evaluate", "--split", "rooms-6-8", "--agents", "random", "--seed", "5", "--out", str(tmp_path)])
     assert "unrecognized arguments: --seed 5" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["report.md", "report.png"])
+def test_a_report_that_cannot_be_written_is_refused_before_any_evaluation(tmp_path, name):
+    os_link = tmp_path / name
+    os_link.symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(RelopushError, match=f"{name}: is a symbolic link"):
+        run_evaluation([str(DATA / "blocker.json")], ["boss"], tmp_path)
+    assert not (tmp_path / "evaluation.csv").exists()
+
+
+def test_rows_of_a_learned_planner_are_keyed_by_its_scorer(tmp_path):
+    pytest.importorskip("torch")
+    import json
+    import shutil
+
+    from agents.learning.scorer import default_model_dir
+
+    scorer = tmp_path / "scorer"
+    shutil.copytree(default_model_dir(), scorer)
+    run_evaluation([str(DATA / "blocker.json")], ["boss-learned"], tmp_path / "out")  # the shipped scorer
+    assert (
+        run_evaluation([str(DATA / "blocker.json")], ["boss-learned"], tmp_path / "out", scorer=str(scorer)).ran == 0
+    )  # same files
+    meta = json.loads((scorer / "scorer.json").read_text())
+    (scorer / "scorer.json").write_text(json.dumps({**meta, "command": "another model"}))
+    with pytest.raises(RelopushError, match="another scenario or agent"):
+        run_evaluation([str(DATA / "blocker.json")], ["boss-learned"], tmp_path / "out", scorer=str(scorer))
+    with pytest.raises(RelopushError, match=r"--scorer .*: not used by boss"):
+        run_evaluation([str(DATA / "blocker.json")], ["boss", "random"], tmp_path / "other", scorer=str(scorer))
