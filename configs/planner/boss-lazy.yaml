@@ -1,6 +1,7 @@
 # ReloPush-BOSS with lazy candidate construction (DESIGN 5.7): boxes are built in order of a lower bound of their
 # candidate cost, and a node stops building once the cheapest known candidate beats every remaining bound. The
-# same plans as boss; the non-learned baseline of boss-learned.
+# same plans as building every box; the non-learned baseline of boss-learned. Since boss builds lazily too this is
+# the same configuration as boss, kept under its name for the tables and guides that compare it.
 name: boss-lazy
 algorithm: pt-graph
 search: dfs

@@ -133,5 +133,6 @@ def test_lazy_planners_differ_from_boss_only_in_their_laziness():
     from dataclasses import replace
 
     boss = load_planner_config("boss")
-    assert replace(load_planner_config("boss-lazy"), name="boss", lazy="off") == boss
-    assert replace(load_planner_config("boss-learned"), name="boss", lazy="off") == boss
+    assert boss.lazy == "bounds"
+    assert replace(load_planner_config("boss-lazy"), name="boss") == boss
+    assert replace(load_planner_config("boss-learned"), name="boss", lazy="bounds") == boss

@@ -43,6 +43,11 @@ class Random:
         return self.rng.random(len(candidates))
 
 
+def _full():
+    """boss building every box at every node (``lazy: off``): the order the bounds must reproduce."""
+    return replace(resolve_planner("boss"), lazy="off", name="boss-full")
+
+
 def _same(a, b):
     assert a.success == b.success
     assert [s.kind for s in a.steps] == [s.kind for s in b.steps]
@@ -70,12 +75,12 @@ def test_reversed_and_random_scorers_still_give_valid_plans(name, lazy):
 @pytest.mark.parametrize("name", SCENES)
 def test_bounds_give_the_same_plans_as_full_cost_order(name):
     sc = data_scenario(name)
-    _same(plan(sc, "boss", time_limit_s=600), plan(sc, "boss-lazy", time_limit_s=600))
+    _same(plan(sc, _full(), time_limit_s=600), plan(sc, "boss", time_limit_s=600))
 
 
 def test_bounds_give_the_same_plan_on_a_published_instance():
     sc = load_scenario("boss-8#3")
-    full, lazy = plan(sc, "boss"), plan(sc, "boss-lazy")
+    full, lazy = plan(sc, _full()), plan(sc, "boss")
     assert full.success, full.reason
     assert_valid(sc, full)
     _same(full, lazy)
@@ -83,8 +88,8 @@ def test_bounds_give_the_same_plan_on_a_published_instance():
 
 def test_a_reversed_order_changes_the_plan():
     sc = data_scenario("blocker")
-    default = plan(sc, "boss", time_limit_s=600)
-    reversed_ = plan(sc, "boss", time_limit_s=600, scorer=Reversed())
+    default = plan(sc, _full(), time_limit_s=600)
+    reversed_ = plan(sc, _full(), time_limit_s=600, scorer=Reversed())
     assert_valid(sc, reversed_)
     assert [s.object for s in default.steps if s.kind == "push"] != [
         s.object for s in reversed_.steps if s.kind == "push"
@@ -109,7 +114,7 @@ def test_learned_mode_needs_a_scorer_and_bounds_refuse_one():
     with pytest.raises(ConfigError, match="learned scorer"):
         plan(sc, "boss-learned")
     with pytest.raises(ConfigError, match="takes no scorer"):
-        plan(sc, "boss-lazy", scorer=Reversed())
+        plan(sc, "boss", scorer=Reversed())
 
 
 def test_a_scorer_with_the_wrong_number_of_scores_is_an_error():
@@ -118,14 +123,14 @@ def test_a_scorer_with_the_wrong_number_of_scores_is_an_error():
             return [0.0]
 
     with pytest.raises(ValueError, match="candidate scores"):
-        plan(data_scenario("nonmonotone"), "boss", scorer=Short())
+        plan(data_scenario("nonmonotone"), _full(), scorer=Short())
 
 
-@pytest.mark.parametrize("planner", ["boss", "boss-lazy"])
+@pytest.mark.parametrize("planner", ["boss", "boss-full"])
 def test_trace_records_every_node_once_and_round_trips(planner, tmp_path):
     sc = data_scenario("nonmonotone")
     records = []
-    result = plan(sc, planner, time_limit_s=600, trace=records.append)
+    result = plan(sc, _full() if planner == "boss-full" else planner, time_limit_s=600, trace=records.append)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert len(records) == result.metrics.n_expanded
@@ -152,8 +157,7 @@ def test_trace_records_every_node_once_and_round_trips(planner, tmp_path):
 def test_lazy_bounds_build_fewer_prerelocation_searches():
     sc = load_scenario("boss-8#0")
     calls = {}
-    for planner in ("boss", "boss-lazy"):
-        config = resolve_planner(planner)
+    for planner, config in (("full", _full()), ("boss", resolve_planner("boss"))):
         from planner.search import Search
 
         search = Search.create(sc, config)
@@ -170,4 +174,4 @@ def test_lazy_bounds_build_fewer_prerelocation_searches():
         assert result.success, result.reason
         assert_valid(sc, result)
         calls[planner] = n
-    assert calls["boss-lazy"] < calls["boss"]
+    assert calls["boss"] < calls["full"]
