@@ -117,7 +117,7 @@ def test_a_dead_end_sends_the_search_back_to_the_delivery_that_caused_it():
 
 
 def test_infeasible_instance_fails_with_reason_within_budget():
-    sc = data_scenario("infeasible")
+    sc = data_scenario("dead_end")
     result = plan(sc, "boss", time_limit_s=600)
     assert not result.success
     # The narrow corridor leaves no way to turn the box: hopeless even alone, found without searching.
