@@ -309,8 +309,9 @@ def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, r
     from planner.search import Search
 
     sc = data_scenario("prerelocation_pair")
-    config = resolve_planner("boss")
-    config = replace(config, prerelocation=replace(config.prerelocation, reuse=reuse))
+    # Every box built at every node (lazy: off), so that b1 is built at the root and again after b2's delivery.
+    full = replace(resolve_planner("boss"), lazy="off")
+    config = replace(full, prerelocation=replace(full.prerelocation, reuse=reuse))
     calls = _counting_find(monkeypatch)
     result = Search.create(sc, config).run()
     assert result.success, result.reason
@@ -319,7 +320,7 @@ def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, r
     assert [(s.object, s.role) for s in result.steps if s.kind == "push"] == [
         ("b2", "delivery"), ("b1", "prerelocation"), ("b1", "delivery")]  # fmt: skip
     assert calls == ([0] if reuse else [0, 0])
-    plain = Search.create(sc, resolve_planner("boss")).run()
+    plain = Search.create(sc, full).run()
     assert result.to_dict()["steps"] == plain.to_dict()["steps"]
 
 
@@ -395,6 +396,8 @@ def test_no_prerelocation_ends_on_the_goal_or_starts_where_the_box_stands():
 
 
 def test_a_prerelocation_candidate_is_two_real_pushes():
+    from dataclasses import replace
+
     from helpers import assert_valid
 
     from planner.registry import resolve_planner
@@ -409,7 +412,9 @@ def test_a_prerelocation_candidate_is_two_real_pushes():
         def score_candidates(self, node, candidates):
             return [(c.kind != "prerelocation") * 1000.0 + c.cost for c in candidates]
 
-    search = Search.create(sc, resolve_planner("boss"), PrerelocationsFirst())
+    # A scorer orders the search only when boxes are not built by cost bounds.
+    config = replace(resolve_planner("boss"), lazy="off")
+    search = Search.create(sc, config, PrerelocationsFirst())
     for cand in search.builder.build(search.problem.initial_state()).candidates:
         assert all(push.length > 1e-3 for leg in cand.legs for push in leg.pushes)
     result = search.run()
