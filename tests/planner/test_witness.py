@@ -8,7 +8,7 @@ import pytest
 from helpers import assert_valid, data_scenario
 
 from planner.plans import PushStep
-from planner.witness import WITNESS, generate_witnessed, witness_plan
+from planner.witness import WITNESS, generate_witnessed, witness_plan, witness_push_length
 from relopush_env.certificate import certify_unsolvable
 from relopush_env.errors import ScenarioError
 from relopush_env.families import FamilyConfig, load_family
@@ -85,6 +85,12 @@ def test_the_rebuilt_witness_is_the_generated_plan(generated):
         for a, b in zip(replay.plan.steps, made.plan.steps, strict=True):
             assert a.kind == b.kind
             assert np.array_equal(a.path, b.path)
+
+
+def test_the_pushing_length_without_transits_is_the_witness_plans(generated):
+    for made in generated:
+        # The plan measures its sampled paths (arc by arc), the replay sums the Dubins lengths: equal to rounding.
+        assert witness_push_length(made.instance) == pytest.approx(made.plan.metrics.push_length_m, rel=1e-6)
 
 
 def test_the_family_file_round_trips_and_holds_little(tmp_path, generated):
