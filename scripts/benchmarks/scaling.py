@@ -84,13 +84,17 @@ def scaling_points(rows: Sequence[Row], facts_of: Callable[[str], InstanceFacts]
         RelopushError: An instance and planner that appear twice (two folders ran the same job).
     """
     seen: set[tuple[str, str]] = set()
+    # Each planner's row of an instance needs the same facts; loading a scenario and its witness is the costly part.
+    known: dict[str, InstanceFacts] = {}
     cells: dict[tuple[str, int], list[tuple[Row, InstanceFacts]]] = {}
     for r in rows:
         key = (r["instance"], r["planner"])
         if key in seen:
             raise RelopushError(f"{key[0]} / {key[1]} appears in two result rows; give each job's folder once")
         seen.add(key)
-        facts = facts_of(r["instance"])
+        if r["instance"] not in known:
+            known[r["instance"]] = facts_of(r["instance"])
+        facts = known[r["instance"]]
         cells.setdefault((r["planner"], facts.n_boxes), []).append((r, facts))
     planners = list(dict.fromkeys(p for p, _ in cells))
     points = []
