@@ -367,6 +367,13 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         return found[0]
 
     @property
+    def scenario(self) -> Scenario:
+        """The instance of the current episode."""
+        if self._scenario is None:
+            raise gym.error.ResetNeeded("Rearrange-v0: call reset() first")
+        return self._scenario
+
+    @property
     def options(self) -> Options:
         """What the planner can do in the current state (its slots, realisations and mask)."""
         if self._options is None:

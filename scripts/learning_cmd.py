@@ -7,7 +7,7 @@ import shlex
 import sys
 from typing import Any
 
-from scripts.args import add_batch_arguments, check_batch_arguments, positive_float, positive_int
+from scripts.args import add_batch_arguments, check_batch_arguments, non_negative_int, positive_float, positive_int
 from scripts.scenario_cmd import TARGET_HELP
 
 
@@ -49,8 +49,9 @@ def register(sub: Any) -> None:
     r = sub.add_parser(
         "train-rearrange",
         help="train MaskablePPO on relopush/Rearrange-v0 (the choice of the next box)",
-        description="Train sb3-contrib's MaskablePPO on relopush/Rearrange-v0, first cloning the planner's choices "
-        "on rollouts (bc_episodes), then PPO until total_steps or max_minutes; evaluate on instances never trained "
+        description="Train sb3-contrib's MaskablePPO on relopush/Rearrange-v0, first cloning a teacher's choices "
+        "on rollouts (bc_episodes; bc_teacher: the planner's first choice in each state, or the delivery order of "
+        "its whole search), then PPO until total_steps or max_minutes; evaluate on instances never trained "
         "on (eval_scenarios) beside the planner's choice and a random choice, and write DIR/model.zip, "
         "DIR/curve.csv, DIR/curve.png and DIR/run.json.",
     )
@@ -59,6 +60,8 @@ def register(sub: Any) -> None:
     r.add_argument("--out", required=True, metavar="DIR", help="run folder to write")
     r.add_argument("--total-steps", type=positive_int, metavar="N", help="override total_steps")
     r.add_argument("--max-minutes", type=positive_float, metavar="M", help="override max_minutes")
+    r.add_argument("--seed", type=non_negative_int, metavar="S",
+                   help="override seed (of the policy, the rollouts' instances and the batch order)")  # fmt: skip
     r.set_defaults(handler=run_train_rearrange_cmd)
 
 
@@ -116,7 +119,9 @@ def run_train_rearrange_cmd(args: argparse.Namespace) -> int:
     from agents.learning.task_policy import CurvePoint, load_rearrange_train_config, train_rearrange
 
     overrides = {
-        k: v for k, v in (("total_steps", args.total_steps), ("max_minutes", args.max_minutes)) if v is not None
+        k: v
+        for k, v in (("total_steps", args.total_steps), ("max_minutes", args.max_minutes), ("seed", args.seed))
+        if v is not None
     }
     config = load_rearrange_train_config(args.config, **overrides)
     command = "relopush " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["train-rearrange"] else ""

@@ -1,9 +1,12 @@
-"""Task-level policies on ``relopush/Rearrange-v0``: MaskablePPO, warm-started by cloning the planner's choices.
+"""Task-level policies on ``relopush/Rearrange-v0``: MaskablePPO, warm-started by cloning a teacher's choices.
 
 :func:`train_rearrange` (``relopush train-rearrange``) trains sb3-contrib's ``MaskablePPO`` on a pool of training
-instances. Its policy can first clone ReloPush-BOSS's own choice (the box of the cheapest candidate that
-realises, :meth:`agents.rearrange.Options.planner_choice`) on rollouts of the same environment, so that PPO starts
-from the planner's behaviour and improves on it with the reward (shorter drives, fewer dead ends). Progress is
+instances. Its policy can first clone a teacher on rollouts of the same environment (``bc_teacher``), so that PPO
+starts from the teacher's behaviour and improves on it with the reward (shorter drives, fewer dead ends). The
+teachers: ReloPush-BOSS's first choice in each state (``planner-choice``: the box of the cheapest candidate that
+realises, :meth:`agents.rearrange.Options.planner_choice`), or the order in which the planner's whole search,
+backtracking included, delivers the boxes (``plan``: :func:`plan_order_chooser`). The first can only teach what
+the greedy choice already does; the second teaches the choices that avoid its dead ends. Progress is
 measured on evaluation instances the policy never trains on (``gen-eval-6-8`` by default): success rate and
 pushing length, against the planner's choice and a random choice among the realisable boxes, written as a curve.
 Deterministic for a seed; the run stops at ``total_steps`` or ``max_minutes``, whichever comes first. The saved
@@ -20,13 +23,15 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from agents.learning.policies import MAX_THREADS, require_extra, torch_module
 from agents.rearrange import RearrangeEnv, load_rearrange_config
-from relopush_env.config import check_fields, check_range, load_config
+from planner.plans import Plan, PushStep
+from planner.registry import plan
+from relopush_env.config import check_choice, check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
 from relopush_env.render import save_curves_picture
@@ -36,6 +41,9 @@ from relopush_env.scenario import Scenario, load_scenarios
 FOLDER_FILES = ("model.zip", "curve.csv", "curve.png", "run.json")
 #: Chooses a slot from an observation and the action mask.
 Chooser = Callable[[dict[str, np.ndarray], np.ndarray], int]
+#: Whose choices the warm start clones (see the module docstring).
+Teacher = Literal["planner-choice", "plan"]
+TEACHERS: tuple[Teacher, ...] = ("planner-choice", "plan")
 
 
 @dataclass(frozen=True)
@@ -55,8 +63,12 @@ class RearrangeTrainConfig:
         gamma: Discount factor.
         ent_coef: Entropy bonus.
         net_arch: Hidden widths of the policy and value networks.
-        bc_episodes: Episodes of the planner's choices cloned before PPO (0: no warm start).
+        bc_episodes: Episodes of the teacher's choices cloned before PPO (0: no warm start).
         bc_epochs: Passes over the cloned choices.
+        bc_teacher: ``planner-choice`` (the planner's first choice in each state) or ``plan`` (the delivery
+            order of the planner's whole search on the episode's instance; an instance it does not solve within
+            ``teacher_time_limit_s`` is skipped).
+        teacher_time_limit_s: Planning budget of the ``plan`` teacher per instance, seconds.
         eval_every: PPO steps between evaluations.
         threads: Torch CPU threads.
     """
@@ -75,6 +87,8 @@ class RearrangeTrainConfig:
     net_arch: tuple[int, ...] = (128, 128)
     bc_episodes: int = 200
     bc_epochs: int = 30
+    bc_teacher: Teacher = "planner-choice"
+    teacher_time_limit_s: float = 60.0
     eval_every: int = 2_000
     threads: int = 1
 
@@ -85,7 +99,8 @@ class RearrangeTrainConfig:
         check_fields(self, owner, ("n_steps", "batch_size"), 2, integer=True)
         check_range(owner, "threads", self.threads, 1, MAX_THREADS, integer=True)
         check_fields(self, owner, ("bc_episodes", "bc_epochs", "seed"), 0, integer=True)
-        check_fields(self, owner, ("max_minutes", "learning_rate"), 0.0, open_low=True)
+        check_fields(self, owner, ("max_minutes", "learning_rate", "teacher_time_limit_s"), 0.0, open_low=True)
+        check_choice(owner, "bc_teacher", self.bc_teacher, TEACHERS)
         check_range(owner, "gamma", self.gamma, 0.0, 1.0, open_low=True)
         check_range(owner, "ent_coef", self.ent_coef, 0.0)
         if not self.net_arch or min(self.net_arch) < 1:
@@ -110,6 +125,29 @@ def planner_chooser(env: RearrangeEnv) -> Chooser:
     def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
         slot = env.options.planner_choice()
         return int(np.flatnonzero(mask)[0]) if slot is None else slot
+
+    return choose
+
+
+def plan_order_chooser(env: RearrangeEnv, found: Plan) -> Chooser:
+    """The boxes in the order ``found`` delivers them (a plan of the environment's current instance).
+
+    In each state: the first box of the plan's order not delivered yet whose slot is realisable. The environment
+    realises a box with its cheapest candidate that works, which need not be the candidate of the plan, so the
+    plan's next box can be out of reach; the chooser then takes the next one in the order, and the planner's own
+    choice when none of them is realisable.
+    """
+    ids = [o.id for o in env.scenario.objects]
+    order = [ids.index(s.object) for s in found.steps if isinstance(s, PushStep) and s.role == "delivery"]
+    fallback = planner_chooser(env)
+
+    def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
+        slots = env.options.slots
+        for box in order:
+            if box in slots and mask[slots.index(box)]:
+                order.remove(box)
+                return slots.index(box)
+        return fallback(obs, mask)
 
     return choose
 
@@ -258,17 +296,25 @@ class RearrangeTrainResult:
     bc_pairs: int
 
 
+def _teacher(env: RearrangeEnv, config: RearrangeTrainConfig) -> Chooser | None:
+    """The chooser to clone in the environment's current episode (``None``: the ``plan`` teacher has no plan)."""
+    if config.bc_teacher == "planner-choice":
+        return planner_chooser(env)
+    found = plan(env.scenario, env.config.planner, time_limit_s=config.teacher_time_limit_s)
+    return plan_order_chooser(env, found) if found.success else None
+
+
 def _clone(model: Any, env: RearrangeEnv, config: RearrangeTrainConfig, torch: Any, deadline: float) -> int:
-    """Warm start: fit the policy to the planner's choices on rollouts of the training pool."""
+    """Warm start: fit the policy to the teacher's choices on rollouts of the training pool."""
     obs_list: list[dict[str, np.ndarray]] = []
     masks: list[np.ndarray] = []
     actions: list[int] = []
-    choose = planner_chooser(env)
     for episode in range(config.bc_episodes):
         if time.perf_counter() > deadline:
             break
         obs, _ = env.reset(seed=config.seed + episode)
-        while True:
+        choose = _teacher(env, config)
+        while choose is not None:
             mask = env.action_masks()
             if not mask.any():
                 break

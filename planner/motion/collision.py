@@ -211,10 +211,7 @@ def sweep(
         if n == 0:
             continue
         clr = rect.clearance[pid]
-        reach = np.hypot(hl, hw)[:, None] + obstacles.radii[None, :] + clr[:, None]
-        dx = cx[:, None] - obstacles.centers[None, :, 0]
-        dy = cy[:, None] - obstacles.centers[None, :, 1]
-        si, ji = np.nonzero(dx * dx + dy * dy < reach * reach)
+        si, ji = _near_pairs(cx, cy, np.hypot(hl, hw), clr, obstacles)
         if len(si) == 0:
             continue
         corners = rect_corners(q[si], 2.0 * hl[si], 2.0 * hw[si], off[si])
@@ -223,6 +220,46 @@ def sweep(
         bad = depth > np.where(c > 0.0, -c, TOUCH_EPS)
         hits[pid[si[bad]], ji[bad]] = True
     return SweepResult(wall, hits)
+
+
+#: Consecutive samples screened together against the obstacles before the per-sample distances.
+NEAR_BLOCK = 16
+
+
+def _near_pairs(
+    cx: FloatArray, cy: FloatArray, radius: FloatArray, clearance: FloatArray, obstacles: Obstacles
+) -> tuple[IntArray, IntArray]:
+    """The (sample, obstacle) pairs whose bounding circles overlap, clearance included (in no particular order).
+
+    Per sample: the rectangle's centre ``(cx, cy)``, circumradius ``radius`` and ``clearance``. Samples are
+    screened ``NEAR_BLOCK`` at a time first: an obstacle outside the box around a block's centres, widened by the
+    block's largest reach, cannot be near any of them (consecutive samples are at most a sample step apart, so a
+    block covers a short stretch of a path), and the per-sample distances are computed only for the pairs left.
+    The pairs are those of testing every sample against every obstacle; the hits do not depend on their order.
+    """
+    ox, oy, r = obstacles.centers[:, 0], obstacles.centers[:, 1], obstacles.radii
+    n_s = len(cx)
+    starts = np.arange(0, n_s, NEAR_BLOCK)
+    lo_x, hi_x = np.minimum.reduceat(cx, starts), np.maximum.reduceat(cx, starts)
+    lo_y, hi_y = np.minimum.reduceat(cy, starts), np.maximum.reduceat(cy, starts)
+    # Widened by a nanometre: the screen must never drop a pair the exact sum below keeps.
+    widest = np.maximum.reduceat(radius + clearance, starts)[:, None] + r[None, :] + 1e-9
+    near = (
+        (ox[None, :] >= lo_x[:, None] - widest)
+        & (ox[None, :] <= hi_x[:, None] + widest)
+        & (oy[None, :] >= lo_y[:, None] - widest)
+        & (oy[None, :] <= hi_y[:, None] + widest)
+    )
+    bi, ji = np.nonzero(near)
+    first = starts[bi]
+    count = np.minimum(first + NEAR_BLOCK, n_s) - first
+    si = np.repeat(first, count) + (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count))
+    ji = np.repeat(ji, count)
+    dx = cx[si] - ox[ji]
+    dy = cy[si] - oy[ji]
+    lim = radius[si] + r[ji] + clearance[si]
+    close = dx * dx + dy * dy < lim * lim
+    return si[close], ji[close]
 
 
 @dataclass(frozen=True)

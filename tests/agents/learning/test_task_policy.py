@@ -12,12 +12,14 @@ from agents.learning.task_policy import (
     evaluate_chooser,
     load_rearrange_train_config,
     model_chooser,
+    plan_order_chooser,
     planner_chooser,
     random_chooser,
     run_episode,
     train_rearrange,
 )
 from agents.rearrange import RearrangeEnv
+from planner.registry import plan
 from relopush_env.errors import ConfigError
 
 
@@ -54,7 +56,28 @@ def test_choosers_play_whole_episodes():
     assert "success" in outcomes
 
 
+def test_the_plan_teacher_follows_the_search_where_the_first_choice_dead_ends(tmp_path):
+    env = RearrangeEnv(scenario=str(DATA / "nonmonotone.json"), max_boxes=4)
+    sc = data_scenario("nonmonotone")
+    env.reset(options={"scenario": sc})
+    found = plan(sc, "boss", time_limit_s=600)
+    episode = run_episode(env, plan_order_chooser(env, found), sc)
+    assert (episode.success, episode.steps) == (True, 2)
+    # Cloned, the search's order is what the policy learns: the greedy teacher's clone dead-ends instead.
+    cfg = load_rearrange_train_config(
+        "rearrange", env_kwargs={"scenario": str(DATA / "nonmonotone.json"), "max_boxes": 4},
+        eval_scenarios=str(DATA / "two_straight.json"), total_steps=2, n_steps=2, batch_size=2, n_epochs=1,
+        bc_episodes=2, bc_epochs=60, eval_every=2, bc_teacher="plan",
+    )  # fmt: skip
+    result = train_rearrange(tmp_path / "plan", cfg)
+    assert result.bc_pairs == 2 * 2
+    policy = model_chooser(load_policy("maskable-ppo", result.out_dir))
+    assert run_episode(env, policy, sc).success
+
+
 def test_bad_settings_are_refused():
+    with pytest.raises(ConfigError, match="bc_teacher"):
+        load_rearrange_train_config("rearrange", bc_teacher="oracle")
     with pytest.raises(ConfigError, match="gamma"):
         load_rearrange_train_config("rearrange", gamma=0.0)
     with pytest.raises(ConfigError, match="unknown key"):
