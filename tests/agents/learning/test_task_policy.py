@@ -63,7 +63,7 @@ def test_the_plan_teacher_follows_the_search_where_the_first_choice_dead_ends(tm
     found = plan(sc, "boss", time_limit_s=600)
     episode = run_episode(env, plan_order_chooser(env, found), sc)
     assert (episode.success, episode.steps) == (True, 2)
-    # Cloned, the search's order is what the policy learns: the greedy teacher's clone dead-ends instead.
+    # Cloned, the search's order is what the policy learns (the greedy choice dead-ends here, test above).
     cfg = load_rearrange_train_config(
         "rearrange", env_kwargs={"scenario": str(DATA / "nonmonotone.json"), "max_boxes": 4},
         eval_scenarios=str(DATA / "two_straight.json"), total_steps=2, n_steps=2, batch_size=2, n_epochs=1,
