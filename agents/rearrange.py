@@ -28,13 +28,26 @@ also end when a macro step cannot be planned within ``time_limit_s``.
 executes them in ``relopush/Push-v0`` with the expert (:class:`agents.control.expert.ExpertPolicy`, open loop per macro
 step) and continues from the physical box poses; ``info["physics"]`` holds the steps and the contact losses.
 
-Every planner call is deterministic. Each state is planned in a fresh planning context, but what the contexts of
-a scenario compute as pure functions of their keys (swept checks per push and obstacle pose, clearing estimates
-and approachable sides per box poses) is kept from state to state, and the options of every state planned
-(features, per-box realisations) too: a fixed training pool revisits the same states, which then cost nothing.
-All of it lives in one cache per environment bounded in estimated bytes (``cache_mb``), least recently used first
-out; what it drops is planned again, with the same result, so observations, masks and outcomes are those of
-``cache_mb=0`` (nothing kept).
+## Planning: ``fresh`` or ``episode``
+
+``planning="fresh"`` (default): each state is planned in a fresh planning context, as one planning call of its
+own, and every box's candidates are realised before the agent chooses, so the mask is exact: a slot in it
+realises. What the contexts of a scenario compute as pure functions of their keys (swept checks per push and
+obstacle pose, clearing estimates and approachable sides per box poses) is kept from state to state, and the
+options of every state planned (features, per-box realisations) too: a fixed training pool revisits the same
+states, which then cost nothing. All of it lives in one cache per environment bounded in estimated bytes
+(``cache_mb``), least recently used first out; what it drops is planned again, with the same result, so
+observations, masks and outcomes are those of ``cache_mb=0`` (nothing kept).
+
+``planning="episode"`` (about three times the steps per second, BENCHMARKS.md "Rearrange-v0 steps"): the states
+of an episode are the nodes of one planning call, as the planner's own search sees them. A box's prerelocations
+found in an earlier state of the episode are kept while their pushes stay free (``prerelocation.reuse``,
+docs/design.md 5.7), and only the chosen box is realised, at the step: the mask marks the boxes that have a
+candidate (pushes checked, prerelocations verified), not yet their transits. Should none of the chosen box's
+candidates realise, the step leaves the state as it was, with reward 0 and ``info["unrealisable"]``, and that
+slot leaves the mask (the episode ends as a dead end if no slot is left). Observations and masks then depend on
+the episode's earlier states, not on the state alone; they are still the same for the same seed and actions.
+The swept checks go to the environment's cache as in ``fresh``; the options of a state are not kept.
 
 ## Vector environments
 
@@ -46,7 +59,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cache, partial
 from typing import Any, Literal, cast
 
@@ -59,6 +72,7 @@ from planner.config import PtGraphConfig
 from planner.context import PlanningContext
 from planner.features import BOX_FEATURES, BoxFeatures, box_features
 from planner.plans import Plan, PushStep, TransitStep, path_length, path_metrics
+from planner.pt_graph import Candidate
 from planner.registry import Budget, BudgetExceededError, resolve_planner
 from planner.search import Realised, Search
 from planner.world import Problem, WorldState
@@ -87,7 +101,11 @@ class RearrangeConfig:
         transit_weight: Weight of a metre of transit relative to a metre of pushing.
         success_bonus: Reward for delivering the last box.
         dead_end_penalty: Cost of reaching a state where no box left can be realised.
-        time_limit_s: Planning budget of one state's options (building and realising every box), seconds.
+        time_limit_s: Planning budget of one state's options (building and realising every box; ``episode``:
+            building them, then realising the chosen box), seconds.
+        planning: ``fresh`` (every state planned alone, every box realised: an exact mask) or ``episode`` (the
+            states of an episode planned as the nodes of one search, only the chosen box realised; see the
+            module docstring).
         cache_mb: Memory for what is kept between states (the swept checks, clearing estimates and approachable
             sides of every scenario met, and the options of the states planned), megabytes (2**20 bytes), least
             recently used first out. 0: nothing is kept (every state planned with fresh caches).
@@ -102,6 +120,7 @@ class RearrangeConfig:
     success_bonus: float = 1.0
     dead_end_penalty: float = 1.0
     time_limit_s: float = 60.0
+    planning: Literal["fresh", "episode"] = "fresh"
     cache_mb: float = 64.0
 
     def __post_init__(self) -> None:
@@ -126,9 +145,12 @@ class Options:
         features: The per-box features of the state.
         slots: The box of each occupied slot (the slots after them are empty).
         realised: Per box still to deliver, its cheapest candidate that realises, turned into steps (``None``:
-            none does).
-        costs: Per box with a realisation, the cost of that candidate (pushing length plus clearing estimates).
+            none does). Empty in ``planning="episode"``, which realises at the step.
+        costs: Per box with a realisation (``episode``: with a candidate), the cost of that candidate (pushing
+            length plus clearing estimates).
         timed_out: Whether the budget ran out before every box was tried (the untried count as unrealisable).
+        pending: ``planning="episode"``: per box with candidates, the candidates in the order the step tries to
+            realise them (cost order).
     """
 
     features: BoxFeatures
@@ -136,10 +158,19 @@ class Options:
     realised: Mapping[int, Realised | None]
     costs: Mapping[int, float]
     timed_out: bool
+    pending: Mapping[int, tuple[Candidate, ...]] = field(default_factory=dict)
 
     def mask(self) -> np.ndarray:
-        """Per slot, whether its box can be realised."""
-        return np.array([b >= 0 and self.realised.get(b) is not None for b in self.slots], dtype=bool)
+        """Per slot, whether its box can be realised (``episode``: has a candidate to realise)."""
+        return np.array(
+            [b >= 0 and (self.realised.get(b) is not None or b in self.pending) for b in self.slots], dtype=bool
+        )
+
+    def without(self, box: int) -> Options:
+        """These options with ``box`` out of the mask (none of its candidates realised)."""
+        pending = {b: c for b, c in self.pending.items() if b != box}
+        costs = {b: c for b, c in self.costs.items() if b != box}
+        return replace(self, realised={**self.realised, box: None}, costs=costs, pending=pending)
 
     def planner_choice(self) -> int | None:
         """The slot ReloPush-BOSS would take first: the box of the cheapest candidate that realises (cost, then box).
@@ -220,6 +251,10 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
                 f"{planner.algorithm}); use a PT-graph planner such as boss"
             )
         self._planner = planner
+        # The episode's one planning call (planning="episode"), and its planner: prerelocations reused between
+        # the episode's states, as the search reuses them between its nodes (docs/design.md 5.7).
+        self._episode: _Problem | None = None
+        self._episode_planner = replace(planner, prerelocation=replace(planner.prerelocation, reuse=True))
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
         self._options: Options | None = None
@@ -250,7 +285,10 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         self._depth = 0
         if self.config.execution == "physics":
             self._start_physics(scenario)
-        self._options = self._options_of(self._state)
+        if self.config.planning == "episode":
+            self._options = self._start_episode_planning(scenario, self._state)
+        else:
+            self._options = self._options_of(self._state)
         self._ended = False
         return self._observation(), self._info()
 
@@ -272,6 +310,15 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         options = self._options
         box = options.slots[slot] if slot < len(options.slots) else -1
         realised = options.realised.get(box) if box >= 0 else None
+        if realised is None and box in options.pending:
+            realised = self._realise_pending(box)
+            if realised is None:
+                # Inside the mask but unrealisable (planning="episode"): the slot leaves the mask, the state stays.
+                self._options = options.without(box)
+                dead_end = not self._options.mask().any()
+                self._ended = dead_end
+                info = self._info(box=box, unrealisable=True, dead_end=dead_end)
+                return self._observation(), -self.config.dead_end_penalty if dead_end else 0.0, dead_end, False, info
         if realised is None:
             # Outside the mask: no candidate of that slot's box realises (or the slot is empty or delivered).
             info = self._info(invalid_action=True)
@@ -339,6 +386,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
     def close(self) -> None:
         """Close the physics environment, if any; the environment takes no reset or step after it."""
         self._closed = True
+        self._end_episode_planning()
         if self._physics is not None:
             self._physics.env.close()
             self._physics = None
@@ -382,6 +430,12 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
 
     def _options_of(self, state: WorldState) -> Options:
         assert self._scenario is not None
+        if self._episode is not None:
+            self.planned += 1
+            # The episode never comes back to a state (each step delivers a box): the transit worlds and
+            # queries of the earlier ones (keyed by every box pose) would only hold memory.
+            self._episode.context.transits.forget()
+            return _plan_options(self._episode, state, self._depth, self.config.time_limit_s, realise=False)
         if self.cache is None:
             return self._plan(state, None)
         digest = self._scenario.digest()
@@ -403,6 +457,51 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         finally:
             problem.release()
             del problem
+            _release_freed_memory()
+
+    def _realise_pending(self, box: int) -> Realised | None:
+        """The chosen box's first candidate that realises in the current state (``planning="episode"``)."""
+        assert self._episode is not None
+        assert self._state is not None
+        search = self._episode.search
+        search.budget = Budget(self.config.time_limit_s)
+        try:
+            for cand in self._options.pending[box] if self._options is not None else ():
+                outcome = search.realise(self._state, cand)
+                if not isinstance(outcome, str):
+                    return outcome
+        except BudgetExceededError:
+            return None
+        return None
+
+    def _start_episode_planning(self, scenario: Scenario, state: WorldState) -> Options:
+        """The episode's planning call, and the options of its start (``planning="episode"``).
+
+        The start of an episode is planned as a fresh planning call's root: its options, and the prerelocations
+        searched there (which the later states reuse), depend on the scenario alone, so they are kept in the
+        environment's cache and an episode that starts there again adopts them: the same episode as planning
+        them again.
+        """
+        self._end_episode_planning()
+        digest = scenario.digest()
+        table = None if self.cache is None else self.cache.table("planning", digest)
+        self._episode = _Problem(scenario, self._episode_planner, table)
+        starts = None if self.cache is None else self.cache.table("episode-start", digest)
+        known: tuple[Options, Mapping[Any, Any]] | None = None if starts is None else starts.get(b"")
+        builder = self._episode.context.builder
+        if known is not None:
+            builder.adopt_prerelocations(known[1])
+            return known[0]
+        options = self._options_of(state)
+        if starts is not None:
+            starts[b""] = (options, builder.found_prerelocations())
+        return options
+
+    def _end_episode_planning(self) -> None:
+        """Let the episode's planning call go (see :meth:`_Problem.release`)."""
+        if self._episode is not None:
+            self._episode.release()
+            self._episode = None
             _release_freed_memory()
 
     def _observation(self) -> dict[str, np.ndarray]:
@@ -481,8 +580,13 @@ class _Physics:
     obs: Any = None
 
 
-def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s: float) -> Options:
-    """Build every box's candidates in ``state`` and realise each box's cheapest one that works."""
+def _plan_options(
+    problem: _Problem, state: WorldState, depth: int, time_limit_s: float, realise: bool = True
+) -> Options:
+    """Build every box's candidates in ``state`` and realise each box's cheapest one that works.
+
+    ``realise=False`` (``planning="episode"``): keep each box's candidates for the step to realise instead.
+    """
     ctx = problem.context
     search = problem.search
     search.budget = Budget(time_limit_s)
@@ -490,12 +594,19 @@ def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s
     features = box_features(node, depth)
     realised: dict[int, Realised | None] = {}
     costs: dict[int, float] = {}
+    pending: dict[int, tuple[Candidate, ...]] = {}
     timed_out = False
     try:
         node.build_all()
         if not node.graph().candidates:
             node.thorough()
         for box in node.boxes:
+            if not realise:
+                cands = tuple(node.candidates(box))
+                if cands:
+                    pending[box] = cands
+                    costs[box] = cands[0].cost
+                continue
             realised[box] = None
             for cand in node.candidates(box):
                 outcome = search.realise(state, cand)
@@ -508,7 +619,7 @@ def _plan_options(problem: _Problem, state: WorldState, depth: int, time_limit_s
     direct = features.column("direct_length")
     left = sorted(state.undelivered, key=lambda b: (direct[b], b))
     done = [b for b in range(ctx.problem.n) if state.delivered[b]]
-    return Options(features, tuple(left + done), realised, costs, timed_out)
+    return Options(features, tuple(left + done), realised, costs, timed_out, pending)
 
 
 @cache

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -301,6 +301,17 @@ class PTGraphBuilder:
             self._prereloc_by_pose[pose_key] = found
         self._prereloc[key] = found
         return found
+
+    def found_prerelocations(self) -> dict[tuple[bytes, int, bool], tuple[Prerelocation, ...]]:
+        """A copy of the prerelocations searched so far, per box pose: what later states may reuse."""
+        return dict(self._prereloc_by_pose)
+
+    def adopt_prerelocations(self, found: Mapping[tuple[bytes, int, bool], tuple[Prerelocation, ...]]) -> None:
+        """Take the prerelocations another builder of this problem and these settings searched in the same states.
+
+        Its later states then reuse what they would have reused had this builder searched those states itself.
+        """
+        self._prereloc_by_pose.update(found)
 
     # ----------------------------------------------------------------------------------------------- build
 

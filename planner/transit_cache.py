@@ -73,6 +73,11 @@ class TransitCache:
         self.n_queries = 0
         self.n_expanded = 0
 
+    def forget(self) -> None:
+        """Drop every world and result (a caller that will not see these box poses again frees their memory)."""
+        self._worlds.clear()
+        self._results.clear()
+
     def region(self, state: WorldState) -> Bounds:
         """The planning region of a state: the workspace within ``region_margin`` of its boxes, goals and robot start.
 

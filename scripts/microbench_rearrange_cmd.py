@@ -26,6 +26,9 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--seed", type=int, default=0, metavar="S", help="seed of the first reset and the actions (default 0)"
     )
+    p.add_argument("--planning", choices=("fresh", "episode"), default="fresh",
+                   help="the environment's planning: fresh (every state planned alone, every box realised; the "
+                   "default) or episode (an episode planned as one search, only the chosen box realised)")  # fmt: skip
     p.add_argument("--profile", metavar="FILE", help="write a cProfile of the steps to FILE (pstats format)")
     p.set_defaults(handler=run)
 
@@ -36,6 +39,6 @@ def run(args: argparse.Namespace) -> int:
     from scripts.benchmarks.rearrange import bench_rearrange
 
     cache_mb = load_rearrange_config().cache_mb if args.cache_mb is None else args.cache_mb
-    result = bench_rearrange(args.steps, args.scenario, cache_mb, args.seed, args.profile)
+    result = bench_rearrange(args.steps, args.scenario, cache_mb, args.seed, args.profile, args.planning)
     print("\n".join(result.lines()))
     return 0

@@ -29,8 +29,10 @@ class RearrangeBenchResult:
         scenario: The instance pool.
         seed: Seed of the first reset and of the actions.
         cache_mb: The environment's cache budget (0: nothing kept between states).
+        planning: The environment's ``planning`` (``fresh`` or ``episode``).
         steps: Steps taken.
         episodes: Episodes ended (and reset) during the steps.
+        unrealisable: Steps whose slot was in the mask but did not realise (``planning="episode"`` only).
         planned: States whose options were planned (the others came from the cache).
         wall_s: Wall time of the steps.
         cpu_s: CPU time of the steps (this process).
@@ -46,8 +48,10 @@ class RearrangeBenchResult:
     scenario: str
     seed: int
     cache_mb: float
+    planning: str
     steps: int
     episodes: int
+    unrealisable: int
     planned: int
     wall_s: float
     cpu_s: float
@@ -64,8 +68,10 @@ class RearrangeBenchResult:
         return [
             f"machine: {machine_line(numpy=np.__version__)}, load average {self.load:.2f} "
             "(wall times include waiting for the cpu; cpu times do not)",
-            f"pool: {self.scenario}, seed {self.seed}, random masked actions, cache_mb {self.cache_mb:g}",
-            f"steps: {self.steps} in {self.episodes} ended episodes, {self.planned} new states planned",
+            f"pool: {self.scenario}, seed {self.seed}, random masked actions, cache_mb {self.cache_mb:g}, "
+            f"planning {self.planning}",
+            f"steps: {self.steps} in {self.episodes} ended episodes, {self.planned} new states planned, "
+            f"{self.unrealisable} masked slots that did not realise",
             f"speed: {self.steps / self.wall_s:.2f} steps/s wall ({self.wall_s:.1f} s), "
             f"{self.steps / max(self.cpu_s, 1e-9):.2f} steps/s cpu ({self.cpu_s:.1f} s)",
             f"cache: {self.cache_used_mb:.1f} MB in {self.cache_entries} entries, {self.evictions} evicted",
@@ -98,7 +104,12 @@ def _reset_to_a_choice(env: Any) -> None:
 
 
 def bench_rearrange(
-    steps: int, scenario: str, cache_mb: float, seed: int = 0, profile: str | None = None
+    steps: int,
+    scenario: str,
+    cache_mb: float,
+    seed: int = 0,
+    profile: str | None = None,
+    planning: str = "fresh",
 ) -> RearrangeBenchResult:
     """Take ``steps`` random masked steps in ``relopush/Rearrange-v0`` on the pool ``scenario``.
 
@@ -108,10 +119,11 @@ def bench_rearrange(
         cache_mb: The environment's cache budget, megabytes (0: nothing kept between states).
         seed: Seed of the first reset and of the action draw.
         profile: Write a cProfile of the steps to this file (pstats format).
+        planning: The environment's ``planning``: ``fresh`` or ``episode``.
     """
     from agents.rearrange import RearrangeEnv
 
-    env = RearrangeEnv(scenario=scenario, cache_mb=cache_mb)
+    env = RearrangeEnv(scenario=scenario, cache_mb=cache_mb, planning=planning)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     if not env.action_masks().any():
@@ -119,13 +131,14 @@ def bench_rearrange(
     start_planned = env.planned
     rss_start = rss_mb()
     profiler = cProfile.Profile() if profile else None
-    episodes = 0
+    episodes = unrealisable = 0
     wall, cpu = time.perf_counter(), time.process_time()
     if profiler is not None:
         profiler.enable()
     for _ in range(steps):
         action = int(rng.choice(np.flatnonzero(env.action_masks())))
-        _, _, terminated, truncated, _ = env.step(action)
+        _, _, terminated, truncated, info = env.step(action)
+        unrealisable += bool(info.get("unrealisable"))
         if terminated or truncated:
             episodes += 1
             _reset_to_a_choice(env)
@@ -138,8 +151,10 @@ def bench_rearrange(
         scenario=scenario,
         seed=seed,
         cache_mb=cache_mb,
+        planning=planning,
         steps=steps,
         episodes=episodes,
+        unrealisable=unrealisable,
         planned=env.planned - start_planned,
         wall_s=wall,
         cpu_s=cpu,

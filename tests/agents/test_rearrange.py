@@ -227,3 +227,132 @@ def test_resident_memory_stays_flat_over_many_new_states():
     assert result.planned > 300
     assert result.cache_used_mb <= 16
     assert result.rss_end_mb - result.rss_start_mb < 100
+
+
+# ----------------------------------------------------------------------------------- planning="episode"
+
+
+def _episode_steps(monkeypatch):
+    """Record the steps of every box the episode mode realises at a step."""
+    steps = []
+    real = rearrange.RearrangeEnv._realise_pending
+
+    def recorded(self, box):
+        found = real(self, box)
+        if found is not None:
+            steps.extend(found.steps)
+        return found
+
+    monkeypatch.setattr(rearrange.RearrangeEnv, "_realise_pending", recorded)
+    return steps
+
+
+def _as_plan(scenario, steps):
+    from planner.plans import Plan, path_metrics
+
+    return Plan(scenario.name, "boss", True, None, 0.0, path_metrics(tuple(steps), 0, 0), tuple(steps))
+
+
+def test_episode_planning_follows_boss_and_every_episode_is_a_valid_plan(monkeypatch):
+    sc = data_scenario("blocker")
+    steps = _episode_steps(monkeypatch)
+    env = make("blocker", max_boxes=4, planning="episode")
+    env.reset(seed=0)
+    assert env.unwrapped.options.realised == {}  # nothing realised before the choice
+    push, done = 0.0, False
+    while not done:
+        _, _, terminated, truncated, info = env.step(env.unwrapped.options.planner_choice())
+        push += info["push_length_m"]
+        done = terminated or truncated
+    assert info["is_success"]
+    assert_valid(sc, _as_plan(sc, steps))
+    assert push == pytest.approx(plan(sc, "boss", time_limit_s=600).metrics.push_length_m, rel=1e-9)
+
+
+def test_episode_planning_random_masked_episodes_are_valid_plans(monkeypatch):
+    from relopush_env.scenario import load_scenarios
+
+    steps = _episode_steps(monkeypatch)
+    env = gym.make("relopush/Rearrange-v0", scenario="gen-train-6-8#0:2", max_boxes=8, planning="episode")
+    rng = np.random.default_rng(4)
+    env.reset(seed=4)
+    pool = {sc.name: sc for sc in load_scenarios("gen-train-6-8#0:2")}
+    solved = 0
+    for _ in range(12):
+        name = env.unwrapped.scenario.name
+        _, _, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(env.unwrapped.action_masks()))))
+        if terminated or truncated:
+            if info["is_success"]:
+                assert_valid(pool[name], _as_plan(pool[name], steps))
+                solved += 1
+            steps.clear()
+            env.reset()
+    assert solved >= 1
+
+
+def test_episode_planning_same_seed_same_episode():
+    runs = [
+        _random_masked_run(
+            gym.make("relopush/Rearrange-v0", scenario="gen-train-6-8#0:2", max_boxes=8, planning="episode"), 6, 3
+        )
+        for _ in range(2)
+    ]
+    assert _same(runs[0], runs[1])
+
+
+def test_episode_planning_masks_the_boxes_the_fresh_planning_realises_at_the_start():
+    for scene in ("blocker", "nonmonotone"):
+        masks = []
+        for planning in ("fresh", "episode"):
+            env = make(scene, max_boxes=4, planning=planning)
+            env.reset(seed=0)
+            masks.append(env.unwrapped.action_masks().tolist())
+        assert masks[0] == masks[1]
+
+
+def test_a_masked_slot_that_does_not_realise_leaves_the_mask_and_the_state(monkeypatch):
+    from planner.search import Search
+
+    env = make("nonmonotone", max_boxes=4, planning="episode")
+    obs, info = env.reset(seed=0)
+    monkeypatch.setattr(Search, "realise", lambda self, state, cand: "a transit failed")
+    obs2, reward, terminated, _, info2 = env.step(0)
+    assert info2["unrealisable"]
+    assert not terminated
+    assert reward == 0.0
+    assert info2["boxes_left"] == info["boxes_left"]
+    assert obs2["realisable"].tolist() == [0.0, 1.0, 0.0, 0.0]
+    assert np.array_equal(obs2["boxes"], obs["boxes"])
+    _, reward, terminated, _, info3 = env.step(1)  # the last slot: nothing is left, a dead end
+    assert terminated
+    assert info3["dead_end"]
+    assert reward == -env.unwrapped.config.dead_end_penalty
+
+
+def test_an_unknown_planning_is_named():
+    from relopush_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="key 'planning': expected 'fresh' or 'episode', got str 'lazy'"):
+        make("blocker", max_boxes=4, planning="lazy")
+
+
+def test_episode_planning_the_start_kept_between_episodes_changes_nothing(monkeypatch):
+    calls = []
+    real = rearrange._plan_options
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(rearrange, "_plan_options", counted)
+    runs, planned = {}, {}
+    for mb in (0, 64):
+        env = gym.make("relopush/Rearrange-v0", scenario="gen-train-6-8#0:1", max_boxes=8, planning="episode",
+                       cache_mb=mb)  # fmt: skip
+        calls.clear()
+        runs[mb] = _random_masked_run(env, 12, seed=2)
+        planned[mb] = len(calls)
+    starts = sum(1 for seen in runs[0] if len(seen) == 2)
+    assert starts >= 2  # the start was planned again (cache_mb=0) or adopted (64)
+    assert planned[64] == planned[0] - (starts - 1)
+    assert _same(runs[0], runs[64])
