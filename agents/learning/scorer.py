@@ -67,6 +67,8 @@ MODEL_VERSION = 2
 
 #: What may rank a node's boxes at planning time (:attr:`ScorerConfig.box_order`).
 BOX_ORDERS = ("choice", "cost")
+#: What the box and candidate heads learn (:attr:`ScorerConfig.target`).
+TARGETS = ("first", "solution")
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,9 @@ class ScorerConfig:
         box_cost_weight: Weight of the box-cost loss (each built box's cheapest candidate, standardised).
         box_order: What ranks the boxes at planning time: ``cost`` (the box-cost head, cheapest first) or
             ``choice`` (the box head's logits).
+        target: What the heads learn: ``first`` (the planner's first choice at every node it tried one) or
+            ``solution`` (at the nodes of the plans' paths only, the candidate whose subtree solved: where the
+            search backtracked, the choice it came back to, not the one it tried first).
         threads: Torch CPU threads.
     """
 
@@ -108,6 +113,7 @@ class ScorerConfig:
     cost_weight: float = 0.2
     box_cost_weight: float = 1.0
     box_order: Literal["choice", "cost"] = "choice"
+    target: Literal["first", "solution"] = "first"
     threads: int = 1
 
     def __post_init__(self) -> None:
@@ -118,6 +124,7 @@ class ScorerConfig:
         check_range("scorer", "learning_rate", self.learning_rate, 0.0, open_low=True)
         check_fields(self, "scorer", ("weight_decay", "candidate_weight", "cost_weight", "box_cost_weight"), 0.0)
         check_choice("scorer", "box_order", self.box_order, BOX_ORDERS)
+        check_choice("scorer", "target", self.target, TARGETS)
         check_range("scorer", "validation_fraction", self.validation_fraction, 0.0, 1.0, open_high=True)
         check_range("scorer", "dropout", self.dropout, 0.0, 1.0, open_high=True)
         if self.width % self.heads:
@@ -158,24 +165,28 @@ class Example:
     box_cost: FloatArray
 
 
-def examples_of(trace: SearchTrace, cap: int | None = None) -> list[Example]:
+def examples_of(trace: SearchTrace, cap: int | None = None, target: str = "first") -> list[Example]:
     """The training nodes of a trace: every node where the planner tried a candidate, and what it tried first.
 
     The target is the full planner's choice at the node: the candidate it tried first (cost order, after its
     conflict moves and promotions), realised or not; the cost-to-go is known on the plan's path only (NaN
     elsewhere). A trace that backtracked thousands of times would dominate the data, so at most ``cap`` nodes are
-    kept per trace, the path's first.
+    kept per trace, the path's first. ``target="solution"``: only the nodes of the plan's path, each with the
+    candidate whose subtree solved it.
 
     Args:
         trace: A search trace.
         cap: Largest number of nodes kept (``None``: all).
+        target: ``first`` or ``solution`` (see :attr:`ScorerConfig.target`).
     """
     out = []
     nodes = sorted(trace.nodes, key=lambda n: (not n.solved, n.index))
     for node in nodes:
         if not node.tried or not node.candidates:
             continue
-        first = node.tried[0][0]
+        first = node.tried[0][0] if target == "first" else node.realised
+        if first is None:
+            continue
         choosable = np.zeros(len(node.box_features), dtype=bool)
         choosable[list(node.boxes_left)] = True
         box_cost = np.full(len(node.box_features), np.nan)
@@ -242,10 +253,10 @@ def load_examples(path: Path) -> list[Example]:
         return out
 
 
-def read_traces(folder: str | Path, cap: int | None = None) -> list[tuple[str, list[Example]]]:
+def read_traces(folder: str | Path, cap: int | None = None, target: str = "first") -> list[tuple[str, list[Example]]]:
     """Every trace file of a folder (``*.json``), as (instance, examples), sorted by file name.
 
-    ``cap``: the most nodes per trace (see :func:`examples_of`).
+    ``cap`` and ``target``: the most nodes per trace and what they are labelled with (see :func:`examples_of`).
 
     Raises:
         RelopushError: No trace file in the folder; a file that is not a trace of this version.
@@ -253,7 +264,7 @@ def read_traces(folder: str | Path, cap: int | None = None) -> list[tuple[str, l
     files = sorted(Path(folder).glob("*.json"))
     if not files:
         raise RelopushError(f"{folder}: no trace files (*.json); make them with 'relopush traces --out {folder}'")
-    return [(t.instance, examples_of(t, cap)) for t in (load_trace(f) for f in files)]
+    return [(t.instance, examples_of(t, cap, target)) for t in (load_trace(f) for f in files)]
 
 
 @dataclass(frozen=True)
@@ -510,7 +521,7 @@ def train_scorer(
     torch = torch_module(NEEDS_TORCH)
     cfg = config or load_scorer_config()
     out = check_output_folder(out_dir, FOLDER_FILES)
-    instances = read_traces(traces, cfg.nodes_per_trace)
+    instances = read_traces(traces, cfg.nodes_per_trace, cfg.target)
     train, valid = _split(instances, cfg.validation_fraction, cfg.seed)
     if not train:
         raise RelopushError(f"{traces}: no solved node to train on (the traces hold no successful plan)")

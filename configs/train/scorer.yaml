@@ -15,4 +15,5 @@ candidate_weight: 1.0
 cost_weight: 0.2
 box_cost_weight: 1.0
 box_order: choice  # rank boxes by the box head (choice: measured better); cost: by the box-cost head
+target: first     # first: the planner's first choice at every node; solution: the choice on the plan's path
 threads: 1

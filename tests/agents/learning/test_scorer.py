@@ -142,6 +142,23 @@ def test_examples_keep_the_plans_path_first_and_respect_the_cap(traces):
         assert len(examples_of(t, cap=1)) == 1
 
 
+def test_solution_examples_are_the_choices_the_plan_took(traces):
+    from planner.trace import load_trace
+
+    for name in SCENES:
+        t = load_trace(traces / f"{name}.json")
+        path = [n for n in sorted(t.nodes, key=lambda n: n.index) if n.solved and n.tried and n.candidates]
+        examples = examples_of(t, target="solution")
+        assert [e.candidate_target for e in examples] == [n.realised for n in path]
+        assert all(np.isfinite(e.cost_to_go) for e in examples)
+    # At the nonmonotone pair's root the search backtracked: the first choice shut a box out, the plan took the other.
+    root = load_trace(traces / "nonmonotone.json").nodes[0]
+    first = examples_of(load_trace(traces / "nonmonotone.json"), cap=1, target="first")[0]
+    solution = examples_of(load_trace(traces / "nonmonotone.json"), cap=1, target="solution")[0]
+    assert root.tried[0][1] != "solved"
+    assert first.box_target != solution.box_target
+
+
 def test_box_order_ranks_by_predicted_cost_or_by_choice():
     logits, cost = torch.tensor([0.0, 2.0, 1.0]), torch.tensor([3.0, 1.0, 2.0])
     assert box_keys(logits, cost, "cost").argsort().tolist() == [1, 2, 0]  # cheapest predicted first
