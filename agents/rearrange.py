@@ -39,7 +39,7 @@ states, which then cost nothing. All of it lives in one cache per environment bo
 (``cache_mb``), least recently used first out; what it drops is planned again, with the same result, so
 observations, masks and outcomes are those of ``cache_mb=0`` (nothing kept).
 
-``planning="episode"`` (about three times the steps per second, BENCHMARKS.md "Rearrange-v0 steps"): the states
+``planning="episode"`` (about 2.5 times the steps per second, BENCHMARKS.md "Rearrange-v0 steps"): the states
 of an episode are the nodes of one planning call, as the planner's own search sees them. A box's prerelocations
 found in an earlier state of the episode are kept while their pushes stay free (``prerelocation.reuse``,
 docs/design.md 5.7), and only the chosen box is realised, at the step: the mask marks the boxes that have a
@@ -311,7 +311,7 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         box = options.slots[slot] if slot < len(options.slots) else -1
         realised = options.realised.get(box) if box >= 0 else None
         if realised is None and box in options.pending:
-            realised = self._realise_pending(box)
+            realised = self._realise_first(options.pending[box])
             if realised is None:
                 # Inside the mask but unrealisable (planning="episode"): the slot leaves the mask, the state stays.
                 self._options = options.without(box)
@@ -459,14 +459,14 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
             del problem
             _release_freed_memory()
 
-    def _realise_pending(self, box: int) -> Realised | None:
-        """The chosen box's first candidate that realises in the current state (``planning="episode"``)."""
+    def _realise_first(self, candidates: tuple[Candidate, ...]) -> Realised | None:
+        """The first of the chosen box's candidates that realises in the current state (``planning="episode"``)."""
         assert self._episode is not None
         assert self._state is not None
         search = self._episode.search
         search.budget = Budget(self.config.time_limit_s)
         try:
-            for cand in self._options.pending[box] if self._options is not None else ():
+            for cand in candidates:
                 outcome = search.realise(self._state, cand)
                 if not isinstance(outcome, str):
                     return outcome

@@ -94,7 +94,9 @@ def register(sub: Any) -> None:
     e.add_argument("--limit", type=positive_int, metavar="N", help="only the first N rooms of each target")
     e.add_argument("--physics", action="store_true",
                    help="also execute each plan (or each macro step) in relopush/Push-v0 with the expert")  # fmt: skip
-    e.add_argument("--scorer", metavar="DIR", help="learned scorer of boss-learned (default: the shipped model)")
+    e.add_argument("--scorer", metavar="DIR",
+                   help="learned scorer of boss-learned: a model folder or a shipped one's name, dense (default: "
+                   "the shipped model)")  # fmt: skip
     e.add_argument("--episodes", type=episodes, metavar="N",
                    help="low level without a split: N PushOne-v0 episodes from --first-seed on")  # fmt: skip
     e.add_argument("--first-seed", type=int, default=FIRST_SEED, metavar="S",

@@ -13,7 +13,10 @@ PLANNER_HELP = (
     "planner name: boss (ReloPush-BOSS, default), boss-lazy, boss-learned, relopush, relopush-b, relopush-bo, "
     "mp-only; or a planner YAML file"
 )
-SCORER_HELP = "model folder of the learned scorer used by boss-learned (default: the shipped model)"
+SCORER_HELP = (
+    "model folder of the learned scorer used by boss-learned, or a shipped one's name: dense (trained with dense "
+    "rooms' traces; default: the shipped model of the published and generated families)"
+)
 
 
 def register(sub: Any) -> None:

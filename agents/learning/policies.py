@@ -111,6 +111,10 @@ def model_file(kind: PolicyKind, path: str | Path) -> Path:
         if folder is not None:
             return folder
     p = Path(path)
+    if kind == "scorer" and not p.exists():
+        from agents.learning.scorer import shipped_scorer_dir
+
+        p = shipped_scorer_dir(str(path)) or p
     if len(form.files) == 1:
         file = p / form.files[0] if p.is_dir() else p
         if file.is_file():
@@ -118,7 +122,10 @@ def model_file(kind: PolicyKind, path: str | Path) -> Path:
     elif all((p / name).is_file() for name in form.files):
         return p
     if kind == "scorer":
-        raise ModelError(f"{path}: no {form.what} (expected {' and '.join(form.files)}; {form.made_by})")
+        from agents.learning.scorer import SHIPPED_SCORERS
+
+        raise ModelError(f"{path}: no {form.what} (expected {' and '.join(form.files)}; {form.made_by}; or a shipped"
+                         f" scorer's name: {', '.join(SHIPPED_SCORERS)})")  # fmt: skip
     from agents.learning.checkpoints import shipped_names
 
     shipped = ", ".join(shipped_names()) or "none"

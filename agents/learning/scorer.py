@@ -621,6 +621,16 @@ def default_model_dir() -> Path:
     return Path(str(resources.files("agents").joinpath("data", "scorer")))
 
 
+#: The other models shipped with the package, by the name ``--scorer`` takes: their folders under ``agents/data``.
+SHIPPED_SCORERS = {"dense": "scorer-dense"}
+
+
+def shipped_scorer_dir(name: str) -> Path | None:
+    """The folder of a shipped model named ``name`` (:data:`SHIPPED_SCORERS`), else ``None``."""
+    folder = SHIPPED_SCORERS.get(name)
+    return None if folder is None else Path(str(resources.files("agents").joinpath("data", folder)))
+
+
 @dataclass(frozen=True, eq=False)
 class SavedModel:
     """A loaded model folder.

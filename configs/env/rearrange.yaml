@@ -8,5 +8,5 @@ transit_weight: 0.5           # a metre of transit counts half a metre of pushin
 success_bonus: 1.0
 dead_end_penalty: 1.0
 time_limit_s: 60.0            # planning budget of one state's options, seconds
-planning: fresh               # fresh (each state alone, an exact mask) or episode (one search per episode, ~3x faster)
+planning: fresh               # fresh (each state alone, an exact mask) or episode (one search per episode, ~2.5x faster)
 cache_mb: 64                  # memory kept between states (planning caches, options), MB; 0: none

@@ -74,7 +74,8 @@ def test_an_action_outside_the_mask_ends_the_episode():
     assert reward == -env.unwrapped.config.dead_end_penalty
 
 
-def test_states_are_planned_once(monkeypatch):
+def _count_planned_states(monkeypatch):
+    """A list that gets an item for every state whose options are planned."""
     calls = []
     real = rearrange._plan_options
 
@@ -83,6 +84,11 @@ def test_states_are_planned_once(monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(rearrange, "_plan_options", counted)
+    return calls
+
+
+def test_states_are_planned_once(monkeypatch):
+    calls = _count_planned_states(monkeypatch)
     env = make("blocker", max_boxes=4)
     for _ in range(2):
         env.reset(seed=0)
@@ -235,15 +241,15 @@ def test_resident_memory_stays_flat_over_many_new_states():
 def _episode_steps(monkeypatch):
     """Record the steps of every box the episode mode realises at a step."""
     steps = []
-    real = rearrange.RearrangeEnv._realise_pending
+    real = rearrange.RearrangeEnv._realise_first
 
-    def recorded(self, box):
-        found = real(self, box)
+    def recorded(self, candidates):
+        found = real(self, candidates)
         if found is not None:
             steps.extend(found.steps)
         return found
 
-    monkeypatch.setattr(rearrange.RearrangeEnv, "_realise_pending", recorded)
+    monkeypatch.setattr(rearrange.RearrangeEnv, "_realise_first", recorded)
     return steps
 
 
@@ -337,14 +343,7 @@ def test_an_unknown_planning_is_named():
 
 
 def test_episode_planning_the_start_kept_between_episodes_changes_nothing(monkeypatch):
-    calls = []
-    real = rearrange._plan_options
-
-    def counted(*args, **kwargs):
-        calls.append(1)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(rearrange, "_plan_options", counted)
+    calls = _count_planned_states(monkeypatch)
     runs, planned = {}, {}
     for mb in (0, 64):
         env = gym.make("relopush/Rearrange-v0", scenario="gen-train-6-8#0:1", max_boxes=8, planning="episode",
