@@ -36,7 +36,11 @@ def test_folder_models_need_every_file(tmp_path):
         ("sac", "no SAC + HER model (expected model.zip; relopush train-sac --out or relopush train-bc --out{})"),
         ("bc", "no behaviour-cloning model (expected model.zip and bc.json; relopush train-bc --out{})"),
         ("maskable-ppo", "no MaskablePPO model (expected model.zip; relopush train-rearrange --out{})"),
-        ("scorer", "no learned scorer (expected scorer.json and scorer.pt; relopush train-scorer --out)"),
+        (
+            "scorer",
+            "no learned scorer (expected scorer.json and scorer.pt; relopush train-scorer --out; or a shipped"
+            " scorer's name: dense)",
+        ),
     ],
 )
 def test_a_missing_model_is_one_line_naming_the_path_the_files_and_the_command(kind, expected, tmp_path):
