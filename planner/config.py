@@ -62,6 +62,9 @@ class PtGraphConfig(PlannerConfig):
             candidate beats every remaining bound (the same plans as ``off``); ``learned`` builds the boxes a
             scorer ranks first, ``learned_top_k`` of them, then widens (needs a scorer).
         learned_top_k: Boxes built in the first wave of ``lazy: learned`` (each further wave doubles them).
+        goal_conflict_m: Metres added to the cost of every candidate of a box per other box still to deliver
+            whose cheapest delivery alone sweeps over this box's goal (0: off; cost-ordered modes only, DESIGN
+            5.7): a goal that lies across the others' ways is filled after them.
         backjump: At a dead end, learn a nogood (the stuck boxes at their poses and the fewest boxes delivered
             first that keep them stuck, :mod:`planner.conflicts`), look every later state up in the learned ones,
             and resume at the decision that put the nogood's last fact in place instead of the one just before
@@ -79,6 +82,7 @@ class PtGraphConfig(PlannerConfig):
     restart_backtracks: int = 16
     lazy: LazyMode = "off"
     learned_top_k: int = 1
+    goal_conflict_m: float = 0.0
     backjump: bool = True
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
@@ -94,6 +98,12 @@ class PtGraphConfig(PlannerConfig):
         check_choice(owner, "lazy", self.lazy, get_args(LazyMode))
         check_range(owner, "restart_backtracks", self.restart_backtracks, 0, integer=True)
         check_range(owner, "learned_top_k", self.learned_top_k, 1, integer=True)
+        check_range(owner, "goal_conflict_m", self.goal_conflict_m, 0.0)
+        if self.goal_conflict_m > 0.0 and self.lazy == "learned":
+            raise ConfigError(
+                f"{owner}: goal_conflict_m = {self.goal_conflict_m} charges metres to costs, but lazy: learned "
+                "orders by a scorer's scores; set goal_conflict_m: 0"
+            )
 
     @property
     def needs_scorer(self) -> bool:

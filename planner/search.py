@@ -36,11 +36,12 @@ from planner.pt_graph import Candidate, NodeGraph
 from planner.pushing import Push, batch_of
 from planner.registry import Algorithm, Budget, Failure, PlanningCall
 from planner.scoring import CandidateScorer, SearchNode, checked_scores
+from planner.solo import SoloWorlds, conflict_counts, swept_footprints
 from planner.trace import CandidateRecord, NodeRecord, Outcome
 from planner.transit_cache import Approach
 from planner.world import WorldState
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import HALF_PI, FloatArray, Pose, rect_corners, wrap_angle
+from relopush_env.geometry import HALF_PI, FloatArray, Pose, wrap_angle
 from relopush_env.scenario import Scenario
 
 #: Receives the record of every expanded node when a search ends, in expansion order.
@@ -129,7 +130,7 @@ class Search(PlanningCall):
 
         Raises:
             ConfigError: ``lazy: learned`` without a scorer, or a scorer with ``lazy: bounds`` (whose order must
-                stay the cost order).
+                stay the cost order) or with ``goal_conflict_m`` (a charge in metres).
         """
         config = context.config
         if config.lazy == "learned" and scorer is None:
@@ -139,6 +140,11 @@ class Search(PlanningCall):
             )
         if config.lazy == "bounds" and scorer is not None:
             raise ConfigError(f"planner {config.name!r} (lazy: bounds) keeps the cost order: it takes no scorer")
+        if config.goal_conflict_m > 0.0 and scorer is not None:
+            raise ConfigError(
+                f"planner {config.name!r} charges goal conflicts in metres (goal_conflict_m = "
+                f"{config.goal_conflict_m}) and a scorer's scores are not metres: set goal_conflict_m: 0 to use one"
+            )
         super().__init__(context.scenario, config, budget)
         self.context = context
         self.scorer = scorer
@@ -154,8 +160,7 @@ class Search(PlanningCall):
         self._dead_ends: Counter[int] = Counter()
         self._pass_backtracks = 0
         self._pass_budget: int | None = None
-        self._hopeless_cache: dict[tuple[int, bytes], bool] = {}
-        self._solo: dict[int, PlanningContext] = {}
+        self.solo = SoloWorlds(self.problem, config, self.check_time)
         self.last_failure = "no candidate"
         #: Per decision on the current path (index = the depth of its node): the boxes it moved.
         self._moves: list[frozenset[int]] = []
@@ -235,25 +240,8 @@ class Search(PlanningCall):
                 budget *= 2
 
     def _hopeless(self, box: int, pose: FloatArray) -> bool:
-        """Whether a box at ``pose`` has no candidate even with every other box removed (cached per pose).
-
-        The box alone is a problem of its own; its context (checks, transits, prerelocations) is built once per
-        box and reused for every pose the box takes during the search.
-        """
-        key = (box, pose.tobytes())
-        known = self._hopeless_cache.get(key)
-        if known is None:
-            solo = self._solo.get(box)
-            if solo is None:
-                sc = self.scenario
-                alone = sc.objects[box]
-                single = replace(sc, name=f"{sc.name}:{alone.id}", objects=(alone,), goals=(sc.goal_of(alone.id),))
-                solo = self._solo[box] = PlanningContext.create(single, self.config)
-                solo.transits.deadline = self.check_time
-            state = WorldState(pose.reshape(1, 3), (False,), solo.problem.initial_state().robot)
-            known = not solo.builder.build(state, deadline=self.check_time).candidates
-            self._hopeless_cache[key] = known
-        return known
+        """Whether a box at ``pose`` has no candidate even with every other box removed (cached per pose)."""
+        return self.solo.hopeless(box, pose)
 
     def check_time(self) -> None:
         """Raise :class:`~planner.registry.BudgetExceededError` when the budget is spent."""
@@ -468,10 +456,8 @@ class Search(PlanningCall):
                 return checked_scores(scorer.score_candidates(at, candidates), len(candidates), "candidate")
 
         lazy = self.config.lazy
-        if lazy == "off" or node.is_complete():
-            return Agenda(node.boxes, node.candidates, None, score, promoted=self.promoted)
-        if lazy == "bounds":
-            return Agenda(node.boxes, node.candidates, node.lower_bound, None, promoted=self.promoted)
+        if lazy != "learned":
+            return self._cost_agenda(node, score)
         assert scorer is not None
         assert view is not None
         ranks = checked_scores(scorer.score_boxes(view), len(node.boxes), "box")
@@ -487,6 +473,33 @@ class Search(PlanningCall):
 
         return Agenda(node.boxes, node.candidates, box_bound_free, score, groups, self.promoted, dead_end)
 
+    def _cost_agenda(self, node: NodeGraph, score: ScoreCandidates | None) -> Agenda:
+        """The agenda of the cost-ordered modes (``off``, ``bounds``), goal conflicts charged when configured.
+
+        With ``goal_conflict_m`` every candidate of a box costs that many metres more per other box whose
+        cheapest solo delivery sweeps over the box's goal (:func:`planner.solo.conflict_counts`, DESIGN 5.7): a
+        box whose goal lies across the others' ways is delivered after them. The charge is the same for every
+        candidate of a box, so a box's cost bound plus its charge still bounds its candidates' values, and
+        ``bounds`` keeps the order of ``off``.
+        """
+        charge = self.config.goal_conflict_m
+        bound = None if self.config.lazy == "off" or node.is_complete() else node.lower_bound
+        if charge <= 0.0:
+            return Agenda(node.boxes, node.candidates, bound, score, promoted=self.promoted)
+        extra = {b: charge * n for b, n in conflict_counts(self.solo, node.state, node.boxes).items()}
+
+        def charged(candidates: Sequence[Candidate]) -> FloatArray:
+            base = np.array([c.cost for c in candidates]) if score is None else score(candidates)
+            return np.asarray(base + np.array([extra[c.box] for c in candidates]), dtype=float)
+
+        def charged_bound(box: int) -> float:
+            assert bound is not None
+            return bound(box) + extra[box]
+
+        return Agenda(
+            node.boxes, node.candidates, None if bound is None else charged_bound, charged, promoted=self.promoted
+        )
+
     def _ids(self, boxes: Sequence[int]) -> str:
         return ", ".join(self.scenario.objects[b].id for b in boxes) or "any box"
 
@@ -494,16 +507,7 @@ class Search(PlanningCall):
 
     def _keep_out(self, cand: Candidate) -> FloatArray:
         """Swept robot and box footprints of a candidate's pushes, which relocated blockers must avoid."""
-        spec = self.problem.spec
-        shapes = []
-        size = self.problem.sizes[cand.box]
-        for leg in cand.legs:
-            for push in leg.pushes:
-                poses = push.robot_path(self.config.collision.sample_step)
-                shapes.append(spec.footprint.corners(poses))
-                boxes = box_from_robot(poses, push.side, push.offset)
-                shapes.append(rect_corners(boxes, size[0], size[1]))
-        return np.concatenate(shapes, axis=0)
+        return swept_footprints(self.problem, cand, self.config.collision.sample_step)
 
     def _push_step(self, state: WorldState, pushes: Sequence[Push], role: str) -> tuple[PushStep, WorldState]:
         """A plan step for consecutive pushes of one box, with its exact pose bookkeeping, and the state after."""

@@ -9,3 +9,6 @@ search: dfs
 prerelocation: {mode: seeded}
 time_limit_s: 120.0
 lazy: bounds
+# A box whose goal lies across the cheapest way home of other boxes still to deliver (each alone in the room)
+# is charged 2 m per such box (DESIGN 5.7, goal conflicts): in rooms of 16 to 24 boxes it is filled after them.
+goal_conflict_m: 2.0

@@ -96,6 +96,14 @@ def test_the_mode_lives_in_the_prerelocation_settings():
             lambda: PtGraphConfig("p", algorithm="mp-only"),
             "planner 'p': algorithm must be 'pt-graph' for its settings, got 'mp-only'",
         ),
+        (
+            lambda: PtGraphConfig("p", goal_conflict_m=-1.0),
+            "planner 'p': goal_conflict_m must be a number >= 0, got -1.0",
+        ),
+        (
+            lambda: PtGraphConfig("p", lazy="learned", goal_conflict_m=2.0),
+            "planner 'p': goal_conflict_m = 2.0 charges metres to costs, but lazy: learned orders by a scorer's",
+        ),
         (lambda: MPOnlyConfig("p", time_limit_s=-1.0), "planner 'p': time_limit_s must be a number > 0, got -1.0"),
         (lambda: CollisionConfig(sample_step=0.1), "collision: sample_step must be a number in (0, 0.05], got 0.1"),
         (lambda: CollisionConfig(chunk=0), "collision: chunk must be an integer >= 1, got 0"),
@@ -134,5 +142,9 @@ def test_lazy_planners_differ_from_boss_only_in_their_laziness():
 
     boss = load_planner_config("boss")
     assert boss.lazy == "bounds"
+    assert boss.goal_conflict_m > 0.0
     assert replace(load_planner_config("boss-lazy"), name="boss") == boss
-    assert replace(load_planner_config("boss-learned"), name="boss", lazy="bounds") == boss
+    # A scorer's order has no goal-conflict charge (metres are not scores).
+    learned = load_planner_config("boss-learned")
+    assert learned.goal_conflict_m == 0.0
+    assert replace(learned, name="boss", lazy="bounds", goal_conflict_m=boss.goal_conflict_m) == boss

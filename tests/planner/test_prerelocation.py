@@ -309,8 +309,10 @@ def test_reused_prerelocations_give_the_same_plan_with_one_search(monkeypatch, r
     from planner.search import Search
 
     sc = data_scenario("prerelocation_pair")
-    # Every box built at every node (lazy: off), so that b1 is built at the root and again after b2's delivery.
-    full = replace(resolve_planner("boss"), lazy="off")
+    # Every box built at every node (lazy: off), so that b1 is built at the root and again after b2's delivery;
+    # the plain cost order, whose only prerelocation searches are the search's own (the goal-conflict charge
+    # asks every box alone, and a box alone may search some too).
+    full = replace(resolve_planner("boss"), lazy="off", goal_conflict_m=0.0)
     config = replace(full, prerelocation=replace(full.prerelocation, reuse=reuse))
     calls = _counting_find(monkeypatch)
     result = Search.create(sc, config).run()
@@ -412,8 +414,8 @@ def test_a_prerelocation_candidate_is_two_real_pushes():
         def score_candidates(self, node, candidates):
             return [(c.kind != "prerelocation") * 1000.0 + c.cost for c in candidates]
 
-    # A scorer orders the search only when boxes are not built by cost bounds.
-    config = replace(resolve_planner("boss"), lazy="off")
+    # A scorer orders the search only when boxes are not built by cost bounds and no charge is added to costs.
+    config = replace(resolve_planner("boss"), lazy="off", goal_conflict_m=0.0)
     search = Search.create(sc, config, PrerelocationsFirst())
     for cand in search.builder.build(search.problem.initial_state()).candidates:
         assert all(push.length > 1e-3 for leg in cand.legs for push in leg.pushes)

@@ -43,9 +43,14 @@ class Random:
         return self.rng.random(len(candidates))
 
 
-def _full():
+def _full(**changes):
     """boss building every box at every node (``lazy: off``): the order the bounds must reproduce."""
-    return replace(resolve_planner("boss"), lazy="off", name="boss-full")
+    return replace(resolve_planner("boss"), lazy="off", name="boss-full", **changes)
+
+
+def _plain(**changes):
+    """boss in the plain cost order, without the goal-conflict charge (which a scorer's order cannot take)."""
+    return replace(resolve_planner("boss"), goal_conflict_m=0.0, **changes)
 
 
 def _same(a, b):
@@ -65,7 +70,7 @@ def test_scorers_are_the_protocol():
 @pytest.mark.parametrize("lazy", ["off", "learned"])
 def test_reversed_and_random_scorers_still_give_valid_plans(name, lazy):
     sc = data_scenario(name)
-    config = replace(resolve_planner("boss"), lazy=lazy, name=f"boss-{lazy}")
+    config = _plain(lazy=lazy, name=f"boss-{lazy}")
     for scorer in (Reversed(), Random(1), Random(2)):
         result = plan(sc, config, time_limit_s=600, scorer=scorer)
         assert result.success, result.reason
@@ -88,8 +93,8 @@ def test_bounds_give_the_same_plan_on_a_published_instance():
 
 def test_a_reversed_order_changes_the_plan():
     sc = data_scenario("blocker")
-    default = plan(sc, _full(), time_limit_s=600)
-    reversed_ = plan(sc, _full(), time_limit_s=600, scorer=Reversed())
+    default = plan(sc, _full(goal_conflict_m=0.0), time_limit_s=600)
+    reversed_ = plan(sc, _full(goal_conflict_m=0.0), time_limit_s=600, scorer=Reversed())
     assert_valid(sc, reversed_)
     assert [s.object for s in default.steps if s.kind == "push"] != [
         s.object for s in reversed_.steps if s.kind == "push"
@@ -115,6 +120,8 @@ def test_learned_mode_needs_a_scorer_and_bounds_refuse_one():
         plan(sc, "boss-learned")
     with pytest.raises(ConfigError, match="takes no scorer"):
         plan(sc, "boss", scorer=Reversed())
+    with pytest.raises(ConfigError, match="scores are not metres"):
+        plan(sc, _full(), scorer=Reversed())
 
 
 def test_a_scorer_with_the_wrong_number_of_scores_is_an_error():
@@ -123,14 +130,16 @@ def test_a_scorer_with_the_wrong_number_of_scores_is_an_error():
             return [0.0]
 
     with pytest.raises(ValueError, match="candidate scores"):
-        plan(data_scenario("nonmonotone"), _full(), scorer=Short())
+        plan(data_scenario("nonmonotone"), _full(goal_conflict_m=0.0), scorer=Short())
 
 
 @pytest.mark.parametrize("planner", ["boss", "boss-full"])
 def test_trace_records_every_node_once_and_round_trips(planner, tmp_path):
     sc = data_scenario("nonmonotone")
     records = []
-    result = plan(sc, _full() if planner == "boss-full" else planner, time_limit_s=600, trace=records.append)
+    # The plain cost order, which backtracks on this scene (the goal-conflict charge goes straight to a plan).
+    config = _full(goal_conflict_m=0.0) if planner == "boss-full" else _plain()
+    result = plan(sc, config, time_limit_s=600, trace=records.append)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert len(records) == result.metrics.n_expanded

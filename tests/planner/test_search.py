@@ -79,20 +79,42 @@ def test_blocked_box_needs_blocker_removal():
     assert result.metrics.n_relocations == 1
 
 
+def _plain(**changes):
+    """boss in the plain cost order: no goal-conflict charge."""
+    return replace(resolve_planner("boss"), goal_conflict_m=0.0, **changes)
+
+
+def _deliveries(result):
+    return [s.object for s in result.steps if s.kind == "push" and s.role == "delivery"]
+
+
 def test_nonmonotone_pair_needs_backtracking():
     sc = data_scenario("nonmonotone")
-    result = plan(sc, "boss", time_limit_s=600)
+    result = plan(sc, _plain(), time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert result.metrics.n_backtracks >= 1
     # b is cheaper, so it is tried first; delivered at the pocket's mouth it shuts a out: a must go first.
-    deliveries = [s.object for s in result.steps if s.kind == "push" and s.role == "delivery"]
-    assert deliveries == ["a", "b"]
+    assert _deliveries(result) == ["a", "b"]
     # Without backtracking the same search commits to b and fails.
-    greedy = replace(resolve_planner("boss"), search="greedy", name="boss-greedy")
+    greedy = _plain(search="greedy", name="boss-greedy")
     failed = plan(sc, greedy, time_limit_s=600)
     assert not failed.success
     assert "no pushing path for a" in (failed.reason or "")
+
+
+@pytest.mark.parametrize("name", ["nonmonotone", "nonmonotone_free"])
+def test_the_goal_conflict_charge_fills_the_goal_across_the_others_way_last(name):
+    # b's goal at the pocket's mouth lies across a's way in: boss charges b for it and delivers a first, with
+    # no backtracking, where the plain cost order tries b first and backtracks.
+    sc = data_scenario(name)
+    result = plan(sc, "boss", time_limit_s=600)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+    order = _deliveries(result)
+    assert order.index("a") < order.index("b")
+    assert result.metrics.n_backtracks == 0
+    assert plan(sc, _plain(), time_limit_s=600).metrics.n_backtracks >= 1
 
 
 def test_a_dead_end_sends_the_search_back_to_the_delivery_that_caused_it():
@@ -100,16 +122,15 @@ def test_a_dead_end_sends_the_search_back_to_the_delivery_that_caused_it():
     # after b before the dead end shows. Its nogood (a where it stands, b delivered) names b's delivery, so the
     # search resumes at the root instead of trying the free boxes in other orders first.
     sc = data_scenario("nonmonotone_free")
-    jumping = Search.create(sc, resolve_planner("boss"))
+    jumping = Search.create(sc, _plain())
     result = jumping.run()
     assert result.success, result.reason
     assert_valid(sc, result)
-    deliveries = [s.object for s in result.steps if s.kind == "push" and s.role == "delivery"]
-    assert deliveries[:2] == ["a", "b"]
+    assert _deliveries(result)[:2] == ["a", "b"]
     (nogood,) = jumping.nogoods
     assert [sc.objects[b].id for b, _ in nogood.poses] == ["a"]
     assert {sc.objects[b].id for b in nogood.delivered} == {"b"}
-    chronological = plan(sc, replace(resolve_planner("boss"), backjump=False), time_limit_s=600)
+    chronological = plan(sc, _plain(backjump=False), time_limit_s=600)
     assert chronological.success
     assert_valid(sc, chronological)
     assert result.metrics.n_expanded < chronological.metrics.n_expanded

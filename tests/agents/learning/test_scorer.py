@@ -1,6 +1,7 @@
 """The learned scorer: traces in, a deterministic model out, used inside the search; every plan validated."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -38,10 +39,12 @@ TINY = ScorerConfig(seed=3, width=16, heads=2, layers=1, epochs=3, batch_size=4,
 @pytest.fixture(scope="module")
 def traces(tmp_path_factory):
     out = tmp_path_factory.mktemp("traces")
+    # The plain cost order, which backtracks on the nonmonotone pair (boss's goal-conflict charge does not).
+    config = replace(resolve_planner("boss"), goal_conflict_m=0.0)
     for name in SCENES:
         sc = data_scenario(name)
         records = []
-        result = plan(sc, "boss", time_limit_s=600, trace=records.append)
+        result = plan(sc, config, time_limit_s=600, trace=records.append)
         assert result.success, result.reason
         assert_valid(sc, result)
         SearchTrace(sc.name, "boss", True, result.metrics.push_length_m, result.planning_time_s, records).save(
