@@ -173,10 +173,11 @@ class Options:
         return replace(self, realised={**self.realised, box: None}, costs=costs, pending=pending)
 
     def planner_choice(self) -> int | None:
-        """The slot ReloPush-BOSS would take first: the box of the cheapest candidate that realises (cost, then box).
+        """The slot the cost order takes first: the box of the cheapest candidate that realises (cost, then box).
 
-        The search tries every candidate in (cost, box) order and takes the first that realises; per box its
-        first one is the one kept here, so the first of all is the cheapest of these. ``None``: no box realises.
+        The plain cost-ordered search (``goal_conflict_m: 0``) tries every candidate in (cost, box) order and
+        takes the first that realises; per box its first one is the one kept here, so the first of all is the
+        cheapest of these. ``None``: no box realises.
         """
         ranked = [(self.costs[b], b, slot) for slot, b in enumerate(self.slots) if b in self.costs]
         return min(ranked)[2] if ranked else None

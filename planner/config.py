@@ -65,6 +65,9 @@ class PtGraphConfig(PlannerConfig):
         goal_conflict_m: Metres added to the cost of every candidate of a box per other box still to deliver
             whose cheapest delivery alone sweeps over this box's goal (0: off; cost-ordered modes only, DESIGN
             5.7): a goal that lies across the others' ways is filled after them.
+        goal_conflict_min_boxes: The charge applies in rooms of at least this many boxes (0: every room). In
+            sparser rooms the cost order seldom dead-ends and the charge only trades pushing length for an order
+            it does not need (BENCHMARKS.md, "goal conflicts").
         backjump: At a dead end, learn a nogood (the stuck boxes at their poses and the fewest boxes delivered
             first that keep them stuck, :mod:`planner.conflicts`), look every later state up in the learned ones,
             and resume at the decision that put the nogood's last fact in place instead of the one just before
@@ -83,6 +86,7 @@ class PtGraphConfig(PlannerConfig):
     lazy: LazyMode = "off"
     learned_top_k: int = 1
     goal_conflict_m: float = 0.0
+    goal_conflict_min_boxes: int = 0
     backjump: bool = True
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
@@ -99,6 +103,7 @@ class PtGraphConfig(PlannerConfig):
         check_range(owner, "restart_backtracks", self.restart_backtracks, 0, integer=True)
         check_range(owner, "learned_top_k", self.learned_top_k, 1, integer=True)
         check_range(owner, "goal_conflict_m", self.goal_conflict_m, 0.0)
+        check_range(owner, "goal_conflict_min_boxes", self.goal_conflict_min_boxes, 0, integer=True)
         if self.goal_conflict_m > 0.0 and self.lazy == "learned":
             raise ConfigError(
                 f"{owner}: goal_conflict_m = {self.goal_conflict_m} charges metres to costs, but lazy: learned "

@@ -476,15 +476,16 @@ class Search(PlanningCall):
     def _cost_agenda(self, node: NodeGraph, score: ScoreCandidates | None) -> Agenda:
         """The agenda of the cost-ordered modes (``off``, ``bounds``), goal conflicts charged when configured.
 
-        With ``goal_conflict_m`` every candidate of a box costs that many metres more per other box whose
-        cheapest solo delivery sweeps over the box's goal (:func:`planner.solo.conflict_counts`, DESIGN 5.7): a
-        box whose goal lies across the others' ways is delivered after them. The charge is the same for every
-        candidate of a box, so a box's cost bound plus its charge still bounds its candidates' values, and
-        ``bounds`` keeps the order of ``off``.
+        With ``goal_conflict_m``, in a room of at least ``goal_conflict_min_boxes`` boxes, every candidate of a box
+        costs that many metres more per other box whose cheapest solo delivery sweeps over the box's goal
+        (:func:`planner.solo.conflict_counts`, DESIGN 5.7): a box whose goal lies across the others' ways is
+        delivered after them. The charge is the same for every candidate of a box, so a box's cost bound plus its
+        charge still bounds its candidates' values, and ``bounds`` keeps the order of ``off``.
         """
-        charge = self.config.goal_conflict_m
-        bound = None if self.config.lazy == "off" or node.is_complete() else node.lower_bound
-        if charge <= 0.0:
+        config = self.config
+        bound = None if config.lazy == "off" or node.is_complete() else node.lower_bound
+        charge = config.goal_conflict_m
+        if charge <= 0.0 or self.problem.n < config.goal_conflict_min_boxes:
             return Agenda(node.boxes, node.candidates, bound, score, promoted=self.promoted)
         extra = {b: charge * n for b, n in conflict_counts(self.solo, node.state, node.boxes).items()}
 

@@ -6,7 +6,7 @@ Two questions of the search are asked of a box alone in the room, at the pose it
   delivered from that pose: the node is a dead end.
 * **goal conflicts**: the goals of other boxes that its cheapest solo delivery sweeps over (robot footprint and box
   footprint along every push). A box delivered onto such a goal stays there as an obstacle across the other box's
-  easiest way home; the cost order of ``goal_conflict_m`` (:func:`conflict_counts`) delivers it later.
+  easiest way home; the charge of ``goal_conflict_m`` (:func:`conflict_counts`) delivers it later.
 
 The answers are cached per box pose: a node changes the poses of one or a few boxes, so most questions of a node
 were answered at its parent.

@@ -8,7 +8,8 @@ An *agent* is named by a string:
 * ``maskable-ppo-sample:PATH``: the same policy sampling its action from its masked distribution;
 * a shipped checkpoint's name (:func:`agents.learning.checkpoints.shipped_names` of the task level): the most likely
   action of the MaskablePPO policy shipped in the package under that name (``PATH`` above may be a name too);
-* ``planner-choice``: ReloPush-BOSS's own first choice at every state of ``Rearrange-v0`` (no backtracking);
+* ``planner-choice``: the cost order's first choice at every state of ``Rearrange-v0``, the box of the cheapest
+  candidate that realises (no backtracking; ``boss``'s goal-conflict charge is not part of it);
 * ``random``: a uniform choice among the realisable boxes of ``Rearrange-v0``.
 
 An agent is *stochastic* when its kind draws random numbers (``random``, ``maskable-ppo-sample``): it runs once per

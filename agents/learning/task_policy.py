@@ -3,12 +3,13 @@
 :func:`train_rearrange` (``relopush train-rearrange``) trains sb3-contrib's ``MaskablePPO`` on a pool of training
 instances. Its policy can first clone a teacher on rollouts of the same environment (``bc_teacher``), so that PPO
 starts from the teacher's behaviour and improves on it with the reward (shorter drives, fewer dead ends). The
-teachers: ReloPush-BOSS's first choice in each state (``planner-choice``: the box of the cheapest candidate that
-realises, :meth:`agents.rearrange.Options.planner_choice`), or the order in which the planner's whole search,
-backtracking included, delivers the boxes (``plan``: :func:`plan_order_chooser`). The first can only teach what
-the greedy choice already does; the second teaches the choices that avoid its dead ends. Progress is
-measured on evaluation instances the policy never trains on (``gen-eval-6-8`` by default): success rate and
-pushing length, against the planner's choice and a random choice among the realisable boxes, written as a curve.
+teachers: the cost order's first choice in each state (``planner-choice``: the box of the cheapest candidate that
+realises, without ``boss``'s goal-conflict charge, :meth:`agents.rearrange.Options.planner_choice`), or the order in
+which the planner's whole search, backtracking included, delivers the boxes (``plan``: :func:`plan_order_chooser`).
+The first can only teach what the greedy choice already does; the second teaches the choices that avoid its dead
+ends. Progress is measured on evaluation instances the policy never trains on (``gen-eval-6-8`` by default):
+success rate and pushing length, against the planner's choice and a random choice among the realisable boxes,
+written as a curve.
 Deterministic for a seed; the run stops at ``total_steps`` or ``max_minutes``, whichever comes first. The saved
 ``model.zip`` loads with :func:`agents.learning.policies.load_policy` (kind ``maskable-ppo``).
 """

@@ -8,6 +8,8 @@ search: dfs
 prerelocation: {mode: seeded}
 time_limit_s: 120.0
 lazy: bounds
-# A box whose goal lies across the cheapest way home of other boxes still to deliver (each alone in the room)
-# is charged 2 m per such box (DESIGN 5.7, goal conflicts): in rooms of 16 to 24 boxes it is filled after them.
+# In rooms of 14 boxes or more (DESIGN 5.7, goal conflicts), each box still to deliver is asked alone in the
+# room for its cheapest way home, and a box is charged 2 m per such way that crosses its goal: it is filled after
+# them. Smaller rooms (every published family) keep the plain cost order, which solves them and pushes less there.
 goal_conflict_m: 2.0
+goal_conflict_min_boxes: 14

@@ -101,6 +101,10 @@ def test_the_mode_lives_in_the_prerelocation_settings():
             "planner 'p': goal_conflict_m must be a number >= 0, got -1.0",
         ),
         (
+            lambda: PtGraphConfig("p", goal_conflict_min_boxes=-1),
+            "planner 'p': goal_conflict_min_boxes must be an integer >= 0, got -1",
+        ),
+        (
             lambda: PtGraphConfig("p", lazy="learned", goal_conflict_m=2.0),
             "planner 'p': goal_conflict_m = 2.0 charges metres to costs, but lazy: learned orders by a scorer's",
         ),
@@ -147,4 +151,5 @@ def test_lazy_planners_differ_from_boss_only_in_their_laziness():
     # A scorer's order has no goal-conflict charge (metres are not scores).
     learned = load_planner_config("boss-learned")
     assert learned.goal_conflict_m == 0.0
-    assert replace(learned, name="boss", lazy="bounds", goal_conflict_m=boss.goal_conflict_m) == boss
+    charge = {"goal_conflict_m": boss.goal_conflict_m, "goal_conflict_min_boxes": boss.goal_conflict_min_boxes}
+    assert replace(learned, name="boss", lazy="bounds", **charge) == boss

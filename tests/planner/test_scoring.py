@@ -83,6 +83,14 @@ def test_bounds_give_the_same_plans_as_full_cost_order(name):
     _same(plan(sc, _full(), time_limit_s=600), plan(sc, "boss", time_limit_s=600))
 
 
+@pytest.mark.parametrize("name", SCENES)
+def test_bounds_give_the_same_plans_as_full_cost_order_with_the_goal_conflict_charge(name):
+    # The charge is per box, added to its candidates' costs and to its bound alike: bounds keep the full order.
+    sc = data_scenario(name)
+    charged = replace(resolve_planner("boss"), goal_conflict_min_boxes=0)
+    _same(plan(sc, _full(goal_conflict_min_boxes=0), time_limit_s=600), plan(sc, charged, time_limit_s=600))
+
+
 def test_bounds_give_the_same_plan_on_a_published_instance():
     sc = load_scenario("boss-8#3")
     full, lazy = plan(sc, _full()), plan(sc, "boss")

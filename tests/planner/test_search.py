@@ -84,6 +84,11 @@ def _plain(**changes):
     return replace(resolve_planner("boss"), goal_conflict_m=0.0, **changes)
 
 
+def _charged(**changes):
+    """boss charging goal conflicts in a room of any size."""
+    return replace(resolve_planner("boss"), **{"goal_conflict_min_boxes": 0, **changes})
+
+
 def _deliveries(result):
     return [s.object for s in result.steps if s.kind == "push" and s.role == "delivery"]
 
@@ -108,13 +113,28 @@ def test_the_goal_conflict_charge_fills_the_goal_across_the_others_way_last(name
     # b's goal at the pocket's mouth lies across a's way in: boss charges b for it and delivers a first, with
     # no backtracking, where the plain cost order tries b first and backtracks.
     sc = data_scenario(name)
-    result = plan(sc, "boss", time_limit_s=600)
+    result = plan(sc, _charged(), time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     order = _deliveries(result)
     assert order.index("a") < order.index("b")
     assert result.metrics.n_backtracks == 0
     assert plan(sc, _plain(), time_limit_s=600).metrics.n_backtracks >= 1
+
+
+def test_a_room_below_the_charges_box_count_keeps_the_plain_search():
+    sc = data_scenario("nonmonotone")
+    plain = plan(sc, _plain(), time_limit_s=600)
+    assert plain.metrics.n_backtracks >= 1
+    for min_boxes, charged in ((len(sc.objects) + 1, False), (len(sc.objects), True)):
+        result = plan(sc, _charged(goal_conflict_min_boxes=min_boxes), time_limit_s=600)
+        assert_valid(sc, result)
+        # The same plan either way (a, then b); the charge finds it without the backtrack.
+        assert result.to_dict()["steps"] == plain.to_dict()["steps"]
+        assert (result.metrics.n_backtracks == 0) == charged
+    # boss charges rooms of 14 boxes and more (published rooms have at most 13): this pair is searched plainly.
+    assert resolve_planner("boss").goal_conflict_min_boxes == 14
+    assert plan(sc, "boss", time_limit_s=600).metrics == plain.metrics
 
 
 def test_a_dead_end_sends_the_search_back_to_the_delivery_that_caused_it():
