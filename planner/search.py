@@ -36,7 +36,7 @@ from planner.pt_graph import Candidate, NodeGraph
 from planner.pushing import Push, batch_of
 from planner.registry import Algorithm, Budget, Failure, PlanningCall
 from planner.scoring import CandidateScorer, SearchNode, checked_scores
-from planner.solo import SoloWorlds, conflict_counts, swept_footprints
+from planner.solo import SoloWorlds, conflict_counts, swept_footprints, world_of
 from planner.trace import CandidateRecord, NodeRecord, Outcome
 from planner.transit_cache import Approach
 from planner.world import WorldState
@@ -239,10 +239,6 @@ class Search(PlanningCall):
                     self.promoted.append(fresh[0])
                 budget *= 2
 
-    def _hopeless(self, box: int, pose: FloatArray) -> bool:
-        """Whether a box at ``pose`` has no candidate even with every other box removed (cached per pose)."""
-        return self.solo.hopeless(box, pose)
-
     def check_time(self) -> None:
         """Raise :class:`~planner.registry.BudgetExceededError` when the budget is spent."""
         self.budget.check()
@@ -274,7 +270,7 @@ class Search(PlanningCall):
         # node is a dead end, found by building every box as a full build would. With every box built, the same
         # test runs on the unreachable boxes; more boxes only take options away, so both find the same dead ends.
         # The learned mode makes no such promise and asks only of the boxes it builds (see _agenda).
-        if lazy == "off" or (lazy == "bounds" and any(self._hopeless(b, state.poses[b]) for b in node.boxes)):
+        if lazy == "off" or (lazy == "bounds" and any(self.solo.hopeless(b, state.poses[b]) for b in node.boxes)):
             self._build_node(node)
             dead = self._dead_end(node, depth)
             if dead is not None:
@@ -366,7 +362,7 @@ class Search(PlanningCall):
         """Why a fully built node is a dead end (``None``: it is not)."""
         graph = node.graph()
         unreachable = graph.unreachable
-        hopeless = [b for b in unreachable if self._hopeless(b, node.state.poses[b])]
+        hopeless = [b for b in unreachable if self.solo.hopeless(b, node.state.poses[b])]
         if hopeless:
             # More boxes only take options away: a box with no candidate even alone can never be delivered.
             self.last_failure = f"{self._ids(hopeless)} cannot be pushed to its goal even with every other box removed"
@@ -417,12 +413,7 @@ class Search(PlanningCall):
         keep = tuple(sorted({*boxes, *delivered}))
         context = self._reduced.get(keep)
         if context is None:
-            sc = self.scenario
-            objects = tuple(sc.objects[b] for b in keep)
-            goals = tuple(sc.goal_of(o.id) for o in objects)
-            sub = replace(sc, name=f"{sc.name}:reduced", objects=objects, goals=goals)
-            context = self._reduced[keep] = PlanningContext.create(sub, self.config)
-            context.transits.deadline = self.check_time
+            context = self._reduced[keep] = world_of(self.problem, keep, self.config, self.check_time, "reduced")
         done = set(delivered)
         reduced = WorldState(state.poses[list(keep)], tuple(b in done for b in keep), state.robot)
         return not context.builder.build(reduced, deadline=self.check_time).candidates
@@ -468,7 +459,7 @@ class Search(PlanningCall):
         groups = {b: 0 for b in node.boxes} | waves(expensive, self.config.learned_top_k)
 
         def dead_end(box: int, candidates: Sequence[Candidate]) -> None:
-            if not candidates and self._hopeless(box, node.state.poses[box]):
+            if not candidates and self.solo.hopeless(box, node.state.poses[box]):
                 raise _HopelessError(box)
 
         return Agenda(node.boxes, node.candidates, box_bound_free, score, groups, self.promoted, dead_end)
@@ -545,7 +536,7 @@ class Search(PlanningCall):
                     return f"no relocation clears blocker {name}"
                 found: tuple[Push, Approach] | str = f"blocker {name}: no side reachable"
                 for reloc in relocs:
-                    if self.config.blockers.deliverable and self._hopeless(b, reloc.box_end):
+                    if self.config.blockers.deliverable and self.solo.hopeless(b, reloc.box_end):
                         found = f"blocker {name}: no spot it could be delivered from"
                         continue
                     appr = self._approach(s, reloc)

@@ -27,6 +27,26 @@ from planner.world import Problem, WorldState
 from relopush_env.geometry import FloatArray, rect_corners, rects_overlap
 
 
+def world_of(
+    problem: Problem, boxes: Sequence[int], config: PtGraphConfig, deadline: Callable[[], None], tag: str
+) -> PlanningContext:
+    """A planning context for only ``boxes`` of the scenario (in that order), the others removed.
+
+    Args:
+        problem: The full problem.
+        boxes: The boxes kept, as indices of the full problem.
+        config: The planner configuration.
+        deadline: Called inside its transit searches and builds.
+        tag: Appended to the scenario's name (``NAME:tag``).
+    """
+    sc = problem.scenario
+    objects = tuple(sc.objects[b] for b in boxes)
+    goals = tuple(sc.goal_of(o.id) for o in objects)
+    context = PlanningContext.create(replace(sc, name=f"{sc.name}:{tag}", objects=objects, goals=goals), config)
+    context.transits.deadline = deadline
+    return context
+
+
 def swept_footprints(problem: Problem, cand: Candidate, sample_step: float) -> FloatArray:
     """The robot's and the box's footprints along every push of a candidate, ``(k, 4, 2)`` corners, metres."""
     spec = problem.spec
@@ -61,11 +81,8 @@ class SoloWorlds:
     def _context(self, box: int) -> PlanningContext:
         context = self._contexts.get(box)
         if context is None:
-            sc = self.problem.scenario
-            alone = sc.objects[box]
-            single = replace(sc, name=f"{sc.name}:{alone.id}", objects=(alone,), goals=(sc.goal_of(alone.id),))
-            context = self._contexts[box] = PlanningContext.create(single, self.config)
-            context.transits.deadline = self.deadline
+            tag = self.problem.scenario.objects[box].id
+            context = self._contexts[box] = world_of(self.problem, (box,), self.config, self.deadline, tag)
         return context
 
     def candidates(self, box: int, pose: FloatArray) -> tuple[Candidate, ...]:

@@ -1,12 +1,15 @@
 """Helpers shared by the tests (tests/ is on pytest's pythonpath)."""
 
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from planner.config import PtGraphConfig
 from planner.plans import Plan
+from planner.registry import resolve_planner
 from planner.validate import validate_plan
 from relopush_env.scenario import Scenario, load_scenario
 
@@ -46,7 +49,6 @@ def twenty_box_scenario() -> Scenario:
     The generator draws 20 boxes and goals in a 9 x 9 m room; all but b1 and b2 then get their start pose as their
     goal (already delivered), so the planner has two boxes to deliver among 18 obstacles.
     """
-    from dataclasses import replace
 
     import numpy as np
 
@@ -76,3 +78,8 @@ def one_line(exc_info: pytest.ExceptionInfo[BaseException]) -> str:
     text = str(exc_info.value)
     assert "\n" not in text
     return text
+
+
+def plain_boss(**changes: Any) -> PtGraphConfig:
+    """boss in the plain cost order: no goal-conflict charge (which a scorer's order cannot take)."""
+    return replace(resolve_planner("boss"), goal_conflict_m=0.0, **changes)  # type: ignore[arg-type]

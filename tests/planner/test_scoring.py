@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers import assert_valid, data_scenario
+from helpers import assert_valid, data_scenario, plain_boss
 
 from planner import plan, resolve_planner
 from planner.features import BOX_FEATURES, CANDIDATE_FEATURES
@@ -48,11 +48,6 @@ def _full(**changes):
     return replace(resolve_planner("boss"), lazy="off", name="boss-full", **changes)
 
 
-def _plain(**changes):
-    """boss in the plain cost order, without the goal-conflict charge (which a scorer's order cannot take)."""
-    return replace(resolve_planner("boss"), goal_conflict_m=0.0, **changes)
-
-
 def _same(a, b):
     assert a.success == b.success
     assert [s.kind for s in a.steps] == [s.kind for s in b.steps]
@@ -70,7 +65,7 @@ def test_scorers_are_the_protocol():
 @pytest.mark.parametrize("lazy", ["off", "learned"])
 def test_reversed_and_random_scorers_still_give_valid_plans(name, lazy):
     sc = data_scenario(name)
-    config = _plain(lazy=lazy, name=f"boss-{lazy}")
+    config = plain_boss(lazy=lazy, name=f"boss-{lazy}")
     for scorer in (Reversed(), Random(1), Random(2)):
         result = plan(sc, config, time_limit_s=600, scorer=scorer)
         assert result.success, result.reason
@@ -146,7 +141,7 @@ def test_trace_records_every_node_once_and_round_trips(planner, tmp_path):
     sc = data_scenario("nonmonotone")
     records = []
     # The plain cost order, which backtracks on this scene (the goal-conflict charge goes straight to a plan).
-    config = _full(goal_conflict_m=0.0) if planner == "boss-full" else _plain()
+    config = _full(goal_conflict_m=0.0) if planner == "boss-full" else plain_boss()
     result = plan(sc, config, time_limit_s=600, trace=records.append)
     assert result.success, result.reason
     assert_valid(sc, result)

@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers import assert_valid, data_scenario
+from helpers import assert_valid, data_scenario, plain_boss
 
 from planner.pt_graph import PTGraphBuilder
 from planner.registry import plan, planner_names, resolve_planner
@@ -79,11 +79,6 @@ def test_blocked_box_needs_blocker_removal():
     assert result.metrics.n_relocations == 1
 
 
-def _plain(**changes):
-    """boss in the plain cost order: no goal-conflict charge."""
-    return replace(resolve_planner("boss"), goal_conflict_m=0.0, **changes)
-
-
 def _charged(**changes):
     """boss charging goal conflicts in a room of any size."""
     return replace(resolve_planner("boss"), **{"goal_conflict_min_boxes": 0, **changes})
@@ -95,14 +90,14 @@ def _deliveries(result):
 
 def test_nonmonotone_pair_needs_backtracking():
     sc = data_scenario("nonmonotone")
-    result = plan(sc, _plain(), time_limit_s=600)
+    result = plan(sc, plain_boss(), time_limit_s=600)
     assert result.success, result.reason
     assert_valid(sc, result)
     assert result.metrics.n_backtracks >= 1
     # b is cheaper, so it is tried first; delivered at the pocket's mouth it shuts a out: a must go first.
     assert _deliveries(result) == ["a", "b"]
     # Without backtracking the same search commits to b and fails.
-    greedy = _plain(search="greedy", name="boss-greedy")
+    greedy = plain_boss(search="greedy", name="boss-greedy")
     failed = plan(sc, greedy, time_limit_s=600)
     assert not failed.success
     assert "no pushing path for a" in (failed.reason or "")
@@ -119,12 +114,12 @@ def test_the_goal_conflict_charge_fills_the_goal_across_the_others_way_last(name
     order = _deliveries(result)
     assert order.index("a") < order.index("b")
     assert result.metrics.n_backtracks == 0
-    assert plan(sc, _plain(), time_limit_s=600).metrics.n_backtracks >= 1
+    assert plan(sc, plain_boss(), time_limit_s=600).metrics.n_backtracks >= 1
 
 
 def test_a_room_below_the_charges_box_count_keeps_the_plain_search():
     sc = data_scenario("nonmonotone")
-    plain = plan(sc, _plain(), time_limit_s=600)
+    plain = plan(sc, plain_boss(), time_limit_s=600)
     assert plain.metrics.n_backtracks >= 1
     for min_boxes, charged in ((len(sc.objects) + 1, False), (len(sc.objects), True)):
         result = plan(sc, _charged(goal_conflict_min_boxes=min_boxes), time_limit_s=600)
@@ -142,7 +137,7 @@ def test_a_dead_end_sends_the_search_back_to_the_delivery_that_caused_it():
     # after b before the dead end shows. Its nogood (a where it stands, b delivered) names b's delivery, so the
     # search resumes at the root instead of trying the free boxes in other orders first.
     sc = data_scenario("nonmonotone_free")
-    jumping = Search.create(sc, _plain())
+    jumping = Search.create(sc, plain_boss())
     result = jumping.run()
     assert result.success, result.reason
     assert_valid(sc, result)
@@ -150,7 +145,7 @@ def test_a_dead_end_sends_the_search_back_to_the_delivery_that_caused_it():
     (nogood,) = jumping.nogoods
     assert [sc.objects[b].id for b, _ in nogood.poses] == ["a"]
     assert {sc.objects[b].id for b in nogood.delivered} == {"b"}
-    chronological = plan(sc, _plain(backjump=False), time_limit_s=600)
+    chronological = plan(sc, plain_boss(backjump=False), time_limit_s=600)
     assert chronological.success
     assert_valid(sc, chronological)
     assert result.metrics.n_expanded < chronological.metrics.n_expanded

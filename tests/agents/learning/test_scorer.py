@@ -1,11 +1,10 @@
 """The learned scorer: traces in, a deterministic model out, used inside the search; every plan validated."""
 
 import json
-from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers import assert_valid, data_scenario
+from helpers import assert_valid, data_scenario, plain_boss
 
 pytest.importorskip("torch")
 
@@ -40,7 +39,7 @@ TINY = ScorerConfig(seed=3, width=16, heads=2, layers=1, epochs=3, batch_size=4,
 def traces(tmp_path_factory):
     out = tmp_path_factory.mktemp("traces")
     # The plain cost order, which backtracks on the nonmonotone pair (boss's goal-conflict charge does not).
-    config = replace(resolve_planner("boss"), goal_conflict_m=0.0)
+    config = plain_boss()
     for name in SCENES:
         sc = data_scenario(name)
         records = []
