@@ -52,6 +52,10 @@ SLIDE_STEP = 0.05
 #: give a search a few percent of a core, and a search it ends would change the instance drawn; far above what the
 #: expansion budget takes, it leaves that budget alone to decide, so generation is deterministic (DESIGN 5.3).
 TRANSIT_TIME_LIMIT_S = 3600.0
+#: The shipped families were generated with the transit search from the start alone (before DESIGN 5.3's search
+#: from both ends): whether a drawn push's transit is found decides the instance, so the generator keeps that
+#: search and the shipped instances stay what it makes.
+WITNESS_TRANSIT = TransitConfig(time_limit_s=TRANSIT_TIME_LIMIT_S, forward_expansions=TransitConfig().max_expansions)
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +99,7 @@ class _Executor:
         self.scenario = scenario
         self.problem = Problem.from_scenario(_at_starts(scenario))
         self.collision = CollisionConfig()
-        self.transit = TransitConfig(time_limit_s=TRANSIT_TIME_LIMIT_S)
+        self.transit = WITNESS_TRANSIT
         self.checker = PushChecker(self.problem, self.collision)
         self.transits = TransitCache(self.problem, self.transit)
         self.graph = GraphConfig()
@@ -135,7 +139,8 @@ class _Executor:
         """
         found = self.transits.approach(self.state, self.state.robot, push)
         if isinstance(found, str) and fallback:
-            wide = replace(self.transit, max_expansions=self.transit.max_expansions * REBUILD_BUDGET_FACTOR)
+            budget = self.transit.max_expansions * REBUILD_BUDGET_FACTOR
+            wide = replace(self.transit, max_expansions=budget, forward_expansions=budget)
             found = TransitCache(self.problem, wide).approach(self.state, self.state.robot, push)
         return found
 

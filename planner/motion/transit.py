@@ -7,7 +7,8 @@ multiplied by ``reverse_penalty`` and every direction switch adds ``switch_penal
 expansion toward the goal, and toward approach poses from which a short forward run (straight or an arc at
 ``r_free``) ends at the goal, is tried regularly; the first collision-free one ends the search. The search order
 weights the heuristic (``heuristic_weight``), which trades path length for far fewer expansions; paths are
-feasible, not optimal.
+feasible, not optimal. A query that the search from the start cannot end within ``forward_expansions`` is handed to
+a search from the goal back to the start, of the time-reversed car, with the rest of the budget.
 
 The heuristic is the larger of two lower bounds of the remaining path length:
 
@@ -44,7 +45,8 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass, field
+from collections.abc import Generator
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -119,6 +121,9 @@ class TransitConfig:
         waypoint_checks: Shortest waypoint shots checked for collisions before falling back to the search.
         reverse: Whether the robot may reverse. Without reverse (pushing a box, the MP-only baseline) the
             primitives go forward only and the analytic shots and the heuristic use Dubins paths.
+        forward_expansions: With reverse, the search from the start gets this part of ``max_expansions``; when
+            it finds no path in it, the search from the goal back to the start gets the rest (``max_expansions``
+            or more: the search from the start only).
         region_margin: The planning region reaches this far beyond the boxes, their goals and the robot, m
             (:func:`planning_region`). A room whose sides are at most this long is always covered whole, so the
             default (6 m) leaves every published and generated family's plans as they were.
@@ -153,6 +158,7 @@ class TransitConfig:
     waypoint_headings: int = 8
     waypoint_checks: int = 64
     reverse: bool = True
+    forward_expansions: int = 200
     region_margin: float = 6.0
     max_grid_cells: int = 20_000_000
 
@@ -165,9 +171,9 @@ class TransitConfig:
         check_fields(self, owner, ("short_primitive_length", "switch_penalty", "analytic_near", "clearance",
                                    "contact_zone", "penetration_tol", "region_margin"), 0.0)  # fmt: skip
         check_fields(self, owner, ("reverse_penalty", "heuristic_weight"), 1.0)
-        check_fields(self, owner, ("heading_bins", "analytic_period", "max_expansions", "cspace_heading_bins",
-                                   "waypoint_headings", "waypoint_checks", "steering_samples"), 1,
-                     integer=True)  # fmt: skip
+        check_fields(self, owner, ("heading_bins", "analytic_period", "max_expansions", "forward_expansions",
+                                   "cspace_heading_bins", "waypoint_headings", "waypoint_checks",
+                                   "steering_samples"), 1, integer=True)  # fmt: skip
         check_range(owner, "max_grid_cells", self.max_grid_cells, MIN_GRID_CELLS, integer=True)
         for key in ("reverse", "waypoint_shots", "approach_turns"):
             if not isinstance(getattr(self, key), bool):
@@ -647,6 +653,7 @@ class _Query:
         goal: tuple[float, float, float],
         max_expansions: int,
         deadline: Deadline | None = None,
+        backward: bool = False,
     ):
         self.world = world
         self.cfg = world.config
@@ -654,6 +661,8 @@ class _Query:
         self.deadline = deadline
         self.start = start
         self.goal = goal
+        #: Whether this query runs time backwards: from the transit's goal to its start (:func:`_from_both_ends`).
+        self.backward = backward
         self.zone2 = self.cfg.contact_zone**2
 
     def relaxed(self, poses: FloatArray) -> BoolArray:
@@ -755,7 +764,60 @@ def plan_transit(
             h = float(_shot_lengths(world.config.reverse, ends[:1], ends[1:], world.radius)[0])
             root = _Tree([s], [0.0], [-1], [-1], [0.0], [h], world.cell_keys(ends[:1]))
             return _assemble(q, root, 0, shot, 0, t0)
-    return _search(q, t0)
+    return _from_both_ends(q, t0)
+
+
+#: A search in progress (:func:`_search`): it pauses when its budget is spent and returns its result.
+_Searching = Generator[None, None, "TransitResult"]
+
+
+def _from_both_ends(q: _Query, t0: float) -> TransitResult:
+    """Search from the start with the first ``forward_expansions`` of the budget, then from the goal with the rest.
+
+    Why (DESIGN 5.3): the goal of most transits is a pre-push pose in a gap between boxes. Most queries end within
+    a few hundred expansions from the start; the hard ones spend the budget turning about the gap's mouth, while
+    the search leaving the gap reaches open ground within a few expansions. A search from the goal that runs out
+    of nodes proves nothing (its lattice starts at the goal and may not fit through the gap that a shot from the
+    other side threads), so the search from the start then resumes with what is left of the budget. Without
+    reverse the car cannot be driven backwards in time: the search from the start has the whole budget.
+    """
+    cfg = q.cfg
+    budget = q.max_expansions
+    if not cfg.reverse or cfg.forward_expansions >= budget:
+        return _finish(_search(q, t0))
+    q.max_expansions = cfg.forward_expansions
+    ahead = _search(q, t0)
+    paused = _pause(ahead)
+    if paused is not None:
+        return paused
+    back = _finish(_search(_Query(q.world, q.goal, q.start, budget - q.max_expansions, q.deadline, True), t0))
+    if back.reason == "no path":
+        q.max_expansions = budget - back.n_expanded
+        result = _finish(ahead)
+        spent = result.n_expanded + back.n_expanded
+    else:
+        result, spent = back, q.max_expansions + back.n_expanded
+    if not result.success and (result.reason or "").startswith("expansion budget"):
+        return _fail(f"expansion budget exhausted ({budget})", spent, t0)
+    return replace(result, n_expanded=spent)
+
+
+def _pause(search: _Searching) -> TransitResult | None:
+    """Run a search until it ends (its result) or spends its query's budget (``None``: it can be resumed)."""
+    try:
+        next(search)
+    except StopIteration as end:
+        result: TransitResult = end.value
+        return result
+    return None
+
+
+def _finish(search: _Searching) -> TransitResult:
+    """Run a search to its end, giving it no more budget than its query's."""
+    while True:
+        result = _pause(search)
+        if result is not None:
+            return result
 
 
 def _waypoints(q: _Query) -> FloatArray:
@@ -850,19 +912,28 @@ class _Tree:
     key: list[int]
 
 
-def _search(q: _Query, t0: float) -> TransitResult:
-    """Hybrid A* from the start to the goal (see the module docstring)."""
+def _search(q: _Query, t0: float) -> _Searching:
+    """Hybrid A* from the start to the goal (see the module docstring).
+
+    When it has spent the query's ``max_expansions`` it pauses (yields): the caller may raise the budget and resume
+    it, or resume it as it is to end it with ``expansion budget exhausted``.
+
+    A backward query searches the time-reversed car: its forward primitives are the robot's reverse motion and
+    pay ``reverse_penalty``, and no approach poses are aimed at (they end the transit, which here is the start).
+    """
     world, cfg = q.world, q.cfg
     prims = world.primitives
     n_prims, n_s = prims.offsets.shape[:2]
     r = world.radius
     goal = np.array(q.goal)
     w = cfg.heuristic_weight
+    ahead = -1.0 if q.backward else 1.0  # the direction the robot drives forward in, in the search's time
     step_cost = [
-        float(n) * (1.0 if d > 0 else cfg.reverse_penalty) for n, d in zip(prims.length, prims.direction, strict=True)
+        float(n) * (1.0 if d * ahead > 0 else cfg.reverse_penalty)
+        for n, d in zip(prims.length, prims.direction, strict=True)
     ]
     directions = [float(d) for d in prims.direction]
-    targets = _targets(q)
+    targets = [_Target(q.goal, None, 0.0)] if q.backward else _targets(q)
     target_poses = np.array([t.pose for t in targets])
     target_extra = np.array([t.length for t in targets])
     dist = world.goal_distances(q.goal)[1]
@@ -878,7 +949,9 @@ def _search(q: _Query, t0: float) -> TransitResult:
 
     while heap:
         if n_expanded >= q.max_expansions:
-            return _fail(f"expansion budget exhausted ({q.max_expansions})", n_expanded, t0)
+            yield
+            if n_expanded >= q.max_expansions:
+                return _fail(f"expansion budget exhausted ({q.max_expansions})", n_expanded, t0)
         if n_expanded % 16 == 0:
             if q.deadline is not None:
                 q.deadline()
@@ -983,6 +1056,15 @@ def _analytic(
     return None
 
 
+def _time_reversed(path: FloatArray) -> FloatArray:
+    """The path driven the other way: rows reversed, and each motion's direction flipped."""
+    out = path[::-1].copy()
+    # Row j is reached from row j - 1 by undoing the motion that led from the old row n - j - 1 to n - j.
+    out[1:, 3] = -path[:0:-1, 3]
+    out[0, 3] = out[1, 3] if len(out) > 1 else 1.0
+    return out
+
+
 def _assemble(
     q: _Query, tree: _Tree, nid: int, shot: tuple[FloatArray, float], n_expanded: int, t0: float
 ) -> TransitResult:
@@ -1009,6 +1091,8 @@ def _assemble(
     path = np.concatenate(rows)
     path[0, 3] = path[1, 3] if len(path) > 1 else 1.0
     path[-1, :3] = q.goal
+    if q.backward:
+        path = _time_reversed(path)
     # Independent re-check with the shared separating-axis code (relopush_env.geometry), zone by zone.
     relaxed = q.relaxed(path[:, :3])
     cfg = world.config

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from planner.motion import transit
 from planner.motion.reeds_shepp import reeds_shepp_lengths
 from planner.motion.transit import TransitConfig, TransitResult, TransitWorld, plan_transit
 from relopush_env.config import from_mapping
@@ -217,11 +218,15 @@ def test_enclosed_goal_fails_without_searching() -> None:
     assert res.n_expanded == 0
 
 
-def test_budgets_end_the_search_with_a_reason() -> None:
+def _pocket() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A pre-push goal between four boxes and a start on the far side: hundreds of expansions from the start."""
     target = (2.0, 3.0, 0.0)
     obstacles = boxes(target, (1.65, 3.3, 0.0), (1.65, 2.7, 0.0), (1.25, 3.3, 0.0), (1.25, 2.7, 0.0))
-    goal = robot_at(target, 0, SPEC.prepush_offset(0.075))
-    start = (3.0, 1.0, math.pi)  # from the far side: hundreds of expansions
+    return obstacles, np.array([3.0, 1.0, math.pi]), robot_at(target, 0, SPEC.prepush_offset(0.075))
+
+
+def test_budgets_end_the_search_with_a_reason() -> None:
+    obstacles, start, goal = _pocket()
     world = TransitWorld(BOSS, obstacles, SPEC, TransitConfig(max_expansions=40, time_limit_s=60.0))
     res = plan_transit(world, start, goal)
     assert res.reason == "expansion budget exhausted (40)"
@@ -230,6 +235,57 @@ def test_budgets_end_the_search_with_a_reason() -> None:
     res = plan_transit(world, start, goal)
     assert res.reason is not None
     assert res.reason.startswith("time limit (1e-09 s) reached after")
+
+
+def test_the_search_from_the_goal_takes_over_when_the_start_side_runs_out() -> None:
+    obstacles, start, goal = _pocket()
+    only_ahead = plan_transit(TransitWorld(BOSS, obstacles, SPEC, TransitConfig(forward_expansions=1500)), start, goal)
+    verify(only_ahead, TransitWorld(BOSS, obstacles, SPEC), start, goal)
+    assert only_ahead.n_expanded > 100
+    world = TransitWorld(BOSS, obstacles, SPEC, TransitConfig(forward_expansions=20))
+    both = plan_transit(world, start, goal)
+    path = verify(both, world, start, goal)  # the time-reversed path keeps the contract: ends, dir flags, arcs
+    assert both.n_expanded > 20  # the search from the goal ran
+    # It pays the same costs (reverse driving penalised), so it does not drive backwards more than the other.
+    reverse = np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1)[path[1:, 3] < 0].sum()
+    assert reverse <= 0.5 * both.length_m
+    again = plan_transit(TransitWorld(BOSS, obstacles, SPEC, TransitConfig(forward_expansions=20)), start, goal)
+    assert again.path is not None
+    np.testing.assert_array_equal(again.path, path)
+
+
+def test_a_search_from_the_goal_that_runs_out_of_nodes_hands_back_to_the_start(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Its lattice starts in the gap and proves nothing: the search from the start resumes where it paused.
+    obstacles, start, goal = _pocket()
+    alone = plan_transit(TransitWorld(BOSS, obstacles, SPEC, TransitConfig(forward_expansions=1500)), start, goal)
+    real = transit._search
+
+    def stuck(q: transit._Query, t0: float) -> transit._Searching:
+        if q.backward:
+            return transit._fail("no path", 7, t0)
+        return (yield from real(q, t0))
+
+    monkeypatch.setattr(transit, "_search", stuck)
+    world = TransitWorld(BOSS, obstacles, SPEC, TransitConfig(forward_expansions=20))
+    resumed = plan_transit(world, start, goal)
+    verify(resumed, world, start, goal)
+    assert resumed.path is not None
+    assert alone.path is not None
+    np.testing.assert_array_equal(resumed.path, alone.path)
+    assert resumed.n_expanded == alone.n_expanded + 7
+
+
+def test_the_budget_is_shared_by_both_searches() -> None:
+    obstacles, start, goal = _pocket()
+    cfg = TransitConfig(max_expansions=30, forward_expansions=10, time_limit_s=60.0)
+    res = plan_transit(TransitWorld(BOSS, obstacles, SPEC, cfg), start, goal)
+    assert (res.reason, res.n_expanded) == ("expansion budget exhausted (30)", 30)
+    # Without reverse the car cannot be driven back in time: the search from the start has the whole budget.
+    cfg = TransitConfig(forward_expansions=10, reverse=False, waypoint_shots=False)
+    corner = (0.4, 4.8, 0.0)
+    res = plan_transit(TransitWorld(BOSS, obstacles, SPEC, cfg), corner, goal)
+    verify(res, TransitWorld(BOSS, obstacles, SPEC, cfg), np.array(corner), goal)
+    assert res.n_expanded > 10
 
 
 def test_start_equal_to_goal() -> None:
@@ -298,6 +354,7 @@ def test_config_loads_strictly() -> None:
     with pytest.raises(ConfigError, match="max_expansions"):
         from_mapping(TransitConfig, {"max_expansions": 1.5})
     for bad in ({"sample_step": 0.06}, {"reverse_penalty": 0.5}, {"steering_samples": 4}, {"clearance": -0.01},
+                {"forward_expansions": 0},
                 {"primitive_length": 0.1}, {"short_primitive_length": 0.5}, {"approach_lengths": [0.0]},
                 {"heading_bins": 0}):  # fmt: skip
         key = next(iter(bad))
