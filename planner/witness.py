@@ -54,8 +54,11 @@ SLIDE_STEP = 0.05
 TRANSIT_TIME_LIMIT_S = 3600.0
 #: The shipped families were generated with the transit search from the start alone (before DESIGN 5.3's search
 #: from both ends): whether a drawn push's transit is found decides the instance, so the generator keeps that
-#: search and the shipped instances stay what it makes.
-WITNESS_TRANSIT = TransitConfig(time_limit_s=TRANSIT_TIME_LIMIT_S, forward_expansions=TransitConfig().max_expansions)
+#: search, its whole budget (the rebuild's larger one included) to the search from the start, and the shipped
+#: instances stay what it makes.
+WITNESS_TRANSIT = TransitConfig(
+    time_limit_s=TRANSIT_TIME_LIMIT_S, forward_expansions=TransitConfig().max_expansions * REBUILD_BUDGET_FACTOR
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,8 +142,7 @@ class _Executor:
         """
         found = self.transits.approach(self.state, self.state.robot, push)
         if isinstance(found, str) and fallback:
-            budget = self.transit.max_expansions * REBUILD_BUDGET_FACTOR
-            wide = replace(self.transit, max_expansions=budget, forward_expansions=budget)
+            wide = replace(self.transit, max_expansions=self.transit.max_expansions * REBUILD_BUDGET_FACTOR)
             found = TransitCache(self.problem, wide).approach(self.state, self.state.robot, push)
         return found
 

@@ -927,9 +927,9 @@ def _search(q: _Query, t0: float) -> _Searching:
     r = world.radius
     goal = np.array(q.goal)
     w = cfg.heuristic_weight
-    ahead = -1.0 if q.backward else 1.0  # the direction the robot drives forward in, in the search's time
+    forward = -1.0 if q.backward else 1.0  # the sign of the robot's forward motion, in the search's time
     step_cost = [
-        float(n) * (1.0 if d * ahead > 0 else cfg.reverse_penalty)
+        float(n) * (1.0 if d * forward > 0 else cfg.reverse_penalty)
         for n, d in zip(prims.length, prims.direction, strict=True)
     ]
     directions = [float(d) for d in prims.direction]
