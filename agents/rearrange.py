@@ -13,7 +13,11 @@ it with that box's cheapest candidate that works (prerelocation, blocking boxes 
 * **Observation** ``Dict``: ``boxes`` ``(max_boxes * F,)`` the per-box features of the planner's featuriser
   (:func:`planner.features.box_features`, the features a learned scorer sees) slot after slot, zero in empty
   slots (flat, as SB3 policies expect; :data:`planner.features.BOX_FEATURES` names the ``F`` columns of a slot);
-  ``valid`` ``(max_boxes,)`` 1 for a box; ``realisable`` ``(max_boxes,)`` the action mask.
+  ``relations`` ``(max_boxes * R,)`` how each box and the others still to deliver stand in each other's way
+  (:func:`planner.features.relation_features`: whose way home sweeps over whose goal, from each box's cheapest
+  delivery alone in the room; :data:`planner.features.RELATION_FEATURES` names the ``R`` columns), zero for
+  delivered boxes and empty slots; ``valid`` ``(max_boxes,)`` 1 for a box; ``realisable`` ``(max_boxes,)`` the
+  action mask.
 
 ## Rewards and episode end
 
@@ -70,7 +74,7 @@ from gymnasium import spaces
 from planner.cache import ByteCache, CacheTable
 from planner.config import PtGraphConfig
 from planner.context import PlanningContext
-from planner.features import BOX_FEATURES, BoxFeatures, box_features
+from planner.features import BOX_FEATURES, RELATION_FEATURES, BoxFeatures, BoxRelations, box_features, relation_features
 from planner.plans import Plan, PushStep, TransitStep, path_length, path_metrics
 from planner.pt_graph import Candidate
 from planner.registry import Budget, BudgetExceededError, resolve_planner
@@ -143,6 +147,7 @@ class Options:
 
     Attributes:
         features: The per-box features of the state.
+        relations: How the boxes of the state stand in each other's way (zero where the budget ran out first).
         slots: The box of each occupied slot (the slots after them are empty).
         realised: Per box still to deliver, its cheapest candidate that realises, turned into steps (``None``:
             none does). Empty in ``planning="episode"``, which realises at the step.
@@ -154,6 +159,7 @@ class Options:
     """
 
     features: BoxFeatures
+    relations: BoxRelations
     slots: tuple[int, ...]
     realised: Mapping[int, Realised | None]
     costs: Mapping[int, float]
@@ -172,14 +178,19 @@ class Options:
         costs = {b: c for b, c in self.costs.items() if b != box}
         return replace(self, realised={**self.realised, box: None}, costs=costs, pending=pending)
 
-    def planner_choice(self) -> int | None:
+    def planner_choice(self, charge_m: float = 0.0) -> int | None:
         """The slot the cost order takes first: the box of the cheapest candidate that realises (cost, then box).
 
         The plain cost-ordered search (``goal_conflict_m: 0``) tries every candidate in (cost, box) order and
         takes the first that realises; per box its first one is the one kept here, so the first of all is the
-        cheapest of these. ``None``: no box realises.
+        cheapest of these. ``charge_m`` adds that many metres to a box's cost per other box whose way home
+        sweeps over its goal (the ``goal_conflicts`` of :attr:`relations`), the charge ``boss`` puts on the
+        candidates of dense rooms (docs/design.md 5.7). ``None``: no box realises.
         """
-        ranked = [(self.costs[b], b, slot) for slot, b in enumerate(self.slots) if b in self.costs]
+        conflicts = self.relations.column("goal_conflicts")
+        ranked = [
+            (self.costs[b] + charge_m * conflicts[b], b, slot) for slot, b in enumerate(self.slots) if b in self.costs
+        ]
         return min(ranked)[2] if ranked else None
 
 
@@ -231,11 +242,12 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
                 f"Rearrange-v0: {too_big[0]} has more boxes than max_boxes={self.config.max_boxes} "
                 f"(make the environment with gym.make(..., max_boxes=N) or more)"
             )
-        n, f = self.config.max_boxes, len(BOX_FEATURES)
+        n, f, r = self.config.max_boxes, len(BOX_FEATURES), len(RELATION_FEATURES)
         self.action_space = spaces.Discrete(n)
         self.observation_space = spaces.Dict(  # type: ignore[assignment]
             {
                 "boxes": spaces.Box(-FEATURE_BOUND, FEATURE_BOUND, (n * f,), np.float32),
+                "relations": spaces.Box(-FEATURE_BOUND, FEATURE_BOUND, (n * r,), np.float32),
                 "valid": spaces.Box(0.0, 1.0, (n,), np.float32),
                 "realisable": spaces.Box(0.0, 1.0, (n,), np.float32),
             }
@@ -507,16 +519,23 @@ class RearrangeEnv(gym.Env[dict[str, np.ndarray], np.int64]):
 
     def _observation(self) -> dict[str, np.ndarray]:
         assert self._options is not None
-        n, f = self.config.max_boxes, len(BOX_FEATURES)
-        boxes = np.zeros((n, f), dtype=np.float32)
+        n = self.config.max_boxes
+        boxes = np.zeros((n, len(BOX_FEATURES)), dtype=np.float32)
+        relations = np.zeros((n, len(RELATION_FEATURES)), dtype=np.float32)
         valid = np.zeros(n, dtype=np.float32)
-        values = self._options.features.values
+        values, related = self._options.features.values, self._options.relations.values
         for slot, box in enumerate(self._options.slots):
             if box >= 0:
                 boxes[slot] = np.clip(values[box], -FEATURE_BOUND, FEATURE_BOUND)
+                relations[slot] = np.clip(related[box], -FEATURE_BOUND, FEATURE_BOUND)
                 valid[slot] = 1.0
         realisable = self.action_masks().astype(np.float32)
-        return {"boxes": boxes.reshape(-1), "valid": valid, "realisable": realisable}
+        return {
+            "boxes": boxes.reshape(-1),
+            "relations": relations.reshape(-1),
+            "valid": valid,
+            "realisable": realisable,
+        }
 
     def _info(self, **extra: Any) -> dict[str, Any]:
         assert self._scenario is not None
@@ -596,11 +615,13 @@ def _plan_options(
     realised: dict[int, Realised | None] = {}
     costs: dict[int, float] = {}
     pending: dict[int, tuple[Candidate, ...]] = {}
+    relations = BoxRelations(np.zeros((ctx.problem.n, len(RELATION_FEATURES))))
     timed_out = False
     try:
         node.build_all()
         if not node.graph().candidates:
             node.thorough()
+        relations = relation_features(search.solo, state)
         for box in node.boxes:
             if not realise:
                 cands = tuple(node.candidates(box))
@@ -620,7 +641,7 @@ def _plan_options(
     direct = features.column("direct_length")
     left = sorted(state.undelivered, key=lambda b: (direct[b], b))
     done = [b for b in range(ctx.problem.n) if state.delivered[b]]
-    return Options(features, tuple(left + done), realised, costs, timed_out, pending)
+    return Options(features, relations, tuple(left + done), realised, costs, timed_out, pending)
 
 
 @cache

@@ -13,6 +13,9 @@ One featuriser serves the search traces, the learned scorer inside the search an
   depth and the boxes left. Delivered boxes are rows too (they are obstacles), flagged, so that a set model sees
   the whole room.
 * :func:`candidate_features`: features of built candidates (cost, kind, blockers, legs), the "full" features.
+* :func:`relation_features`: how the boxes still to deliver stand in each other's way, from each box's cheapest
+  delivery alone in the room (the goal conflicts the search charges in dense rooms, docs/design.md 5.7). A box
+  delivered early whose goal lies across the others' ways shuts them out; the per-box features cannot say that.
 
 Lengths are in metres and angles enter as cosine and sine; nothing is normalised by the room, so rooms of other
 sizes give values of the same meaning. Every feature is a finite float.
@@ -30,6 +33,7 @@ from planner.motion.dubins import WORDS, shortest_length
 from planner.motion.push_pose import arrival_headings
 from planner.pt_graph import Candidate, NodeGraph
 from planner.pushing import PushChecker, make_pushes
+from planner.solo import SoloWorlds, conflict_counts
 from planner.world import Problem, WorldState
 from relopush_env.geometry import HALF_PI, BoolArray, FloatArray, rect_corners, rects_overlap, wrap_angle
 
@@ -84,6 +88,13 @@ CANDIDATE_FEATURES: tuple[str, ...] = (
     "first_leg_length",
     "last_leg_length",
     "rank_in_box",
+)
+
+#: Names of the columns of :attr:`BoxRelations.values`, in order.
+RELATION_FEATURES: tuple[str, ...] = (
+    "goal_conflicts",
+    "crossed_goals",
+    "solo_cost",
 )
 
 #: Radius of the neighbourhood counts around a box and its goal, metres (about a robot length).
@@ -350,3 +361,45 @@ def candidate_features(candidates: Sequence[Candidate]) -> FloatArray:
             ]
         )
     return np.asarray(rows, dtype=np.float64)
+
+
+@dataclass(frozen=True, eq=False)
+class BoxRelations:
+    """How the boxes of one state stand in each other's way (see :func:`relation_features`).
+
+    Attributes:
+        values: ``(n, len(RELATION_FEATURES))`` one row per box of the problem, in box order (zero for a delivered
+            box).
+    """
+
+    values: FloatArray
+
+    def column(self, name: str) -> FloatArray:
+        """One feature of every box."""
+        return np.asarray(self.values[:, RELATION_FEATURES.index(name)])
+
+
+def relation_features(solo: SoloWorlds, state: WorldState) -> BoxRelations:
+    """Per box still to deliver, the other boxes its delivery and theirs get in the way of.
+
+    Each box's cheapest delivery alone in the room (:meth:`planner.solo.SoloWorlds.candidates`) stands for its way
+    home: ``goal_conflicts`` counts the other boxes still to deliver whose way sweeps over the box's goal (the
+    count the search charges, :func:`planner.solo.conflict_counts`), ``crossed_goals`` the goals of boxes still to
+    deliver that the box's own way sweeps over, and ``solo_cost`` is that way's cost in metres (``NO_PUSH_M`` if
+    the box cannot be delivered even alone).
+
+    Raises:
+        BudgetExceededError: The solo worlds' deadline passed while a box's candidates were built.
+    """
+    values = np.zeros((len(state.delivered), len(RELATION_FEATURES)))
+    und = state.undelivered
+    left = set(und)
+    for box, count in conflict_counts(solo, state, und).items():
+        pose = state.poses[box]
+        found = solo.candidates(box, pose)
+        values[box] = (
+            count,
+            len(solo.crossed_goals(box, pose) & left),
+            min(found[0].cost, NO_PUSH_M) if found else NO_PUSH_M,
+        )
+    return BoxRelations(values)

@@ -31,7 +31,8 @@ TASK_REPORT = ReportKind(
     ),
     notes=(
         "Time: the planning time of a planner, the time a task-level policy took to choose (learned, random) or",
-        "the planner took to make its choices (planner-choice). Lengths: means over the rooms both solved; ratio:",
-        "the agent's over the reference's. std: sample standard deviation of the runs' success rates, in points.",
+        "the planner took to make its choices (planner-choice, conflict-choice). Lengths: means over the rooms",
+        "both solved; ratio: the agent's over the reference's. std: sample standard deviation of the runs'",
+        "success rates, in points.",
     ),
 )

@@ -10,6 +10,8 @@ An *agent* is named by a string:
   action of the MaskablePPO policy shipped in the package under that name (``PATH`` above may be a name too);
 * ``planner-choice``: the cost order's first choice at every state of ``Rearrange-v0``, the box of the cheapest
   candidate that realises (no backtracking; ``boss``'s goal-conflict charge is not part of it);
+* ``conflict-choice``: the same with ``boss``'s goal-conflict charge in every room (2 m per other box whose way
+  home sweeps over the box's goal, :func:`agents.learning.task_policy.conflict_charge_m`);
 * ``random``: a uniform choice among the realisable boxes of ``Rearrange-v0``.
 
 An agent is *stochastic* when its kind draws random numbers (``random``, ``maskable-ppo-sample``): it runs once per
@@ -69,7 +71,9 @@ EVALUATION_COLUMNS = (
 )
 
 #: Agent kinds that choose boxes in relopush/Rearrange-v0 without a trained model.
-TASK_AGENTS = ("planner-choice", "random")
+TASK_AGENTS = ("planner-choice", "conflict-choice", "random")
+#: The task agents that are the planner's own greedy choice (their decisions take the whole planning).
+GREEDY_KINDS = ("planner-choice", "conflict-choice")
 #: Agent kinds of a trained MaskablePPO model (``KIND:PATH``).
 MODEL_KINDS = ("maskable-ppo", "maskable-ppo-sample")
 #: Agent kinds that draw random numbers: they run once per seed.
@@ -82,7 +86,8 @@ class Agent:
 
     Attributes:
         name: As given (the ``agent`` column).
-        kind: ``planner``, ``maskable-ppo``, ``maskable-ppo-sample``, ``planner-choice`` or ``random``.
+        kind: ``planner``, ``maskable-ppo``, ``maskable-ppo-sample``, ``planner-choice``, ``conflict-choice`` or
+            ``random``.
         path: The model of a MaskablePPO agent; the planner name or file of a ``planner`` agent.
     """
 
@@ -92,7 +97,7 @@ class Agent:
 
     @classmethod
     def parse(cls, name: str) -> Agent:
-        """Parse a planner, ``KIND:PATH`` (:data:`MODEL_KINDS`), a checkpoint's name, ``planner-choice``, ``random``.
+        """Parse a planner, ``KIND:PATH`` (:data:`MODEL_KINDS`), a checkpoint's name or one of :data:`TASK_AGENTS`.
 
         Raises:
             ConfigError: An unknown planner, named, or a low-level checkpoint.
@@ -283,7 +288,13 @@ def _model(path: str) -> Any:
 
 
 def _task_row(job: EvalJob) -> dict[str, str]:
-    from agents.learning.task_policy import model_chooser, planner_chooser, random_chooser, run_episode
+    from agents.learning.task_policy import (
+        conflict_charge_m,
+        model_chooser,
+        planner_chooser,
+        random_chooser,
+        run_episode,
+    )
 
     kind = job.agent.kind
     env = _task_env(job.physics)
@@ -301,6 +312,8 @@ def _task_row(job: EvalJob) -> dict[str, str]:
         choose = model_chooser(model, deterministic=not sample)
     elif kind == "planner-choice":
         choose = planner_chooser(env)
+    elif kind == "conflict-choice":
+        choose = planner_chooser(env, conflict_charge_m(env))
     else:
         choose = random_chooser(job.draws())
     t0 = time.perf_counter()
@@ -310,7 +323,7 @@ def _task_row(job: EvalJob) -> dict[str, str]:
         "success": episode.success,
         "reason": "" if episode.success else episode.end,
         # A learned or random choice takes the policy's time; the planner's own choice takes the whole planning.
-        "decision_time_s": elapsed if kind == "planner-choice" else episode.decision_time_s,
+        "decision_time_s": elapsed if kind in GREEDY_KINDS else episode.decision_time_s,
         "n_decisions": episode.steps,
         "n_boxes": len(job.scenario.objects),
     }

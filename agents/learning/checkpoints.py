@@ -5,7 +5,8 @@ A checkpoint is a folder of three files:
 * ``policy.pt``: the ``state_dict`` of what inference needs (:data:`FORMATS`: the actor of a SAC + HER or
   behaviour-cloning model, the policy of a MaskablePPO model), read with ``weights_only=True``. An SB3
   ``model.zip`` also holds the critics, their targets and every optimiser's state, about twenty times more;
-* ``checkpoint.json``: the kind, the environment, the architecture (the training settings that build a fresh model),
+* ``checkpoint.json``: the kind, the environment, the architecture (the training settings that build a fresh model;
+  for a MaskablePPO policy also the observation keys it reads, since Rearrange-v0 observes more than it once did),
   the training record (the exact commands with their wall and CPU time, the settings, the data, the seeds, the
   machine), the package versions and, once evaluated, the recorded evaluation (its command, the success with its
   Wilson 95 % interval, the paired comparison with the reference, the lengths, and the outcomes of the first units,
@@ -253,6 +254,11 @@ def _rearrange_config(architecture: Mapping[str, Any]) -> Any:
     return RearrangeTrainConfig(**{**architecture, "net_arch": tuple(architecture["net_arch"])})
 
 
+#: What Rearrange-v0 observed before it observed ``relations``: a MaskablePPO checkpoint that records no
+#: ``model.observation`` was trained on these keys, and its fresh model is made on them.
+EARLY_REARRANGE_OBSERVATION = ("boxes", "valid", "realisable")
+
+
 def _fresh_model(found: Checkpoint) -> Any:
     """A new model of the recorded architecture on the recorded environment (what the weights go into)."""
     model = found.meta["model"]
@@ -262,7 +268,13 @@ def _fresh_model(found: Checkpoint) -> Any:
             from agents.rearrange import RearrangeEnv
 
             config = _rearrange_config(model["architecture"])
-            return make_maskable_ppo(RearrangeEnv(**dict(model["env_kwargs"])), config)
+            env: Any = RearrangeEnv(**dict(model["env_kwargs"]))
+            keys = list(model.get("observation", EARLY_REARRANGE_OBSERVATION))
+            if set(keys) != set(env.observation_space.spaces):
+                from gymnasium.wrappers import FilterObservation
+
+                env = FilterObservation(env, keys)
+            return make_maskable_ppo(env, config)
         import gymnasium as gym
 
         import relopush_env  # noqa: F401  (registers the environments)
@@ -424,6 +436,8 @@ def export_checkpoint(
         raise RelopushError(f"{folder}: trained by {recorded!r}, which is not one of the commands given")
     sb3 = load_policy(kind, folder, model["env_id"], model["env_kwargs"]) if kind == "sac" else (
         load_policy(kind, folder))  # fmt: skip
+    if kind == "maskable-ppo":
+        model["observation"] = sorted(sb3.observation_space.spaces)
     torch = torch_module(f"a {FORMATS[kind].what} checkpoint")
     module = getattr(sb3, FORMATS[kind].module)
     buf = io.BytesIO()

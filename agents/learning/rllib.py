@@ -17,7 +17,7 @@ remote env runner imports it when it unpickles the class). Ray and RLlib are imp
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -26,8 +26,8 @@ from gymnasium import spaces
 import relopush_env  # noqa: F401  (registers relopush/Rearrange-v0, in RLlib's env runner processes too)
 from relopush_env.errors import EnvArgumentError, RelopushError
 
-#: Rearrange-v0's observation keys: the per-box features, the slots holding a box, the action mask.
-_KEYS = ("boxes", "valid", "realisable")
+#: Rearrange-v0's observation keys: the per-box features, their relations, the slots holding a box, the action mask.
+_KEYS = ("boxes", "relations", "valid", "realisable")
 
 
 class RLlibRearrangeEnv(
@@ -35,8 +35,8 @@ class RLlibRearrangeEnv(
 ):
     """``relopush/Rearrange-v0`` observed as ``{"observations": ..., "action_mask": ...}``.
 
-    ``observations`` is Rearrange-v0's ``boxes`` (the per-box features, slot after slot) followed by ``valid``
-    (1.0 for a slot holding a box), one flat ``float32`` vector of ``max_boxes * (F + 1)`` values, so that
+    ``observations`` is Rearrange-v0's ``boxes`` (the per-box features, slot after slot), its ``relations`` and
+    ``valid`` (1.0 for a slot holding a box), one flat ``float32`` vector of ``max_boxes * (F + R + 1)`` values, so that
     RLlib's default encoder (an MLP) takes it as it is; ``action_mask`` is ``realisable`` (1.0 for a slot whose box
     can be realised). Actions, rewards, episode ends and infos are Rearrange-v0's.
 
@@ -55,11 +55,12 @@ class RLlibRearrangeEnv(
         inner_env = env if isinstance(env, gym.Env) else gym.make("relopush/Rearrange-v0", **dict(env or {}))
         gym.ObservationWrapper.__init__(self, inner_env)
         inner = inner_env.observation_space
-        boxes, valid, mask = (inner.spaces.get(k) if isinstance(inner, spaces.Dict) else None for k in _KEYS)
-        if not (isinstance(boxes, spaces.Box) and isinstance(valid, spaces.Box) and isinstance(mask, spaces.Box)):
+        found = [inner.spaces.get(k) if isinstance(inner, spaces.Dict) else None for k in _KEYS]
+        if not all(isinstance(space, spaces.Box) for space in found):
             raise EnvArgumentError(f"RLlibRearrangeEnv: {inner_env} does not observe Rearrange-v0's {', '.join(_KEYS)}")
-        low = np.concatenate([boxes.low, valid.low])
-        high = np.concatenate([boxes.high, valid.high])
+        *flat, mask = cast(list[spaces.Box], found)
+        low = np.concatenate([space.low for space in flat])
+        high = np.concatenate([space.high for space in flat])
         self.observation_space = spaces.Dict(  # type: ignore[assignment]
             {"observations": spaces.Box(low, high, dtype=np.float32), "action_mask": mask}
         )
@@ -67,7 +68,7 @@ class RLlibRearrangeEnv(
     def observation(self, observation: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """RLlib's layout of a Rearrange-v0 observation."""
         return {
-            "observations": np.concatenate([observation["boxes"], observation["valid"]]),
+            "observations": np.concatenate([observation[k] for k in _KEYS[:-1]]),
             "action_mask": observation["realisable"],
         }
 

@@ -4,12 +4,13 @@
 instances. Its policy can first clone a teacher on rollouts of the same environment (``bc_teacher``), so that PPO
 starts from the teacher's behaviour and improves on it with the reward (shorter drives, fewer dead ends). The
 teachers: the cost order's first choice in each state (``planner-choice``: the box of the cheapest candidate that
-realises, without ``boss``'s goal-conflict charge, :meth:`agents.rearrange.Options.planner_choice`), or the order in
-which the planner's whole search, backtracking included, delivers the boxes (``plan``: :func:`plan_order_chooser`).
-The first can only teach what the greedy choice already does; the second teaches the choices that avoid its dead
-ends. Progress is measured on evaluation instances the policy never trains on (``gen-eval-6-8`` by default):
-success rate and pushing length, against the planner's choice and a random choice among the realisable boxes,
-written as a curve.
+realises, without ``boss``'s goal-conflict charge, :meth:`agents.rearrange.Options.planner_choice`), the same
+with that charge in every room (``conflict-choice``: a box whose goal lies across the others' ways home waits), or
+the order in which the planner's whole search, backtracking included, delivers the boxes (``plan``:
+:func:`plan_order_chooser`). The first two can only teach a greedy choice, a function of the observation; the last
+teaches the choices that avoid the greedy choice's dead ends, which the observation need not reveal. Progress is
+measured on evaluation instances the policy never trains on (``gen-eval-6-8`` by default): success rate and
+pushing length, against the planner's choice and a random choice among the realisable boxes, written as a curve.
 Deterministic for a seed; the run stops at ``total_steps`` or ``max_minutes``, whichever comes first. The saved
 ``model.zip`` loads with :func:`agents.learning.policies.load_policy` (kind ``maskable-ppo``).
 """
@@ -30,8 +31,9 @@ import numpy as np
 
 from agents.learning.policies import MAX_THREADS, require_extra, torch_module
 from agents.rearrange import RearrangeEnv, load_rearrange_config
+from planner.config import PtGraphConfig
 from planner.plans import Plan, PushStep
-from planner.registry import plan
+from planner.registry import plan, resolve_planner
 from relopush_env.config import check_choice, check_fields, check_range, load_config
 from relopush_env.errors import ConfigError
 from relopush_env.files import atomic_write_bytes, atomic_write_text, check_output_folder, replaced_folder
@@ -43,8 +45,11 @@ FOLDER_FILES = ("model.zip", "curve.csv", "curve.png", "run.json")
 #: Chooses a slot from an observation and the action mask.
 Chooser = Callable[[dict[str, np.ndarray], np.ndarray], int]
 #: Whose choices the warm start clones (see the module docstring).
-Teacher = Literal["planner-choice", "plan"]
-TEACHERS: tuple[Teacher, ...] = ("planner-choice", "plan")
+Teacher = Literal["planner-choice", "conflict-choice", "plan"]
+TEACHERS: tuple[Teacher, ...] = ("planner-choice", "conflict-choice", "plan")
+#: The policy networks (see :class:`RearrangeTrainConfig`).
+PolicyArchitecture = Literal["mlp", "slots"]
+ARCHITECTURES: tuple[PolicyArchitecture, ...] = ("mlp", "slots")
 
 
 @dataclass(frozen=True)
@@ -63,10 +68,13 @@ class RearrangeTrainConfig:
         learning_rate: Adam step size.
         gamma: Discount factor.
         ent_coef: Entropy bonus.
-        net_arch: Hidden widths of the policy and value networks.
+        policy: ``mlp`` (SB3's ``MultiInputPolicy``: one MLP on the flattened slots) or ``slots`` (one network
+            scores every slot alike, :mod:`agents.learning.slot_policy`).
+        net_arch: Hidden widths of the policy and value networks (``mlp``) or of the per-slot encoder (``slots``).
         bc_episodes: Episodes of the teacher's choices cloned before PPO (0: no warm start).
         bc_epochs: Passes over the cloned choices.
-        bc_teacher: ``planner-choice`` (the planner's first choice in each state) or ``plan`` (the delivery
+        bc_teacher: ``planner-choice`` (the planner's first choice in each state), ``conflict-choice`` (the same
+            with the goal conflicts charged, :func:`conflict_charge_m`) or ``plan`` (the delivery
             order of the planner's whole search on the episode's instance; an instance it does not solve within
             ``teacher_time_limit_s`` is skipped).
         teacher_time_limit_s: Planning budget of the ``plan`` teacher per instance, seconds.
@@ -85,6 +93,7 @@ class RearrangeTrainConfig:
     learning_rate: float = 3e-4
     gamma: float = 0.99
     ent_coef: float = 0.01
+    policy: PolicyArchitecture = "mlp"
     net_arch: tuple[int, ...] = (128, 128)
     bc_episodes: int = 200
     bc_epochs: int = 30
@@ -102,6 +111,7 @@ class RearrangeTrainConfig:
         check_fields(self, owner, ("bc_episodes", "bc_epochs", "seed"), 0, integer=True)
         check_fields(self, owner, ("max_minutes", "learning_rate", "teacher_time_limit_s"), 0.0, open_low=True)
         check_choice(owner, "bc_teacher", self.bc_teacher, TEACHERS)
+        check_choice(owner, "policy", self.policy, ARCHITECTURES)
         check_range(owner, "gamma", self.gamma, 0.0, 1.0, open_low=True)
         check_range(owner, "ent_coef", self.ent_coef, 0.0)
         if not self.net_arch or min(self.net_arch) < 1:
@@ -120,14 +130,27 @@ def load_rearrange_train_config(name_or_path: str | Path = "rearrange", **overri
 # --------------------------------------------------------------------------------------------------- choosers
 
 
-def planner_chooser(env: RearrangeEnv) -> Chooser:
-    """The planner's own choice in the environment's current state (the cheapest candidate that realises)."""
+def planner_chooser(env: RearrangeEnv, charge_m: float = 0.0) -> Chooser:
+    """The planner's own choice in the environment's current state (the cheapest candidate that realises).
+
+    ``charge_m``: metres charged per goal conflict (:meth:`agents.rearrange.Options.planner_choice`).
+    """
 
     def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
-        slot = env.options.planner_choice()
+        slot = env.options.planner_choice(charge_m)
         return int(np.flatnonzero(mask)[0]) if slot is None else slot
 
     return choose
+
+
+def conflict_charge_m(env: RearrangeEnv) -> float:
+    """The goal-conflict charge of ``conflict-choice``: the environment's planner's ``goal_conflict_m``, in every room.
+
+    ``boss`` charges 2 m per conflict from 14 boxes on (docs/design.md 5.7); the greedy choice charges it in every
+    room, since without backtracking there is no later choice to mend an early one.
+    """
+    planner = resolve_planner(env.config.planner)
+    return planner.goal_conflict_m if isinstance(planner, PtGraphConfig) else 0.0
 
 
 def plan_order_chooser(env: RearrangeEnv, found: Plan) -> Chooser:
@@ -164,10 +187,15 @@ def random_chooser(seed: int | Sequence[int]) -> Chooser:
 
 
 def model_chooser(model: Any, deterministic: bool = True) -> Chooser:
-    """A trained MaskablePPO model's choice: its most likely action, or (``deterministic=False``) a sample."""
+    """A trained MaskablePPO model's choice: its most likely action, or (``deterministic=False``) a sample.
+
+    The model is shown the observation keys it was trained with: a policy trained before Rearrange-v0 observed
+    ``relations`` still chooses as it did.
+    """
+    keys = tuple(model.observation_space.spaces)
 
     def choose(obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
-        action, _ = model.predict(obs, deterministic=deterministic, action_masks=mask)
+        action, _ = model.predict({k: obs[k] for k in keys}, deterministic=deterministic, action_masks=mask)
         return int(action)
 
     return choose
@@ -301,6 +329,8 @@ def _teacher(env: RearrangeEnv, config: RearrangeTrainConfig) -> Chooser | None:
     """The chooser to clone in the environment's current episode (``None``: the ``plan`` teacher has no plan)."""
     if config.bc_teacher == "planner-choice":
         return planner_chooser(env)
+    if config.bc_teacher == "conflict-choice":
+        return planner_chooser(env, conflict_charge_m(env))
     found = plan(env.scenario, env.config.planner, time_limit_s=config.teacher_time_limit_s)
     return plan_order_chooser(env, found) if found.success else None
 
@@ -350,7 +380,13 @@ def _clone(model: Any, env: RearrangeEnv, config: RearrangeTrainConfig, torch: A
 def make_maskable_ppo(env: RearrangeEnv, config: RearrangeTrainConfig) -> Any:
     """A new MaskablePPO agent of the settings' architecture on ``env`` (``MultiInputPolicy``)."""
     MaskablePPO = require_extra("MaskablePPO", "sb3_contrib").MaskablePPO
-    return MaskablePPO(
+    if config.policy == "slots":
+        from agents.learning.slot_policy import slot_policy_kwargs
+
+        policy_kwargs = slot_policy_kwargs(config.net_arch)
+    else:
+        policy_kwargs = {"net_arch": list(config.net_arch)}
+    model = MaskablePPO(
         "MultiInputPolicy",
         env,
         n_steps=config.n_steps,
@@ -359,11 +395,16 @@ def make_maskable_ppo(env: RearrangeEnv, config: RearrangeTrainConfig) -> Any:
         learning_rate=config.learning_rate,
         gamma=config.gamma,
         ent_coef=config.ent_coef,
-        policy_kwargs={"net_arch": list(config.net_arch)},
+        policy_kwargs=policy_kwargs,
         seed=config.seed,
         device="cpu",
         verbose=0,
     )
+    if config.policy == "slots":
+        from agents.learning.slot_policy import use_slot_scores
+
+        use_slot_scores(model.policy)
+    return model
 
 
 def train_rearrange(

@@ -8,7 +8,7 @@ from helpers import DATA, assert_valid, data_scenario
 import relopush_env  # noqa: F401  (registers the environments, Rearrange-v0 by name only)
 from agents import rearrange
 from planner import plan
-from planner.features import BOX_FEATURES
+from planner.features import BOX_FEATURES, RELATION_FEATURES
 
 
 def make(scene, **kwargs):
@@ -47,6 +47,20 @@ def test_following_the_planners_choice_delivers_every_box_like_boss():
     assert_valid(sc, boss)
     assert boss.metrics.n_backtracks == 0
     assert push == pytest.approx(boss.metrics.push_length_m, rel=1e-9)  # the same choices, the same pushes
+
+
+def test_the_relations_are_observed_slot_by_slot():
+    env = make("nonmonotone", max_boxes=4)
+    obs, info = env.reset(seed=0)
+    rel = obs["relations"].reshape(4, len(RELATION_FEATURES))
+    by_box = dict(zip(info["slots"], rel, strict=True))
+    conflicts, crossed = RELATION_FEATURES.index("goal_conflicts"), RELATION_FEATURES.index("crossed_goals")
+    assert (by_box["b"][conflicts], by_box["a"][crossed]) == (1.0, 1.0)  # b's goal lies on a's way in
+    assert (by_box["a"][conflicts], by_box["b"][crossed]) == (0.0, 0.0)
+    assert not by_box["w1"].any() and not by_box["w2"].any()  # delivered
+    options = env.unwrapped.options
+    expected = options.relations.values[list(options.slots)].astype(np.float32)
+    assert np.array_equal(rel, expected)
 
 
 def test_a_choice_that_shuts_a_box_out_is_a_dead_end():

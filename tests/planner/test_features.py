@@ -1,13 +1,23 @@
 """Per-box features of a search node, against closed forms and OMPL's Dubins distance."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
-from helpers import data_scenario
+from helpers import assert_valid, data_scenario
 
+from planner import plan
 from planner.context import PlanningContext
-from planner.features import BOX_FEATURES, CANDIDATE_FEATURES, box_features, candidate_features
+from planner.features import (
+    BOX_FEATURES,
+    CANDIDATE_FEATURES,
+    NO_PUSH_M,
+    RELATION_FEATURES,
+    box_features,
+    candidate_features,
+    relation_features,
+)
 from planner.registry import resolve_planner
 from relopush_env.scenario import load_scenario
 
@@ -137,3 +147,42 @@ def test_goal_line_estimate_is_at_least_the_straight_distance():
     off = max(float(ctx.problem.contact_offset(np.array([i]), np.array([k]))[0]) for i in range(n) for k in range(4))
     assert (est >= dist - 2 * off - 1e-9).all()
     assert (est < 100.0).all()  # every box of this room has a goal line with room for a seed
+
+
+def _relations(sc):
+    from planner.search import Search
+
+    ctx = PlanningContext.create(sc, resolve_planner("boss"))
+    state = ctx.problem.initial_state()
+    return relation_features(Search(ctx).solo, state)
+
+
+def test_relations_name_the_box_whose_goal_lies_across_the_others_way():
+    # b's goal is the pocket's mouth, on a's only way in (tests/planner/test_search.py): delivered first, b shuts a out.
+    sc = data_scenario("nonmonotone")
+    rel = _relations(sc)
+    ids = sc.ids
+    a, b = ids.index("a"), ids.index("b")
+    assert rel.values.shape == (len(ids), len(RELATION_FEATURES))
+    assert rel.column("goal_conflicts")[b] == 1.0
+    assert rel.column("goal_conflicts")[a] == 0.0
+    assert rel.column("crossed_goals")[a] == 1.0
+    assert rel.column("crossed_goals")[b] == 0.0
+    for wall in ("w1", "w2"):  # delivered from the start: obstacles, no relations
+        assert not rel.values[ids.index(wall)].any()
+
+
+def test_solo_cost_is_the_cost_of_the_box_planned_alone():
+    sc = data_scenario("nonmonotone")
+    rel = _relations(sc)
+    for box in ("a", "b"):
+        i = sc.ids.index(box)
+        alone = replace(sc, objects=(sc.objects[i],), goals=(sc.goal_of(box),))
+        found = plan(alone, "boss", time_limit_s=60)
+        assert_valid(alone, found)
+        assert rel.column("solo_cost")[i] == pytest.approx(found.metrics.push_length_m, rel=1e-6)  # the sampled path
+
+
+def test_a_box_that_cannot_go_home_even_alone_has_the_no_push_cost():
+    rel = _relations(data_scenario("unsolvable_goal_corner"))
+    assert (rel.column("solo_cost") == NO_PUSH_M).any()

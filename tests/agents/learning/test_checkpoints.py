@@ -218,3 +218,31 @@ def test_a_maskable_ppo_checkpoint_chooses_as_its_model(tiny_rearrange_run, tmp_
     assert torch.equal(*probs)
     with pytest.raises(ModelError, match=r"tiny-ppo: a MaskablePPO checkpoint, not a SAC \+ HER model$"):
         load_policy("sac", found.folder)
+
+
+def test_a_maskable_ppo_checkpoint_records_what_it_observes_and_early_ones_still_load(tiny_rearrange_run, tmp_path):
+    from gymnasium.wrappers import FilterObservation
+    from helpers import DATA
+
+    from agents.learning.task_policy import RearrangeTrainConfig, make_maskable_ppo, model_chooser
+    from agents.rearrange import RearrangeEnv
+
+    run = tiny_rearrange_run.out_dir
+    command = json.loads((run / "run.json").read_text())["command"]
+    found = export_checkpoint("maskable-ppo", run, tmp_path / "tiny-ppo", "A tiny MaskablePPO run.",
+                              [TrainingCommand(command, 1.0, 1.0)], "here")  # fmt: skip
+    meta = found.meta
+    assert meta["model"]["observation"] == ["boxes", "realisable", "relations", "valid"]
+    # A checkpoint from before Rearrange-v0 observed relations: no observation keys, weights of the early keys.
+    del meta["model"]["observation"]
+    env = RearrangeEnv(scenario=str(DATA / "blocker.json"), max_boxes=4)
+    architecture = meta["model"]["architecture"]
+    config = RearrangeTrainConfig(**{**architecture, "net_arch": tuple(architecture["net_arch"])})
+    early = make_maskable_ppo(FilterObservation(env, list(checkpoints.EARLY_REARRANGE_OBSERVATION)), config)
+    torch.save(early.policy.state_dict(), found.folder / "policy.pt")
+    (found.folder / "checkpoint.json").write_text(json.dumps(meta))
+    loaded = load_policy("maskable-ppo", found.folder)
+    assert sorted(loaded.observation_space.spaces) == sorted(checkpoints.EARLY_REARRANGE_OBSERVATION)
+    obs, _ = env.reset(seed=0)
+    mask = env.action_masks()
+    assert model_chooser(loaded)(obs, mask) == model_chooser(early)(obs, mask)

@@ -11,7 +11,7 @@ import ray_processes
 from helpers import DATA
 
 from agents.learning.rllib import RLlibRearrangeEnv, masked_ppo_config
-from planner.features import BOX_FEATURES
+from planner.features import BOX_FEATURES, RELATION_FEATURES
 from relopush_env.errors import RelopushError
 
 #: Two boxes in four slots: half the slots are never legal, so unmasked choices would soon pick one.
@@ -23,8 +23,8 @@ def test_the_observation_is_rearranges_in_rllibs_keys():
     obs, _ = env.reset(seed=0)
     inner = env.env.unwrapped._observation()
     assert set(obs) == {"observations", "action_mask"}
-    assert obs["observations"].shape == (4 * (len(BOX_FEATURES) + 1),)
-    assert obs["observations"].tolist() == np.concatenate([inner["boxes"], inner["valid"]]).tolist()
+    assert obs["observations"].shape == (4 * (len(BOX_FEATURES) + len(RELATION_FEATURES) + 1),)
+    assert obs["observations"].tolist() == np.concatenate([inner["boxes"], inner["relations"], inner["valid"]]).tolist()
     assert obs["action_mask"].tolist() == [1.0, 1.0, 0.0, 0.0]
     assert obs["action_mask"].tolist() == env.action_masks().astype(np.float32).tolist()
     assert env.observation_space.contains(obs)

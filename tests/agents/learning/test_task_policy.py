@@ -9,6 +9,7 @@ pytest.importorskip("sb3_contrib")
 
 from agents.learning.policies import load_policy
 from agents.learning.task_policy import (
+    conflict_charge_m,
     evaluate_chooser,
     load_rearrange_train_config,
     model_chooser,
@@ -51,6 +52,10 @@ def test_choosers_play_whole_episodes():
     sc = data_scenario("nonmonotone")
     greedy = run_episode(env, planner_chooser(env), sc)
     assert (greedy.success, greedy.end, greedy.steps) == (False, "dead_end", 1)  # the cheaper box first shuts a out
+    # Charged 2 m for the goal on a's way home, b waits: a goes first and both are delivered.
+    assert conflict_charge_m(env) == 2.0
+    charged = run_episode(env, planner_chooser(env, conflict_charge_m(env)), sc)
+    assert (charged.success, charged.steps) == (True, 2)
     outcomes = {run_episode(env, random_chooser(seed), sc).end for seed in range(6)}
     assert outcomes <= {"success", "dead_end"}
     assert "success" in outcomes

@@ -115,6 +115,13 @@ def test_suites_are_sections_of_their_own_and_groups_aggregate_agents(tmp_path):
     assert outcome.reference == "boss"
 
 
+def test_the_charged_greedy_choice_delivers_where_the_plain_one_dead_ends(tmp_path):
+    outcome = run_evaluation([str(DATA / "nonmonotone.json")], ["planner-choice", "conflict-choice"], tmp_path)
+    rows = {r["agent"]: r for r in outcome.rows}
+    assert (rows["planner-choice"]["success"], rows["planner-choice"]["reason"]) == ("0", "dead_end")
+    assert (rows["conflict-choice"]["success"], rows["conflict-choice"]["n_decisions"]) == ("1", "2")
+
+
 def test_bad_agents_references_groups_and_selections_are_named(tmp_path):
     blocker = [str(DATA / "blocker.json")]
     with pytest.raises(ConfigError, match="no planner configuration 'bosss'"):
