@@ -57,7 +57,8 @@ def test_the_relations_are_observed_slot_by_slot():
     conflicts, crossed = RELATION_FEATURES.index("goal_conflicts"), RELATION_FEATURES.index("crossed_goals")
     assert (by_box["b"][conflicts], by_box["a"][crossed]) == (1.0, 1.0)  # b's goal lies on a's way in
     assert (by_box["a"][conflicts], by_box["b"][crossed]) == (0.0, 0.0)
-    assert not by_box["w1"].any() and not by_box["w2"].any()  # delivered
+    assert not by_box["w1"].any()  # delivered
+    assert not by_box["w2"].any()
     options = env.unwrapped.options
     expected = options.relations.values[list(options.slots)].astype(np.float32)
     assert np.array_equal(rel, expected)
