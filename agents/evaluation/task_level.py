@@ -289,7 +289,7 @@ def _model(path: str) -> Any:
 
 def _task_row(job: EvalJob) -> dict[str, str]:
     from agents.learning.task_policy import (
-        conflict_charge_m,
+        conflict_chooser,
         model_chooser,
         planner_chooser,
         random_chooser,
@@ -313,7 +313,7 @@ def _task_row(job: EvalJob) -> dict[str, str]:
     elif kind == "planner-choice":
         choose = planner_chooser(env)
     elif kind == "conflict-choice":
-        choose = planner_chooser(env, conflict_charge_m(env))
+        choose = conflict_chooser(env)
     else:
         choose = random_chooser(job.draws())
     t0 = time.perf_counter()

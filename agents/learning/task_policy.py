@@ -153,6 +153,11 @@ def conflict_charge_m(env: RearrangeEnv) -> float:
     return planner.goal_conflict_m if isinstance(planner, PtGraphConfig) else 0.0
 
 
+def conflict_chooser(env: RearrangeEnv) -> Chooser:
+    """``conflict-choice``: the planner's own choice with the goal conflicts charged (:func:`conflict_charge_m`)."""
+    return planner_chooser(env, conflict_charge_m(env))
+
+
 def plan_order_chooser(env: RearrangeEnv, found: Plan) -> Chooser:
     """The boxes in the order ``found`` delivers them (a plan of the environment's current instance).
 
@@ -330,7 +335,7 @@ def _teacher(env: RearrangeEnv, config: RearrangeTrainConfig) -> Chooser | None:
     if config.bc_teacher == "planner-choice":
         return planner_chooser(env)
     if config.bc_teacher == "conflict-choice":
-        return planner_chooser(env, conflict_charge_m(env))
+        return conflict_chooser(env)
     found = plan(env.scenario, env.config.planner, time_limit_s=config.teacher_time_limit_s)
     return plan_order_chooser(env, found) if found.success else None
 
