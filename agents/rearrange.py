@@ -37,7 +37,8 @@ step) and continues from the physical box poses; ``info["physics"]`` holds the s
 ``planning="fresh"`` (default): each state is planned in a fresh planning context, as one planning call of its
 own, and every box's candidates are realised before the agent chooses, so the mask is exact: a slot in it
 realises. What the contexts of a scenario compute as pure functions of their keys (swept checks per push and
-obstacle pose, clearing estimates and approachable sides per box poses) is kept from state to state, and the
+obstacle pose, clearing estimates and approachable sides per box poses, each box's solo candidates and the goals
+its solo delivery crosses per box pose) is kept from state to state, and the
 options of every state planned (features, per-box realisations) too: a fixed training pool revisits the same
 states, which then cost nothing. All of it lives in one cache per environment bounded in estimated bytes
 (``cache_mb``), least recently used first out; what it drops is planned again, with the same result, so

@@ -3,22 +3,25 @@
 As in ReloPush, a blocker is pushed straight, from one of its sides, to the nearest spot that is clear of the
 chosen pushes' swept footprints (with a clearance for the robot) and reachable by a collision-free straight push.
 The same straight pushes give the clearing-cost estimate that the PT-graph adds to edges that need a box moved
-(DESIGN 5.4), before the chosen pushes are known.
+(DESIGN 5.4), before the chosen pushes are known. In a crowded room a blocker may have no such push because one
+more box stands in its way or where the robot would stand behind it: :func:`chain_partners` names those boxes,
+which the search moves first (a chain of two relocations, docs/design.md 5.6).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.motion.push_pose import SIDES, push_heading
+from planner.motion.push_pose import SIDES, box_from_robot, push_heading, robot_behind
 from planner.pushing import Push, PushBatch, PushChecker, make_pushes
 from planner.world import Problem, WorldState
 from relopush_env.config import check_fields
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import BoolArray, rect_corners, rects_overlap
+from relopush_env.geometry import BoolArray, FloatArray, rect_corners, rects_overlap
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,8 @@ class BlockerConfig:
             search finds the shorter ones leave the blocker where it could not be delivered even alone).
         deliverable: Skip relocation spots from which the blocker could not be pushed to its goal even with every
             other box removed (the search would find the state a dead end at once).
+        chain: When a blocker has no relocation of its own, how many of the nearest other boxes are tried as the
+            one to move out of its way first (0: none, the blocker's candidate is unrealisable, as in ReloPush).
     """
 
     step: float = 0.05
@@ -43,10 +48,12 @@ class BlockerConfig:
     keep_out_clearance: float = 0.05
     per_side: int = 3
     deliverable: bool = True
+    chain: int = 0
 
     def __post_init__(self) -> None:
         check_fields(self, "blocker", ("step", "max_distance"), 0.0, open_low=True)
         check_fields(self, "blocker", ("per_side",), 1, integer=True)
+        check_fields(self, "blocker", ("chain",), 0, integer=True)
         check_fields(self, "blocker", ("min_clear_distance", "keep_out_clearance"), 0.0)
         for key in ("step", "min_clear_distance"):
             if getattr(self, key) > self.max_distance:
@@ -67,9 +74,10 @@ def straight_pushes(problem: Problem, state: WorldState, box: int, distances: Ar
     return make_pushes(problem, np.full(n, box), sides, np.broadcast_to(pose, (n, 3)), target, psi)
 
 
-def _free(checker: PushChecker, batch: PushBatch, state: WorldState) -> BoolArray:
+def _free(checker: PushChecker, batch: PushBatch, state: WorldState, passable: Sequence[int] = ()) -> BoolArray:
     ignore = np.zeros((len(batch), len(state.poses)), dtype=bool)
     ignore[np.arange(len(batch)), batch.box] = True
+    ignore[:, list(passable)] = True
     return checker.check(batch, state.poses, ignore).free()
 
 
@@ -94,6 +102,7 @@ def find_relocations(
     checker: PushChecker,
     config: BlockerConfig,
     approachable: ArrayLike | None = None,
+    passable: Sequence[int] = (),
 ) -> list[Push]:
     """Straight pushes that move ``box`` clear of the ``keep_out`` footprints, shortest first.
 
@@ -110,6 +119,7 @@ def find_relocations(
         checker: Swept checks (walls, other boxes).
         config: Distances and clearances.
         approachable: ``(4,)`` sides the robot can approach (default: all).
+        passable: Other boxes the pushes may pass through (as if they were moved away first).
 
     Returns:
         The relocation pushes, by rank within their side, then length, then side; empty if no tried distance
@@ -117,7 +127,7 @@ def find_relocations(
     """
     distances = np.arange(config.step, config.max_distance + 1e-9, config.step)
     batch = straight_pushes(problem, state, box, distances)
-    free = _free(checker, batch, state)
+    free = _free(checker, batch, state, passable)
     if approachable is not None:
         free &= np.asarray(approachable, dtype=bool)[batch.side]
     size = problem.sizes[box]
@@ -134,3 +144,60 @@ def find_relocations(
             ranked.append((per_side[k], float(batch.lengths[i]), k, int(i)))
             per_side[k] += 1
     return [batch.push(i) for *_, i in sorted(ranked)]
+
+
+def chain_partners(
+    problem: Problem,
+    state: WorldState,
+    box: int,
+    keep_out: ArrayLike,
+    checker: PushChecker,
+    config: BlockerConfig,
+    movable: Sequence[int],
+    approachable: Callable[[int, tuple[int, ...]], ArrayLike],
+) -> list[tuple[int, list[Push]]]:
+    """The boxes whose moving away first would let ``box`` be relocated, nearest first.
+
+    Args:
+        problem: The planning problem.
+        state: The current world, where ``box`` has no relocation of its own (:func:`find_relocations`).
+        box: The blocking box.
+        keep_out: As :func:`find_relocations`.
+        checker: Swept checks.
+        config: Distances and clearances; at most ``config.chain`` of the nearest ``movable`` boxes are tried.
+        movable: Boxes that may be moved first (undelivered, neither ``box`` nor the box being delivered).
+        approachable: ``(box, ignored)`` -> the ``(4,)`` sides of ``box`` the robot can approach with the
+            ``ignored`` boxes left out.
+
+    Returns:
+        ``(other, relocations)`` per box that frees ``box``: its relocations with ``other`` left out (the
+        pushes the first move must leave room for), in order of centre distance from ``box``.
+    """
+    centre = state.poses[box, :2]
+    near = sorted(movable, key=lambda j: (float(np.hypot(*(state.poses[j, :2] - centre))), j))
+    found = []
+    for other in near[: config.chain]:
+        sides = approachable(box, (other,))
+        relocs = find_relocations(problem, state, box, keep_out, checker, config, sides, (other,))
+        if relocs:
+            found.append((other, relocs))
+    return found
+
+
+def push_footprints(problem: Problem, push: Push, room: float, sample_step: float) -> FloatArray:
+    """The robot's and the box's footprints along a push, then the robot's ``room`` metres straight behind its start.
+
+    Returns:
+        ``(k, 4, 2)`` corners, metres: what another box must stay clear of for the push to be made.
+    """
+    poses = push.robot_path(sample_step)
+    length, width = problem.sizes[push.box]
+    parts = [
+        problem.spec.footprint.corners(poses),
+        rect_corners(box_from_robot(poses, push.side, push.offset), length, width),
+    ]
+    if room > 0.0:
+        back = np.linspace(0.0, room, int(np.ceil(room / sample_step)) + 1)
+        behind = robot_behind(push.robot_start, np.full(len(back), push.robot_start[2]), back)
+        parts.append(problem.spec.footprint.corners(behind))
+    return np.concatenate(parts, axis=0)

@@ -32,6 +32,7 @@ class PlanningContext:
         transits: Transit worlds and queries (cached per world state and query).
         prerelocations: Prerelocation search (DESIGN 5.5).
         builder: PT-graphs of world states and their candidates (DESIGN 5.4).
+        lasting: The table given to :meth:`create` for the caches that may outlive the call (``None``: none).
     """
 
     problem: Problem
@@ -40,6 +41,7 @@ class PlanningContext:
     transits: TransitCache
     prerelocations: PrerelocationPlanner
     builder: PTGraphBuilder
+    lasting: CacheTable | None = None
 
     @classmethod
     def create(cls, scenario: Scenario, config: PtGraphConfig, cache: CacheTable | None = None) -> PlanningContext:
@@ -48,10 +50,11 @@ class PlanningContext:
         Args:
             scenario: The scenario.
             config: The planner configuration.
-            cache: Where the swept checks, clearing estimates and approachable sides go (tables named after this
-                one). Their entries are pure functions of their keys (pushes, obstacle and box poses), so a table
-                that outlives a planning call (an environment's, bounded in bytes) serves later contexts of the
-                same scenario and configuration and changes none of their results. The transit and
+            cache: Where the swept checks, clearing estimates, approachable sides and the search's solo worlds'
+                answers go (tables named after this one). Their entries are pure functions of their keys (pushes,
+                obstacle and box poses, one box's pose), so a table that outlives a planning call (an
+                environment's, bounded in bytes) serves later contexts of the same scenario and configuration and
+                changes none of their results. The transit and
                 prerelocation caches are the context's own: their entries are keyed by every box pose (useless
                 in another state) or depend on the states seen before. Default: fresh unbounded caches.
         """
@@ -60,7 +63,7 @@ class PlanningContext:
         transits = TransitCache(problem, config.transit)
         prerelocations = PrerelocationPlanner(problem, checker, transits, config.prerelocation)
         builder = PTGraphBuilder(problem, checker, prerelocations, config.graph, config.blockers, cache)
-        return cls(problem, config, checker, transits, prerelocations, builder)
+        return cls(problem, config, checker, transits, prerelocations, builder, cache)
 
     @property
     def scenario(self) -> Scenario:

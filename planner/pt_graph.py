@@ -252,13 +252,16 @@ class PTGraphBuilder:
 
     # ----------------------------------------------------------------------------------------------- costs
 
-    def approachable(self, state: WorldState, box: int) -> BoolArray:
-        """Which sides of ``box`` the robot can approach in ``state`` (cached; see ``WorldState.approachable``)."""
-        key = (state.poses.tobytes(), box)
+    def approachable(self, state: WorldState, box: int, ignore: tuple[int, ...] = ()) -> BoolArray:
+        """Which sides of ``box`` the robot can approach in ``state`` with the ``ignore`` boxes left out (cached).
+
+        See ``WorldState.approachable``.
+        """
+        key = (state.poses.tobytes(), box, *ignore)
         ok = self._approach.get(key)
         if ok is None:
             ok = state.approachable(
-                self.problem, box, self.graph_config.approach_room, self.checker.config.robot_clearance
+                self.problem, box, self.graph_config.approach_room, self.checker.config.robot_clearance, ignore
             )
             self._approach[key] = ok
         return ok

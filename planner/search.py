@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from planner.agenda import Agenda, ScoreCandidates, box_bound_free, waves
-from planner.blocking import find_relocations
+from planner.blocking import chain_partners, find_relocations, push_footprints
 from planner.config import PtGraphConfig
 from planner.conflicts import Nogood, NogoodStore, establishing_depth, smallest_prefix
 from planner.context import PlanningContext
@@ -41,7 +41,7 @@ from planner.trace import CandidateRecord, NodeRecord, Outcome
 from planner.transit_cache import Approach
 from planner.world import WorldState
 from relopush_env.errors import ConfigError
-from relopush_env.geometry import HALF_PI, FloatArray, Pose, wrap_angle
+from relopush_env.geometry import HALF_PI, BoolArray, FloatArray, Pose, wrap_angle
 from relopush_env.scenario import Scenario
 
 #: Receives the record of every expanded node when a search ends, in expansion order.
@@ -160,7 +160,7 @@ class Search(PlanningCall):
         self._dead_ends: Counter[int] = Counter()
         self._pass_backtracks = 0
         self._pass_budget: int | None = None
-        self.solo = SoloWorlds(self.problem, config, self.check_time)
+        self.solo = SoloWorlds(self.problem, config, self.check_time, context.lasting)
         self.last_failure = "no candidate"
         #: Per decision on the current path (index = the depth of its node): the boxes it moved.
         self._moves: list[frozenset[int]] = []
@@ -528,27 +528,11 @@ class Search(PlanningCall):
         if cand.blockers:
             keep_out = self._keep_out(cand)
             for b in cand.blockers:
-                self.check_time()
-                name = self.scenario.objects[b].id
-                sides = self.builder.approachable(s, b)
-                relocs = find_relocations(self.problem, s, b, keep_out, self.checker, self.config.blockers, sides)
-                if not relocs:
-                    return f"no relocation clears blocker {name}"
-                found: tuple[Push, Approach] | str = f"blocker {name}: no side reachable"
-                for reloc in relocs:
-                    if self.config.blockers.deliverable and self.solo.hopeless(b, reloc.box_end):
-                        found = f"blocker {name}: no spot it could be delivered from"
-                        continue
-                    appr = self._approach(s, reloc)
-                    if not isinstance(appr, str):
-                        found = (reloc, appr)
-                        break
-                    found = f"blocker {name}: {appr}"
-                if isinstance(found, str):
-                    return found
-                steps.append(TransitStep(found[1].path))
-                step, s = self._push_step(s, [found[0]], "relocation")
-                steps.append(step)
+                cleared = self._clear(s, b, keep_out, cand.box)
+                if isinstance(cleared, str):
+                    return cleared
+                steps.extend(cleared.steps)
+                s = cleared.state
             if not self._legs_free(s, cand):
                 return "the relocated blockers obstruct the pushes"
         for leg in cand.legs:
@@ -566,6 +550,65 @@ class Search(PlanningCall):
             step, s = self._push_step(s, leg.pushes, leg.role)
             steps.append(step)
         return Realised(tuple(steps), s)
+
+    def _clear(self, state: WorldState, box: int, keep_out: FloatArray, delivering: int) -> Realised | str:
+        """Relocate blocker ``box`` clear of ``keep_out``, first moving one box in its way if it has to be.
+
+        A blocker with no straight relocation of its own may have one once another box is moved: one in its
+        pushes' way or where the robot would stand behind it (DESIGN 5.6, chains of two; ``blockers.chain``).
+        That box is relocated clear of ``keep_out`` and of the blocker's relocation, then the blocker.
+        """
+        self.check_time()
+        relocs = self._relocations(state, box, keep_out)
+        config = self.config.blockers
+        if relocs or config.chain == 0:
+            return self._relocate(state, box, relocs)
+        movable = [j for j in range(self.problem.n) if j not in (box, delivering) and not state.delivered[j]]
+
+        def approachable(b: int, ignored: tuple[int, ...]) -> BoolArray:
+            return self.builder.approachable(state, b, ignored)
+
+        partners = chain_partners(self.problem, state, box, keep_out, self.checker, config, movable, approachable)
+        for other, planned in partners:
+            self.check_time()
+            push = planned[0]
+            room = (
+                float(self.problem.prepush_offset(push.box, push.side)) - push.offset + self.config.graph.approach_room
+            )
+            around = np.concatenate(
+                [keep_out, push_footprints(self.problem, push, room, self.config.collision.sample_step)]
+            )
+            first = self._relocate(state, other, self._relocations(state, other, around))
+            if isinstance(first, str):
+                continue
+            then = self._relocate(first.state, box, self._relocations(first.state, box, keep_out))
+            if not isinstance(then, str):
+                return Realised(first.steps + then.steps, then.state)
+        return self._relocate(state, box, relocs)
+
+    def _relocations(self, state: WorldState, box: int, keep_out: FloatArray) -> list[Push]:
+        sides = self.builder.approachable(state, box)
+        return find_relocations(self.problem, state, box, keep_out, self.checker, self.config.blockers, sides)
+
+    def _relocate(self, state: WorldState, box: int, relocs: Sequence[Push]) -> Realised | str:
+        """The first of ``relocs`` whose spot the box could be delivered from and whose approach is found."""
+        name = self.scenario.objects[box].id
+        if not relocs:
+            return f"no relocation clears blocker {name}"
+        found: tuple[Push, Approach] | str = f"blocker {name}: no side reachable"
+        for reloc in relocs:
+            if self.config.blockers.deliverable and self.solo.hopeless(box, reloc.box_end):
+                found = f"blocker {name}: no spot it could be delivered from"
+                continue
+            appr = self._approach(state, reloc)
+            if not isinstance(appr, str):
+                found = (reloc, appr)
+                break
+            found = f"blocker {name}: {appr}"
+        if isinstance(found, str):
+            return found
+        step, after = self._push_step(state, [found[0]], "relocation")
+        return Realised((TransitStep(found[1].path), step), after)
 
     def _legs_free(self, state: WorldState, cand: Candidate) -> bool:
         batch = batch_of([p for leg in cand.legs for p in leg.pushes])

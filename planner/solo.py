@@ -19,9 +19,10 @@ from dataclasses import replace
 
 import numpy as np
 
+from planner.blocking import push_footprints
+from planner.cache import CacheTable, unbounded_table
 from planner.config import PtGraphConfig
 from planner.context import PlanningContext
-from planner.motion.push_pose import box_from_robot
 from planner.pt_graph import Candidate
 from planner.world import Problem, WorldState
 from relopush_env.geometry import FloatArray, rect_corners, rects_overlap
@@ -49,15 +50,8 @@ def world_of(
 
 def swept_footprints(problem: Problem, cand: Candidate, sample_step: float) -> FloatArray:
     """The robot's and the box's footprints along every push of a candidate, ``(k, 4, 2)`` corners, metres."""
-    spec = problem.spec
-    length, width = problem.sizes[cand.box]
-    shapes = []
-    for leg in cand.legs:
-        for push in leg.pushes:
-            poses = push.robot_path(sample_step)
-            shapes.append(spec.footprint.corners(poses))
-            shapes.append(rect_corners(box_from_robot(poses, push.side, push.offset), length, width))
-    return np.concatenate(shapes, axis=0)
+    pushes = [push for leg in cand.legs for push in leg.pushes]
+    return np.concatenate([push_footprints(problem, push, 0.0, sample_step) for push in pushes], axis=0)
 
 
 class SoloWorlds:
@@ -67,15 +61,25 @@ class SoloWorlds:
         problem: The planning problem (its scenario's boxes and goals).
         config: The planner configuration (every solo world plans with it).
         deadline: Called inside the builds; raises when the planning call's budget is spent.
+        cache: Where the answers go (tables named after this one; default: fresh unbounded ones). A box's
+            answers depend on its pose alone, so a table that outlives the planning call (an environment's,
+            per scenario and configuration) serves later calls unchanged.
     """
 
-    def __init__(self, problem: Problem, config: PtGraphConfig, deadline: Callable[[], None]) -> None:
+    def __init__(
+        self,
+        problem: Problem,
+        config: PtGraphConfig,
+        deadline: Callable[[], None],
+        cache: CacheTable | None = None,
+    ) -> None:
         self.problem = problem
         self.config = config
         self.deadline = deadline
         self._contexts: dict[int, PlanningContext] = {}
-        self._candidates: dict[tuple[int, bytes], tuple[Candidate, ...]] = {}
-        self._crossed: dict[tuple[int, bytes], frozenset[int]] = {}
+        root = unbounded_table() if cache is None else cache
+        self._candidates = root.child("solo-candidates")
+        self._crossed = root.child("solo-crossed")
         self._goals: FloatArray | None = None
 
     def _context(self, box: int) -> PlanningContext:

@@ -8,6 +8,7 @@ States are immutable; applying a push returns a new state.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Self
 
@@ -134,7 +135,9 @@ class WorldState:
         flags[box] = flags[box] or delivered
         return WorldState(_frozen(poses), tuple(flags), _frozen(robot))
 
-    def approachable(self, problem: Problem, box: int, room: float, clearance: float) -> BoolArray:
+    def approachable(
+        self, problem: Problem, box: int, room: float, clearance: float, ignore: Sequence[int] = ()
+    ) -> BoolArray:
         """Per side of ``box``: whether the robot fits at its pre-push pose and ``room`` metres straight behind it.
 
         Reaching a pre-push pose ends with a nearly straight run in (DESIGN 5.3: the last centimetres are the
@@ -146,13 +149,14 @@ class WorldState:
             box: The box.
             room: Distance behind the pre-push pose that must be free, metres (0: only the pre-push pose).
             clearance: Gap from the other boxes and the walls, metres.
+            ignore: Other boxes left out (as if they were moved away first).
         """
         sides = np.arange(4)
         heading = self.poses[box, 2] + sides * HALF_PI
         offsets = problem.prepush_offset(np.full(4, box), sides)
         backs = np.linspace(0.0, room, 3) if room > 0.0 else np.zeros(1)
         poses = robot_behind(self.poses[box], heading[:, None], offsets[:, None] + backs[None, :])
-        others = np.array([j for j in range(problem.n) if j != box], dtype=np.int64)
+        others = np.array([j for j in range(problem.n) if j != box and j not in ignore], dtype=np.int64)
         obstacles = Obstacles.from_poses(self.poses[others], problem.sizes[others])
         free = footprints_free(poses.reshape(-1, 3), problem.spec.footprint, obstacles, problem.bounds, clearance)
         return np.asarray(free.reshape(4, -1).all(axis=1))

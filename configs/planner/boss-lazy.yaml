@@ -13,3 +13,7 @@ lazy: bounds
 # them. Smaller rooms (every published family) keep the plain cost order, which solves them and pushes less there.
 goal_conflict_m: 2.0
 goal_conflict_min_boxes: 14
+# A blocker that no straight push of its own clears (another box in its way, or where the robot would stand) is
+# freed by relocating the nearest such box first, of the 3 nearest (DESIGN 5.6, chains of two). It only changes
+# candidates that would otherwise fail for want of a relocation, which happens mostly in dense rooms.
+blockers: {chain: 3}

@@ -8,3 +8,5 @@ prerelocation: {mode: seeded}
 time_limit_s: 120.0
 lazy: learned
 learned_top_k: 1
+# Chains of two blockers, as boss (DESIGN 5.6): the scorer stays the only difference from boss's search.
+blockers: {chain: 3}

@@ -79,6 +79,28 @@ def test_blocked_box_needs_blocker_removal():
     assert result.metrics.n_relocations == 1
 
 
+def _chained(chain: int):
+    config = resolve_planner("boss")
+    return replace(config, blockers=replace(config.blockers, chain=chain))
+
+
+def test_a_hemmed_in_blocker_is_cleared_by_moving_the_box_in_its_way_first():
+    sc = data_scenario("blocker_chain")
+    plain = Search.create(sc, _chained(0))
+    state = plain.problem.initial_state()
+    cand = next(c for c in plain.builder.build(state).candidates if c.box == 0 and c.blockers == (1,))
+    assert plain.realise(state, cand) == "no relocation clears blocker b"
+    chained = Search.create(sc, _chained(3))
+    realised = chained.realise(state, cand)
+    assert not isinstance(realised, str), realised
+    pushes = [(s.object, s.role) for s in realised.steps if s.kind == "push"]
+    assert pushes == [("c", "relocation"), ("b", "relocation"), ("a", "delivery")]
+    assert realised.state.delivered == (True, False, False, False)
+    result = plan(sc, _chained(3), time_limit_s=600)
+    assert result.success, result.reason
+    assert_valid(sc, result)
+
+
 def _charged(**changes):
     """boss charging goal conflicts in a room of any size."""
     return replace(resolve_planner("boss"), **{"goal_conflict_min_boxes": 0, **changes})

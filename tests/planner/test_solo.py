@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from helpers import data_scenario
 
+from planner.cache import ByteCache
 from planner.registry import resolve_planner
 from planner.solo import SoloWorlds, conflict_counts, swept_footprints
 from planner.world import Problem
@@ -86,3 +87,22 @@ def test_answers_are_cached_per_box_pose(monkeypatch):
     moved = pose + np.array([0.01, 0.0, 0.0])
     with pytest.raises(pytest.fail.Exception, match="built twice"):
         solo.candidates(a, moved)
+
+
+def test_a_lasting_table_answers_later_calls_without_building():
+    sc, problem, _ = _solo("nonmonotone")
+    config = resolve_planner("boss")
+    table = ByteCache(max_bytes=1 << 24).table("planning", sc.digest())
+    first = SoloWorlds(problem, config, _never, table)
+    state = problem.initial_state()
+    answers = [(first.candidates(b, state.poses[b]), first.crossed_goals(b, state.poses[b])) for b in range(problem.n)]
+
+    def spent() -> None:
+        raise AssertionError("built again")
+
+    # A later call's solo worlds (its own deadline, nothing built yet) find every answer in the table.
+    later = SoloWorlds(problem, config, spent, table)
+    again = [(later.candidates(b, state.poses[b]), later.crossed_goals(b, state.poses[b])) for b in range(problem.n)]
+    assert all(x[0] is y[0] and x[1] == y[1] for x, y in zip(answers, again, strict=True))
+    with pytest.raises(AssertionError, match="built again"):
+        later.candidates(0, state.poses[0] + np.array([0.05, 0.0, 0.0]))
