@@ -63,7 +63,7 @@ def register(sub: Any) -> None:
         help="the planners of bench folders against the number of boxes",
         description="Read the results.csv of one or more relopush bench folders, group the rows by planner and by "
         "the number of boxes of their instance, and write OUT/scaling.md and OUT/scaling.csv (per planner and box "
-        "count: successes with the Wilson 95 %% interval, the median planning time of the solved instances and, "
+        "count: successes with the Wilson 95 % interval, the median planning time of the solved instances and, "
         "on witnessed instances, the median ratio of the pushing length to the witness plan's) and OUT/scaling.png "
         "(those three against the box count, a line per planner).",
     )

@@ -11,7 +11,8 @@ An *agent* is named by a string:
 * ``planner-choice``: the cost order's first choice at every state of ``Rearrange-v0``, the box of the cheapest
   candidate that realises (no backtracking; ``boss``'s goal-conflict charge is not part of it);
 * ``conflict-choice``: the same with ``boss``'s goal-conflict charge in every room (2 m per other box whose way
-  home sweeps over the box's goal, :func:`agents.learning.task_policy.conflict_charge_m`);
+  home sweeps over the box's goal, :func:`agents.learning.task_policy.conflict_charge_m`); ``conflict-choice:M``
+  charges ``M`` metres per conflict instead;
 * ``random``: a uniform choice among the realisable boxes of ``Rearrange-v0``.
 
 An agent is *stochastic* when its kind draws random numbers (``random``, ``maskable-ppo-sample``): it runs once per
@@ -80,6 +81,22 @@ MODEL_KINDS = ("maskable-ppo", "maskable-ppo-sample")
 STOCHASTIC_KINDS = ("random", "maskable-ppo-sample")
 
 
+def charge_m(name: str, text: str) -> float:
+    """The metres per goal conflict of a ``conflict-choice:M`` agent.
+
+    Raises:
+        ConfigError: ``M`` is not a finite number of at least 0, named.
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ConfigError(f"agent {name!r}: conflict-choice:M takes a charge M in metres per goal conflict, at "
+                          f"least 0, got {text!r}")  # fmt: skip
+    return value
+
+
 @dataclass(frozen=True)
 class Agent:
     """A parsed agent name.
@@ -88,7 +105,8 @@ class Agent:
         name: As given (the ``agent`` column).
         kind: ``planner``, ``maskable-ppo``, ``maskable-ppo-sample``, ``planner-choice``, ``conflict-choice`` or
             ``random``.
-        path: The model of a MaskablePPO agent; the planner name or file of a ``planner`` agent.
+        path: The model of a MaskablePPO agent; the planner name or file of a ``planner`` agent; the charge ``M``
+            of ``conflict-choice:M`` (empty: the planner's charge).
     """
 
     name: str
@@ -97,10 +115,10 @@ class Agent:
 
     @classmethod
     def parse(cls, name: str) -> Agent:
-        """Parse a planner, ``KIND:PATH`` (:data:`MODEL_KINDS`), a checkpoint's name or one of :data:`TASK_AGENTS`.
+        """Parse a planner, ``KIND:PATH``, a checkpoint's name, one of :data:`TASK_AGENTS` or ``conflict-choice:M``.
 
         Raises:
-            ConfigError: An unknown planner, named, or a low-level checkpoint.
+            ConfigError: An unknown planner, named, a low-level checkpoint or a bad charge ``M``.
             ModelError: A missing model, named.
         """
         kind, _, path = name.partition(":")
@@ -109,6 +127,9 @@ class Agent:
             return cls(name, kind, path)
         if name in TASK_AGENTS:
             return cls(name, name, "")
+        if kind == "conflict-choice" and path:
+            charge_m(name, path)
+            return cls(name, kind, path)
         if name in shipped_names("task"):
             return cls(name, "maskable-ppo", name)
         if name in shipped_names():
@@ -123,7 +144,7 @@ class Agent:
             return config_digest(resolve_planner(self.path))
         if self.kind in MODEL_KINDS:
             return model_digest("maskable-ppo", self.path)
-        return self.kind
+        return self.kind if not self.path else f"{self.kind}:{charge_m(self.name, self.path)!r}"
 
     @property
     def stochastic(self) -> bool:
@@ -313,7 +334,7 @@ def _task_row(job: EvalJob) -> dict[str, str]:
     elif kind == "planner-choice":
         choose = planner_chooser(env)
     elif kind == "conflict-choice":
-        choose = conflict_chooser(env)
+        choose = conflict_chooser(env, charge_m(job.agent.name, job.agent.path) if job.agent.path else None)
     else:
         choose = random_chooser(job.draws())
     t0 = time.perf_counter()

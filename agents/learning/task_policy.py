@@ -77,6 +77,8 @@ class RearrangeTrainConfig:
             with the goal conflicts charged, :func:`conflict_charge_m`) or ``plan`` (the delivery
             order of the planner's whole search on the episode's instance; an instance it does not solve within
             ``teacher_time_limit_s`` is skipped).
+        teacher_charge_m: Metres the ``conflict-choice`` teacher charges per goal conflict (``None``: the charge of
+            the environment's planner, :func:`conflict_charge_m`).
         teacher_time_limit_s: Planning budget of the ``plan`` teacher per instance, seconds.
         eval_every: PPO steps between evaluations.
         threads: Torch CPU threads.
@@ -98,6 +100,7 @@ class RearrangeTrainConfig:
     bc_episodes: int = 200
     bc_epochs: int = 30
     bc_teacher: Teacher = "planner-choice"
+    teacher_charge_m: float | None = None
     teacher_time_limit_s: float = 60.0
     eval_every: int = 2_000
     threads: int = 1
@@ -111,6 +114,11 @@ class RearrangeTrainConfig:
         check_fields(self, owner, ("bc_episodes", "bc_epochs", "seed"), 0, integer=True)
         check_fields(self, owner, ("max_minutes", "learning_rate", "teacher_time_limit_s"), 0.0, open_low=True)
         check_choice(owner, "bc_teacher", self.bc_teacher, TEACHERS)
+        if self.teacher_charge_m is not None:
+            check_range(owner, "teacher_charge_m", self.teacher_charge_m, 0.0)
+            if self.bc_teacher != "conflict-choice":
+                raise ConfigError(f"{owner}: teacher_charge_m = {self.teacher_charge_m} is the charge of the "
+                                  f"conflict-choice teacher, but bc_teacher is {self.bc_teacher!r}")  # fmt: skip
         check_choice(owner, "policy", self.policy, ARCHITECTURES)
         check_range(owner, "gamma", self.gamma, 0.0, 1.0, open_low=True)
         check_range(owner, "ent_coef", self.ent_coef, 0.0)
@@ -153,9 +161,13 @@ def conflict_charge_m(env: RearrangeEnv) -> float:
     return planner.goal_conflict_m if isinstance(planner, PtGraphConfig) else 0.0
 
 
-def conflict_chooser(env: RearrangeEnv) -> Chooser:
-    """``conflict-choice``: the planner's own choice with the goal conflicts charged (:func:`conflict_charge_m`)."""
-    return planner_chooser(env, conflict_charge_m(env))
+def conflict_chooser(env: RearrangeEnv, charge_m: float | None = None) -> Chooser:
+    """``conflict-choice``: the planner's own choice with the goal conflicts charged.
+
+    ``charge_m``: metres per goal conflict (``None``: :func:`conflict_charge_m`, the charge of the environment's
+    planner).
+    """
+    return planner_chooser(env, conflict_charge_m(env) if charge_m is None else charge_m)
 
 
 def plan_order_chooser(env: RearrangeEnv, found: Plan) -> Chooser:
@@ -335,7 +347,7 @@ def _teacher(env: RearrangeEnv, config: RearrangeTrainConfig) -> Chooser | None:
     if config.bc_teacher == "planner-choice":
         return planner_chooser(env)
     if config.bc_teacher == "conflict-choice":
-        return conflict_chooser(env)
+        return conflict_chooser(env, config.teacher_charge_m)
     found = plan(env.scenario, env.config.planner, time_limit_s=config.teacher_time_limit_s)
     return plan_order_chooser(env, found) if found.success else None
 

@@ -10,6 +10,7 @@ pytest.importorskip("sb3_contrib")
 from agents.learning.policies import load_policy
 from agents.learning.task_policy import (
     conflict_charge_m,
+    conflict_chooser,
     evaluate_chooser,
     load_rearrange_train_config,
     model_chooser,
@@ -56,6 +57,13 @@ def test_choosers_play_whole_episodes():
     assert conflict_charge_m(env) == 2.0
     charged = run_episode(env, planner_chooser(env, conflict_charge_m(env)), sc)
     assert (charged.success, charged.steps) == (True, 2)
+
+    def outcome(episode):
+        return episode.success, episode.steps, episode.push_length_m
+
+    assert outcome(run_episode(env, conflict_chooser(env), sc)) == outcome(charged)
+    assert outcome(run_episode(env, conflict_chooser(env, 8.0), sc)) == outcome(charged)
+    assert outcome(run_episode(env, conflict_chooser(env, 0.0), sc)) == outcome(greedy)
     outcomes = {run_episode(env, random_chooser(seed), sc).end for seed in range(6)}
     assert outcomes <= {"success", "dead_end"}
     assert "success" in outcomes
@@ -80,7 +88,24 @@ def test_the_plan_teacher_follows_the_search_where_the_first_choice_dead_ends(tm
     assert run_episode(env, policy, sc).success
 
 
+def test_the_conflict_teacher_clones_the_choice_of_its_own_charge(tmp_path):
+    def pairs(charge_m: float) -> int:
+        cfg = load_rearrange_train_config(
+            "rearrange", env_kwargs={"scenario": str(DATA / "nonmonotone.json"), "max_boxes": 4},
+            eval_scenarios=str(DATA / "two_straight.json"), total_steps=2, n_steps=2, batch_size=2, n_epochs=1,
+            bc_episodes=1, bc_epochs=1, eval_every=2, bc_teacher="conflict-choice", teacher_charge_m=charge_m,
+        )  # fmt: skip
+        return train_rearrange(tmp_path / str(charge_m), cfg).bc_pairs
+
+    # Uncharged, the teacher dead-ends after its first choice; charged, it delivers both boxes.
+    assert (pairs(0.0), pairs(4.0)) == (1, 2)
+
+
 def test_bad_settings_are_refused():
+    with pytest.raises(ConfigError, match=r"teacher_charge_m must be a number >= 0, got -1.0"):
+        load_rearrange_train_config("rearrange", bc_teacher="conflict-choice", teacher_charge_m=-1.0)
+    with pytest.raises(ConfigError, match=r"teacher_charge_m = 4.0 is the charge of the conflict-choice teacher"):
+        load_rearrange_train_config("rearrange", bc_teacher="planner-choice", teacher_charge_m=4.0)
     with pytest.raises(ConfigError, match="bc_teacher"):
         load_rearrange_train_config("rearrange", bc_teacher="oracle")
     with pytest.raises(ConfigError, match="gamma"):

@@ -122,6 +122,17 @@ def test_the_charged_greedy_choice_delivers_where_the_plain_one_dead_ends(tmp_pa
     assert (rows["conflict-choice"]["success"], rows["conflict-choice"]["n_decisions"]) == ("1", "2")
 
 
+def test_a_greedy_choice_of_its_own_charge_is_an_agent_of_its_own(tmp_path):
+    agents = ["conflict-choice", "conflict-choice:0", "conflict-choice:8"]
+    outcome = run_evaluation([str(DATA / "nonmonotone.json")], agents, tmp_path)
+    rows = {r["agent"]: r for r in outcome.rows}
+    assert [rows[a]["success"] for a in agents] == ["1", "0", "1"]
+    assert len({rows[a]["agent_digest"] for a in agents}) == 3
+    for bad in ("conflict-choice:-1", "conflict-choice:two", "conflict-choice:nan"):
+        with pytest.raises(ConfigError, match=rf"agent '{bad}': conflict-choice:M takes a charge M in metres"):
+            run_evaluation([str(DATA / "nonmonotone.json")], [bad], "unused")
+
+
 def test_bad_agents_references_groups_and_selections_are_named(tmp_path):
     blocker = [str(DATA / "blocker.json")]
     with pytest.raises(ConfigError, match="no planner configuration 'bosss'"):
