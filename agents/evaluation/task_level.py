@@ -144,7 +144,12 @@ class Agent:
             return config_digest(resolve_planner(self.path))
         if self.kind in MODEL_KINDS:
             return model_digest("maskable-ppo", self.path)
-        return self.kind if not self.path else f"{self.kind}:{charge_m(self.name, self.path)!r}"
+        return self.kind if self.charge_m is None else f"{self.kind}:{self.charge_m!r}"
+
+    @property
+    def charge_m(self) -> float | None:
+        """The metres per goal conflict of ``conflict-choice:M`` (``None``: any other agent, or no ``M``)."""
+        return charge_m(self.name, self.path) if self.kind == "conflict-choice" and self.path else None
 
     @property
     def stochastic(self) -> bool:
@@ -334,7 +339,7 @@ def _task_row(job: EvalJob) -> dict[str, str]:
     elif kind == "planner-choice":
         choose = planner_chooser(env)
     elif kind == "conflict-choice":
-        choose = conflict_chooser(env, charge_m(job.agent.name, job.agent.path) if job.agent.path else None)
+        choose = conflict_chooser(env, job.agent.charge_m)
     else:
         choose = random_chooser(job.draws())
     t0 = time.perf_counter()
